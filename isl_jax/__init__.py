@@ -1,0 +1,48 @@
+"""isl_jax: Intelligent Social Learning, a gradient-free population optimiser, in JAX.
+
+Public API. ``init / ask / tell / step / run`` are pure and jittable (``cfg`` static),
+vmappable over seeds and scannable over generations.
+"""
+
+from isl_jax.config import ConfigError, ISLConfig
+from isl_jax.isl import (
+    STYLE_NAMES,
+    Archive,
+    ISLState,
+    alpha,
+    ask,
+    init,
+    run,
+    sanitize,
+    step,
+    tell,
+)
+from isl_jax.levy import alpha_schedule, levy, mantegna_sigma
+from isl_jax.params import ParamSpec, flatten
+from isl_jax.styles import clamp, imitate, learn, self_study
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Archive",
+    "ConfigError",
+    "ISLConfig",
+    "ISLState",
+    "ParamSpec",
+    "STYLE_NAMES",
+    "alpha",
+    "alpha_schedule",
+    "ask",
+    "clamp",
+    "flatten",
+    "imitate",
+    "init",
+    "learn",
+    "levy",
+    "mantegna_sigma",
+    "run",
+    "sanitize",
+    "self_study",
+    "step",
+    "tell",
+]

@@ -1,0 +1,126 @@
+"""ISLConfig: every hyperparameter of Intelligent Social Learning, validated, paper defaults.
+
+The config is frozen and hashable so it can be passed to jitted functions as a static argument.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+SCHEDULES = ("cos_p2", "cos2")
+
+
+class ConfigError(ValueError):
+    """A hyperparameter has a value ISL cannot run with."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ISLConfig:
+    """Hyperparameters of ISL (paper Alg. 1-3). Defaults are the paper's.
+
+    ``split`` gives the sizes of the learning / imitation / self-study groups, as counts that
+    sum to ``pop_size`` or as fractions that sum to 1 (rounded to counts at construction).
+    """
+
+    pop_size: int = 10
+    split: tuple = (5, 3, 2)
+    alpha_max: float = 0.1  # Eq. 10
+    alpha_min: float = 0.01  # Eq. 10
+    alpha_schedule: str = "cos_p2"  # Eq. 10, see levy.alpha_schedule
+    beta: float = 1.5  # Eq. 5-6, Mantegna's power-law index
+    imitate_low: float = -1.0  # Eq. 11, a
+    imitate_high: float = 1.0  # Eq. 11, b
+    p_full: float = 0.5  # Eq. 11, probability of perturbing every element
+    clip: float = 1.5  # Alg. 3 line 10
+    test_episodes: int = 5  # Alg. 1 lines 8-10 and 24-26
+    init_generations: int = 1  # Alg. 1 "sampling_num"
+    init_scale: float = 1.0  # std of the initial N(0, init_scale^2) sampling
+    max_env_steps: int = 1_000_000  # the step budget; alpha's progress is env_steps / this
+    archive_size: int = 1  # top-k of the archive R by test fitness
+
+    def __post_init__(self):
+        split = tuple(self.split)
+        if len(split) != 3:
+            raise ConfigError(f"split must have 3 entries (learn, imitate, self-study), got {split}")
+        if not _is_int(self.pop_size) or self.pop_size <= 0:
+            raise ConfigError(f"pop_size must be a positive integer, got {self.pop_size!r}")
+        if all(_is_int(s) for s in split):
+            counts = tuple(int(s) for s in split)
+        elif all(isinstance(s, (int, float)) for s in split) and math.isclose(sum(split), 1.0):
+            counts = _fractions_to_counts(split, self.pop_size)
+        else:
+            raise ConfigError(
+                f"split must be 3 counts summing to pop_size or 3 fractions summing to 1, got {split}"
+            )
+        if any(c < 0 for c in counts):
+            raise ConfigError(f"split counts must be >= 0, got {counts}")
+        if sum(counts) != self.pop_size:
+            raise ConfigError(
+                f"split {counts} sums to {sum(counts)}, not pop_size {self.pop_size}"
+            )
+        object.__setattr__(self, "split", counts)
+        if not counts[0] >= counts[1] >= counts[2]:
+            warnings.warn(
+                f"split {counts}: the paper uses learn >= imitate >= self-study", stacklevel=3
+            )
+        for name in ("alpha_max", "alpha_min", "beta", "clip", "init_scale", "p_full"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ConfigError(f"{name} must be a finite number, got {value!r}")
+        if self.alpha_min < 0:
+            raise ConfigError(f"alpha_min must be >= 0, got {self.alpha_min}")
+        if self.alpha_min > self.alpha_max:
+            raise ConfigError(
+                f"alpha_min ({self.alpha_min}) must not exceed alpha_max ({self.alpha_max})"
+            )
+        if self.alpha_schedule not in SCHEDULES:
+            raise ConfigError(
+                f"alpha_schedule must be one of {SCHEDULES}, got {self.alpha_schedule!r}"
+            )
+        if not 0 < self.beta < 2:
+            raise ConfigError(f"beta must lie in (0, 2) for a Levy-stable step, got {self.beta}")
+        if not self.imitate_low < self.imitate_high:
+            raise ConfigError(
+                f"imitate_low (a={self.imitate_low}) must be < imitate_high (b={self.imitate_high})"
+            )
+        if not 0 <= self.p_full <= 1:
+            raise ConfigError(f"p_full must lie in [0, 1], got {self.p_full}")
+        if self.clip <= 0:
+            raise ConfigError(f"clip must be > 0, got {self.clip}")
+        if self.init_scale <= 0:
+            raise ConfigError(f"init_scale must be > 0, got {self.init_scale}")
+        for name in ("test_episodes", "init_generations", "max_env_steps", "archive_size"):
+            value = getattr(self, name)
+            if not _is_int(value) or value <= 0:
+                raise ConfigError(f"{name} must be a positive integer, got {value!r}")
+
+    @property
+    def n_learn(self) -> int:
+        return self.split[0]
+
+    @property
+    def n_imitate(self) -> int:
+        return self.split[1]
+
+    @property
+    def n_self_study(self) -> int:
+        return self.split[2]
+
+    def replace(self, **changes) -> ISLConfig:
+        return dataclasses.replace(self, **changes)
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _fractions_to_counts(fractions, total: int) -> tuple:
+    """Largest-remainder rounding of fractions to counts summing to ``total``."""
+    raw = [f * total for f in fractions]
+    counts = [math.floor(r) for r in raw]
+    order = sorted(range(3), key=lambda i: raw[i] - counts[i], reverse=True)
+    for i in order[: total - sum(counts)]:
+        counts[i] += 1
+    return tuple(counts)

@@ -1,0 +1,227 @@
+"""Intelligent Social Learning (paper Alg. 1 and 3) as pure ``init / ask / tell / step``.
+
+Fitness is maximised. Any fitness function ``f(key, theta: [P, D]) -> (fitness: [P], steps: [P])``
+works; ``isl_jax.rollout`` builds one from an MJX environment. All functions are jittable,
+vmappable over seeds and scannable over generations; ``cfg`` is a static argument.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from isl_jax import params, styles
+from isl_jax.config import ISLConfig
+from isl_jax.levy import alpha_schedule
+
+# Which style produced an agent (the "best_style" metric).
+STYLE_INIT, STYLE_LEARN, STYLE_IMITATE, STYLE_SELF_STUDY = -1, 0, 1, 2
+STYLE_NAMES = {-1: "init", 0: "learn", 1: "imitate", 2: "self_study"}
+
+FitnessFn = Callable[[jax.Array, jax.Array], tuple[jax.Array, jax.Array]]
+
+
+@struct.dataclass
+class Archive:
+    """The storage space R: the top-k agents by test fitness, best first. ``theta: [k, D]``."""
+
+    theta: jax.Array
+    test_fitness: jax.Array
+
+    @property
+    def best(self) -> jax.Array:
+        return self.theta[0]
+
+    @property
+    def best_test_fitness(self) -> jax.Array:
+        return self.test_fitness[0]
+
+
+@struct.dataclass
+class ISLState:
+    """Population ``theta: [P, D]`` with its last ``fitness: [P]``, the archive and counters."""
+
+    theta: jax.Array
+    fitness: jax.Array
+    archive: Archive
+    generation: jax.Array  # int32 scalar
+    env_steps: jax.Array  # int32: every agent's real steps plus the test episodes' steps
+    train_steps: jax.Array  # int32: the population's steps only
+    layer_sizes: tuple = struct.field(pytree_node=False, default=())
+
+
+def sanitize(fitness: jax.Array) -> jax.Array:
+    """Map NaN and +/-inf fitness to -inf, so a non-finite agent is never selected as best."""
+    return jnp.where(jnp.isfinite(fitness), fitness, -jnp.inf)
+
+
+def init(key, template, cfg: ISLConfig) -> ISLState:
+    """A fresh state. ``template`` is a parameter pytree (its leaves are the layers) or an int D."""
+    if isinstance(template, int):
+        layer_sizes = (template,)
+    else:
+        layer_sizes = params.flatten(template)[1].layer_sizes
+    dim = sum(layer_sizes)
+    theta = cfg.init_scale * jax.random.normal(key, (cfg.pop_size, dim))
+    archive = Archive(
+        theta=jnp.zeros((cfg.archive_size, dim)),
+        test_fitness=jnp.full((cfg.archive_size,), -jnp.inf),
+    )
+    zero = jnp.zeros((), jnp.int32)
+    return ISLState(
+        theta=theta,
+        fitness=jnp.full((cfg.pop_size,), -jnp.inf),
+        archive=archive,
+        generation=zero,
+        env_steps=zero,
+        train_steps=zero,
+        layer_sizes=layer_sizes,
+    )
+
+
+def alpha(state: ISLState, cfg: ISLConfig) -> jax.Array:
+    """Eq. 10 at the state's budget progress ``env_steps / max_env_steps``."""
+    progress = state.env_steps.astype(jnp.float32) / cfg.max_env_steps
+    return alpha_schedule(progress, cfg.alpha_min, cfg.alpha_max, cfg.alpha_schedule)
+
+
+def _sample_initial(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
+    """Alg. 1 line 4: every agent from N(0, init_scale^2)."""
+    return cfg.init_scale * jax.random.normal(key, state.theta.shape, state.theta.dtype)
+
+
+def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
+    """Alg. 3: learning, imitation and self-study groups from the archive's best, clamped."""
+    k_learn, k_imitate, k_self, k_reseed = jax.random.split(key, 4)
+    best = state.archive.best
+    n_learn, n_imitate, n_self = cfg.split
+    imitate = partial(
+        styles.imitate, low=cfg.imitate_low, high=cfg.imitate_high, p_full=cfg.p_full
+    )
+    learners = state.theta[:n_learn]
+    learned = styles.learn(k_learn, learners, best, alpha(state, cfg), cfg.beta)
+    # A learner equal to best gets a zero Levy step (Eq. 9) and would stay frozen forever:
+    # re-seed it with the imitation rule instead.
+    is_best = jnp.all(learners == best, axis=1, keepdims=True)
+    learned = jnp.where(is_best, imitate(k_reseed, best, n_learn), learned)
+    new = jnp.concatenate(
+        [
+            learned,
+            imitate(k_imitate, best, n_imitate),
+            styles.self_study(k_self, best, n_self, state.layer_sizes),
+        ]
+    )
+    return styles.clamp(new, best, state.layer_sizes, cfg.clip)
+
+
+def ask(key, state: ISLState, cfg: ISLConfig) -> tuple[jax.Array, ISLState]:
+    """The next population ``theta: [P, D]``: initial sampling, then the style phase."""
+    theta = jax.lax.cond(
+        state.generation < cfg.init_generations,
+        partial(_sample_initial, cfg=cfg),
+        partial(_styles, cfg=cfg),
+        key,
+        state,
+    )
+    return theta, state
+
+
+def best_style(index: jax.Array, generation: jax.Array, cfg: ISLConfig) -> jax.Array:
+    """Which style produced agent ``index`` in ``generation`` (STYLE_* codes)."""
+    n_learn, n_imitate, _ = cfg.split
+    style = jnp.where(
+        index < n_learn,
+        STYLE_LEARN,
+        jnp.where(index < n_learn + n_imitate, STYLE_IMITATE, STYLE_SELF_STUDY),
+    )
+    return jnp.where(generation < cfg.init_generations, STYLE_INIT, style).astype(jnp.int32)
+
+
+def _push(archive: Archive, theta: jax.Array, test_fitness: jax.Array) -> Archive:
+    """Insert (theta, test_fitness) and keep the top-k; a non-finite entry is never kept."""
+    scores = jnp.concatenate([archive.test_fitness, sanitize(test_fitness)[None]])
+    thetas = jnp.concatenate([archive.theta, theta[None]])
+    k = archive.test_fitness.shape[0]
+    # Stable descending order: on ties the older entry stays first.
+    order = jnp.argsort(-scores, stable=True)[:k]
+    return Archive(theta=thetas[order], test_fitness=scores[order])
+
+
+def tell(
+    state: ISLState,
+    theta: jax.Array,
+    fitness: jax.Array,
+    steps: jax.Array,
+    test_fitness: jax.Array,
+    test_steps: jax.Array,
+    cfg: ISLConfig,
+) -> tuple[ISLState, dict]:
+    """Record an evaluated generation. ``test_fitness: [T]`` are the test returns of the
+    generation's best (``argmax(sanitize(fitness))``); their mean goes into the archive."""
+    clean = sanitize(fitness)
+    index = jnp.argmax(clean)
+    finite = jnp.isfinite(fitness)
+    mean_test = jnp.mean(test_fitness)
+    archive = _push(state.archive, theta[index], mean_test)
+    train = jnp.sum(steps).astype(jnp.int32)
+    tests = jnp.sum(test_steps).astype(jnp.int32)
+    metrics = {
+        "generation": state.generation,
+        "env_steps": state.env_steps + train + tests,
+        "train_steps": state.train_steps + train,
+        "gen_best": clean[index],
+        "mean_fitness": jnp.sum(jnp.where(finite, fitness, 0.0)) / jnp.maximum(finite.sum(), 1),
+        "test_fitness": mean_test,
+        "best_test_fitness": archive.best_test_fitness,
+        "alpha": alpha(state, cfg),
+        "best_style": best_style(index, state.generation, cfg),
+        "nan_count": jnp.sum(~finite).astype(jnp.int32),
+    }
+    new_state = state.replace(
+        theta=theta,
+        fitness=fitness,
+        archive=archive,
+        generation=state.generation + 1,
+        env_steps=metrics["env_steps"],
+        train_steps=metrics["train_steps"],
+    )
+    return new_state, metrics
+
+
+def step(
+    key,
+    state: ISLState,
+    fitness_fn: FitnessFn,
+    cfg: ISLConfig,
+    test_fn: FitnessFn | None = None,
+) -> tuple[ISLState, dict]:
+    """One generation: ask, evaluate all P agents, test the generation's best ``test_episodes``
+    times (in one batched call of ``test_fn``, default ``fitness_fn``), tell."""
+    k_ask, k_eval, k_test = jax.random.split(key, 3)
+    theta, state = ask(k_ask, state, cfg)
+    fitness, steps = fitness_fn(k_eval, theta)
+    best = theta[jnp.argmax(sanitize(fitness))]
+    test_fn = fitness_fn if test_fn is None else test_fn
+    tests = jnp.broadcast_to(best, (cfg.test_episodes, *best.shape))
+    test_fitness, test_steps = test_fn(k_test, tests)
+    return tell(state, theta, fitness, steps, test_fitness, test_steps, cfg)
+
+
+def run(
+    key,
+    state: ISLState,
+    fitness_fn: FitnessFn,
+    cfg: ISLConfig,
+    num_generations: int,
+    test_fn: FitnessFn | None = None,
+) -> tuple[ISLState, dict]:
+    """``num_generations`` generations as one ``lax.scan``; metrics are stacked ``[G]``."""
+
+    def body(state, key):
+        return step(key, state, fitness_fn, cfg, test_fn)
+
+    return jax.lax.scan(body, state, jax.random.split(key, num_generations))

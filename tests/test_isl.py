@@ -1,0 +1,195 @@
+"""The ISL optimiser: determinism, jit/vmap/scan, improvement on pure-JAX objectives, NaNs, config."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import isl_jax as isl
+
+D = 1000
+TARGET = jax.random.uniform(jax.random.key(123), (D,), minval=-1.0, maxval=1.0)
+
+
+def sphere(key, theta):
+    """Negative squared distance to a fixed random target: max 0."""
+    return -jnp.sum((theta - TARGET) ** 2, axis=1), jnp.ones(theta.shape[0], jnp.int32)
+
+
+def _cfg(**kw):
+    return isl.ISLConfig(**{"max_env_steps": 3000, **kw})
+
+
+def _run(seed, cfg, generations, fitness_fn=sphere, template=D):
+    state = isl.init(jax.random.key(seed), template, cfg)
+    return isl.run(jax.random.key(seed + 1), state, fitness_fn, cfg, generations)
+
+
+run_jit = jax.jit(_run, static_argnums=(1, 2, 3, 4))
+
+
+def random_search_best(fitness_fn, n, dim, key=7):
+    theta = jax.random.normal(jax.random.key(key), (n, dim))
+    return float(jnp.max(fitness_fn(None, theta)[0]))
+
+
+def test_same_key_same_result_and_different_keys_differ():
+    cfg = _cfg()
+    a, _ = run_jit(0, cfg, 20)
+    b, _ = run_jit(0, cfg, 20)
+    c, _ = run_jit(5, cfg, 20)
+    np.testing.assert_array_equal(a.archive.theta, b.archive.theta)
+    assert not np.array_equal(a.archive.theta, c.archive.theta)
+
+
+def test_jit_vmap_and_plain_call_agree():
+    cfg = _cfg()
+    plain, m_plain = _run(3, cfg, 5)
+    jitted, _ = run_jit(3, cfg, 5)
+    seeds = jnp.array([3, 4])
+
+    def by_seed(seed):
+        state = isl.init(jax.random.key(seed), D, cfg)
+        return isl.run(jax.random.key(seed + 1), state, sphere, cfg, 5)
+
+    vmapped, m_vmap = jax.jit(jax.vmap(by_seed))(seeds)
+    np.testing.assert_allclose(plain.archive.theta, jitted.archive.theta, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(plain.archive.theta, vmapped.archive.theta[0], rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(m_plain["best_test_fitness"], m_vmap["best_test_fitness"][0], rtol=1e-5)
+    assert not np.allclose(vmapped.archive.theta[0], vmapped.archive.theta[1])
+
+
+def test_step_counts_include_test_episodes():
+    cfg = _cfg()
+    state, metrics = run_jit(0, cfg, 4)
+    per_gen = cfg.pop_size + cfg.test_episodes
+    np.testing.assert_array_equal(metrics["env_steps"], per_gen * np.arange(1, 5))
+    np.testing.assert_array_equal(metrics["train_steps"], cfg.pop_size * np.arange(1, 5))
+    assert int(state.env_steps) == 4 * per_gen and int(state.generation) == 4
+
+
+def test_isl_beats_random_search_on_a_1000_d_sphere():
+    cfg = _cfg()
+    generations = 200
+    state, metrics = run_jit(0, cfg, generations)
+    budget = generations * (cfg.pop_size + cfg.test_episodes)
+    random_best = random_search_best(sphere, budget, D)
+    isl_best = float(sphere(None, state.archive.theta)[0][0])
+    # Random search stays near -D * 4/3; ISL must at least halve its squared error.
+    assert isl_best > 0.5 * random_best
+    # The best-so-far curve never goes down.
+    assert np.all(np.diff(np.asarray(metrics["best_test_fitness"])) >= 0)
+
+
+X = jnp.linspace(-2.0, 2.0, 64)[:, None]
+Y = jnp.sin(2.0 * X)
+MLP_TEMPLATE = {
+    "w1": jnp.zeros((1, 16)),
+    "b1": jnp.zeros(16),
+    "w2": jnp.zeros((16, 1)),
+    "b2": jnp.zeros(1),
+}
+_, MLP_SPEC = isl.flatten(MLP_TEMPLATE)
+
+
+def mlp_regression(key, theta):
+    def loss(flat):
+        p = MLP_SPEC.unravel(flat)
+        pred = jnp.tanh(X @ p["w1"] + p["b1"]) @ p["w2"] + p["b2"]
+        return -jnp.mean((pred - Y) ** 2)
+
+    return jax.vmap(loss)(theta), jnp.ones(theta.shape[0], jnp.int32)
+
+
+def test_isl_fits_a_small_mlp_regression_better_than_random_search():
+    cfg = _cfg(test_episodes=1)
+    generations = 300
+    state, _ = jax.jit(lambda: _run(0, cfg, generations, mlp_regression, MLP_TEMPLATE))()
+    budget = generations * (cfg.pop_size + cfg.test_episodes)
+    random_best = random_search_best(mlp_regression, budget, MLP_SPEC.dim)
+    isl_best = float(state.archive.best_test_fitness)
+    baseline = -float(jnp.mean(Y**2))  # predicting zero
+    assert isl_best > random_best
+    assert isl_best > 0.5 * baseline  # explains at least half of the variance
+
+
+def test_nan_fitness_is_never_selected_and_is_counted():
+    cfg = _cfg()
+
+    def poisoned(key, theta):
+        # Agents whose first parameter is high score NaN, low ones +inf: both would win an
+        # unguarded argmax (NaN propagates through max, +inf is the largest float).
+        f, s = sphere(key, theta)
+        f = jnp.where(theta[:, 0] > 0.5, jnp.nan, f)
+        return jnp.where(theta[:, 0] < -0.5, jnp.inf, f), s
+
+    state, metrics = jax.jit(lambda: _run(0, cfg, 10, poisoned))()
+    nan_count = np.asarray(metrics["nan_count"])
+    assert nan_count.sum() > 0 and np.all(nan_count <= cfg.pop_size)
+    assert -0.5 <= float(state.archive.best[0]) <= 0.5
+    assert np.isfinite(float(state.archive.best_test_fitness))
+    assert np.all(np.isfinite(np.asarray(metrics["mean_fitness"])))
+    # The final population's recorded fitness agrees with the poison rule.
+    poisoned_now = np.abs(np.asarray(state.theta[:, 0])) > 0.5
+    assert nan_count[-1] == poisoned_now.sum()
+
+
+def test_all_nan_generation_keeps_archive_finite_or_empty():
+    cfg = _cfg()
+
+    def all_nan(key, theta):
+        return jnp.full(theta.shape[0], jnp.nan), jnp.ones(theta.shape[0], jnp.int32)
+
+    state, metrics = jax.jit(lambda: _run(0, cfg, 3, all_nan))()
+    assert np.all(np.asarray(metrics["best_test_fitness"]) == -np.inf)
+    assert np.all(np.asarray(metrics["nan_count"]) == cfg.pop_size)
+
+
+def test_initial_sampling_phase_then_styles():
+    cfg = _cfg(init_generations=2)
+    _, metrics = run_jit(0, cfg, 6)
+    styles = np.asarray(metrics["best_style"])
+    assert list(styles[:2]) == [isl.isl.STYLE_INIT] * 2
+    assert np.all(styles[2:] >= 0)
+
+
+def test_archive_keeps_top_k_sorted():
+    cfg = _cfg(archive_size=4)
+    state, metrics = run_jit(0, cfg, 30)
+    scores = np.asarray(state.archive.test_fitness)
+    assert np.all(np.diff(scores) <= 0)
+    assert scores[0] == np.max(np.asarray(metrics["test_fitness"]))
+
+
+def test_split_as_fractions():
+    cfg = isl.ISLConfig(pop_size=100, split=(0.5, 0.3, 0.2))
+    assert cfg.split == (50, 30, 20)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"split": (5, 3, 3)}, "sums to 11"),
+        ({"pop_size": 0}, "pop_size"),
+        ({"pop_size": -3}, "pop_size"),
+        ({"split": (5, 5)}, "3 entries"),
+        ({"alpha_min": 0.2, "alpha_max": 0.1}, "alpha_min"),
+        ({"imitate_low": 1.0, "imitate_high": 1.0}, "imitate_low"),
+        ({"clip": 0.0}, "clip"),
+        ({"clip": -1.0}, "clip"),
+        ({"test_episodes": 0}, "test_episodes"),
+        ({"p_full": 1.5}, "p_full"),
+        ({"beta": 2.5}, "beta"),
+        ({"alpha_schedule": "linear"}, "alpha_schedule"),
+        ({"max_env_steps": 0}, "max_env_steps"),
+        ({"alpha_max": float("nan")}, "alpha_max"),
+    ],
+)
+def test_bad_config_is_refused_with_a_clear_message(kwargs, message):
+    with pytest.raises(isl.ConfigError, match=message):
+        isl.ISLConfig(**kwargs)
+
+
+def test_split_against_the_paper_rule_warns():
+    with pytest.warns(UserWarning, match="learn >= imitate"):
+        isl.ISLConfig(split=(2, 3, 5))
