@@ -69,12 +69,12 @@ def init(key, template, cfg: ISLConfig) -> ISLState:
     theta = cfg.init_scale * jax.random.normal(key, (cfg.pop_size, dim))
     archive = Archive(
         theta=jnp.zeros((cfg.archive_size, dim)),
-        test_fitness=jnp.full((cfg.archive_size,), -jnp.inf),
+        test_fitness=jnp.full((cfg.archive_size,), -jnp.inf, jnp.float32),
     )
     zero = jnp.zeros((), jnp.int32)
     return ISLState(
         theta=theta,
-        fitness=jnp.full((cfg.pop_size,), -jnp.inf),
+        fitness=jnp.full((cfg.pop_size,), -jnp.inf, jnp.float32),
         archive=archive,
         generation=zero,
         env_steps=zero,

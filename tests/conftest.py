@@ -1,10 +1,41 @@
-"""Shared test setup: CPU only, persistent compilation cache, session-scoped compiled envs."""
+"""Shared test setup: CPU only, JAX's persistent compilation cache, compiled envs shared."""
 
+import functools
 import os
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
 os.environ.setdefault(
-    "JAX_COMPILATION_CACHE_DIR", os.path.join(os.path.dirname(__file__), "..", ".jax_cache")
+    "JAX_COMPILATION_CACHE_DIR", os.path.expanduser("~/.cache/isl_jax/jax_compilation_cache")
 )
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "1")
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
+
+import jax  # noqa: E402
+import pytest  # noqa: E402
+
+import envs  # noqa: E402
+from isl_jax import rollout  # noqa: E402
+
+T_SHORT = 50
+
+
+@functools.cache
+def make_env(name: str):
+    """One env object per name for the whole session, so jit caches are shared."""
+    return envs.make(name)
+
+
+@functools.cache
+def compiled_evaluate(name: str, episode_length: int = T_SHORT, deterministic: bool = False,
+                      chunk_size=None):
+    """A jitted ``evaluate`` for one env and rollout shape, compiled once per session."""
+    env = make_env(name)
+    cfg = rollout.RolloutConfig(
+        episode_length=episode_length, deterministic=deterministic, chunk_size=chunk_size
+    )
+    return jax.jit(rollout.fitness_fn(env, cfg)), rollout.policy_for(env, cfg), env
+
+
+@pytest.fixture(scope="session")
+def evaluator():
+    return compiled_evaluate

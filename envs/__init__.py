@@ -1,0 +1,140 @@
+"""Environment registry: ``make(name, **overrides)`` returns a brax ``Env`` on the MJX backend.
+
+Names: the paper's six tasks (``halfcheetah``, ``swimmer``, ``hopper``, ``ant``, ``walker2d``,
+``reacher``) plus ``ur3_pick_place``; any other name brax registers passes through.
+Solver settings are a named preset (``"brax"``: as brax ships each env; ``"fast"``: Newton,
+1 iteration, 4 line-search iterations, Euler damping off, as brax's ant) and each setting can
+be overridden. The per-env defaults of the paper's protocol live in ``SPECS``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import warnings
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+
+PAPER_TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
+PRESETS = ("brax", "fast")
+DEFAULT_PRESET = "fast"  # chosen by measurement: see README, "Solver presets"
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvSpec:
+    """Per-env defaults of the paper's protocol."""
+
+    episode_length: int  # Alg. 2's episode limit
+    max_env_steps: int  # the paper's step budget (Table 1)
+
+
+SPECS = {
+    "halfcheetah": EnvSpec(1000, 4_000_000),
+    "swimmer": EnvSpec(1000, 2_000_000),
+    "hopper": EnvSpec(1000, 4_000_000),
+    "ant": EnvSpec(1000, 6_000_000),
+    "walker2d": EnvSpec(1000, 4_000_000),
+    "reacher": EnvSpec(50, 2_000_000),  # Gym's Reacher ends after 50 steps
+    "ur3_pick_place": EnvSpec(500, 4_000_000),
+}
+_FALLBACK_SPEC = EnvSpec(1000, 1_000_000)
+
+_FAST = {"solver": "newton", "iterations": 1, "ls_iterations": 4, "eulerdamp": False}
+_SOLVERS = {"cg": mujoco.mjtSolver.mjSOL_CG, "newton": mujoco.mjtSolver.mjSOL_NEWTON}
+_SOLVER_KEYS = ("solver", "iterations", "ls_iterations", "eulerdamp")
+
+
+class UnknownEnvError(KeyError):
+    """The env name is not registered."""
+
+    def __str__(self):
+        return str(self.args[0])
+
+
+def _brax_envs():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from brax import envs as brax_envs
+    return brax_envs
+
+
+def _own():
+    from envs.swimmer import Swimmer
+
+    return {"swimmer": Swimmer}
+
+
+def names() -> list[str]:
+    """Every name ``make`` accepts: the paper's tasks first, then the rest."""
+    others = set(_brax_envs()._envs) | set(_own())
+    return list(PAPER_TASKS) + sorted(others - set(PAPER_TASKS))
+
+
+def spec(name: str) -> EnvSpec:
+    """The protocol defaults of ``name`` (episode length, step budget)."""
+    return SPECS.get(name, _FALLBACK_SPEC)
+
+
+def solver_settings(env) -> dict:
+    """The solver settings an env runs with, in the names ``make`` takes."""
+    opt = env.unwrapped.sys.opt
+    solver = {int(v): k for k, v in _SOLVERS.items()}.get(int(opt.solver), str(opt.solver))
+    eulerdamp = not (int(opt.disableflags) & int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP))
+    return {
+        "solver": solver,
+        "iterations": int(opt.iterations),
+        "ls_iterations": int(opt.ls_iterations),
+        "eulerdamp": bool(eulerdamp),
+    }
+
+
+def apply_solver(env, preset: str = DEFAULT_PRESET, **overrides):
+    """Set ``env``'s solver settings from a preset plus overrides, in place; returns ``env``."""
+    if preset not in PRESETS:
+        raise ValueError(f"unknown solver preset {preset!r}; valid: {', '.join(PRESETS)}")
+    settings = dict(_FAST) if preset == "fast" else {}
+    settings.update({k: v for k, v in overrides.items() if v is not None})
+    if not settings:
+        return env
+    base = env.unwrapped
+    opt = base.sys.opt
+    changes = {}
+    if "solver" in settings:
+        if settings["solver"] not in _SOLVERS:
+            raise ValueError(f"unknown solver {settings['solver']!r}; valid: cg, newton")
+        changes["opt.solver"] = _SOLVERS[settings["solver"]]
+    for key in ("iterations", "ls_iterations"):
+        if key in settings:
+            value = settings[key]
+            if not isinstance(value, int) or value <= 0:
+                raise ValueError(f"{key} must be a positive integer, got {value!r}")
+            changes[f"opt.{key}"] = value
+    if "eulerdamp" in settings:
+        flag = int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP)
+        flags = int(opt.disableflags)
+        flags = flags & ~flag if settings["eulerdamp"] else flags | flag
+        changes["opt.disableflags"] = flags
+    base.sys = base.sys.tree_replace(changes)
+    return env
+
+
+def make(name: str, solver_preset: str = DEFAULT_PRESET, **kwargs):
+    """A brax env on the MJX backend with the given solver preset.
+
+    ``kwargs`` may hold the solver overrides ``solver`` ("newton" | "cg"), ``iterations``,
+    ``ls_iterations``, ``eulerdamp``; the rest is passed to the env's constructor.
+    """
+    solver = {k: kwargs.pop(k) for k in _SOLVER_KEYS if k in kwargs}
+    own = _own()
+    brax_envs = _brax_envs()
+    if name in own:
+        env = own[name](**kwargs)
+    elif name in brax_envs._envs:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            env = brax_envs.get_environment(name, backend="mjx", **kwargs)
+    else:
+        raise UnknownEnvError(f"unknown env {name!r}; valid: {', '.join(names())}")
+    return apply_solver(env, solver_preset, **solver)

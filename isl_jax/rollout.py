@@ -1,0 +1,91 @@
+"""Population evaluation by vmapped MJX rollouts (paper Alg. 2).
+
+``evaluate(key, theta: [P, D], env, cfg) -> (returns: [P], steps: [P])``: each agent runs one
+episode (``vmap`` over agents of a ``lax.scan`` over time). A ``done`` mask is carried so a
+finished agent adds no reward and no steps; ``steps`` are the true episode lengths (Alg. 2's
+``t``). Agents can be evaluated in chunks (``lax.map``) to bound memory for large populations.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+
+from isl_jax.policy import Policy
+
+
+@dataclasses.dataclass(frozen=True)
+class RolloutConfig:
+    """How an episode is run. Hashable: a static argument of jitted code."""
+
+    episode_length: int = 1000
+    hidden: tuple = (64, 64)
+    activation: str = "tanh"
+    deterministic: bool = False  # mean action instead of a sample (test episodes, deployment)
+    chunk_size: int | None = None  # agents per lax.map block; None evaluates all at once
+
+    def __post_init__(self):
+        if not isinstance(self.episode_length, int) or self.episode_length <= 0:
+            raise ValueError(f"episode_length must be a positive integer, got {self.episode_length!r}")
+        if self.chunk_size is not None and (
+            not isinstance(self.chunk_size, int) or self.chunk_size <= 0
+        ):
+            raise ValueError(f"chunk_size must be a positive integer or None, got {self.chunk_size!r}")
+        object.__setattr__(self, "hidden", tuple(self.hidden))
+
+    def replace(self, **changes) -> RolloutConfig:
+        return dataclasses.replace(self, **changes)
+
+
+def policy_for(env, cfg: RolloutConfig) -> Policy:
+    """The policy an env is evaluated with under ``cfg``."""
+    return Policy.for_env(env, cfg.hidden, cfg.activation)
+
+
+def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig):
+    """One agent's episode: ``(return, steps)``; rewards after ``done`` are masked out."""
+    params = policy.spec.unravel(flat)
+    k_reset, k_act = jax.random.split(key)
+    state = env.reset(k_reset)
+
+    def body(carry, t):
+        state, ret, steps, done = carry
+        # Per-step keys by fold_in: the action noise at step t does not depend on the horizon.
+        action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, cfg.deterministic)
+        state = env.step(state, action)
+        alive = ~done
+        ret = ret + jnp.where(alive, state.reward, 0.0)
+        steps = steps + alive.astype(jnp.int32)
+        done = done | (state.done > 0)
+        return (state, ret, steps, done), None
+
+    init = (state, jnp.zeros(()), jnp.zeros((), jnp.int32), jnp.zeros((), bool))
+    (_, ret, steps, _), _ = jax.lax.scan(body, init, jnp.arange(cfg.episode_length))
+    return ret, steps
+
+
+def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig):
+    """Returns and true step counts of every agent: ``theta: [P, D] -> ([P], [P])``."""
+    policy = policy_for(env, cfg)
+    if theta.shape[-1] != policy.dim:
+        raise ValueError(
+            f"theta has {theta.shape[-1]} parameters per agent, the policy needs {policy.dim}"
+        )
+    keys = jax.random.split(key, theta.shape[0])
+    run = partial(episode, env=env, policy=policy, cfg=cfg)
+    if cfg.chunk_size is None or cfg.chunk_size >= theta.shape[0]:
+        return jax.vmap(run)(keys, theta)
+    return jax.lax.map(lambda args: run(*args), (keys, theta), batch_size=cfg.chunk_size)
+
+
+def fitness_fn(env, cfg: RolloutConfig):
+    """``f(key, theta) -> (returns, steps)`` for ``isl.step``; test episodes use the mean action."""
+    return partial(evaluate, env=env, cfg=cfg)
+
+
+def test_fn(env, cfg: RolloutConfig):
+    """The deterministic (mean-action) evaluator for the best agent's test episodes."""
+    return partial(evaluate, env=env, cfg=cfg.replace(deterministic=True))

@@ -1,0 +1,158 @@
+"""The env registry and the MJX evaluation engine on every paper task."""
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+import envs
+import isl_jax as isl
+from envs.swimmer import XML as SWIMMER_XML
+from isl_jax import rollout
+
+# The paper's table of observation / action sizes.
+SIZES = {
+    "halfcheetah": (17, 6),
+    "swimmer": (8, 2),
+    "hopper": (11, 3),
+    "ant": (27, 8),
+    "walker2d": (17, 6),
+    "reacher": (11, 2),
+}
+
+
+@pytest.mark.parametrize("name", list(SIZES))
+def test_every_task_evaluates_a_population_through_one_code_path(name, evaluator):
+    evaluate, policy, env = evaluator(name)
+    assert (env.observation_size, env.action_size) == SIZES[name]
+    theta = jax.random.normal(jax.random.key(0), (4, policy.dim))
+    returns, steps = evaluate(jax.random.key(1), theta)
+    assert returns.shape == (4,) and steps.shape == (4,)
+    assert np.all(np.isfinite(np.asarray(returns)))
+    assert np.all((np.asarray(steps) >= 1) & (np.asarray(steps) <= 50))
+
+
+def test_unknown_env_names_the_valid_ones():
+    with pytest.raises(envs.UnknownEnvError, match="valid: halfcheetah, swimmer, hopper"):
+        envs.make("cheetah")
+
+
+def test_names_start_with_the_paper_tasks():
+    assert envs.names()[:6] == list(envs.PAPER_TASKS)
+    assert "humanoid" in envs.names()
+
+
+def test_solver_presets_and_overrides():
+    fast = envs.solver_settings(envs.make("halfcheetah", solver_preset="fast"))
+    assert fast == {"solver": "newton", "iterations": 1, "ls_iterations": 4, "eulerdamp": False}
+    shipped = envs.solver_settings(envs.make("halfcheetah", solver_preset="brax"))
+    assert shipped["iterations"] == 4 and shipped["ls_iterations"] == 50
+    assert envs.solver_settings(envs.make("reacher", solver_preset="brax"))["iterations"] == 100
+    custom = envs.solver_settings(envs.make("hopper", iterations=3, eulerdamp=True))
+    assert custom["iterations"] == 3 and custom["eulerdamp"] and custom["ls_iterations"] == 4
+    with pytest.raises(ValueError, match="preset"):
+        envs.make("hopper", solver_preset="quick")
+    with pytest.raises(ValueError, match="iterations"):
+        envs.make("hopper", iterations=0)
+
+
+def test_done_agents_add_no_reward_and_no_steps(evaluator):
+    # Hoppers with random weights fall within 50 steps. If nothing is added after done, a
+    # fallen agent's return and step count are the same for horizons 50 and 100.
+    short, policy, _ = evaluator("hopper")
+    long, _, _ = evaluator("hopper", episode_length=100)
+    theta = jax.random.normal(jax.random.key(2), (4, policy.dim))
+    r50, s50 = (np.asarray(x) for x in short(jax.random.key(3), theta))
+    r100, s100 = (np.asarray(x) for x in long(jax.random.key(3), theta))
+    fell = s50 < 50
+    assert fell.any(), "expected at least one hopper to fall within 50 steps"
+    np.testing.assert_array_equal(s100[fell], s50[fell])
+    np.testing.assert_allclose(r100[fell], r50[fell], rtol=1e-6)
+    assert np.all(s100[~fell] >= 50)
+
+
+def test_chunked_evaluation_equals_unchunked(evaluator):
+    whole, policy, _ = evaluator("hopper")
+    chunked, _, _ = evaluator("hopper", chunk_size=2)
+    theta = jax.random.normal(jax.random.key(4), (4, policy.dim))
+    r1, s1 = whole(jax.random.key(5), theta)
+    r2, s2 = chunked(jax.random.key(5), theta)
+    np.testing.assert_array_equal(s1, s2)
+    np.testing.assert_allclose(r1, r2, rtol=1e-5, atol=1e-5)
+
+
+def test_evaluate_refuses_a_wrong_parameter_count():
+    env = envs.make("reacher")
+    with pytest.raises(ValueError, match="parameters per agent"):
+        rollout.evaluate(jax.random.key(0), jnp.zeros((2, 3)), env, rollout.RolloutConfig(10))
+
+
+def _wave(t):
+    """A travelling-wave gait: the rear joint lags the front one."""
+    return np.stack([np.sin(0.8 * t), np.sin(0.8 * t + 1.2)], axis=-1)
+
+
+def test_swimmer_mjx_matches_mujoco_c_on_a_travelling_wave():
+    steps = 200
+    model = mujoco.MjModel.from_xml_path(str(SWIMMER_XML))
+    data = mujoco.MjData(model)
+    expected = 0.0
+    for t in range(steps):
+        action, x0 = _wave(t), data.qpos[0]
+        data.ctrl[:] = action
+        for _ in range(4):
+            mujoco.mj_step(model, data)
+        expected += (data.qpos[0] - x0) / (4 * model.opt.timestep) - 1e-4 * np.sum(action**2)
+
+    env = envs.make("swimmer")
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+
+    def mjx_return():
+        pipeline = env.pipeline_init(env.sys.qpos0, jnp.zeros(env.sys.nv))
+        state = env.reset(jax.random.key(0)).replace(pipeline_state=pipeline)
+
+        def body(state, action):
+            state = env.step(state, action)
+            return state, state.reward
+
+        return jax.lax.scan(body, state, jnp.asarray(_wave(np.arange(steps)), jnp.float32))[1].sum()
+
+    got = float(jax.jit(mjx_return)())
+    assert expected > 1.0  # the gait really swims forward
+    assert got == pytest.approx(expected, rel=1e-3)
+
+
+def test_swimmer_random_policy_earns_about_zero():
+    env = envs.make("swimmer")
+
+    def random_return(key):
+        state = env.reset(key)
+        actions = jax.random.uniform(key, (300, 2), minval=-1.0, maxval=1.0)
+
+        def body(state, action):
+            state = env.step(state, action)
+            return state, state.reward
+
+        return jax.lax.scan(body, state, actions)[1].sum()
+
+    returns = np.asarray(jax.jit(jax.vmap(random_return))(jax.random.split(jax.random.key(6), 8)))
+    assert np.all(np.abs(returns) < 5.0)  # a wave gait earns > 1 in 200 steps, see above
+    assert abs(returns.mean()) < 2.0
+
+
+def test_isl_improves_reacher_over_its_initial_best():
+    env = envs.make("reacher")
+    rcfg = rollout.RolloutConfig(episode_length=50)
+    policy = rollout.policy_for(env, rcfg)
+    cfg = isl.ISLConfig(pop_size=10, max_env_steps=30 * 800, test_episodes=5)
+    state = isl.init(jax.random.key(0), policy.template, cfg)
+    run = jax.jit(
+        lambda key, state: isl.run(
+            key, state, rollout.fitness_fn(env, rcfg), cfg, 30, rollout.test_fn(env, rcfg)
+        )
+    )
+    state, metrics = run(jax.random.key(1), state)
+    best = np.asarray(metrics["best_test_fitness"])
+    assert best[-1] > best[0] + 5.0, best
+    assert int(state.generation) == 30
