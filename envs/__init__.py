@@ -9,7 +9,9 @@ be overridden. The per-env defaults of the paper's protocol live in ``SPECS``.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io
 import os
 import warnings
 
@@ -54,7 +56,9 @@ class UnknownEnvError(KeyError):
 
 
 def _brax_envs():
-    with warnings.catch_warnings():
+    # mujoco.mjx prints a line on stdout for each optional MuJoCo-Warp module it cannot import;
+    # those are optional (impl="warp" only), so keep the CLI's output clean.
+    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
         warnings.simplefilter("ignore")
         from brax import envs as brax_envs
     return brax_envs
@@ -68,7 +72,7 @@ def _own():
 
 def names() -> list[str]:
     """Every name ``make`` accepts: the paper's tasks first, then the rest."""
-    others = set(_brax_envs()._envs) | set(_own())
+    others = (set(_brax_envs()._envs) - {"fast"}) | set(_own())  # "fast" is brax's test stub
     return list(PAPER_TASKS) + sorted(others - set(PAPER_TASKS))
 
 

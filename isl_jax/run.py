@@ -1,0 +1,158 @@
+"""Command line: ``python -m isl_jax.run --env ant`` trains, logs, checkpoints and plots.
+
+Bad input is refused before anything compiles, with a one-line reason and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime as dt
+import json
+import sys
+from pathlib import Path
+
+from isl_jax.settings import Settings, coerce, differences, kind, load_file, parse_int
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class UsageError(Exception):
+    """Bad input: reported as one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise UsageError(message)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="python -m isl_jax.run",
+        description="Train MLP controllers on MJX tasks with Intelligent Social Learning (ISL).",
+        argument_default=argparse.SUPPRESS,
+    )
+    for f in dataclasses.fields(Settings):
+        flag = "--" + f.name.replace("_", "-")
+        default = f.default if not isinstance(f.default, tuple) else ",".join(map(str, f.default))
+        help_text = f"{f.metadata['help']} (default: {default})"
+        if kind(f) == "flag":
+            parser.add_argument(flag, dest=f.name, action="store_true", help=help_text)
+        else:
+            parser.add_argument(flag, dest=f.name, metavar=kind(f).upper(), help=help_text)
+    parser.add_argument("--config", metavar="FILE", help="JSON or YAML file of settings overrides")
+    parser.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR")
+    parser.add_argument("--eval", metavar="RUN_DIR", help="replay RUN_DIR's best policy and exit")
+    parser.add_argument(
+        "--eval-episodes", metavar="INT", help="episodes for --eval (default: 10)"
+    )
+    parser.add_argument(
+        "--eval-stochastic", action="store_true", help="--eval samples actions instead of the mean"
+    )
+    parser.add_argument("--list-envs", action="store_true", help="print the env names and exit")
+    return parser
+
+
+def settings_from_args(ns: dict) -> Settings:
+    """Defaults < --config file < command-line options."""
+    fields = {f.name: f for f in dataclasses.fields(Settings)}
+    values = {}
+    if "config" in ns:
+        values.update(load_file(ns["config"]))
+        unknown = sorted(set(values) - set(fields))
+        if unknown:
+            raise ValueError(f"unknown setting(s) in {ns['config']}: {', '.join(unknown)}")
+    values.update({k: v for k, v in ns.items() if k in fields})
+    return Settings(**{k: coerce(fields[k], v) for k, v in values.items()})
+
+
+def check_env(name: str):
+    import envs
+
+    if name not in envs.names():
+        raise ValueError(f"unknown env {name!r}; valid: {', '.join(envs.names())}")
+
+
+def main(argv=None) -> int:
+    try:
+        return _main(sys.argv[1:] if argv is None else argv)
+    except UsageError as err:
+        print(f"isl_jax.run: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+def _main(argv) -> int:
+    parser = build_parser()
+    ns = vars(parser.parse_args(argv))
+    if ns.get("list_envs"):
+        import envs
+
+        print("\n".join(envs.names()))
+        return 0
+    try:
+        if "eval" in ns:
+            return evaluate_run(ns)
+        if "resume" in ns:
+            run_dir = Path(ns["resume"])
+            saved = load_run_settings(run_dir)
+            given = {k: v for k, v in ns.items() if k != "resume"}
+            requested = settings_from_args({**saved.to_json(), **given}).resolved()
+            diff = differences(saved, requested)
+            if diff:
+                raise ValueError(f"{run_dir} was run with other settings: {'; '.join(diff)}")
+            settings = requested
+        else:
+            settings = settings_from_args(ns)
+            run_dir = None
+        check_env(settings.env)
+        settings = settings.resolved()
+        cfg = settings.isl_config()
+    except (ValueError, OSError) as err:
+        raise UsageError(str(err).splitlines()[0]) from None
+    from isl_jax.train import train_run
+
+    return train_run(settings, cfg, run_dir)
+
+
+def load_run_settings(run_dir: Path) -> Settings:
+    config = run_dir / "config.json"
+    if not run_dir.is_dir():
+        raise ValueError(f"run folder not found: {run_dir}")
+    if not config.is_file():
+        raise ValueError(f"{run_dir} is not a run folder (no config.json)")
+    try:
+        data = json.loads(config.read_text())["settings"]
+    except (ValueError, KeyError) as err:
+        raise ValueError(f"cannot read {config}: {err}") from None
+    return Settings.from_dict(data)
+
+
+def evaluate_run(ns: dict) -> int:
+    """``--eval RUN_DIR``: N episodes of the saved best policy; prints mean +- std."""
+    run_dir = Path(ns["eval"])
+    settings = load_run_settings(run_dir).resolved()
+    policy_file = run_dir / "best_policy.msgpack"
+    if not policy_file.is_file():
+        raise ValueError(f"{run_dir} has no best_policy.msgpack")
+    try:
+        episodes = parse_int(ns.get("eval_episodes", 10))
+    except ValueError as err:
+        raise ValueError(f"eval-episodes: {err}") from None
+    if episodes <= 0:
+        raise ValueError(f"eval-episodes must be positive, got {episodes}")
+    check_env(settings.env)
+    from isl_jax.train import evaluate_policy
+
+    mean, std = evaluate_policy(
+        run_dir, settings, episodes, stochastic=bool(ns.get("eval_stochastic"))
+    )
+    print(f"{settings.env}: return {mean:.2f} +- {std:.2f} over {episodes} episodes")
+    return 0
+
+
+def timestamp() -> str:
+    return dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,209 @@
+"""One typed settings object for a training run; the CLI, config files and config.json use it.
+
+Every field has a one-line help string; ``python -m isl_jax.run --help`` is generated from it,
+so help and defaults never drift. Per-env defaults (episode length, step budget) come from
+``envs.SPECS`` when a field is left unset (``None``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+from isl_jax.config import ISLConfig
+
+
+def _field(default, help: str, **meta):
+    return dataclasses.field(default=default, metadata={"help": help, **meta})
+
+
+@dataclasses.dataclass(frozen=True)
+class Settings:
+    env: str = _field("reacher", "task name (see --list-envs)")
+    pop: int = _field(10, "population size P")
+    split: tuple = _field((5, 3, 2), "learn,imitate,self-study counts summing to --pop")
+    max_steps: int | None = _field(None, "env-step budget incl. test episodes (default: the paper's per env)")
+    seeds: int = _field(1, "independent seeds, run together in one compiled program")
+    seed: int = _field(0, "base random seed")
+    episode_length: int | None = _field(None, "episode limit (default: 1000; 50 for reacher)")
+    test_episodes: int = _field(5, "test episodes of each generation's best agent")
+    hidden: tuple = _field((64, 64), "hidden layer widths of the MLP policy")
+    activation: str = _field("tanh", "hidden activation: tanh, relu or elu")
+    alpha_max: float = _field(0.1, "largest Levy step size (Eq. 10)")
+    alpha_min: float = _field(0.01, "smallest Levy step size (Eq. 10)")
+    alpha_schedule: str = _field("cos_p2", "Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2")
+    clip: float = _field(1.5, "clamp factor on best's per-layer bounds")
+    p_full: float = _field(0.5, "imitation: probability of perturbing every parameter")
+    init_scale: float = _field(1.0, "std of the initial N(0, s^2) sampling")
+    solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
+    chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
+    agent_chunk: int | None = _field(None, "agents per evaluation block (default: all at once)")
+    checkpoint_every: int = _field(10, "checkpoint every N chunks (and always at the end)")
+    out: str = _field("runs", "parent folder of the run folder <env>-<timestamp>")
+    quiet: bool = _field(False, "one line per chunk instead of a progress bar", flag=True)
+
+    def __post_init__(self):
+        for name in ("pop", "seeds", "test_episodes", "checkpoint_every"):
+            _positive(name, getattr(self, name))
+        for name in ("max_steps", "episode_length", "chunk", "agent_chunk"):
+            if getattr(self, name) is not None:
+                _positive(name, getattr(self, name))
+        if self.seed < 0:
+            raise ValueError(f"seed must be >= 0, got {self.seed}")
+        for name in ("alpha_max", "alpha_min", "clip", "p_full", "init_scale"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
+        if self.solver_preset not in ("fast", "brax"):
+            raise ValueError(f"solver_preset must be fast or brax, got {self.solver_preset!r}")
+
+    def resolved(self) -> Settings:
+        """Fill per-env defaults (episode length, step budget) from ``envs.SPECS``."""
+        import envs
+
+        spec = envs.spec(self.env)
+        return dataclasses.replace(
+            self,
+            max_steps=self.max_steps or spec.max_env_steps,
+            episode_length=self.episode_length or spec.episode_length,
+        )
+
+    def isl_config(self) -> ISLConfig:
+        s = self.resolved()
+        return ISLConfig(
+            pop_size=s.pop,
+            split=s.split,
+            alpha_max=s.alpha_max,
+            alpha_min=s.alpha_min,
+            alpha_schedule=s.alpha_schedule,
+            clip=s.clip,
+            p_full=s.p_full,
+            init_scale=s.init_scale,
+            test_episodes=s.test_episodes,
+            max_env_steps=s.max_steps,
+        )
+
+    def to_json(self) -> dict:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Settings:
+        names = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - set(names))
+        if unknown:
+            raise ValueError(f"unknown setting(s): {', '.join(unknown)}")
+        return cls(**{k: coerce(names[k], v) for k, v in data.items()})
+
+
+# Settings that may differ between a run and its resumption without changing the trajectory.
+RESUME_FREE = ("out", "quiet", "checkpoint_every")
+
+
+def differences(a: Settings, b: Settings) -> list[str]:
+    """Human-readable ``name: a != b`` for every trajectory-relevant setting that differs."""
+    out = []
+    for f in dataclasses.fields(Settings):
+        if f.name in RESUME_FREE:
+            continue
+        va, vb = getattr(a, f.name), getattr(b, f.name)
+        if va != vb:
+            out.append(f"{f.name}: {va!r} != {vb!r}")
+    return out
+
+
+def _positive(name, value):
+    if not isinstance(value, int) or isinstance(value, bool) or value <= 0:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+
+
+def parse_int(text) -> int:
+    """An integer, also written as 4e6 or 4_000_000."""
+    if isinstance(text, bool):
+        raise ValueError(f"expected an integer, got {text!r}")
+    if isinstance(text, int):
+        return text
+    try:
+        value = float(str(text).replace("_", ""))
+    except ValueError:
+        raise ValueError(f"expected an integer, got {text!r}") from None
+    if not math.isfinite(value) or value != int(value):
+        raise ValueError(f"expected an integer, got {text!r}")
+    return int(value)
+
+
+def parse_ints(text) -> tuple:
+    if isinstance(text, (list, tuple)):
+        return tuple(parse_int(t) for t in text)
+    parts = [p for p in str(text).replace(" ", "").split(",") if p]
+    if not parts:
+        raise ValueError(f"expected comma-separated integers, got {text!r}")
+    return tuple(parse_int(p) for p in parts)
+
+
+def parse_float(text) -> float:
+    if isinstance(text, bool):
+        raise ValueError(f"expected a number, got {text!r}")
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise ValueError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def kind(f: dataclasses.Field) -> str:
+    """The parser kind of a settings field: int, ints, float, str or flag."""
+    if f.metadata.get("flag"):
+        return "flag"
+    if isinstance(f.default, tuple):
+        return "ints"
+    if isinstance(f.default, float):
+        return "float"
+    if isinstance(f.default, str):
+        return "str"
+    return "int"
+
+
+def coerce(f: dataclasses.Field, value):
+    """Convert a config-file or CLI value to the field's type, or raise ValueError."""
+    k = kind(f)
+    try:
+        if value is None and f.default is None:
+            return None
+        if k == "flag":
+            if not isinstance(value, bool):
+                raise ValueError(f"expected true or false, got {value!r}")
+            return value
+        if k == "ints":
+            return parse_ints(value)
+        if k == "float":
+            return parse_float(value)
+        if k == "str":
+            if not isinstance(value, str):
+                raise ValueError(f"expected a string, got {value!r}")
+            return value
+        return parse_int(value)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{f.name}: {err}") from None
+
+
+def load_file(path: str) -> dict:
+    """Settings overrides from a JSON or YAML file."""
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"config file not found: {path}")
+    text = p.read_text()
+    try:
+        if p.suffix in (".yaml", ".yml"):
+            import yaml
+
+            data = yaml.safe_load(text)
+        else:
+            data = json.loads(text)
+    except Exception as err:  # noqa: BLE001 - any parse failure is a bad file
+        raise ValueError(f"cannot parse config file {path}: {str(err).splitlines()[0]}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"config file {path} must hold a mapping of settings")
+    return data

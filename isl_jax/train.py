@@ -1,0 +1,357 @@
+"""The generation loop: jitted chunks of generations, vmapped over seeds, stopped on a step budget.
+
+``make_train(env, cfg, rollout_cfg)`` returns pure ``init(seed_keys)`` and ``chunk(carry)``
+functions. A chunk is a ``lax.scan`` over ``generations_per_chunk`` generations of every seed
+at once (``vmap`` over seeds); a seed whose step budget is spent stops changing, so a chunk is
+a pure function of the carry and a run resumed from any chunk boundary repeats an
+uninterrupted one bit for bit. The host only logs, checkpoints and updates progress between
+chunks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from isl_jax import isl, rollout
+from isl_jax.config import ISLConfig
+
+INT32_MAX = 2**31 - 1
+
+
+@struct.dataclass
+class TrainState:
+    """One seed's optimiser state and its PRNG key (raw key data, so it checkpoints as uint32)."""
+
+    isl: isl.ISLState
+    key: jax.Array
+
+
+@dataclasses.dataclass(frozen=True)
+class Trainer:
+    """The jittable pieces of a training run and what they were built from."""
+
+    env: object
+    cfg: ISLConfig
+    rollout_cfg: rollout.RolloutConfig
+    policy: object
+    generations_per_chunk: int
+
+    def init(self, seed_keys: jax.Array) -> TrainState:
+        """``seed_keys: [S]`` typed keys -> a TrainState with a leading seed axis."""
+
+        def one(key):
+            k_init, k_run = jax.random.split(key)
+            state = isl.init(k_init, self.policy.template, self.cfg)
+            return TrainState(isl=state, key=jax.random.key_data(k_run))
+
+        return jax.vmap(one)(seed_keys)
+
+    def _generation(self, carry: TrainState, _):
+        key, sub = jax.random.split(jax.random.wrap_key_data(carry.key))
+        new, metrics = isl.step(
+            sub,
+            carry.isl,
+            rollout.fitness_fn(self.env, self.rollout_cfg),
+            self.cfg,
+            rollout.test_fn(self.env, self.rollout_cfg),
+        )
+        active = carry.isl.env_steps < self.cfg.max_env_steps
+        state = jax.tree.map(lambda n, o: jnp.where(active, n, o), new, carry.isl)
+        metrics["active"] = active
+        return TrainState(isl=state, key=jax.random.key_data(key)), metrics
+
+    def chunk(self, carry: TrainState) -> tuple[TrainState, dict]:
+        """``generations_per_chunk`` generations of every seed; metrics are ``[K, S]``."""
+
+        def one_seed(carry):
+            return jax.lax.scan(self._generation, carry, None, self.generations_per_chunk)
+
+        carry, metrics = jax.vmap(one_seed)(carry)
+        return carry, jax.tree.map(lambda m: jnp.swapaxes(m, 0, 1), metrics)
+
+    def best_params(self, carry: TrainState):
+        """The best agent over all seeds (by archived test fitness) as a parameter pytree."""
+        scores = carry.isl.archive.test_fitness[:, 0]
+        seed = jnp.argmax(scores)
+        return self.policy.spec.unravel(carry.isl.archive.theta[seed, 0]), int(seed)
+
+
+def steps_per_generation(cfg: ISLConfig, episode_length: int) -> int:
+    """The most env steps one generation can take (every episode runs to the limit)."""
+    return (cfg.pop_size + cfg.test_episodes) * episode_length
+
+
+def default_generations_per_chunk(cfg: ISLConfig, episode_length: int, updates: int = 100) -> int:
+    """Enough generations per jitted call for about ``updates`` progress updates per run."""
+    per_gen = steps_per_generation(cfg, episode_length)
+    return int(max(1, min(50, cfg.max_env_steps // (updates * per_gen))))
+
+
+def make_trainer(
+    env,
+    cfg: ISLConfig,
+    rollout_cfg: rollout.RolloutConfig,
+    generations_per_chunk: int | None = None,
+) -> Trainer:
+    """Build the jittable training pieces for ``env``."""
+    if cfg.max_env_steps + steps_per_generation(cfg, rollout_cfg.episode_length) > INT32_MAX:
+        raise ValueError(f"max_env_steps must stay below {INT32_MAX:,} (int32 step counters)")
+    k = generations_per_chunk or default_generations_per_chunk(cfg, rollout_cfg.episode_length)
+    return Trainer(
+        env=env,
+        cfg=cfg,
+        rollout_cfg=rollout_cfg,
+        policy=rollout.policy_for(env, rollout_cfg),
+        generations_per_chunk=int(k),
+    )
+
+
+def seed_keys(seed: int, num_seeds: int) -> jax.Array:
+    """Independent keys for ``num_seeds`` runs from one integer seed."""
+    base = jax.random.key(seed)
+    return jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(num_seeds))
+
+
+def finished(carry: TrainState, cfg: ISLConfig) -> bool:
+    """True once every seed has spent its step budget."""
+    return bool(jnp.all(carry.isl.env_steps >= cfg.max_env_steps))
+
+
+# ---------------------------------------------------------------------------------------------
+# The host loop: compile once, run chunks, log, checkpoint, plot. Used by ``python -m isl_jax.run``.
+
+
+def _checkpoint_manager(run_dir):
+    import orbax.checkpoint as ocp
+
+    options = ocp.CheckpointManagerOptions(max_to_keep=2, enable_async_checkpointing=False)
+    return ocp.CheckpointManager((run_dir / "checkpoints").absolute(), options=options)
+
+
+def save_checkpoint(manager, chunk_index: int, carry: TrainState, meta: dict):
+    import orbax.checkpoint as ocp
+
+    manager.save(
+        chunk_index,
+        args=ocp.args.Composite(state=ocp.args.StandardSave(carry), meta=ocp.args.JsonSave(meta)),
+        force=True,
+    )
+
+
+def restore_checkpoint(manager, template: TrainState):
+    """The latest checkpoint as (carry, meta); ValueError if there is none or it is unreadable."""
+    import orbax.checkpoint as ocp
+
+    step = manager.latest_step()
+    if step is None:
+        raise ValueError(f"no checkpoint in {manager.directory}")
+    abstract = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), template)
+    try:
+        restored = manager.restore(
+            step,
+            args=ocp.args.Composite(
+                state=ocp.args.StandardRestore(abstract), meta=ocp.args.JsonRestore()
+            ),
+        )
+    except Exception as err:  # noqa: BLE001 - orbax raises many types for a damaged checkpoint
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ValueError(f"cannot restore checkpoint {step} in {manager.directory}: {first}") from None
+    return restored["state"], restored["meta"]
+
+
+def _versions() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for name in ("isl_jax", "jax", "jaxlib", "mujoco", "mujoco-mjx", "brax", "flax", "orbax-checkpoint"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def device_name() -> str:
+    d = jax.devices()[0]
+    return f"{d.platform}:{getattr(d, 'device_kind', d.platform)}"
+
+
+def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
+    """Run (or resume, when ``run_dir`` is given) a training job; returns the exit code."""
+    import json
+    import signal
+    import sys
+    import time
+    from pathlib import Path
+
+    import envs
+    from isl_jax import outputs
+    from isl_jax.run import timestamp
+
+    env = envs.make(settings.env, solver_preset=settings.solver_preset)
+    rollout_cfg = rollout.RolloutConfig(
+        episode_length=settings.episode_length,
+        hidden=settings.hidden,
+        activation=settings.activation,
+        chunk_size=settings.agent_chunk,
+    )
+    trainer = make_trainer(env, cfg, rollout_cfg, settings.chunk)
+    carry = trainer.init(seed_keys(settings.seed, settings.seeds))
+    resume = run_dir is not None
+    if resume:
+        run_dir = Path(run_dir)
+    else:
+        run_dir = Path(settings.out) / f"{settings.env}-{timestamp()}"
+        run_dir.mkdir(parents=True, exist_ok=False)
+        config = {
+            "settings": settings.to_json(),
+            "isl_config": dataclasses.asdict(cfg),
+            "solver": envs.solver_settings(env),
+            "policy_dim": trainer.policy.dim,
+            "generations_per_chunk": trainer.generations_per_chunk,
+            "env_steps_counting": "all agents' real steps plus the test episodes' steps",
+            "device": device_name(),
+            "versions": _versions(),
+        }
+        (run_dir / "config.json").write_text(json.dumps(config, indent=2))
+    manager = _checkpoint_manager(run_dir)
+    metrics_path = run_dir / "metrics.jsonl"
+    chunk_index, elapsed = 0, 0.0
+    if resume:
+        try:
+            carry, meta = restore_checkpoint(manager, carry)
+        except ValueError as err:
+            print(f"isl_jax.run: error: {err}", file=sys.stderr)
+            return 2
+        chunk_index, elapsed = int(meta["chunk"]), float(meta["elapsed"])
+        outputs.truncate_metrics(metrics_path, jax.device_get(carry.isl.generation))
+
+    say = print
+    t0 = time.time()
+    donate = (0,) if jax.default_backend() != "cpu" else ()
+    compiled = jax.jit(trainer.chunk, donate_argnums=donate).lower(carry).compile()
+    jit_seconds = time.time() - t0
+    say(
+        f"{settings.env}: P={cfg.pop_size} split={cfg.split} seeds={settings.seeds} "
+        f"D={trainer.policy.dim} budget={cfg.max_env_steps:,} steps on {device_name()}; "
+        f"compiled in {jit_seconds:.1f} s; {trainer.generations_per_chunk} generations per chunk; "
+        f"run folder {run_dir}"
+    )
+
+    interrupted = []
+
+    def on_signal(signum, _frame):
+        interrupted.append(signum)
+
+    old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    tb = outputs.TensorBoard(run_dir / "tensorboard")
+    bar = None
+    if not settings.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=cfg.max_env_steps, unit="step", unit_scale=True, dynamic_ncols=True)
+        bar.update(int(jnp.min(carry.isl.env_steps)))
+
+    def meta():
+        return {"chunk": chunk_index, "elapsed": elapsed}
+
+    try:
+        while not finished(carry, cfg):
+            before = np.asarray(jax.device_get(carry.isl.env_steps))
+            t = time.time()
+            carry, metrics = compiled(carry)
+            jax.block_until_ready(carry)
+            dt_chunk = time.time() - t
+            elapsed += dt_chunk
+            chunk_index += 1
+            rows = outputs.metric_rows(metrics, elapsed)
+            outputs.append_metrics(metrics_path, rows)
+            tb.log(rows)
+            steps = jax.device_get(carry.isl.env_steps)
+            best = float(jnp.max(carry.isl.archive.test_fitness[:, 0]))
+            gen = int(jnp.max(carry.isl.generation))
+            rate = float(np.sum(steps - before)) / max(dt_chunk, 1e-9)
+            if bar is not None:
+                bar.update(int(steps.min()) - bar.n)
+                bar.set_postfix(gen=gen, sps=f"{rate:,.0f}", best=f"{best:.1f}")
+            else:
+                say(
+                    f"gen {gen} steps {int(steps.min()):,}/{cfg.max_env_steps:,} "
+                    f"sps {rate:,.0f} best {best:.2f} elapsed {elapsed:.1f}s"
+                )
+            if chunk_index % settings.checkpoint_every == 0:
+                save_checkpoint(manager, chunk_index, carry, meta())
+            if interrupted:
+                save_checkpoint(manager, chunk_index, carry, meta())
+                if bar is not None:
+                    bar.close()
+                print(
+                    f"interrupted: checkpoint saved at chunk {chunk_index}; "
+                    f"continue with --resume {run_dir}",
+                    file=sys.stderr,
+                )
+                return 130
+    finally:
+        for s, h in old_handlers.items():
+            signal.signal(s, h)
+        tb.close()
+    if bar is not None:
+        bar.close()
+    save_checkpoint(manager, chunk_index, carry, meta())
+    params, seed = trainer.best_params(carry)
+    outputs.save_policy(
+        run_dir,
+        jax.device_get(params),
+        {
+            "env": settings.env,
+            "hidden": list(settings.hidden),
+            "activation": settings.activation,
+            "seed": seed,
+            "test_return": float(carry.isl.archive.test_fitness[seed, 0]),
+        },
+    )
+    outputs.plot_curve(metrics_path, run_dir / "curve.png", f"ISL on {settings.env}")
+    finals = np.asarray(carry.isl.archive.test_fitness[:, 0])
+    summary = {
+        "env": settings.env,
+        "jit_seconds": jit_seconds,
+        "run_seconds": elapsed,
+        "env_steps": [int(x) for x in np.asarray(carry.isl.env_steps)],
+        "train_steps": [int(x) for x in np.asarray(carry.isl.train_steps)],
+        "generations": [int(x) for x in np.asarray(carry.isl.generation)],
+        "best_test_return": [float(x) for x in finals],
+        "device": device_name(),
+    }
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    say(
+        f"done: best test return {finals.mean():.2f} +- {finals.std():.2f} over "
+        f"{settings.seeds} seed(s); {elapsed:.1f} s run + {jit_seconds:.1f} s compile; {run_dir}"
+    )
+    return 0
+
+
+def evaluate_policy(run_dir, settings, episodes: int, stochastic: bool = False):
+    """Mean and std of ``episodes`` returns of a run's saved best policy."""
+    import envs
+    from isl_jax import outputs
+    from isl_jax.params import flatten
+
+    env = envs.make(settings.env, solver_preset=settings.solver_preset)
+    rollout_cfg = rollout.RolloutConfig(
+        episode_length=settings.episode_length,
+        hidden=settings.hidden,
+        activation=settings.activation,
+        deterministic=not stochastic,
+    )
+    policy = rollout.policy_for(env, rollout_cfg)
+    params = outputs.load_policy(run_dir, policy.template)
+    flat, _ = flatten(params)
+    theta = jnp.broadcast_to(flat, (episodes, flat.shape[0]))
+    returns, _ = jax.jit(rollout.fitness_fn(env, rollout_cfg))(jax.random.key(settings.seed), theta)
+    returns = np.asarray(returns)
+    return float(returns.mean()), float(returns.std())

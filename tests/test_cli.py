@@ -1,0 +1,185 @@
+"""The CLI end to end: outputs, exact resume, interruption, evaluation and bad input."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+# Every training run here has the same program shape (reacher, P = 10, T = 50, one generation
+# per chunk), so after the first compile the persistent cache serves the rest.
+BASE = ["--env", "reacher", "--pop", "10", "--chunk", "1", "--quiet", "--seed", "3"]
+
+
+def cli(*args, check=True, **kw):
+    proc = subprocess.run(
+        [sys.executable, "-m", "isl_jax.run", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        **kw,
+    )
+    if check and proc.returncode != 0:
+        raise AssertionError(f"exit {proc.returncode}\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+def start(*args):
+    return subprocess.Popen(
+        [sys.executable, "-m", "isl_jax.run", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def only_run(out: Path) -> Path:
+    (run,) = [p for p in out.iterdir() if p.is_dir()]
+    return run
+
+
+def comparable(run: Path):
+    rows = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines()]
+    for r in rows:
+        r.pop("wall_time")
+    return rows
+
+
+def wait_for_checkpoint(run_parent: Path, proc, at_least: int, timeout=300):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        for ck in run_parent.glob("*/checkpoints/*"):
+            if ck.name.isdigit() and int(ck.name) >= at_least and (ck / "commit_success.txt").exists():
+                return only_run(run_parent)
+        if proc.poll() is not None:
+            raise AssertionError(f"run ended early: {proc.communicate()}")
+        time.sleep(0.05)
+    raise AssertionError("no checkpoint appeared")
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory):
+    """An uninterrupted reference run: 80 generations."""
+    out = tmp_path_factory.mktemp("straight")
+    cli(*BASE, "--max-steps", "60000", "--checkpoint-every", "1", "--out", str(out))
+    return only_run(out)
+
+
+def test_run_writes_every_output(straight):
+    config = json.loads((straight / "config.json").read_text())
+    assert config["settings"]["env"] == "reacher" and config["settings"]["episode_length"] == 50
+    assert config["versions"]["jax"] and config["device"].startswith("cpu")
+    rows = comparable(straight)
+    assert len(rows) == 80 and rows[-1]["env_steps"] >= 60000
+    assert {"best_test_fitness", "gen_best", "mean_fitness", "alpha", "best_style", "nan_count"} <= set(rows[0])
+    best = [r["best_test_fitness"] for r in rows]
+    assert best == sorted(best)  # best-so-far never decreases
+    assert (straight / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (straight / "best_policy.msgpack").stat().st_size > 5000 * 4
+    assert json.loads((straight / "policy.json").read_text())["hidden"] == [64, 64]
+    assert list((straight / "tensorboard").glob("events.out.tfevents.*"))
+    assert any(p.name.isdigit() for p in (straight / "checkpoints").iterdir())
+    summary = json.loads((straight / "summary.json").read_text())
+    assert summary["best_test_return"][0] == pytest.approx(best[-1], rel=1e-6)
+
+
+def test_ctrl_c_saves_and_resume_equals_an_uninterrupted_run(straight, tmp_path):
+    proc = start(*BASE, "--max-steps", "60000", "--checkpoint-every", "1", "--out", str(tmp_path))
+    run = wait_for_checkpoint(tmp_path, proc, 3)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, (out, err)
+    assert "Traceback" not in err and "--resume" in err
+    assert len(comparable(run)) < 80
+    cli("--resume", str(run))
+    assert comparable(run) == comparable(straight)
+    assert (run / "best_policy.msgpack").read_bytes() == (straight / "best_policy.msgpack").read_bytes()
+
+
+def test_killed_run_resumes_from_its_last_checkpoint(straight, tmp_path):
+    proc = start(*BASE, "--max-steps", "60000", "--checkpoint-every", "2", "--out", str(tmp_path))
+    run = wait_for_checkpoint(tmp_path, proc, 4)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=60)
+    assert not (run / "summary.json").exists()
+    resumed = cli("--resume", str(run))
+    assert "done" in resumed.stdout
+    assert comparable(run) == comparable(straight)
+
+
+def test_resume_refuses_other_settings(straight):
+    proc = cli("--resume", str(straight), "--pop", "20", "--split", "10,6,4", check=False)
+    assert proc.returncode == 2
+    assert "pop: 10 != 20" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_eval_replays_the_best_policy(straight):
+    proc = cli("--eval", str(straight), "--eval-episodes", "4")
+    line = proc.stdout.strip().splitlines()[-1]
+    assert line.startswith("reacher: return ") and "over 4 episodes" in line
+    mean = float(line.split()[2])
+    assert np.isfinite(mean) and -200 < mean < 0
+
+
+def test_list_envs():
+    proc = cli("--list-envs")
+    assert proc.stdout.split()[:6] == ["halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher"]
+
+
+def test_help_documents_every_option():
+    text = cli("--help").stdout
+    for option in ("--env", "--pop", "--split", "--max-steps", "--seeds", "--episode-length",
+                   "--test-episodes", "--hidden", "--alpha-max", "--alpha-min", "--out",
+                   "--resume", "--config", "--list-envs", "--eval", "--quiet"):
+        assert option in text
+
+
+@pytest.fixture
+def bad_config(tmp_path):
+    p = tmp_path / "bad.json"
+    p.write_text("{not json")
+    return str(p)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--env", "cheetah"], "unknown env 'cheetah'"),
+        (["--pop", "-1"], "pop must be a positive integer"),
+        (["--pop", "ten"], "expected an integer"),
+        (["--split", "5,3,3"], "sums to 11"),
+        (["--max-steps", "1.5"], "expected an integer"),
+        (["--alpha-min", "0.5"], "alpha_min"),
+        (["--alpha-max", "nan"], "finite"),
+        (["--seeds", "0"], "seeds must be a positive integer"),
+        (["--config", "CONFIG"], "cannot parse config file"),
+        (["--config", "/no/such/file.yaml"], "config file not found"),
+        (["--resume", "/no/such/run"], "run folder not found"),
+        (["--eval", "/no/such/run"], "run folder not found"),
+        (["--no-such-option"], "unrecognized arguments"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_code_2(args, message, bad_config):
+    args = [bad_config if a == "CONFIG" else a for a in args]
+    t0 = time.time()
+    proc = cli(*args, check=False)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert time.time() - t0 < 60  # refused before anything compiles
+
+
+def test_yaml_config_overrides_defaults(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("env: reacher\npop: 12\nsplit: [6, 4, 2]\nmax_steps: 900\nquiet: true\n")
+    out = tmp_path / "runs"
+    cli("--config", str(cfg), "--chunk", "1", "--out", str(out), env={**os.environ})
+    run = only_run(out)
+    settings = json.loads((run / "config.json").read_text())["settings"]
+    assert settings["pop"] == 12 and settings["split"] == [6, 4, 2]
