@@ -66,8 +66,9 @@ def _brax_envs():
 
 def _own():
     from envs.swimmer import Swimmer
+    from envs.ur3_pick_place import UR3PickPlace
 
-    return {"swimmer": Swimmer}
+    return {"swimmer": Swimmer, "ur3_pick_place": UR3PickPlace}
 
 
 def names() -> list[str]:
@@ -79,6 +80,22 @@ def names() -> list[str]:
 def spec(name: str) -> EnvSpec:
     """The protocol defaults of ``name`` (episode length, step budget)."""
     return SPECS.get(name, _FALLBACK_SPEC)
+
+
+def observation_size(env) -> int:
+    """The observation size without running the physics.
+
+    brax's ``observation_size`` runs an eager ``reset`` on every access (seconds for an MJX
+    model); this traces ``reset`` abstractly once and remembers the answer on the env.
+    """
+    cached = getattr(env, "_isl_observation_size", None)
+    if cached is None:
+        import jax
+
+        obs = jax.eval_shape(env.reset, jax.random.key(0)).obs
+        cached = int(obs.shape[-1])
+        object.__setattr__(env, "_isl_observation_size", cached)
+    return cached
 
 
 def solver_settings(env) -> dict:

@@ -58,7 +58,9 @@ class Policy:
 
     @classmethod
     def for_env(cls, env, hidden=(64, 64), activation="tanh"):
-        return cls.create(env.observation_size, env.action_size, hidden, activation)
+        import envs
+
+        return cls.create(envs.observation_size(env), env.action_size, hidden, activation)
 
     @property
     def dim(self) -> int:

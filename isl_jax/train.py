@@ -136,6 +136,8 @@ def _checkpoint_manager(run_dir):
 def save_checkpoint(manager, chunk_index: int, carry: TrainState, meta: dict):
     import orbax.checkpoint as ocp
 
+    if manager.latest_step() == chunk_index:
+        return  # already saved at this chunk
     manager.save(
         chunk_index,
         args=ocp.args.Composite(state=ocp.args.StandardSave(carry), meta=ocp.args.JsonSave(meta)),

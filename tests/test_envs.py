@@ -25,7 +25,7 @@ SIZES = {
 @pytest.mark.parametrize("name", list(SIZES))
 def test_every_task_evaluates_a_population_through_one_code_path(name, evaluator):
     evaluate, policy, env = evaluator(name)
-    assert (env.observation_size, env.action_size) == SIZES[name]
+    assert (envs.observation_size(env), env.action_size) == SIZES[name]
     theta = jax.random.normal(jax.random.key(0), (4, policy.dim))
     returns, steps = evaluate(jax.random.key(1), theta)
     assert returns.shape == (4,) and steps.shape == (4,)

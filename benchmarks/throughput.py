@@ -1,0 +1,240 @@
+"""Throughput: a full ISL generation vs a bare ``jit(vmap(scan(env.step)))`` loop, same policy.
+
+For each env and population size P: simulated env steps/s of both, generations/s of ISL,
+compile time (cold, and warm from the persistent compilation cache) and peak device memory.
+Also the solver presets ("brax" as shipped vs "fast") per env: step latency and how much a
+fixed policy's return changes between them. Writes ``throughput-<device>.json`` and a plot.
+
+    python benchmarks/throughput.py --envs ant,halfcheetah,hopper --pops 10,1024,16384
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+import envs  # noqa: E402
+import isl_jax as isl  # noqa: E402
+from isl_jax import rollout  # noqa: E402
+from isl_jax.train import device_name  # noqa: E402
+
+
+def bare_loop(env, policy, episode_length):
+    """The floor: P agents, policy + env.step for T steps, nothing else."""
+
+    def one(key, flat):
+        params = policy.spec.unravel(flat)
+        state = env.reset(key)
+
+        def body(state, t):
+            action = policy.act(jax.random.fold_in(key, t), params, state.obs)
+            state = env.step(state, action)
+            return state, state.reward
+
+        return jax.lax.scan(body, state, jnp.arange(episode_length))[1].sum()
+
+    return jax.jit(lambda key, theta: jax.vmap(one)(jax.random.split(key, theta.shape[0]), theta))
+
+
+def isl_generation(env, rcfg, cfg):
+    fit, test = rollout.fitness_fn(env, rcfg), rollout.test_fn(env, rcfg)
+    return jax.jit(lambda key, state: isl.step(key, state, fit, cfg, test))
+
+
+def timed_compile(fn, *args):
+    t = time.perf_counter()
+    compiled = fn.lower(*args).compile()
+    return compiled, time.perf_counter() - t
+
+
+def median_time(fn, args, repeats):
+    out = fn(*args)
+    jax.block_until_ready(out)  # warm-up
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn(*args)
+        jax.block_until_ready(out)
+        times.append(time.perf_counter() - t)
+    return statistics.median(times), out
+
+
+def peak_bytes():
+    stats = jax.devices()[0].memory_stats() or {}
+    return stats.get("peak_bytes_in_use")
+
+
+def measure_pop(name, pop, episode_length, repeats, chunk_size, preset):
+    env = envs.make(name, solver_preset=preset)
+    rcfg = rollout.RolloutConfig(episode_length=episode_length, chunk_size=chunk_size)
+    policy = rollout.policy_for(env, rcfg)
+    key = jax.random.key(0)
+    theta = jax.random.normal(key, (pop, policy.dim))
+    row = {"env": name, "pop": pop, "episode_length": episode_length, "preset": preset,
+           "chunk_size": chunk_size, "dim": policy.dim}
+
+    bare = bare_loop(env, policy, episode_length)
+    compiled, row["bare_jit_s"] = timed_compile(bare, key, theta)
+    t, _ = median_time(compiled, (key, theta), repeats)
+    row["bare_s"] = t
+    row["bare_sim_sps"] = pop * episode_length / t
+
+    cfg = isl.ISLConfig(pop_size=pop, split=(0.5, 0.3, 0.2), max_env_steps=10**9)
+    state = isl.init(key, policy.template, cfg)
+    gen = isl_generation(env, rcfg, cfg)
+    compiled, row["isl_jit_cold_s"] = timed_compile(gen, key, state)
+    # Second compile of the same program in a fresh process state: served by the persistent cache.
+    jax.clear_caches()
+    _, row["isl_jit_warm_s"] = timed_compile(isl_generation(env, rcfg, cfg), key, state)
+    t, (_, metrics) = median_time(compiled, (key, state), repeats)
+    sim_steps = (pop + cfg.test_episodes) * episode_length
+    row["isl_generation_s"] = t
+    row["isl_generations_per_s"] = 1 / t
+    row["isl_sim_sps"] = sim_steps / t
+    row["isl_real_steps"] = int(metrics["env_steps"])
+    row["isl_real_sps"] = int(metrics["env_steps"]) / t
+    row["isl_over_bare"] = row["isl_sim_sps"] / row["bare_sim_sps"]
+    row["peak_bytes"] = peak_bytes()
+    return row
+
+
+def measure_presets(name, pop, episode_length, repeats):
+    """Step latency of both presets and the change of a fixed policy's return between them."""
+    out = {"env": name, "pop": pop, "episode_length": episode_length}
+    returns = {}
+    for preset in envs.PRESETS:
+        env = envs.make(name, solver_preset=preset)
+        rcfg = rollout.RolloutConfig(episode_length=episode_length, deterministic=True)
+        policy = rollout.policy_for(env, rcfg)
+        # Fixed policies: small weights so the agents act smoothly rather than bang-bang.
+        theta = 0.3 * jax.random.normal(jax.random.key(42), (pop, policy.dim))
+        fn = jax.jit(rollout.fitness_fn(env, rcfg))
+        compiled, jit_s = timed_compile(fn, jax.random.key(1), theta)
+        t, (ret, steps) = median_time(compiled, (jax.random.key(1), theta), repeats)
+        returns[preset] = np.asarray(ret)
+        out[preset] = {
+            "solver": envs.solver_settings(env),
+            "jit_s": jit_s,
+            "ms_per_step": 1000 * t / episode_length,
+            "sim_sps": pop * episode_length / t,
+            "mean_return": float(np.mean(ret)),
+            "mean_steps": float(np.mean(steps)),
+        }
+    diff = np.abs(returns["fast"] - returns["brax"])
+    scale = np.maximum(np.abs(returns["brax"]), 1.0)
+    out["return_rel_change_median"] = float(np.median(diff / scale))
+    out["return_rel_change_max"] = float(np.max(diff / scale))
+    out["speedup_fast_over_brax"] = out["fast"]["sim_sps"] / out["brax"]["sim_sps"]
+    return out
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--envs", default="ant,halfcheetah,hopper")
+    p.add_argument("--pops", default="10,100,1024,4096,16384")
+    p.add_argument("--preset", default=envs.DEFAULT_PRESET)
+    p.add_argument("--episode-length", type=int, default=1000)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--chunk-size", type=int, default=None, help="agents per block above 16384")
+    p.add_argument("--preset-envs", default="", help="envs for the preset comparison ('' = none)")
+    p.add_argument("--preset-pop", type=int, default=16)
+    p.add_argument("--out", default="benchmarks/results")
+    p.add_argument("--budget-s", type=float, default=1e9, help="stop starting new rows after this")
+    args = p.parse_args()
+
+    cache = tempfile.mkdtemp(prefix="jaxcache-")
+    jax.config.update("jax_compilation_cache_dir", cache)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+    device = device_name()
+    t_start = time.time()
+    result = {"device": device, "jax": jax.__version__, "rows": [], "presets": []}
+    slug = device.split(":")[-1].replace(" ", "-")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"throughput-{slug}.json"
+
+    def save():
+        path.write_text(json.dumps(result, indent=2))
+
+    for name in [n for n in args.preset_envs.split(",") if n]:
+        if time.time() - t_start > args.budget_s:
+            break
+        length = envs.spec(name).episode_length
+        row = measure_presets(name, args.preset_pop, min(length, args.episode_length), args.repeats)
+        result["presets"].append(row)
+        print(json.dumps(row), flush=True)
+        save()
+    for name in [n for n in args.envs.split(",") if n]:
+        for pop in [int(x) for x in args.pops.split(",") if x]:
+            if time.time() - t_start > args.budget_s:
+                break
+            chunk = args.chunk_size if (args.chunk_size and pop > 16384) else None
+            try:
+                row = measure_pop(name, pop, args.episode_length, args.repeats, chunk, args.preset)
+            except Exception as err:  # noqa: BLE001 - an OOM at large P is a result, not a crash
+                row = {"env": name, "pop": pop, "error": str(err).splitlines()[0][:300]}
+            result["rows"].append(row)
+            print(json.dumps(row), flush=True)
+            save()
+    plot(result, out / f"throughput-{slug}.png")
+
+    print(f"\ndevice: {device}")
+    if result["presets"]:
+        print(f"{'env':12s} {'brax ms/step':>12s} {'fast ms/step':>12s} {'speedup':>8s} {'ret change (median)':>20s}")
+        for r in result["presets"]:
+            print(f"{r['env']:12s} {r['brax']['ms_per_step']:12.2f} {r['fast']['ms_per_step']:12.2f} "
+                  f"{r['speedup_fast_over_brax']:8.1f} {r['return_rel_change_median']:20.3f}")
+    print(f"{'env':12s} {'P':>6s} {'bare sps':>12s} {'ISL sps':>12s} {'ISL/bare':>8s} {'gen/s':>7s} "
+          f"{'jit cold':>8s} {'jit warm':>8s} {'peak MB':>8s}")
+    for r in result["rows"]:
+        if "error" in r:
+            print(f"{r['env']:12s} {r['pop']:6d} error: {r['error'][:60]}")
+            continue
+        mb = (r["peak_bytes"] or 0) / 2**20
+        print(f"{r['env']:12s} {r['pop']:6d} {r['bare_sim_sps']:12,.0f} {r['isl_sim_sps']:12,.0f} "
+              f"{r['isl_over_bare']:8.2f} {r['isl_generations_per_s']:7.2f} {r['isl_jit_cold_s']:8.1f} "
+              f"{r['isl_jit_warm_s']:8.1f} {mb:8.0f}")
+
+
+def plot(result, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in result["rows"] if "error" not in r]
+    if not rows:
+        return
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name in sorted({r["env"] for r in rows}):
+        rs = sorted((r for r in rows if r["env"] == name), key=lambda r: r["pop"])
+        pops = [r["pop"] for r in rs]
+        (line,) = ax.loglog(pops, [r["isl_sim_sps"] for r in rs], "o-", label=f"{name} ISL")
+        ax.loglog(pops, [r["bare_sim_sps"] for r in rs], "x--", color=line.get_color(), label=f"{name} bare")
+    ax.set_xlabel("population P (worlds)")
+    ax.set_ylabel("simulated env steps / s")
+    ax.set_title(f"ISL vs bare env.step loop, {result['device']}")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    main()

@@ -1,0 +1,191 @@
+"""UR3 two-stage, three-cube pick-and-place (paper section 4.3, Eqs. 13-15) on MJX.
+
+Per cube k (cube 0 onto the dot, cube 1 onto cube 0, cube 2 onto cube 1):
+stage 1: target = the cube; the env closes the gripper when the end effector (the grip site
+between the fingers) is inside the box ``near1`` around the target (all of x, y, z).
+stage 2: target = the place position; the env opens the gripper inside ``near2``.
+A cube that leaves the gripper in stage 2 counts as dropped and its stage 1 starts again.
+Reward R = r1 + r2: r1 = -||p_ee - p_target||, r2 = 1 inside the current box.
+Observation (9): p_target - p_ee and the six joint angles; ``obs="full"`` appends the cube
+positions (9), the gripper command and the stage (2). Action (6) in [-1, 1]: joint angle
+targets scaled to the joint ranges, rate-limited to the UR3 velocity limits.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from brax.envs.base import PipelineEnv, State
+from brax.io import mjcf
+
+XML = Path(__file__).parent / "ur3" / "ur3_pick_place.xml"
+HOME = (math.pi, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
+N_CUBES = 3
+
+
+class UR3PickPlace(PipelineEnv):
+    """Grasp three cubes in turn and stack them on a randomly placed dot."""
+
+    def __init__(
+        self,
+        obs: str = "paper",
+        near1: tuple = (0.01, 0.01, 0.01),
+        near2: tuple = (0.01, 0.01, 0.01),
+        n_frames: int = 4,
+        cube_region: tuple = ((0.24, 0.34), (-0.30, -0.10)),
+        dot_region: tuple = ((0.22, 0.34), (0.12, 0.26)),
+        place_clearance: float = 0.004,
+        drop_distance: float = 0.04,
+        backend: str = "mjx",
+        **kwargs,
+    ):
+        if backend != "mjx":
+            raise ValueError(f"ur3_pick_place runs on the mjx backend only, got {backend!r}")
+        if obs not in ("paper", "full"):
+            raise ValueError(f"obs must be 'paper' or 'full', got {obs!r}")
+        # load_model, not mjcf.load: brax's loader fuses joint-less bodies (the base, the
+        # flange) into their parents and so reorders the bodies and joints of the model.
+        sys = mjcf.load_model(mujoco.MjModel.from_xml_path(str(XML)))
+        super().__init__(sys=sys, backend="mjx", n_frames=n_frames, **kwargs)
+        model = sys.mj_model
+        self._obs_kind = obs
+        self._near1 = jnp.asarray(near1, jnp.float32)
+        self._near2 = jnp.asarray(near2, jnp.float32)
+        self._cube_region = np.asarray(cube_region, np.float32)
+        self._dot_region = np.asarray(dot_region, np.float32)
+        self._clearance = place_clearance
+        self._drop_distance = drop_distance
+        self._grip = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "grip")
+        self._cubes = np.array(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"cube{k}") for k in range(N_CUBES)]
+        )
+        self._cube_qpos = np.array(
+            [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"cube{k}")]
+             for k in range(N_CUBES)]
+        )
+        numeric = {model.numeric(i).name: np.array(model.numeric(i).data) for i in range(model.nnumeric)}
+        self._half = float(numeric["cube_half_size"][0])
+        self._finger_open = float(numeric["finger_open"][0])
+        self._vmax = jnp.asarray(numeric["ur3_velocity_limits"], jnp.float32)
+        self._joint_range = jnp.asarray(model.jnt_range[:6, 1], jnp.float32)
+
+    @property
+    def action_size(self) -> int:
+        return 6
+
+    @property
+    def observation_size(self) -> int:
+        return 9 if self._obs_kind == "paper" else 9 + 3 * N_CUBES + 2
+
+    @property
+    def cube_half_size(self) -> float:
+        return self._half
+
+    def place_position(self, dot: jax.Array, k) -> jax.Array:
+        """Where cube k's centre goes: on the dot, stacked k cubes high, plus a small clearance."""
+        z = self._half * (2 * k + 1) + self._clearance
+        return jnp.stack([dot[0], dot[1], z])
+
+    def reset(self, rng: jax.Array) -> State:
+        k_cube, k_dot = jax.random.split(rng)
+        (x0, x1), (y0, y1) = self._cube_region
+        # Three slots along y with jitter, so the cubes never overlap.
+        slots = jnp.linspace(y0 + 0.02, y1 - 0.02, N_CUBES)
+        jitter = jax.random.uniform(k_cube, (N_CUBES, 2), minval=-0.01, maxval=0.01)
+        xs = jax.random.uniform(jax.random.fold_in(k_cube, 1), (N_CUBES,), minval=x0, maxval=x1)
+        cube_xy = jnp.stack([xs, slots], axis=1) + jitter
+        (dx0, dx1), (dy0, dy1) = self._dot_region
+        dot = jnp.stack(
+            [
+                jax.random.uniform(k_dot, (), minval=dx0, maxval=dx1),
+                jax.random.uniform(jax.random.fold_in(k_dot, 1), (), minval=dy0, maxval=dy1),
+                0.0,
+            ]
+        )
+        qpos = jnp.asarray(self.sys.qpos0, jnp.float32)
+        qpos = qpos.at[:6].set(jnp.asarray(HOME, jnp.float32))
+        qpos = qpos.at[6:8].set(self._finger_open)
+        for k in range(N_CUBES):
+            adr = int(self._cube_qpos[k])
+            qpos = qpos.at[adr : adr + 3].set(jnp.append(cube_xy[k], self._half))
+            qpos = qpos.at[adr + 3 : adr + 7].set(jnp.array([1.0, 0.0, 0.0, 0.0]))
+        ctrl = jnp.concatenate([qpos[:6], jnp.array([self._finger_open])])
+        pipeline_state = self.pipeline_init(qpos, jnp.zeros(self.sys.nv), ctrl=ctrl)
+        info = {
+            "dot": dot,
+            "cube": jnp.zeros((), jnp.int32),
+            "stage": jnp.ones((), jnp.int32),
+            "closed": jnp.zeros(()),
+        }
+        metrics = {
+            "stage": jnp.ones(()),
+            "cubes_placed": jnp.zeros(()),
+            "drops": jnp.zeros(()),
+            "r1": jnp.zeros(()),
+            "r2": jnp.zeros(()),
+        }
+        obs = self._obs(pipeline_state, info)
+        return State(pipeline_state, obs, jnp.zeros(()), jnp.zeros(()), metrics, info)
+
+    def target(self, pipeline_state, info) -> jax.Array:
+        """The current target position: the cube in stage 1, its place position in stage 2."""
+        k = jnp.minimum(info["cube"], N_CUBES - 1)
+        cube = pipeline_state.xpos[self._cubes][k]
+        place = self.place_position(info["dot"], k)
+        return jnp.where(info["stage"] == 1, cube, place)
+
+    def ee(self, pipeline_state) -> jax.Array:
+        return pipeline_state.site_xpos[self._grip]
+
+    def _obs(self, pipeline_state, info) -> jax.Array:
+        rel = self.target(pipeline_state, info) - self.ee(pipeline_state)
+        parts = [rel, pipeline_state.qpos[:6]]
+        if self._obs_kind == "full":
+            parts += [
+                pipeline_state.xpos[self._cubes].reshape(-1),
+                jnp.stack([info["closed"], info["stage"].astype(jnp.float32)]),
+            ]
+        return jnp.concatenate(parts)
+
+    def step(self, state: State, action: jax.Array) -> State:
+        ps0, info = state.pipeline_state, state.info
+        q = ps0.qpos[:6]
+        limit = self._vmax * self.dt
+        target_q = jnp.clip(jnp.clip(action, -1.0, 1.0) * self._joint_range, q - limit, q + limit)
+        grip_cmd = jnp.where(info["closed"] > 0, 0.0, self._finger_open)
+        ps = self.pipeline_step(ps0, jnp.append(target_q, grip_cmd))
+
+        ee = self.ee(ps)
+        diff = ee - self.target(ps, info)
+        stage1 = info["stage"] == 1
+        box = jnp.where(stage1, self._near1, self._near2)
+        inside = jnp.all(jnp.abs(diff) <= box)
+        r1 = -jnp.linalg.norm(diff)  # Eq. 13
+        r2 = inside.astype(jnp.float32)  # Eq. 14
+        reward = r1 + r2  # Eq. 15
+
+        k = jnp.minimum(info["cube"], N_CUBES - 1)
+        cube_k = ps.xpos[self._cubes][k]
+        working = info["cube"] < N_CUBES  # the stage machine stops once the stack is done
+        dropped = working & (~stage1) & (jnp.linalg.norm(cube_k - ee) > self._drop_distance)
+        grasp = working & stage1 & inside
+        place = working & (~stage1) & inside & ~dropped
+        stage = jnp.where(grasp, 2, jnp.where(place | dropped, 1, info["stage"]))
+        closed = jnp.where(grasp, 1.0, jnp.where(place | dropped, 0.0, info["closed"]))
+        cube = info["cube"] + place.astype(jnp.int32)
+        info = {**info, "stage": stage.astype(jnp.int32), "closed": closed, "cube": cube}
+        done = (cube >= N_CUBES).astype(jnp.float32)
+        metrics = {
+            "stage": stage.astype(jnp.float32),
+            "cubes_placed": cube.astype(jnp.float32),
+            "drops": state.metrics["drops"] + dropped.astype(jnp.float32),
+            "r1": r1,
+            "r2": r2,
+        }
+        obs = self._obs(ps, info)
+        return state.replace(pipeline_state=ps, obs=obs, reward=reward, done=done, metrics=metrics, info=info)

@@ -1,0 +1,142 @@
+"""The UR3 model (DH kinematics, MJX vs MuJoCo C) and the pick-and-place task (scripted stacking)."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+import envs
+from envs.ur3 import build_xml
+from envs.ur3.scripted import ScriptedStacker
+from envs.ur3_pick_place import XML
+
+
+def dh_forward(q):
+    """The UR3 flange pose from the published DH table (standard convention)."""
+    t = np.eye(4)
+    for i in range(6):
+        c, s = math.cos(q[i]), math.sin(q[i])
+        ca, sa = math.cos(build_xml.ALPHA[i]), math.sin(build_xml.ALPHA[i])
+        a, d = build_xml.A[i], build_xml.D[i]
+        t = t @ np.array([[c, -s * ca, s * sa, a * c], [s, c * ca, -c * sa, a * s], [0, sa, ca, d], [0, 0, 0, 1]])
+    return t
+
+
+@pytest.fixture(scope="module")
+def env():
+    return envs.make("ur3_pick_place")
+
+
+def test_committed_xml_is_what_the_generator_writes():
+    assert XML.read_text() == build_xml.build()
+
+
+def test_forward_kinematics_equals_the_dh_chain_on_random_poses(env):
+    model = env.sys.mj_model
+    data = mujoco.MjData(model)
+    flange = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "flange")
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        q = rng.uniform(-math.pi, math.pi, 6)
+        data.qpos[:6] = q
+        mujoco.mj_kinematics(model, data)
+        t = dh_forward(q)
+        np.testing.assert_allclose(data.site_xpos[flange], t[:3, 3], atol=1e-9)
+        np.testing.assert_allclose(data.site_xmat[flange].reshape(3, 3), t[:3, :3], atol=1e-9)
+
+
+def test_model_limits_and_masses_are_the_published_ones(env):
+    model = env.sys.mj_model
+    np.testing.assert_allclose(model.jnt_range[:6, 1], np.radians([360, 360, 180, 360, 360, 360]), rtol=1e-5)
+    np.testing.assert_allclose(model.actuator_forcerange[:6, 1], [56, 56, 28, 12, 12, 12])
+    np.testing.assert_allclose(model.body_mass[2:8], [2.0, 3.42, 1.26, 0.8, 0.8, 0.35])
+    # Arm links never collide; only gripper, cubes and table do.
+    for g in range(model.ngeom):
+        name = model.geom(g).name
+        if model.geom_contype[g] or model.geom_conaffinity[g]:
+            assert name in {"table", "palm", "finger_left", "finger_right", "cube0", "cube1", "cube2"}
+
+
+def test_spaces_match_the_paper(env):
+    assert env.observation_size == 9 and env.action_size == 6
+    assert envs.make("ur3_pick_place", obs="full").observation_size == 20
+    # The declared sizes are what reset really returns.
+    assert envs.observation_size(envs.make("ur3_pick_place", obs="full")) == 20
+    assert envs.observation_size(env) == 9
+    with pytest.raises(ValueError, match="obs"):
+        envs.make("ur3_pick_place", obs="pixels")
+
+
+def test_reset_randomises_cubes_and_dot_inside_their_regions(env):
+    states = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.key(0), 16))
+    cubes = np.asarray(states.pipeline_state.xpos[:, env._cubes])
+    dots = np.asarray(states.info["dot"])
+    (x0, x1), (y0, y1) = env._cube_region
+    assert np.all((cubes[..., 0] > x0 - 0.011) & (cubes[..., 0] < x1 + 0.011))
+    assert np.all((cubes[..., 1] > y0 - 0.011) & (cubes[..., 1] < y1 + 0.011))
+    gaps = np.linalg.norm(cubes[:, 1:, :2] - cubes[:, :-1, :2], axis=-1)
+    assert np.all(gaps > 2 * env.cube_half_size)
+    assert np.unique(dots[:, 0]).size == 16 and np.all(dots[:, 1] > 0.1)
+
+
+def test_mjx_and_mujoco_c_agree_on_a_scripted_joint_trajectory():
+    env = envs.make("ur3_pick_place", solver_preset="brax")  # the XML's own solver settings
+    model = env.sys.mj_model
+    steps = 60
+    t = np.arange(steps)[:, None]
+    home = np.array([math.pi, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0])
+    targets = home + 0.3 * np.sin(0.05 * t + np.arange(6))  # arm moves in the air
+    data = mujoco.MjData(model)
+    state = env.reset(jax.random.key(1))
+    data.qpos[:] = np.asarray(state.pipeline_state.qpos)
+    expected = []
+    for k in range(steps):
+        data.ctrl[:] = np.append(targets[k], build_xml.FINGER_OPEN)
+        for _ in range(4):
+            mujoco.mj_step(model, data)
+        expected.append(data.qpos[:6].copy())
+
+    def body(ps, target):
+        ps = env.pipeline_step(ps, jnp.append(target, build_xml.FINGER_OPEN))
+        return ps, ps.qpos[:6]
+
+    _, got = jax.jit(lambda ps, tg: jax.lax.scan(body, ps, tg))(
+        state.pipeline_state, jnp.asarray(targets, jnp.float32)
+    )
+    np.testing.assert_allclose(np.asarray(got), np.asarray(expected), atol=2e-3)
+    assert np.abs(np.asarray(expected)[-1] - home).max() > 0.1  # the arm really moved
+
+
+def test_scripted_controller_stacks_all_three_cubes_in_mjx(env):
+    reset, step = jax.jit(env.reset), jax.jit(env.step)
+    state = reset(jax.random.key(0))
+    controller = ScriptedStacker(env)
+    ret, r2 = 0.0, 0.0
+    for _ in range(1200):
+        state = step(state, jnp.asarray(controller(state)))
+        ret += float(state.reward)
+        r2 += float(state.metrics["r2"])
+        if float(state.done):
+            break
+    assert float(state.done) == 1.0 and int(state.info["cube"]) == 3
+    assert float(state.metrics["drops"]) == 0
+    hold = jnp.asarray(state.pipeline_state.qpos[:6] / env._joint_range)
+    for _ in range(40):  # let the stack settle with the gripper open
+        state = step(state, hold)
+    cubes = np.asarray(state.pipeline_state.xpos[env._cubes])
+    dot = np.asarray(state.info["dot"])
+    h = env.cube_half_size
+    np.testing.assert_allclose(cubes[:, 2], [h, 3 * h, 5 * h], atol=4e-3)
+    np.testing.assert_allclose(cubes[:, :2], np.tile(dot[:2], (3, 1)), atol=0.012)
+    assert r2 >= 3  # it entered the executable boxes
+
+
+def test_ur3_evaluates_a_population(evaluator):
+    evaluate, policy, env = evaluator("ur3_pick_place")
+    theta = jax.random.normal(jax.random.key(0), (4, policy.dim))
+    returns, steps = evaluate(jax.random.key(1), theta)
+    assert np.all(np.isfinite(np.asarray(returns))) and np.all(np.asarray(steps) == 50)
+    assert np.all(np.asarray(returns) < 0)  # far from the cube: r1 dominates
