@@ -224,7 +224,8 @@ def plot(result, path):
         rs = sorted((r for r in rows if r["env"] == name), key=lambda r: r["pop"])
         pops = [r["pop"] for r in rs]
         (line,) = ax.loglog(pops, [r["isl_sim_sps"] for r in rs], "o-", label=f"{name} ISL")
-        ax.loglog(pops, [r["bare_sim_sps"] for r in rs], "x--", color=line.get_color(), label=f"{name} bare")
+        bare = [r["bare_sim_sps"] for r in rs]
+        ax.loglog(pops, bare, "x--", color=line.get_color(), label=f"{name} bare")
     ax.set_xlabel("population P (worlds)")
     ax.set_ylabel("simulated env steps / s")
     ax.set_title(f"ISL vs bare env.step loop, {result['device']}")

@@ -50,6 +50,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--eval-stochastic", action="store_true", help="--eval samples actions instead of the mean"
     )
+    parser.add_argument(
+        "--render", metavar="RUN_DIR", help="write RUN_DIR/render.png, a frame strip of one episode"
+    )
+    parser.add_argument("--render-frames", metavar="INT", help="frames in the strip (default: 8)")
+    parser.add_argument(
+        "--export-trajectory",
+        nargs=2,
+        metavar=("RUN_DIR", "FILE"),
+        help="write one episode's joint-angle trajectory to FILE.csv and FILE.json",
+    )
     parser.add_argument("--list-envs", action="store_true", help="print the env names and exit")
     return parser
 
@@ -93,6 +103,8 @@ def _main(argv) -> int:
     try:
         if "eval" in ns:
             return evaluate_run(ns)
+        if "render" in ns or "export_trajectory" in ns:
+            return replay_run(ns)
         if "resume" in ns:
             run_dir = Path(ns["resume"])
             saved = load_run_settings(run_dir)
@@ -148,6 +160,30 @@ def evaluate_run(ns: dict) -> int:
         run_dir, settings, episodes, stochastic=bool(ns.get("eval_stochastic"))
     )
     print(f"{settings.env}: return {mean:.2f} +- {std:.2f} over {episodes} episodes")
+    return 0
+
+
+def replay_run(ns: dict) -> int:
+    """``--render RUN_DIR`` and ``--export-trajectory RUN_DIR FILE``."""
+    run_dir = Path(ns["render"] if "render" in ns else ns["export_trajectory"][0])
+    settings = load_run_settings(run_dir).resolved()
+    if not (run_dir / "best_policy.msgpack").is_file():
+        raise ValueError(f"{run_dir} has no best_policy.msgpack")
+    frames = parse_int(ns.get("render_frames", 8))
+    if frames <= 0:
+        raise ValueError(f"render-frames must be positive, got {frames}")
+    check_env(settings.env)
+    from isl_jax import replay
+
+    episode = replay.record_episode(run_dir, settings, seed=settings.seed)
+    if "render" in ns:
+        path = run_dir / "render.png"
+        replay.render_strip(episode, path, frames)
+        print(f"wrote {path} ({frames} frames, return {episode['return']:.2f})")
+    if "export_trajectory" in ns:
+        stem = Path(ns["export_trajectory"][1])
+        csv_path, json_path = replay.export_trajectory(episode, stem)
+        print(f"wrote {csv_path} and {json_path} ({len(episode['actions'])} steps)")
     return 0
 
 

@@ -76,7 +76,9 @@ def test_run_writes_every_output(straight):
     assert config["versions"]["jax"] and config["device"].startswith("cpu")
     rows = comparable(straight)
     assert len(rows) == 80 and rows[-1]["env_steps"] >= 60000
-    assert {"best_test_fitness", "gen_best", "mean_fitness", "alpha", "best_style", "nan_count"} <= set(rows[0])
+    assert {"best_test_fitness", "gen_best", "mean_fitness", "alpha", "best_style", "nan_count"} <= set(
+        rows[0]
+    )
     best = [r["best_test_fitness"] for r in rows]
     assert best == sorted(best)  # best-so-far never decreases
     assert (straight / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -133,9 +135,24 @@ def test_list_envs():
 
 def test_help_documents_every_option():
     text = cli("--help").stdout
-    for option in ("--env", "--pop", "--split", "--max-steps", "--seeds", "--episode-length",
-                   "--test-episodes", "--hidden", "--alpha-max", "--alpha-min", "--out",
-                   "--resume", "--config", "--list-envs", "--eval", "--quiet"):
+    for option in (
+        "--env",
+        "--pop",
+        "--split",
+        "--max-steps",
+        "--seeds",
+        "--episode-length",
+        "--test-episodes",
+        "--hidden",
+        "--alpha-max",
+        "--alpha-min",
+        "--out",
+        "--resume",
+        "--config",
+        "--list-envs",
+        "--eval",
+        "--quiet",
+    ):
         assert option in text
 
 

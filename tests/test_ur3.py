@@ -21,7 +21,9 @@ def dh_forward(q):
         c, s = math.cos(q[i]), math.sin(q[i])
         ca, sa = math.cos(build_xml.ALPHA[i]), math.sin(build_xml.ALPHA[i])
         a, d = build_xml.A[i], build_xml.D[i]
-        t = t @ np.array([[c, -s * ca, s * sa, a * c], [s, c * ca, -c * sa, a * s], [0, sa, ca, d], [0, 0, 0, 1]])
+        t = t @ np.array(
+            [[c, -s * ca, s * sa, a * c], [s, c * ca, -c * sa, a * s], [0, sa, ca, d], [0, 0, 0, 1]]
+        )
     return t
 
 

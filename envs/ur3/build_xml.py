@@ -82,8 +82,14 @@ def build() -> str:
     indent = "    "
     body_open = []
     for i in range(6):
-        name = ["shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link",
-                "wrist_3_link"][i]
+        name = [
+            "shoulder_link",
+            "upper_arm_link",
+            "forearm_link",
+            "wrist_1_link",
+            "wrist_2_link",
+            "wrist_3_link",
+        ][i]
         jname = ["shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3"][i]
         if i == 0:
             pos, quat = (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)
@@ -96,9 +102,7 @@ def build() -> str:
         rng = math.radians(RANGE_DEG[i])
         pad = indent * (2 + i)
         lines.append(f'{pad}<body name="{name}" pos="{_fmt(pos)}" quat="{_fmt(quat)}" gravcomp="1">')
-        lines.append(
-            f'{pad}  <inertial pos="{_fmt(com)}" mass="{MASS[i]}" diaginertia="{_fmt(inertia)}"/>'
-        )
+        lines.append(f'{pad}  <inertial pos="{_fmt(com)}" mass="{MASS[i]}" diaginertia="{_fmt(inertia)}"/>')
         lines.append(
             f'{pad}  <joint name="{jname}" axis="0 0 1" range="{-rng:.6g} {rng:.6g}" '
             f'damping="{DAMPING[i]}" armature="{ARMATURE[i]}"/>'
@@ -175,6 +179,7 @@ def build() -> str:
   </custom>
   <worldbody>
     <light pos="0 0 2" dir="0 0 -1" directional="true"/>
+    <camera name="overview" pos="0.85 0 0.55" xyaxes="0 1 0 -0.55 0 0.83"/>
     <geom name="table" type="plane" size="1 1 0.02" contype="0" conaffinity="1" rgba="0.85 0.8 0.7 1"/>
     <site name="dot" pos="0.3 0.18 0.001" size="0.02 0.001" type="cylinder" rgba="1 0.9 0 1"/>
     <body name="base_link" pos="0 0 0">

@@ -20,6 +20,7 @@
   </custom>
   <worldbody>
     <light pos="0 0 2" dir="0 0 -1" directional="true"/>
+    <camera name="overview" pos="0.85 0 0.55" xyaxes="0 1 0 -0.55 0 0.83"/>
     <geom name="table" type="plane" size="1 1 0.02" contype="0" conaffinity="1" rgba="0.85 0.8 0.7 1"/>
     <site name="dot" pos="0.3 0.18 0.001" size="0.02 0.001" type="cylinder" rgba="1 0.9 0 1"/>
     <body name="base_link" pos="0 0 0">

@@ -1,0 +1,116 @@
+"""Replay a saved policy: one recorded episode, a frame strip, and a joint-trajectory export."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from isl_jax import outputs, rollout
+from isl_jax.params import flatten
+
+
+def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = False) -> dict:
+    """One episode of the run's best policy: qpos, actions, rewards, dones and gripper per step."""
+    import envs
+
+    env = envs.make(settings.env, solver_preset=settings.solver_preset)
+    rcfg = rollout.RolloutConfig(
+        episode_length=settings.episode_length,
+        hidden=settings.hidden,
+        activation=settings.activation,
+        deterministic=not stochastic,
+    )
+    policy = rollout.policy_for(env, rcfg)
+    flat, _ = flatten(outputs.load_policy(run_dir, policy.template))
+    params = policy.spec.unravel(flat)
+
+    def run(key):
+        k_reset, k_act = jax.random.split(key)
+        state = env.reset(k_reset)
+
+        def body(state, t):
+            action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, rcfg.deterministic)
+            state = env.step(state, action)
+            closed = state.info.get("closed", jnp.zeros(()))  # the UR3 gripper; 0 elsewhere
+            return state, (state.pipeline_state.qpos, action, state.reward, state.done, closed)
+
+        first = state.pipeline_state.qpos
+        _, (qpos, actions, rewards, dones, closed) = jax.lax.scan(body, state, jnp.arange(rcfg.episode_length))
+        return first, qpos, actions, rewards, dones, closed
+
+    first, qpos, actions, rewards, dones, closed = jax.device_get(jax.jit(run)(jax.random.key(seed)))
+    dones = np.asarray(dones) > 0
+    length = int(np.argmax(dones)) + 1 if dones.any() else len(dones)
+    return {
+        "env": env,
+        "dt": float(env.dt),
+        "qpos": np.concatenate([np.asarray(first)[None], np.asarray(qpos)[:length]]),
+        "actions": np.asarray(actions)[:length],
+        "rewards": np.asarray(rewards)[:length],
+        "gripper_closed": np.asarray(closed)[:length],
+        "return": float(np.sum(np.asarray(rewards)[:length])),
+    }
+
+
+def render_strip(episode: dict, path: Path, frames: int = 8, width: int = 320, height: int = 240):
+    """A PNG strip of ``frames`` evenly spaced frames of a recorded episode."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import mujoco
+
+    model = episode["env"].sys.mj_model
+    data = mujoco.MjData(model)
+    renderer = mujoco.Renderer(model, height, width)
+    picks = np.linspace(0, len(episode["qpos"]) - 1, frames).astype(int)
+    names = [model.camera(i).name for i in range(model.ncam)]
+    camera = "overview" if "overview" in names else -1
+    images = []
+    for i in picks:
+        data.qpos[:] = episode["qpos"][i]
+        mujoco.mj_forward(model, data)
+        renderer.update_scene(data, camera=camera)
+        images.append(renderer.render().copy())
+    renderer.close()
+    fig, axes = plt.subplots(1, frames, figsize=(2.2 * frames, 2.0))
+    for ax, img, i in zip(np.atleast_1d(axes), images, picks, strict=True):
+        ax.imshow(img)
+        ax.set_title(f"t = {i * episode['dt']:.2f} s", fontsize=8)
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def export_trajectory(episode: dict, stem: Path, joints: int = 6) -> tuple[Path, Path]:
+    """Joint-angle trajectory (time, the first ``joints`` joint angles, gripper command) as CSV
+    and JSON: what a real arm's joint-position controller is sent, one row per control step."""
+    qpos = episode["qpos"][1:, :joints]
+    times = np.arange(1, len(qpos) + 1) * episode["dt"]
+    names = [f"q{i}" for i in range(joints)]
+    csv_path, json_path = stem.with_suffix(".csv"), stem.with_suffix(".json")
+    with csv_path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["time", *names, "gripper_closed"])
+        for t, q, g in zip(times, qpos, episode["gripper_closed"], strict=True):
+            writer.writerow([f"{t:.4f}", *(f"{x:.6f}" for x in q), int(g > 0)])
+    json_path.write_text(
+        json.dumps(
+            {
+                "dt": episode["dt"],
+                "units": {"time": "s", "joints": "rad"},
+                "joints": names,
+                "time": times.round(6).tolist(),
+                "q": qpos.round(6).tolist(),
+                "gripper_closed": [int(g > 0) for g in episode["gripper_closed"]],
+                "return": episode["return"],
+            }
+        )
+    )
+    return csv_path, json_path
