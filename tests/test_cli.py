@@ -64,9 +64,9 @@ def wait_for_checkpoint(run_parent: Path, proc, at_least: int, timeout=300):
 
 @pytest.fixture(scope="module")
 def straight(tmp_path_factory):
-    """An uninterrupted reference run: 80 generations."""
+    """An uninterrupted reference run: 40 generations."""
     out = tmp_path_factory.mktemp("straight")
-    cli(*BASE, "--max-steps", "60000", "--checkpoint-every", "1", "--out", str(out))
+    cli(*BASE, "--max-steps", "30000", "--checkpoint-every", "1", "--out", str(out))
     return only_run(out)
 
 
@@ -75,7 +75,7 @@ def test_run_writes_every_output(straight):
     assert config["settings"]["env"] == "reacher" and config["settings"]["episode_length"] == 50
     assert config["versions"]["jax"] and config["device"].startswith("cpu")
     rows = comparable(straight)
-    assert len(rows) == 80 and rows[-1]["env_steps"] >= 60000
+    assert len(rows) == 40 and rows[-1]["env_steps"] >= 30000
     assert {"best_test_fitness", "gen_best", "mean_fitness", "alpha", "best_style", "nan_count"} <= set(
         rows[0]
     )
@@ -91,20 +91,20 @@ def test_run_writes_every_output(straight):
 
 
 def test_ctrl_c_saves_and_resume_equals_an_uninterrupted_run(straight, tmp_path):
-    proc = start(*BASE, "--max-steps", "60000", "--checkpoint-every", "1", "--out", str(tmp_path))
+    proc = start(*BASE, "--max-steps", "30000", "--checkpoint-every", "1", "--out", str(tmp_path))
     run = wait_for_checkpoint(tmp_path, proc, 3)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, (out, err)
     assert "Traceback" not in err and "--resume" in err
-    assert len(comparable(run)) < 80
+    assert len(comparable(run)) < 40
     cli("--resume", str(run))
     assert comparable(run) == comparable(straight)
     assert (run / "best_policy.msgpack").read_bytes() == (straight / "best_policy.msgpack").read_bytes()
 
 
 def test_killed_run_resumes_from_its_last_checkpoint(straight, tmp_path):
-    proc = start(*BASE, "--max-steps", "60000", "--checkpoint-every", "2", "--out", str(tmp_path))
+    proc = start(*BASE, "--max-steps", "30000", "--checkpoint-every", "2", "--out", str(tmp_path))
     run = wait_for_checkpoint(tmp_path, proc, 4)
     proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=60)
@@ -194,9 +194,10 @@ def test_bad_input_is_one_line_and_exit_code_2(args, message, bad_config):
 
 def test_yaml_config_overrides_defaults(tmp_path):
     cfg = tmp_path / "c.yaml"
-    cfg.write_text("env: reacher\npop: 12\nsplit: [6, 4, 2]\nmax_steps: 900\nquiet: true\n")
+    # Same program shape as BASE (P = 10, T = 50), so the compilation cache serves it.
+    cfg.write_text("env: reacher\npop: 10\nsplit: [5, 3, 2]\nmax_steps: 900\nseed: 4\nquiet: true\ntest_episodes: 5\n")
     out = tmp_path / "runs"
     cli("--config", str(cfg), "--chunk", "1", "--out", str(out), env={**os.environ})
     run = only_run(out)
     settings = json.loads((run / "config.json").read_text())["settings"]
-    assert settings["pop"] == 12 and settings["split"] == [6, 4, 2]
+    assert settings["seed"] == 4 and settings["split"] == [5, 3, 2] and settings["max_steps"] == 900

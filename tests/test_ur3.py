@@ -92,7 +92,7 @@ def test_mjx_and_mujoco_c_agree_on_a_scripted_joint_trajectory():
     home = np.array([math.pi, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0])
     targets = home + 0.3 * np.sin(0.05 * t + np.arange(6))  # arm moves in the air
     data = mujoco.MjData(model)
-    state = env.reset(jax.random.key(1))
+    state = jax.jit(env.reset)(jax.random.key(1))
     data.qpos[:] = np.asarray(state.pipeline_state.qpos)
     expected = []
     for k in range(steps):
