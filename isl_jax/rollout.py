@@ -69,12 +69,16 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig):
 
 def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig):
     """Returns and true step counts of every agent: ``theta: [P, D] -> ([P], [P])``."""
+    return evaluate_keys(jax.random.split(key, theta.shape[0]), theta, env, cfg)
+
+
+def evaluate_keys(keys: jax.Array, theta: jax.Array, env, cfg: RolloutConfig):
+    """``evaluate`` with one key per agent (``keys: [P]``): what a device shard runs."""
     policy = policy_for(env, cfg)
     if theta.shape[-1] != policy.dim:
         raise ValueError(
             f"theta has {theta.shape[-1]} parameters per agent, the policy needs {policy.dim}"
         )
-    keys = jax.random.split(key, theta.shape[0])
     run = partial(episode, env=env, policy=policy, cfg=cfg)
     if cfg.chunk_size is None or cfg.chunk_size >= theta.shape[0]:
         return jax.vmap(run)(keys, theta)

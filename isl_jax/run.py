@@ -120,6 +120,13 @@ def _main(argv) -> int:
         check_env(settings.env)
         settings = settings.resolved()
         cfg = settings.isl_config()
+        from isl_jax import sharding
+
+        sharding.initialize_distributed(settings.coordinator, settings.num_processes, settings.process_id)
+        import jax
+
+        if settings.devices is not None and settings.devices > jax.device_count():
+            raise ValueError(f"--devices {settings.devices}: only {jax.device_count()} device(s) here")
     except (ValueError, OSError) as err:
         raise UsageError(str(err).splitlines()[0]) from None
     from isl_jax.train import train_run

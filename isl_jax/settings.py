@@ -41,15 +41,21 @@ class Settings:
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
     agent_chunk: int | None = _field(None, "agents per evaluation block (default: all at once)")
     checkpoint_every: int = _field(10, "checkpoint every N chunks (and always at the end)")
+    devices: int | None = _field(None, "devices to shard the population over (default: all local ones)")
+    coordinator: str = _field("", "multi-host: coordinator address host:port (process 0's)")
+    num_processes: int | None = _field(None, "multi-host: number of processes")
+    process_id: int | None = _field(None, "multi-host: this process's index, 0 .. num_processes-1")
     out: str = _field("runs", "parent folder of the run folder <env>-<timestamp>")
     quiet: bool = _field(False, "one line per chunk instead of a progress bar", flag=True)
 
     def __post_init__(self):
         for name in ("pop", "seeds", "test_episodes", "checkpoint_every"):
             _positive(name, getattr(self, name))
-        for name in ("max_steps", "episode_length", "chunk", "agent_chunk"):
+        for name in ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes"):
             if getattr(self, name) is not None:
                 _positive(name, getattr(self, name))
+        if self.process_id is not None and self.process_id < 0:
+            raise ValueError(f"process_id must be >= 0, got {self.process_id}")
         if self.seed < 0:
             raise ValueError(f"seed must be >= 0, got {self.seed}")
         for name in ("alpha_max", "alpha_min", "clip", "p_full", "init_scale"):
@@ -97,7 +103,7 @@ class Settings:
 
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
-RESUME_FREE = ("out", "quiet", "checkpoint_every")
+RESUME_FREE = ("out", "quiet", "checkpoint_every", "devices", "coordinator", "num_processes", "process_id")
 
 
 def differences(a: Settings, b: Settings) -> list[str]:

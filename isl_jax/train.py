@@ -40,6 +40,15 @@ class Trainer:
     rollout_cfg: rollout.RolloutConfig
     policy: object
     generations_per_chunk: int
+    mesh: object = None  # a jax.sharding.Mesh over the agent axis, or None for one device
+
+    def fitness_fns(self):
+        """(fitness_fn, test_fn) of ``isl.step``: sharded over ``mesh`` when there is one."""
+        if self.mesh is not None:
+            from isl_jax import sharding
+
+            return sharding.sharded_fitness_fns(self.env, self.rollout_cfg, self.mesh)
+        return rollout.fitness_fn(self.env, self.rollout_cfg), rollout.test_fn(self.env, self.rollout_cfg)
 
     def init(self, seed_keys: jax.Array) -> TrainState:
         """``seed_keys: [S]`` typed keys -> a TrainState with a leading seed axis."""
@@ -53,13 +62,8 @@ class Trainer:
 
     def _generation(self, carry: TrainState, _):
         key, sub = jax.random.split(jax.random.wrap_key_data(carry.key))
-        new, metrics = isl.step(
-            sub,
-            carry.isl,
-            rollout.fitness_fn(self.env, self.rollout_cfg),
-            self.cfg,
-            rollout.test_fn(self.env, self.rollout_cfg),
-        )
+        fitness_fn, test_fn = self.fitness_fns()
+        new, metrics = isl.step(sub, carry.isl, fitness_fn, self.cfg, test_fn)
         active = carry.isl.env_steps < self.cfg.max_env_steps
         state = jax.tree.map(lambda n, o: jnp.where(active, n, o), new, carry.isl)
         metrics["active"] = active
@@ -76,9 +80,11 @@ class Trainer:
 
     def best_params(self, carry: TrainState):
         """The best agent over all seeds (by archived test fitness) as a parameter pytree."""
-        scores = carry.isl.archive.test_fitness[:, 0]
-        seed = jnp.argmax(scores)
-        return self.policy.spec.unravel(carry.isl.archive.theta[seed, 0]), int(seed)
+        from isl_jax.sharding import to_host
+
+        scores = to_host(carry.isl.archive.test_fitness[:, 0])
+        seed = int(np.argmax(scores))
+        return self.policy.spec.unravel(jnp.asarray(to_host(carry.isl.archive.theta[seed, 0]))), seed
 
 
 def steps_per_generation(cfg: ISLConfig, episode_length: int) -> int:
@@ -97,6 +103,7 @@ def make_trainer(
     cfg: ISLConfig,
     rollout_cfg: rollout.RolloutConfig,
     generations_per_chunk: int | None = None,
+    mesh=None,
 ) -> Trainer:
     """Build the jittable training pieces for ``env``."""
     if cfg.max_env_steps + steps_per_generation(cfg, rollout_cfg.episode_length) > INT32_MAX:
@@ -108,6 +115,7 @@ def make_trainer(
         rollout_cfg=rollout_cfg,
         policy=rollout.policy_for(env, rollout_cfg),
         generations_per_chunk=int(k),
+        mesh=mesh if mesh is not None and mesh.devices.size > 1 else None,
     )
 
 
@@ -178,6 +186,10 @@ def _versions() -> dict:
     return out
 
 
+def config_devices(trainer) -> int:
+    return 1 if trainer.mesh is None else int(trainer.mesh.devices.size)
+
+
 def device_name() -> str:
     d = jax.devices()[0]
     return f"{d.platform}:{getattr(d, 'device_kind', d.platform)}"
@@ -202,14 +214,32 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
         activation=settings.activation,
         chunk_size=settings.agent_chunk,
     )
-    trainer = make_trainer(env, cfg, rollout_cfg, settings.chunk)
-    carry = trainer.init(seed_keys(settings.seed, settings.seeds))
+    from isl_jax import sharding
+
+    host = sharding.to_host
+    main = sharding.is_main_process()
+    mesh = sharding.make_mesh(settings.devices) if jax.device_count() > 1 and settings.devices != 1 else None
+    trainer = make_trainer(env, cfg, rollout_cfg, settings.chunk, mesh)
+    if trainer.mesh is not None:
+        # Built inside jit, replicated over the mesh: a global array on every process.
+        carry = jax.jit(
+            lambda: trainer.init(seed_keys(settings.seed, settings.seeds)),
+            out_shardings=sharding.replicated(trainer.mesh),
+        )()
+    else:
+        carry = trainer.init(seed_keys(settings.seed, settings.seeds))
     resume = run_dir is not None
     if resume:
         run_dir = Path(run_dir)
     else:
-        run_dir = Path(settings.out) / f"{settings.env}-{timestamp()}"
-        run_dir.mkdir(parents=True, exist_ok=False)
+        stamp = timestamp()
+        if jax.process_count() > 1:  # every process must name the same run folder
+            from jax.experimental import multihost_utils
+
+            code = multihost_utils.broadcast_one_to_all(np.frombuffer(stamp.encode(), np.uint8))
+            stamp = bytes(np.asarray(code)).decode()
+        run_dir = Path(settings.out) / f"{settings.env}-{stamp}"
+        run_dir.mkdir(parents=True, exist_ok=jax.process_count() > 1)
         config = {
             "settings": settings.to_json(),
             "isl_config": dataclasses.asdict(cfg),
@@ -220,7 +250,10 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
             "device": device_name(),
             "versions": _versions(),
         }
-        (run_dir / "config.json").write_text(json.dumps(config, indent=2))
+        config["devices"] = 1 if trainer.mesh is None else int(trainer.mesh.devices.size)
+        config["processes"] = jax.process_count()
+        if main:
+            (run_dir / "config.json").write_text(json.dumps(config, indent=2))
     manager = _checkpoint_manager(run_dir)
     metrics_path = run_dir / "metrics.jsonl"
     chunk_index, elapsed = 0, 0.0
@@ -231,9 +264,9 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
             print(f"isl_jax.run: error: {err}", file=sys.stderr)
             return 2
         chunk_index, elapsed = int(meta["chunk"]), float(meta["elapsed"])
-        outputs.truncate_metrics(metrics_path, jax.device_get(carry.isl.generation))
+        outputs.truncate_metrics(metrics_path, host(carry.isl.generation))
 
-    say = print
+    say = print if main else (lambda *a, **k: None)
     t0 = time.time()
     donate = (0,) if jax.default_backend() != "cpu" else ()
     compiled = jax.jit(trainer.chunk, donate_argnums=donate).lower(carry).compile()
@@ -251,32 +284,33 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
         interrupted.append(signum)
 
     old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    tb = outputs.TensorBoard(run_dir / "tensorboard")
+    tb = outputs.TensorBoard(run_dir / "tensorboard") if main else None
     bar = None
-    if not settings.quiet:
+    if not settings.quiet and main:
         from tqdm import tqdm
 
         bar = tqdm(total=cfg.max_env_steps, unit="step", unit_scale=True, dynamic_ncols=True)
-        bar.update(int(jnp.min(carry.isl.env_steps)))
+        bar.update(int(host(carry.isl.env_steps).min()))
 
     def meta():
         return {"chunk": chunk_index, "elapsed": elapsed}
 
     try:
         while not finished(carry, cfg):
-            before = np.asarray(jax.device_get(carry.isl.env_steps))
+            before = host(carry.isl.env_steps)
             t = time.time()
             carry, metrics = compiled(carry)
             jax.block_until_ready(carry)
             dt_chunk = time.time() - t
             elapsed += dt_chunk
             chunk_index += 1
-            rows = outputs.metric_rows(metrics, elapsed)
-            outputs.append_metrics(metrics_path, rows)
-            tb.log(rows)
-            steps = jax.device_get(carry.isl.env_steps)
-            best = float(jnp.max(carry.isl.archive.test_fitness[:, 0]))
-            gen = int(jnp.max(carry.isl.generation))
+            if main:
+                rows = outputs.metric_rows(jax.tree.map(host, metrics), elapsed)
+                outputs.append_metrics(metrics_path, rows)
+                tb.log(rows)
+            steps = host(carry.isl.env_steps)
+            best = float(host(carry.isl.archive.test_fitness[:, 0]).max())
+            gen = int(host(carry.isl.generation).max())
             rate = float(np.sum(steps - before)) / max(dt_chunk, 1e-9)
             if bar is not None:
                 bar.update(int(steps.min()) - bar.n)
@@ -301,14 +335,17 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     finally:
         for s, h in old_handlers.items():
             signal.signal(s, h)
-        tb.close()
+        if tb is not None:
+            tb.close()
     if bar is not None:
         bar.close()
     save_checkpoint(manager, chunk_index, carry, meta())
+    if not main:
+        return 0
     params, seed = trainer.best_params(carry)
     outputs.save_policy(
         run_dir,
-        jax.device_get(params),
+        jax.tree.map(host, params),
         {
             "env": settings.env,
             "hidden": list(settings.hidden),
@@ -318,16 +355,17 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
         },
     )
     outputs.plot_curve(metrics_path, run_dir / "curve.png", f"ISL on {settings.env}")
-    finals = np.asarray(carry.isl.archive.test_fitness[:, 0])
+    finals = host(carry.isl.archive.test_fitness[:, 0])
     summary = {
         "env": settings.env,
         "jit_seconds": jit_seconds,
         "run_seconds": elapsed,
-        "env_steps": [int(x) for x in np.asarray(carry.isl.env_steps)],
-        "train_steps": [int(x) for x in np.asarray(carry.isl.train_steps)],
-        "generations": [int(x) for x in np.asarray(carry.isl.generation)],
+        "env_steps": [int(x) for x in host(carry.isl.env_steps)],
+        "train_steps": [int(x) for x in host(carry.isl.train_steps)],
+        "generations": [int(x) for x in host(carry.isl.generation)],
         "best_test_return": [float(x) for x in finals],
         "device": device_name(),
+        "devices": config_devices(trainer),
     }
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
     say(

@@ -1,0 +1,63 @@
+"""Helper for test_sharding: ISL through the sharded engine, printed as JSON.
+
+    sharded_isl.py reacher DEVICES          one process, DEVICES of the forced host devices
+    sharded_isl.py sphere  PROCESS_ID PORT  one of two jax.distributed processes (gloo)
+"""
+
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+import isl_jax as isl  # noqa: E402
+from isl_jax import sharding  # noqa: E402
+
+
+def main():
+    task = sys.argv[1]
+    cfg = isl.ISLConfig(pop_size=10, max_env_steps=10**6)
+    if task == "reacher":
+        import envs
+        from isl_jax import rollout
+
+        env = envs.make("reacher")
+        rcfg = rollout.RolloutConfig(episode_length=20)
+        template = rollout.policy_for(env, rcfg).template
+        mesh = sharding.make_mesh(int(sys.argv[2]))
+        fit, test = sharding.sharded_fitness_fns(env, rcfg, mesh)
+        generations = 3
+    else:
+        sharding.initialize_distributed(f"localhost:{sys.argv[3]}", 2, int(sys.argv[2]))
+        mesh = sharding.make_mesh()
+        target = jnp.linspace(-1, 1, 300)
+
+        def sphere(keys, theta):
+            noise = jax.vmap(lambda k: 0.01 * jax.random.normal(k))(keys)
+            return -jnp.sum((theta - target) ** 2, axis=1) + noise, jnp.ones(theta.shape[0], jnp.int32)
+
+        fit = test = sharding.shard_keys_fn(sphere, mesh)
+        template = 300
+        generations = 20
+
+    def run():
+        state = isl.init(jax.random.key(0), template, cfg)
+        return isl.run(jax.random.key(1), state, fit, cfg, generations, test)
+
+    state, metrics = jax.jit(run, out_shardings=sharding.replicated(mesh))()
+    best = sharding.to_host(state.archive.theta[0])
+    print(json.dumps({
+        "devices": int(mesh.devices.size),
+        "processes": jax.process_count(),
+        "best_test_fitness": sharding.to_host(metrics["best_test_fitness"]).tolist(),
+        "best_theta_sum": float(np.sum(best)),
+        "best_theta_head": best[:8].tolist(),
+    }))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,58 @@
+"""The population sharded over devices: same numbers on 1 and 4 devices, padding, two processes."""
+
+import json
+import os
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+SCRIPT = str(Path(__file__).parent / "scripts" / "sharded_isl.py")
+
+
+def _env(devices: int):
+    env = dict(os.environ)
+    env["XLA_FLAGS"] = f"--xla_force_host_platform_device_count={devices}"
+    env["JAX_PLATFORMS"] = "cpu"
+    return env
+
+
+def _result(proc):
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def test_same_seed_gives_the_same_result_on_1_and_4_devices_with_padding():
+    # P = 10 on 4 devices is padded to 12; the padding agents are evaluated and dropped.
+    one, four = (
+        _result(subprocess.run([sys.executable, SCRIPT, "reacher", str(n)], capture_output=True, text=True,
+                               env=_env(4), timeout=900))
+        for n in (1, 4)
+    )
+    assert (one["devices"], four["devices"]) == (1, 4)
+    # Every agent is rolled out by the same per-agent program with the same key, so the only
+    # possible difference is float reassociation in XLA's partitioned code: tolerance 1e-5.
+    np.testing.assert_allclose(four["best_test_fitness"], one["best_test_fitness"], rtol=1e-5)
+    np.testing.assert_allclose(four["best_theta_head"], one["best_theta_head"], rtol=1e-5, atol=1e-6)
+
+
+def test_two_processes_with_jax_distributed_agree_on_the_best_agent():
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        port = s.getsockname()[1]
+    procs = [
+        subprocess.Popen([sys.executable, SCRIPT, "sphere", str(i), str(port)], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=_env(2))
+        for i in range(2)
+    ]
+    outs = []
+    for p in procs:
+        out, err = p.communicate(timeout=600)
+        outs.append(_result(subprocess.CompletedProcess(p.args, p.returncode, out, err)))
+    assert all(o["processes"] == 2 and o["devices"] == 4 for o in outs)
+    assert outs[0]["best_test_fitness"] == outs[1]["best_test_fitness"]
+    assert outs[0]["best_theta_head"] == outs[1]["best_theta_head"]
+    # ISL improved on the initial sampling in those 20 generations.
+    assert outs[0]["best_test_fitness"][-1] > outs[0]["best_test_fitness"][0]
