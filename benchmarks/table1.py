@@ -369,7 +369,16 @@ def main(argv=None):
     p.add_argument("--quick", action="store_true", help="2 tasks, small budgets, 2 seeds (CPU smoke run)")
     p.add_argument("--out", default=str(Path(__file__).parent / "results"))
     p.add_argument("--time-limit-min", type=float, default=1e9, help="start no new cell after this")
+    p.add_argument("--render-only", metavar="JSON", help="redraw the table and curves of a results file")
     args = p.parse_args(argv)
+    if args.render_only:
+        path = Path(args.render_only)
+        results = json.loads(path.read_text())
+        slug = path.stem.removeprefix("table1-")
+        (path.parent / f"{path.stem}.md").write_text(markdown(results))
+        plot_curves(results, path.parent, slug)
+        print(markdown(results))
+        return results
     tasks = [t for t in args.tasks.split(",") if t]
     algos = [a for a in args.algos.split(",") if a]
     for a in algos:
