@@ -110,11 +110,11 @@ def measure_pop(name, pop, episode_length, repeats, chunk_size, preset):
     return row
 
 
-def measure_presets(name, pop, episode_length, repeats):
-    """Step latency of both presets and the change of a fixed policy's return between them."""
+def measure_presets(name, pop, episode_length, repeats, presets=envs.PRESETS):
+    """Step latency of the presets and the change of a fixed policy's return between them."""
     out = {"env": name, "pop": pop, "episode_length": episode_length}
     returns = {}
-    for preset in envs.PRESETS:
+    for preset in presets:
         env = envs.make(name, solver_preset=preset)
         rcfg = rollout.RolloutConfig(episode_length=episode_length, deterministic=True)
         policy = rollout.policy_for(env, rcfg)
@@ -132,6 +132,8 @@ def measure_presets(name, pop, episode_length, repeats):
             "mean_return": float(np.mean(ret)),
             "mean_steps": float(np.mean(steps)),
         }
+    if len(returns) < 2:
+        return out
     diff = np.abs(returns["fast"] - returns["brax"])
     scale = np.maximum(np.abs(returns["brax"]), 1.0)
     out["return_rel_change_median"] = float(np.median(diff / scale))
@@ -150,6 +152,7 @@ def main():
     p.add_argument("--chunk-size", type=int, default=None, help="agents per block above 16384")
     p.add_argument("--preset-envs", default="", help="envs for the preset comparison ('' = none)")
     p.add_argument("--preset-pop", type=int, default=16)
+    p.add_argument("--presets", default=",".join(envs.PRESETS), help="presets to time (both: also compare returns)")
     p.add_argument("--out", default="benchmarks/results")
     p.add_argument("--budget-s", type=float, default=1e9, help="stop starting new rows after this")
     args = p.parse_args()
@@ -174,7 +177,8 @@ def main():
         if time.time() - t_start > args.budget_s:
             break
         length = envs.spec(name).episode_length
-        row = measure_presets(name, args.preset_pop, min(length, args.episode_length), args.repeats)
+        presets = tuple(x for x in args.presets.split(",") if x)
+        row = measure_presets(name, args.preset_pop, min(length, args.episode_length), args.repeats, presets)
         result["presets"].append(row)
         print(json.dumps(row), flush=True)
         save()
@@ -196,6 +200,12 @@ def main():
     if result["presets"]:
         print(f"{'env':12s} {'brax ms/step':>12s} {'fast ms/step':>12s} {'speedup':>8s} {'ret change (median)':>20s}")
         for r in result["presets"]:
+            if "speedup_fast_over_brax" not in r:
+                for preset in envs.PRESETS:
+                    if preset in r:
+                        print(f"{r['env']:12s} {preset}: {r[preset]['sim_sps']:,.0f} env steps/s at P={r['pop']}, "
+                              f"{r[preset]['ms_per_step']:.2f} ms/step")
+                continue
             print(f"{r['env']:12s} {r['brax']['ms_per_step']:12.2f} {r['fast']['ms_per_step']:12.2f} "
                   f"{r['speedup_fast_over_brax']:8.1f} {r['return_rel_change_median']:20.3f}")
     print(f"{'env':12s} {'P':>6s} {'bare sps':>12s} {'ISL sps':>12s} {'ISL/bare':>8s} {'gen/s':>7s} "

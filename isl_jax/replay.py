@@ -14,19 +14,29 @@ from isl_jax import outputs, rollout
 from isl_jax.params import flatten
 
 
-def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = False) -> dict:
-    """One episode of the run's best policy: qpos, actions, rewards, dones and gripper per step."""
+def load_run_policy(run_dir: Path, settings, stochastic: bool = False):
+    """(env, rollout config, policy, flat best params ``[D]``) of a finished run."""
     import envs
 
     env = envs.make(settings.env, solver_preset=settings.solver_preset)
-    rcfg = rollout.RolloutConfig(
-        episode_length=settings.episode_length,
-        hidden=settings.hidden,
-        activation=settings.activation,
-        deterministic=not stochastic,
-    )
+    rcfg = settings.rollout_config(deterministic=not stochastic)
     policy = rollout.policy_for(env, rcfg)
     flat, _ = flatten(outputs.load_policy(run_dir, policy.template))
+    return env, rcfg, policy, flat
+
+
+def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = False):
+    """Mean and std of ``episodes`` returns of a run's saved best policy."""
+    env, rcfg, _, flat = load_run_policy(run_dir, settings, stochastic)
+    theta = jnp.broadcast_to(flat, (episodes, flat.shape[0]))
+    returns, _ = jax.jit(rollout.fitness_fn(env, rcfg))(jax.random.key(settings.seed), theta)
+    returns = np.asarray(returns)
+    return float(returns.mean()), float(returns.std())
+
+
+def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = False) -> dict:
+    """One episode of the run's best policy: qpos, actions, rewards, dones and gripper per step."""
+    env, rcfg, policy, flat = load_run_policy(run_dir, settings, stochastic)
     params = policy.spec.unravel(flat)
 
     def run(key):

@@ -161,7 +161,7 @@ def evaluate_run(ns: dict) -> int:
     if episodes <= 0:
         raise ValueError(f"eval-episodes must be positive, got {episodes}")
     check_env(settings.env)
-    from isl_jax.train import evaluate_policy
+    from isl_jax.replay import evaluate_policy
 
     mean, std = evaluate_policy(
         run_dir, settings, episodes, stochastic=bool(ns.get("eval_stochastic"))

@@ -90,6 +90,18 @@ class Settings:
             max_env_steps=s.max_steps,
         )
 
+    def rollout_config(self, deterministic: bool = False):
+        """The episode settings of this run (``resolved()`` first for per-env defaults)."""
+        from isl_jax.rollout import RolloutConfig
+
+        return RolloutConfig(
+            episode_length=self.episode_length,
+            hidden=self.hidden,
+            activation=self.activation,
+            deterministic=deterministic,
+            chunk_size=self.agent_chunk,
+        )
+
     def to_json(self) -> dict:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
 

@@ -373,25 +373,3 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
         f"{settings.seeds} seed(s); {elapsed:.1f} s run + {jit_seconds:.1f} s compile; {run_dir}"
     )
     return 0
-
-
-def evaluate_policy(run_dir, settings, episodes: int, stochastic: bool = False):
-    """Mean and std of ``episodes`` returns of a run's saved best policy."""
-    import envs
-    from isl_jax import outputs
-    from isl_jax.params import flatten
-
-    env = envs.make(settings.env, solver_preset=settings.solver_preset)
-    rollout_cfg = rollout.RolloutConfig(
-        episode_length=settings.episode_length,
-        hidden=settings.hidden,
-        activation=settings.activation,
-        deterministic=not stochastic,
-    )
-    policy = rollout.policy_for(env, rollout_cfg)
-    params = outputs.load_policy(run_dir, policy.template)
-    flat, _ = flatten(params)
-    theta = jnp.broadcast_to(flat, (episodes, flat.shape[0]))
-    returns, _ = jax.jit(rollout.fitness_fn(env, rollout_cfg))(jax.random.key(settings.seed), theta)
-    returns = np.asarray(returns)
-    return float(returns.mean()), float(returns.std())
