@@ -76,14 +76,21 @@ def peak_bytes():
     return stats.get("peak_bytes_in_use")
 
 
-def measure_pop(name, pop, episode_length, repeats, chunk_size, preset):
+def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_check=None):
     env = envs.make(name, solver_preset=preset)
-    rcfg = rollout.RolloutConfig(episode_length=episode_length, chunk_size=chunk_size)
+    rcfg = rollout.RolloutConfig(episode_length=episode_length, chunk_size=chunk_size, exit_check=exit_check)
     policy = rollout.policy_for(env, rcfg)
     key = jax.random.key(0)
     theta = jax.random.normal(key, (pop, policy.dim))
-    row = {"env": name, "pop": pop, "episode_length": episode_length, "preset": preset,
-           "chunk_size": chunk_size, "dim": policy.dim}
+    row = {
+        "env": name,
+        "pop": pop,
+        "episode_length": episode_length,
+        "preset": preset,
+        "chunk_size": chunk_size,
+        "exit_check": exit_check,
+        "dim": policy.dim,
+    }
 
     bare = bare_loop(env, policy, episode_length)
     compiled, row["bare_jit_s"] = timed_compile(bare, key, theta)
@@ -150,6 +157,7 @@ def main():
     p.add_argument("--episode-length", type=int, default=1000)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--chunk-size", type=int, default=None, help="agents per block above 16384")
+    p.add_argument("--exit-check", default="", help="comma list of early-exit blocks to compare ('' = off)")
     p.add_argument("--preset-envs", default="", help="envs for the preset comparison ('' = none)")
     p.add_argument("--preset-pop", type=int, default=16)
     p.add_argument("--presets", default=",".join(envs.PRESETS), help="presets to time (both: also compare returns)")
@@ -187,13 +195,14 @@ def main():
             if time.time() - t_start > args.budget_s:
                 break
             chunk = args.chunk_size if (args.chunk_size and pop > 16384) else None
-            try:
-                row = measure_pop(name, pop, args.episode_length, args.repeats, chunk, args.preset)
-            except Exception as err:  # noqa: BLE001 - an OOM at large P is a result, not a crash
-                row = {"env": name, "pop": pop, "error": str(err).splitlines()[0][:300]}
-            result["rows"].append(row)
-            print(json.dumps(row), flush=True)
-            save()
+            for exit_check in [None] + [int(x) for x in args.exit_check.split(",") if x]:
+                try:
+                    row = measure_pop(name, pop, args.episode_length, args.repeats, chunk, args.preset, exit_check)
+                except Exception as err:  # noqa: BLE001 - an OOM at large P is a result, not a crash
+                    row = {"env": name, "pop": pop, "exit_check": exit_check, "error": str(err).splitlines()[0][:300]}
+                result["rows"].append(row)
+                print(json.dumps(row), flush=True)
+                save()
     plot(result, out / f"throughput-{slug}.png")
 
     print(f"\ndevice: {device}")
@@ -203,21 +212,29 @@ def main():
             if "speedup_fast_over_brax" not in r:
                 for preset in envs.PRESETS:
                     if preset in r:
-                        print(f"{r['env']:12s} {preset}: {r[preset]['sim_sps']:,.0f} env steps/s at P={r['pop']}, "
-                              f"{r[preset]['ms_per_step']:.2f} ms/step")
+                        print(
+                            f"{r['env']:12s} {preset}: {r[preset]['sim_sps']:,.0f} env steps/s at P={r['pop']}, "
+                            f"{r[preset]['ms_per_step']:.2f} ms/step"
+                        )
                 continue
-            print(f"{r['env']:12s} {r['brax']['ms_per_step']:12.2f} {r['fast']['ms_per_step']:12.2f} "
-                  f"{r['speedup_fast_over_brax']:8.1f} {r['return_rel_change_median']:20.3f}")
-    print(f"{'env':12s} {'P':>6s} {'bare sps':>12s} {'ISL sps':>12s} {'ISL/bare':>8s} {'gen/s':>7s} "
-          f"{'jit cold':>8s} {'jit warm':>8s} {'peak MB':>8s}")
+            print(
+                f"{r['env']:12s} {r['brax']['ms_per_step']:12.2f} {r['fast']['ms_per_step']:12.2f} "
+                f"{r['speedup_fast_over_brax']:8.1f} {r['return_rel_change_median']:20.3f}"
+            )
+    print(
+        f"{'env':12s} {'P':>6s} {'exit':>5s} {'bare sps':>12s} {'ISL sps':>12s} {'ISL/bare':>8s} {'gen/s':>7s} "
+        f"{'jit cold':>8s} {'jit warm':>8s} {'peak MB':>8s}"
+    )
     for r in result["rows"]:
         if "error" in r:
             print(f"{r['env']:12s} {r['pop']:6d} error: {r['error'][:60]}")
             continue
         mb = (r["peak_bytes"] or 0) / 2**20
-        print(f"{r['env']:12s} {r['pop']:6d} {r['bare_sim_sps']:12,.0f} {r['isl_sim_sps']:12,.0f} "
-              f"{r['isl_over_bare']:8.2f} {r['isl_generations_per_s']:7.2f} {r['isl_jit_cold_s']:8.1f} "
-              f"{r['isl_jit_warm_s']:8.1f} {mb:8.0f}")
+        print(
+            f"{r['env']:12s} {r['pop']:6d} {r.get('exit_check') or '-'!s:>5s} {r['bare_sim_sps']:12,.0f} {r['isl_sim_sps']:12,.0f} "
+            f"{r['isl_over_bare']:8.2f} {r['isl_generations_per_s']:7.2f} {r['isl_jit_cold_s']:8.1f} "
+            f"{r['isl_jit_warm_s']:8.1f} {mb:8.0f}"
+        )
 
 
 def plot(result, path):

@@ -26,10 +26,15 @@ class RolloutConfig:
     activation: str = "tanh"
     deterministic: bool = False  # mean action instead of a sample (test episodes, deployment)
     chunk_size: int | None = None  # agents per lax.map block; None evaluates all at once
+    # Early exit: run the time loop in blocks of this many steps inside a while_loop that stops
+    # once every agent (of a vmapped batch) is done. None: one scan over the whole episode.
+    exit_check: int | None = None
 
     def __post_init__(self):
         if not isinstance(self.episode_length, int) or self.episode_length <= 0:
             raise ValueError(f"episode_length must be a positive integer, got {self.episode_length!r}")
+        if self.exit_check is not None and (not isinstance(self.exit_check, int) or self.exit_check <= 0):
+            raise ValueError(f"exit_check must be a positive integer or None, got {self.exit_check!r}")
         if self.chunk_size is not None and (
             not isinstance(self.chunk_size, int) or self.chunk_size <= 0
         ):
@@ -57,13 +62,30 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig):
         action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, cfg.deterministic)
         state = env.step(state, action)
         alive = ~done
+        if cfg.exit_check is not None:  # the last block may overrun the episode limit
+            alive = alive & (t < cfg.episode_length)
         ret = ret + jnp.where(alive, state.reward, 0.0)
         steps = steps + alive.astype(jnp.int32)
         done = done | (state.done > 0)
         return (state, ret, steps, done), None
 
     init = (state, jnp.zeros(()), jnp.zeros((), jnp.int32), jnp.zeros((), bool))
-    (_, ret, steps, _), _ = jax.lax.scan(body, init, jnp.arange(cfg.episode_length))
+    if cfg.exit_check is None:
+        (_, ret, steps, _), _ = jax.lax.scan(body, init, jnp.arange(cfg.episode_length))
+        return ret, steps
+
+    block = cfg.exit_check
+
+    def cond(carry):
+        (_, _, _, done), t0 = carry
+        return (t0 < cfg.episode_length) & ~done
+
+    def run_block(carry):
+        inner, t0 = carry
+        inner, _ = jax.lax.scan(body, inner, t0 + jnp.arange(block))
+        return inner, t0 + block
+
+    (_, ret, steps, _), _ = jax.lax.while_loop(cond, run_block, (init, jnp.zeros((), jnp.int32)))
     return ret, steps
 
 

@@ -40,6 +40,7 @@ class Settings:
     solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
     agent_chunk: int | None = _field(None, "agents per evaluation block (default: all at once)")
+    exit_check: int | None = _field(None, "stop an episode batch once all agents are done, checking every N steps")
     checkpoint_every: int = _field(10, "checkpoint every N chunks (and always at the end)")
     devices: int | None = _field(None, "devices to shard the population over (default: all local ones)")
     coordinator: str = _field("", "multi-host: coordinator address host:port (process 0's)")
@@ -51,7 +52,8 @@ class Settings:
     def __post_init__(self):
         for name in ("pop", "seeds", "test_episodes", "checkpoint_every"):
             _positive(name, getattr(self, name))
-        for name in ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes"):
+        for name in ("max_steps", "episode_length", "chunk", "agent_chunk", "exit_check", "devices",
+                     "num_processes"):
             if getattr(self, name) is not None:
                 _positive(name, getattr(self, name))
         if self.process_id is not None and self.process_id < 0:
@@ -100,6 +102,7 @@ class Settings:
             activation=self.activation,
             deterministic=deterministic,
             chunk_size=self.agent_chunk,
+            exit_check=self.exit_check,
         )
 
     def to_json(self) -> dict:

@@ -27,11 +27,12 @@ def make_env(name: str):
 
 @functools.cache
 def compiled_evaluate(name: str, episode_length: int = T_SHORT, deterministic: bool = False,
-                      chunk_size=None):
+                      chunk_size=None, exit_check=None):
     """A jitted ``evaluate`` for one env and rollout shape, compiled once per session."""
     env = make_env(name)
     cfg = rollout.RolloutConfig(
-        episode_length=episode_length, deterministic=deterministic, chunk_size=chunk_size
+        episode_length=episode_length, deterministic=deterministic, chunk_size=chunk_size,
+        exit_check=exit_check,
     )
     return jax.jit(rollout.fitness_fn(env, cfg)), rollout.policy_for(env, cfg), env
 

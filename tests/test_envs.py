@@ -163,3 +163,14 @@ def test_isl_improves_reacher_over_its_initial_best():
     best = np.asarray(metrics["best_test_fitness"])
     assert best[-1] > best[0] + 1.0, best
     assert int(state.generation) == 30
+
+
+def test_early_exit_equals_the_full_time_loop(evaluator):
+    # Blocks of 7 steps: the last block overruns T = 50 and must mask the extra steps.
+    full, policy, _ = evaluator("hopper")
+    early, _, _ = evaluator("hopper", exit_check=7)
+    theta = jax.random.normal(jax.random.key(8), (4, policy.dim))
+    r1, s1 = full(jax.random.key(9), theta)
+    r2, s2 = early(jax.random.key(9), theta)
+    np.testing.assert_array_equal(s1, s2)
+    np.testing.assert_allclose(r1, r2, rtol=1e-6, atol=1e-6)

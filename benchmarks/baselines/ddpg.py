@@ -50,8 +50,7 @@ class DDPGConfig:
     noise: float = 0.1
 
 
-def train(env, num_timesteps, episode_length, seed, cfg: DDPGConfig, num_evals=20, eval_episodes=10,
-          progress_fn=None):
+def train(env, num_timesteps, episode_length, seed, cfg: DDPGConfig, num_evals=20, eval_episodes=10, progress_fn=None):
     """Train DDPG; ``progress_fn(env_steps, {"eval/episode_reward": ...})`` after each chunk."""
     obs_size, act_size = int(jax.eval_shape(env.reset, jax.random.key(0)).obs.shape[-1]), env.action_size
     train_env = wrap(env, episode_length=episode_length)
@@ -63,14 +62,24 @@ def train(env, num_timesteps, episode_length, seed, cfg: DDPGConfig, num_evals=2
     a_opt, c_opt = optax.adam(cfg.lr), optax.adam(cfg.lr)
     size = min(cfg.buffer_size, num_timesteps)
     buffer = {
-        "obs": jnp.zeros((size, obs_size)), "act": jnp.zeros((size, act_size)), "rew": jnp.zeros(size),
-        "next": jnp.zeros((size, obs_size)), "done": jnp.zeros(size),
+        "obs": jnp.zeros((size, obs_size)),
+        "act": jnp.zeros((size, act_size)),
+        "rew": jnp.zeros(size),
+        "next": jnp.zeros((size, obs_size)),
+        "done": jnp.zeros(size),
     }
     carry = {
-        "actor": actor_p, "critic": critic_p, "actor_t": actor_p, "critic_t": critic_p,
-        "a_opt": a_opt.init(actor_p), "c_opt": c_opt.init(critic_p), "buffer": buffer,
-        "ptr": jnp.zeros((), jnp.int32), "filled": jnp.zeros((), jnp.int32),
-        "env": train_env.reset(jax.random.split(jax.random.key_data(k_env), cfg.num_envs)), "steps": jnp.zeros((), jnp.int32),
+        "actor": actor_p,
+        "critic": critic_p,
+        "actor_t": actor_p,
+        "critic_t": critic_p,
+        "a_opt": a_opt.init(actor_p),
+        "c_opt": c_opt.init(critic_p),
+        "buffer": buffer,
+        "ptr": jnp.zeros((), jnp.int32),
+        "filled": jnp.zeros((), jnp.int32),
+        "env": train_env.reset(jax.random.split(jax.random.key_data(k_env), cfg.num_envs)),
+        "steps": jnp.zeros((), jnp.int32),
         "key": key,
     }
 
@@ -93,9 +102,15 @@ def train(env, num_timesteps, episode_length, seed, cfg: DDPGConfig, num_evals=2
         au, a_state = a_opt.update(ag, c["a_opt"])
         actor_p = optax.apply_updates(c["actor"], au)
         soft = lambda t, s: (1 - cfg.tau) * t + cfg.tau * s  # noqa: E731
-        return {**c, "actor": actor_p, "critic": critic_p, "a_opt": a_state, "c_opt": c_state,
-                "actor_t": jax.tree.map(soft, c["actor_t"], actor_p),
-                "critic_t": jax.tree.map(soft, c["critic_t"], critic_p)}
+        return {
+            **c,
+            "actor": actor_p,
+            "critic": critic_p,
+            "a_opt": a_state,
+            "c_opt": c_state,
+            "actor_t": jax.tree.map(soft, c["actor_t"], actor_p),
+            "critic_t": jax.tree.map(soft, c["critic_t"], critic_p),
+        }
 
     def iteration(c, _):
         key, k_noise, k_rand, k_upd = jax.random.split(c["key"], 4)
@@ -111,15 +126,26 @@ def train(env, num_timesteps, episode_length, seed, cfg: DDPGConfig, num_evals=2
         truncated = nxt.info.get("truncation", jnp.zeros_like(nxt.done))
         idx = (c["ptr"] + jnp.arange(cfg.num_envs)) % size
         buf = c["buffer"]
-        buf = {"obs": buf["obs"].at[idx].set(state.obs), "act": buf["act"].at[idx].set(act),
-               "rew": buf["rew"].at[idx].set(nxt.reward), "next": buf["next"].at[idx].set(next_obs),
-               "done": buf["done"].at[idx].set(nxt.done * (1 - truncated))}
-        c = {**c, "buffer": buf, "env": nxt, "ptr": (c["ptr"] + cfg.num_envs) % size,
-             "filled": jnp.minimum(c["filled"] + cfg.num_envs, size), "steps": c["steps"] + cfg.num_envs,
-             "key": key}
+        buf = {
+            "obs": buf["obs"].at[idx].set(state.obs),
+            "act": buf["act"].at[idx].set(act),
+            "rew": buf["rew"].at[idx].set(nxt.reward),
+            "next": buf["next"].at[idx].set(next_obs),
+            "done": buf["done"].at[idx].set(nxt.done * (1 - truncated)),
+        }
+        c = {
+            **c,
+            "buffer": buf,
+            "env": nxt,
+            "ptr": (c["ptr"] + cfg.num_envs) % size,
+            "filled": jnp.minimum(c["filled"] + cfg.num_envs, size),
+            "steps": c["steps"] + cfg.num_envs,
+            "key": key,
+        }
         ready = c["steps"] >= jnp.minimum(cfg.warmup_steps, num_timesteps // 10)
-        updated, _ = jax.lax.scan(lambda c, k: (update(c, k), None), c,
-                                  jax.random.split(k_upd, cfg.updates_per_iteration))
+        updated, _ = jax.lax.scan(
+            lambda c, k: (update(c, k), None), c, jax.random.split(k_upd, cfg.updates_per_iteration)
+        )
         return jax.tree.map(lambda u, o: jnp.where(ready, u, o), updated, c), None
 
     iters_per_chunk = max(1, num_timesteps // (num_evals * cfg.num_envs))
