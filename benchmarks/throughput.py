@@ -231,7 +231,8 @@ def main():
             continue
         mb = (r["peak_bytes"] or 0) / 2**20
         print(
-            f"{r['env']:12s} {r['pop']:6d} {r.get('exit_check') or '-'!s:>5s} {r['bare_sim_sps']:12,.0f} {r['isl_sim_sps']:12,.0f} "
+            f"{r['env']:12s} {r['pop']:6d} {r.get('exit_check') or '-'!s:>5s} "
+            f"{r['bare_sim_sps']:12,.0f} {r['isl_sim_sps']:12,.0f} "
             f"{r['isl_over_bare']:8.2f} {r['isl_generations_per_s']:7.2f} {r['isl_jit_cold_s']:8.1f} "
             f"{r['isl_jit_warm_s']:8.1f} {mb:8.0f}"
         )

@@ -113,7 +113,7 @@ def test_self_study_matches_best_layer_moments():
     start = 0
     for size in LAYERS:
         seg_b, seg_o = b[start : start + size], out[:, start : start + size]
-        assert seg_o.mean() == pytest.approx(seg_b.mean(), abs=0.02 * seg_b.std() + 1e-3)
+        assert seg_o.mean() == pytest.approx(float(seg_b.mean()), abs=float(0.02 * seg_b.std() + 1e-3))
         assert seg_o.var() == pytest.approx(seg_b.var(), rel=0.03)
         start += size
 
