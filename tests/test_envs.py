@@ -72,14 +72,19 @@ def test_done_agents_add_no_reward_and_no_steps(evaluator):
     assert np.all(s100[~fell] >= 50)
 
 
-def test_chunked_evaluation_equals_unchunked(evaluator):
+@pytest.mark.parametrize(
+    "variant, rtol",
+    [({"chunk_size": 2}, 1e-5), ({"exit_check": 7}, 1e-6)],  # 7-step blocks overrun T = 50: masked
+    ids=["chunked", "early_exit"],
+)
+def test_chunked_and_early_exit_evaluation_equal_the_plain_one(evaluator, variant, rtol):
     whole, policy, _ = evaluator("hopper")
-    chunked, _, _ = evaluator("hopper", chunk_size=2)
+    other, _, _ = evaluator("hopper", **variant)
     theta = jax.random.normal(jax.random.key(4), (4, policy.dim))
     r1, s1 = whole(jax.random.key(5), theta)
-    r2, s2 = chunked(jax.random.key(5), theta)
+    r2, s2 = other(jax.random.key(5), theta)
     np.testing.assert_array_equal(s1, s2)
-    np.testing.assert_allclose(r1, r2, rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(r1, r2, rtol=rtol, atol=rtol)
 
 
 def test_evaluate_refuses_a_wrong_parameter_count():
@@ -164,13 +169,3 @@ def test_isl_improves_reacher_over_its_initial_best():
     assert best[-1] > best[0] + 1.0, best
     assert int(state.generation) == 30
 
-
-def test_early_exit_equals_the_full_time_loop(evaluator):
-    # Blocks of 7 steps: the last block overruns T = 50 and must mask the extra steps.
-    full, policy, _ = evaluator("hopper")
-    early, _, _ = evaluator("hopper", exit_check=7)
-    theta = jax.random.normal(jax.random.key(8), (4, policy.dim))
-    r1, s1 = full(jax.random.key(9), theta)
-    r2, s2 = early(jax.random.key(9), theta)
-    np.testing.assert_array_equal(s1, s2)
-    np.testing.assert_allclose(r1, r2, rtol=1e-6, atol=1e-6)
