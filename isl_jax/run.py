@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from isl_jax.settings import Settings, coerce, differences, kind, load_file, parse_int
+from isl_jax.settings import Settings, differences, kind, load_file, parse_int
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -74,7 +74,7 @@ def settings_from_args(ns: dict) -> Settings:
         if unknown:
             raise ValueError(f"unknown setting(s) in {ns['config']}: {', '.join(unknown)}")
     values.update({k: v for k, v in ns.items() if k in fields})
-    return Settings(**{k: coerce(fields[k], v) for k, v in values.items()})
+    return Settings.from_dict(values)
 
 
 def check_env(name: str):

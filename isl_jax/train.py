@@ -250,7 +250,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
             "device": device_name(),
             "versions": _versions(),
         }
-        config["devices"] = 1 if trainer.mesh is None else int(trainer.mesh.devices.size)
+        config["devices"] = config_devices(trainer)
         config["processes"] = jax.process_count()
         if main:
             (run_dir / "config.json").write_text(json.dumps(config, indent=2))
