@@ -76,12 +76,24 @@ def peak_bytes():
     return stats.get("peak_bytes_in_use")
 
 
-def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_check=None):
+def measure_bare(name, pop, episode_length, repeats, preset):
+    """The bare loop's simulated steps/s for one env and P."""
+    env = envs.make(name, solver_preset=preset)
+    policy = rollout.policy_for(env, rollout.RolloutConfig(episode_length=episode_length))
+    key = jax.random.key(0)
+    theta = jax.random.normal(key, (pop, policy.dim))
+    compiled, jit_s = timed_compile(bare_loop(env, policy, episode_length), key, theta)
+    t, _ = median_time(compiled, (key, theta), repeats)
+    return {"bare_jit_s": jit_s, "bare_s": t, "bare_sim_sps": pop * episode_length / t, "dim": policy.dim}
+
+
+def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_check=None, overlap=False,
+                bare=None, warm=True):
+    """A full ISL generation (ask, P rollouts, T test episodes, tell) against the bare loop."""
     env = envs.make(name, solver_preset=preset)
     rcfg = rollout.RolloutConfig(episode_length=episode_length, chunk_size=chunk_size, exit_check=exit_check)
     policy = rollout.policy_for(env, rcfg)
     key = jax.random.key(0)
-    theta = jax.random.normal(key, (pop, policy.dim))
     row = {
         "env": name,
         "pop": pop,
@@ -89,22 +101,19 @@ def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_che
         "preset": preset,
         "chunk_size": chunk_size,
         "exit_check": exit_check,
+        "test_overlap": overlap,
         "dim": policy.dim,
     }
+    row.update(bare or measure_bare(name, pop, episode_length, repeats, preset))
 
-    bare = bare_loop(env, policy, episode_length)
-    compiled, row["bare_jit_s"] = timed_compile(bare, key, theta)
-    t, _ = median_time(compiled, (key, theta), repeats)
-    row["bare_s"] = t
-    row["bare_sim_sps"] = pop * episode_length / t
-
-    cfg = isl.ISLConfig(pop_size=pop, split=(0.5, 0.3, 0.2), max_env_steps=10**9)
+    cfg = isl.ISLConfig(pop_size=pop, split=(0.5, 0.3, 0.2), max_env_steps=10**9, test_overlap=overlap)
     state = isl.init(key, policy.template, cfg)
     gen = isl_generation(env, rcfg, cfg)
     compiled, row["isl_jit_cold_s"] = timed_compile(gen, key, state)
-    # Second compile of the same program in a fresh process state: served by the persistent cache.
-    jax.clear_caches()
-    _, row["isl_jit_warm_s"] = timed_compile(isl_generation(env, rcfg, cfg), key, state)
+    if warm:
+        # Second compile of the same program in a fresh process state: served by the persistent cache.
+        jax.clear_caches()
+        _, row["isl_jit_warm_s"] = timed_compile(isl_generation(env, rcfg, cfg), key, state)
     t, (_, metrics) = median_time(compiled, (key, state), repeats)
     sim_steps = (pop + cfg.test_episodes) * episode_length
     row["isl_generation_s"] = t
@@ -115,6 +124,36 @@ def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_che
     row["isl_over_bare"] = row["isl_sim_sps"] / row["bare_sim_sps"]
     row["peak_bytes"] = peak_bytes()
     return row
+
+
+def measure_protocol(name, seeds, pop, overlap, preset, generations=2):
+    """The paper protocol's program for one task: ``seeds`` x P agents in one vmapped trainer
+    chunk. Time per generation, and the whole run projected from it when every episode runs
+    to the limit (fewer generations than real: early-ending episodes stretch the budget)."""
+    from isl_jax.train import make_trainer, seed_keys, steps_per_generation
+
+    spec = envs.spec(name)
+    env = envs.make(name, solver_preset=preset)
+    rcfg = rollout.RolloutConfig(episode_length=spec.episode_length)
+    cfg = isl.ISLConfig(pop_size=pop, max_env_steps=spec.max_env_steps, test_overlap=overlap)
+    trainer = make_trainer(env, cfg, rcfg, generations)
+    carry = trainer.init(seed_keys(0, seeds))
+    compiled, jit_s = timed_compile(jax.jit(trainer.chunk), carry)
+    t, _ = median_time(compiled, (carry,), 2)
+    per_gen = t / generations
+    full_gens = spec.max_env_steps / steps_per_generation(cfg, spec.episode_length)
+    return {
+        "env": name,
+        "seeds": seeds,
+        "pop": pop,
+        "test_overlap": overlap,
+        "episode_length": spec.episode_length,
+        "budget": spec.max_env_steps,
+        "jit_s": jit_s,
+        "generation_s": per_gen,
+        "generations_full_length": full_gens,
+        "projected_min_full_length": per_gen * full_gens / 60,
+    }
 
 
 def measure_presets(name, pop, episode_length, repeats, presets=envs.PRESETS):
@@ -163,6 +202,11 @@ def main():
     p.add_argument("--presets", default=",".join(envs.PRESETS), help="presets to time (both: also compare returns)")
     p.add_argument("--out", default="benchmarks/results")
     p.add_argument("--budget-s", type=float, default=1e9, help="stop starting new rows after this")
+    p.add_argument("--overlap", action="store_true", help="also time ISLConfig(test_overlap=True)")
+    p.add_argument("--variant-max-pop", type=int, default=10**9, help="time the variants only up to this P")
+    p.add_argument("--protocol-envs", default="", help="envs for the paper-protocol timing ('' = none)")
+    p.add_argument("--protocol-seeds", type=int, default=5)
+    p.add_argument("--merge", default="", help="results JSON to start from: its rows stay unless re-measured")
     args = p.parse_args()
 
     cache = tempfile.mkdtemp(prefix="jaxcache-")
@@ -178,8 +222,20 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"throughput-{slug}.json"
 
+    if args.merge and Path(args.merge).is_file():
+        old = json.loads(Path(args.merge).read_text())
+        if old.get("device") == device:
+            result.update({k: v for k, v in old.items() if k in ("rows", "presets", "protocol")})
+            result["rows"] = [{"test_overlap": False, **r} for r in result["rows"]]
+
     def save():
         path.write_text(json.dumps(result, indent=2))
+
+    def row_key(r):
+        return r["env"], r["pop"], r.get("exit_check"), r.get("test_overlap", False)
+
+    def add_row(row):
+        result["rows"] = [r for r in result["rows"] if row_key(r) != row_key(row)] + [row]
 
     for name in [n for n in args.preset_envs.split(",") if n]:
         if time.time() - t_start > args.budget_s:
@@ -187,22 +243,48 @@ def main():
         length = envs.spec(name).episode_length
         presets = tuple(x for x in args.presets.split(",") if x)
         row = measure_presets(name, args.preset_pop, min(length, args.episode_length), args.repeats, presets)
-        result["presets"].append(row)
+        result["presets"] = [r for r in result["presets"] if r["env"] != name] + [row]
         print(json.dumps(row), flush=True)
         save()
+    variants = [(None, False)] + [(int(x), False) for x in args.exit_check.split(",") if x]
+    if args.overlap:
+        variants.append((None, True))
     for name in [n for n in args.envs.split(",") if n]:
+        first = True
         for pop in [int(x) for x in args.pops.split(",") if x]:
             if time.time() - t_start > args.budget_s:
                 break
             chunk = args.chunk_size if (args.chunk_size and pop > 16384) else None
-            for exit_check in [None] + [int(x) for x in args.exit_check.split(",") if x]:
+            try:
+                bare = measure_bare(name, pop, args.episode_length, args.repeats, args.preset)
+            except Exception as err:  # noqa: BLE001 - an OOM at large P is a result, not a crash
+                bare = {"error": str(err).splitlines()[0][:300]}
+            for exit_check, overlap in variants:
+                if pop > args.variant_max_pop and (exit_check, overlap) != (None, False):
+                    continue
+                key = {"env": name, "pop": pop, "exit_check": exit_check, "test_overlap": overlap}
                 try:
-                    row = measure_pop(name, pop, args.episode_length, args.repeats, chunk, args.preset, exit_check)
+                    if "error" in bare:
+                        raise RuntimeError(f"bare loop: {bare['error']}")
+                    row = measure_pop(name, pop, args.episode_length, args.repeats, chunk, args.preset,
+                                      exit_check, overlap, bare, warm=first)
+                    first = False
                 except Exception as err:  # noqa: BLE001 - an OOM at large P is a result, not a crash
-                    row = {"env": name, "pop": pop, "exit_check": exit_check, "error": str(err).splitlines()[0][:300]}
-                result["rows"].append(row)
+                    row = {**key, "error": str(err).splitlines()[0][:300]}
+                add_row(row)
                 print(json.dumps(row), flush=True)
                 save()
+    for name in [n for n in args.protocol_envs.split(",") if n]:
+        if time.time() - t_start > args.budget_s:
+            break
+        for overlap in (False, True) if args.overlap else (False,):
+            row = measure_protocol(name, args.protocol_seeds, 10, overlap, args.preset)
+            result.setdefault("protocol", [])
+            result["protocol"] = [
+                r for r in result["protocol"] if (r["env"], r["test_overlap"]) != (name, overlap)
+            ] + [row]
+            print(json.dumps(row), flush=True)
+            save()
     plot(result, out / f"throughput-{slug}.png")
 
     print(f"\ndevice: {device}")
@@ -221,8 +303,24 @@ def main():
                 f"{r['env']:12s} {r['brax']['ms_per_step']:12.2f} {r['fast']['ms_per_step']:12.2f} "
                 f"{r['speedup_fast_over_brax']:8.1f} {r['return_rel_change_median']:20.3f}"
             )
+    if result.get("protocol"):
+        print(
+            f"{'protocol':12s} {'seeds x P':>9s} {'overlap':>7s} {'s/gen':>7s} {'gens (full length)':>18s} "
+            f"{'min':>7s}"
+        )
+        for r in result["protocol"]:
+            print(
+                f"{r['env']:12s} {r['seeds']:>4d} x {r['pop']:<3d} {'yes' if r['test_overlap'] else 'no':>7s} "
+                f"{r['generation_s']:7.3f} {r['generations_full_length']:18,.0f} {r['projected_min_full_length']:7.1f}"
+            )
+        for overlap in (False, True):
+            rs = [r for r in result["protocol"] if r["test_overlap"] == overlap]
+            if rs:
+                total = sum(r["projected_min_full_length"] for r in rs)
+                print(f"  total over {len(rs)} tasks (overlap {overlap}): {total:.1f} min")
     print(
-        f"{'env':12s} {'P':>6s} {'exit':>5s} {'bare sps':>12s} {'ISL sps':>12s} {'ISL/bare':>8s} {'gen/s':>7s} "
+        f"{'env':12s} {'P':>6s} {'exit':>5s} {'ovl':>4s} {'bare sps':>12s} {'ISL sps':>12s} {'ISL/bare':>8s} "
+        f"{'gen/s':>7s} "
         f"{'jit cold':>8s} {'jit warm':>8s} {'peak MB':>8s}"
     )
     for r in result["rows"]:
@@ -232,9 +330,10 @@ def main():
         mb = (r["peak_bytes"] or 0) / 2**20
         print(
             f"{r['env']:12s} {r['pop']:6d} {r.get('exit_check') or '-'!s:>5s} "
+            f"{'yes' if r.get('test_overlap') else '-':>4s} "
             f"{r['bare_sim_sps']:12,.0f} {r['isl_sim_sps']:12,.0f} "
             f"{r['isl_over_bare']:8.2f} {r['isl_generations_per_s']:7.2f} {r['isl_jit_cold_s']:8.1f} "
-            f"{r['isl_jit_warm_s']:8.1f} {mb:8.0f}"
+            f"{r.get('isl_jit_warm_s', float('nan')):8.1f} {mb:8.0f}"
         )
 
 
@@ -249,11 +348,20 @@ def plot(result, path):
         return
     fig, ax = plt.subplots(figsize=(6, 4))
     for name in sorted({r["env"] for r in rows}):
-        rs = sorted((r for r in rows if r["env"] == name), key=lambda r: r["pop"])
-        pops = [r["pop"] for r in rs]
-        (line,) = ax.loglog(pops, [r["isl_sim_sps"] for r in rs], "o-", label=f"{name} ISL")
-        bare = [r["bare_sim_sps"] for r in rs]
-        ax.loglog(pops, bare, "x--", color=line.get_color(), label=f"{name} bare")
+        base = sorted(
+            (r for r in rows if r["env"] == name and not r.get("exit_check") and not r.get("test_overlap")),
+            key=lambda r: r["pop"],
+        )
+        overlap = sorted(
+            (r for r in rows if r["env"] == name and not r.get("exit_check") and r.get("test_overlap")),
+            key=lambda r: r["pop"],
+        )
+        pops = [r["pop"] for r in base]
+        (line,) = ax.loglog(pops, [r["isl_sim_sps"] for r in base], "o-", label=f"{name} ISL")
+        ax.loglog(pops, [r["bare_sim_sps"] for r in base], "x--", color=line.get_color(), label=f"{name} bare")
+        if overlap:
+            ax.loglog([r["pop"] for r in overlap], [r["isl_sim_sps"] for r in overlap], "s:",
+                      color=line.get_color(), label=f"{name} ISL, test overlap")
     ax.set_xlabel("population P (worlds)")
     ax.set_ylabel("simulated env steps / s")
     ax.set_title(f"ISL vs bare env.step loop, {result['device']}")

@@ -31,6 +31,9 @@ N_CUBES = 3
 class UR3PickPlace(PipelineEnv):
     """Grasp three cubes in turn and stack them on a randomly placed dot."""
 
+    # What ``python -m isl_jax.run --eval`` prints besides the return (each episode's last step).
+    report_metrics = ("cubes_placed", "drops", "stage")
+
     def __init__(
         self,
         obs: str = "paper",

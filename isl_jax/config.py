@@ -39,6 +39,10 @@ class ISLConfig:
     init_scale: float = 1.0  # std of the initial N(0, init_scale^2) sampling
     max_env_steps: int = 1_000_000  # the step budget; alpha's progress is env_steps / this
     archive_size: int = 1  # top-k of the archive R by test fitness
+    # Test each generation's best in the next generation's batched rollout instead of a rollout
+    # of its own: one sequential episode per generation instead of two, at the cost of a
+    # one-generation lag of the archive (see isl.step).
+    test_overlap: bool = False
 
     def __post_init__(self):
         split = tuple(self.split)
@@ -91,6 +95,8 @@ class ISLConfig:
             raise ConfigError(f"clip must be > 0, got {self.clip}")
         if self.init_scale <= 0:
             raise ConfigError(f"init_scale must be > 0, got {self.init_scale}")
+        if not isinstance(self.test_overlap, bool):
+            raise ConfigError(f"test_overlap must be True or False, got {self.test_overlap!r}")
         for name in ("test_episodes", "init_generations", "max_env_steps", "archive_size"):
             value = getattr(self, name)
             if not _is_int(value) or value <= 0:

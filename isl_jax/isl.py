@@ -51,6 +51,8 @@ class ISLState:
     generation: jax.Array  # int32 scalar
     env_steps: jax.Array  # int32: every agent's real steps plus the test episodes' steps
     train_steps: jax.Array  # int32: the population's steps only
+    pending: jax.Array  # [D]: the last generation's best by training fitness
+    has_pending: jax.Array  # bool: ``pending`` is set (and, with test_overlap, not yet tested)
     layer_sizes: tuple = struct.field(pytree_node=False, default=())
 
 
@@ -79,6 +81,8 @@ def init(key, template, cfg: ISLConfig) -> ISLState:
         generation=zero,
         env_steps=zero,
         train_steps=zero,
+        pending=jnp.zeros((dim,)),
+        has_pending=jnp.zeros((), bool),
         layer_sizes=layer_sizes,
     )
 
@@ -97,7 +101,9 @@ def _sample_initial(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
 def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     """Alg. 3: learning, imitation and self-study groups from the archive's best, clamped."""
     k_learn, k_imitate, k_self, k_reseed = jax.random.split(key, 4)
-    best = state.archive.best
+    # An empty archive (every test so far non-finite, or with test_overlap nothing tested yet)
+    # falls back on the last generation's best by training fitness.
+    best = jnp.where(jnp.isfinite(state.archive.best_test_fitness), state.archive.best, state.pending)
     n_learn, n_imitate, n_self = cfg.split
     imitate = partial(
         styles.imitate, low=cfg.imitate_low, high=cfg.imitate_high, p_full=cfg.p_full
@@ -161,14 +167,20 @@ def tell(
     cfg: ISLConfig,
 ) -> tuple[ISLState, dict]:
     """Record an evaluated generation. ``test_fitness: [T]`` are the test returns of the
-    generation's best (``argmax(sanitize(fitness))``); their mean goes into the archive."""
+    generation's best (``argmax(sanitize(fitness))``); their mean goes into the archive.
+    With ``cfg.test_overlap`` they are the test returns of ``state.pending`` instead, the last
+    generation's best (ignored in the first generation, when there is none)."""
     clean = sanitize(fitness)
     index = jnp.argmax(clean)
     finite = jnp.isfinite(fitness)
-    mean_test = jnp.mean(test_fitness)
-    archive = _push(state.archive, theta[index], mean_test)
+    if cfg.test_overlap:
+        tested, valid = state.pending, state.has_pending
+    else:
+        tested, valid = theta[index], jnp.ones((), bool)
+    mean_test = jnp.where(valid, jnp.mean(test_fitness), -jnp.inf)
+    archive = _push(state.archive, tested, mean_test)
     train = jnp.sum(steps).astype(jnp.int32)
-    tests = jnp.sum(test_steps).astype(jnp.int32)
+    tests = jnp.where(valid, jnp.sum(test_steps), 0).astype(jnp.int32)
     metrics = {
         "generation": state.generation,
         "env_steps": state.env_steps + train + tests,
@@ -188,6 +200,8 @@ def tell(
         generation=state.generation + 1,
         env_steps=metrics["env_steps"],
         train_steps=metrics["train_steps"],
+        pending=theta[index],
+        has_pending=jnp.ones((), bool),
     )
     return new_state, metrics
 
@@ -200,9 +214,21 @@ def step(
     test_fn: FitnessFn | None = None,
 ) -> tuple[ISLState, dict]:
     """One generation: ask, evaluate all P agents, test the generation's best ``test_episodes``
-    times (in one batched call of ``test_fn``, default ``fitness_fn``), tell."""
+    times (in one batched call of ``test_fn``, default ``fitness_fn``), tell.
+
+    With ``cfg.test_overlap`` the test episodes of the *last* generation's best run in the same
+    call as the population: ``fitness_fn(key, theta: [P + T, D], test_mask=[P + T] bool)``
+    (``rollout.fitness_fn`` accepts it; masked rows are test episodes), ``test_fn`` unused.
+    One sequential rollout per generation instead of two; the archive, and with it the agent
+    the styles follow, lags one generation behind, and the last generation's best is never
+    tested."""
     k_ask, k_eval, k_test = jax.random.split(key, 3)
     theta, state = ask(k_ask, state, cfg)
+    if cfg.test_overlap:
+        pop, tests = theta.shape[0], cfg.test_episodes
+        batch = jnp.concatenate([theta, jnp.broadcast_to(state.pending, (tests, theta.shape[1]))])
+        fitness, steps = fitness_fn(k_eval, batch, test_mask=jnp.arange(pop + tests) >= pop)
+        return tell(state, theta, fitness[:pop], steps[:pop], fitness[pop:], steps[pop:], cfg)
     fitness, steps = fitness_fn(k_eval, theta)
     best = theta[jnp.argmax(sanitize(fitness))]
     test_fn = fitness_fn if test_fn is None else test_fn

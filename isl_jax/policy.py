@@ -71,11 +71,14 @@ class Policy:
         """A parameter pytree of the right shapes (zeros): what ``isl.init`` takes."""
         return self.spec.unravel(jnp.zeros((self.dim,)))
 
-    def act(self, key, params, obs: jax.Array, deterministic: bool = False):
-        """Action for one agent's parameter pytree (``spec.unravel(flat)``) and one ``obs: [O]``."""
+    def act(self, key, params, obs: jax.Array, deterministic=False):
+        """Action for one agent's parameter pytree (``spec.unravel(flat)``) and one ``obs: [O]``.
+        ``deterministic``: a Python bool, or a traced bool scalar (chosen per agent under vmap)."""
         mean, logvar = self.module.apply(params, obs)
-        if deterministic:
+        if deterministic is True:
             action = mean
         else:
             action = mean + jnp.exp(0.5 * logvar) * jax.random.normal(key, mean.shape)
+            if deterministic is not False:
+                action = jnp.where(deterministic, mean, action)
         return jnp.clip(action, -1.0, 1.0)

@@ -25,13 +25,38 @@ def load_run_policy(run_dir: Path, settings, stochastic: bool = False):
     return env, rcfg, policy, flat
 
 
-def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = False):
-    """Mean and std of ``episodes`` returns of a run's saved best policy."""
-    env, rcfg, _, flat = load_run_policy(run_dir, settings, stochastic)
-    theta = jnp.broadcast_to(flat, (episodes, flat.shape[0]))
-    returns, _ = jax.jit(rollout.fitness_fn(env, rcfg))(jax.random.key(settings.seed), theta)
-    returns = np.asarray(returns)
-    return float(returns.mean()), float(returns.std())
+def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = False) -> dict:
+    """``episodes`` episodes of a run's saved best policy, batched: per-episode returns, lengths
+    and the env's metrics (``state.metrics``) at each episode's last step."""
+    env, rcfg, policy, flat = load_run_policy(run_dir, settings, stochastic)
+    params = policy.spec.unravel(flat)
+
+    def one(key):
+        k_reset, k_act = jax.random.split(key)
+        state = env.reset(k_reset)
+
+        def body(carry, t):
+            state, ret, steps, done, last = carry
+            action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, rcfg.deterministic)
+            state = env.step(state, action)
+            alive = ~done
+            ret = ret + jnp.where(alive, state.reward, 0.0)
+            last = jax.tree.map(lambda new, old: jnp.where(alive, new, old), state.metrics, last)
+            return (state, ret, steps + alive, done | (state.done > 0), last), None
+
+        init = (state, jnp.zeros(()), jnp.zeros((), jnp.int32), jnp.zeros((), bool), state.metrics)
+        (_, ret, steps, _, last), _ = jax.lax.scan(body, init, jnp.arange(rcfg.episode_length))
+        return ret, steps, last
+
+    keys = jax.random.split(jax.random.key(settings.seed), episodes)
+    ret, steps, last = jax.device_get(jax.jit(jax.vmap(one))(keys))
+    return {
+        "episodes": episodes,
+        "stochastic": stochastic,
+        "returns": np.asarray(ret, float).tolist(),
+        "steps": np.asarray(steps).tolist(),
+        "metrics": {k: np.asarray(v, float).tolist() for k, v in last.items()},
+    }
 
 
 def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = False) -> dict:

@@ -50,16 +50,18 @@ def policy_for(env, cfg: RolloutConfig) -> Policy:
     return Policy.for_env(env, cfg.hidden, cfg.activation)
 
 
-def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig):
-    """One agent's episode: ``(return, steps)``; rewards after ``done`` are masked out."""
+def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=None):
+    """One agent's episode: ``(return, steps)``; rewards after ``done`` are masked out.
+    ``test``: an optional bool scalar; True acts with the mean action (a test episode)."""
     params = policy.spec.unravel(flat)
+    deterministic = cfg.deterministic if test is None or cfg.deterministic else test
     k_reset, k_act = jax.random.split(key)
     state = env.reset(k_reset)
 
     def body(carry, t):
         state, ret, steps, done = carry
         # Per-step keys by fold_in: the action noise at step t does not depend on the horizon.
-        action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, cfg.deterministic)
+        action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, deterministic)
         state = env.step(state, action)
         alive = ~done
         if cfg.exit_check is not None:  # the last block may overrun the episode limit
@@ -89,26 +91,31 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig):
     return ret, steps
 
 
-def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig):
-    """Returns and true step counts of every agent: ``theta: [P, D] -> ([P], [P])``."""
-    return evaluate_keys(jax.random.split(key, theta.shape[0]), theta, env, cfg)
+def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None):
+    """Returns and true step counts of every agent: ``theta: [P, D] -> ([P], [P])``.
+    ``test_mask: [P]`` bool marks test episodes (mean action) batched with training ones."""
+    return evaluate_keys(jax.random.split(key, theta.shape[0]), theta, env, cfg, test_mask)
 
 
-def evaluate_keys(keys: jax.Array, theta: jax.Array, env, cfg: RolloutConfig):
+def evaluate_keys(keys: jax.Array, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None):
     """``evaluate`` with one key per agent (``keys: [P]``): what a device shard runs."""
     policy = policy_for(env, cfg)
     if theta.shape[-1] != policy.dim:
         raise ValueError(
             f"theta has {theta.shape[-1]} parameters per agent, the policy needs {policy.dim}"
         )
-    run = partial(episode, env=env, policy=policy, cfg=cfg)
+    def run(key, flat, test=None):
+        return episode(key, flat, env, policy, cfg, test)
+
+    args = (keys, theta) if test_mask is None else (keys, theta, test_mask)
     if cfg.chunk_size is None or cfg.chunk_size >= theta.shape[0]:
-        return jax.vmap(run)(keys, theta)
-    return jax.lax.map(lambda args: run(*args), (keys, theta), batch_size=cfg.chunk_size)
+        return jax.vmap(run)(*args)
+    return jax.lax.map(lambda a: run(*a), args, batch_size=cfg.chunk_size)
 
 
 def fitness_fn(env, cfg: RolloutConfig):
-    """``f(key, theta) -> (returns, steps)`` for ``isl.step``; test episodes use the mean action."""
+    """``f(key, theta, test_mask=None) -> (returns, steps)`` for ``isl.step``; rows marked in
+    ``test_mask`` (batched test episodes, ``ISLConfig.test_overlap``) use the mean action."""
     return partial(evaluate, env=env, cfg=cfg)
 
 

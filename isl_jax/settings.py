@@ -41,6 +41,12 @@ class Settings:
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
     agent_chunk: int | None = _field(None, "agents per evaluation block (default: all at once)")
     exit_check: int | None = _field(None, "stop an episode batch once all agents are done, checking every N steps")
+    test_overlap: bool = _field(
+        False, "test each best in the next generation's rollout (one rollout per generation)", flag=True
+    )
+    time_limit: float | None = _field(
+        None, "stop after the chunk that passes this many minutes of run time", kind="float"
+    )
     checkpoint_every: int = _field(10, "checkpoint every N chunks (and always at the end)")
     devices: int | None = _field(None, "devices to shard the population over (default: all local ones)")
     coordinator: str = _field("", "multi-host: coordinator address host:port (process 0's)")
@@ -60,6 +66,8 @@ class Settings:
             raise ValueError(f"process_id must be >= 0, got {self.process_id}")
         if self.seed < 0:
             raise ValueError(f"seed must be >= 0, got {self.seed}")
+        if self.time_limit is not None and not (math.isfinite(self.time_limit) and self.time_limit > 0):
+            raise ValueError(f"time_limit must be a positive number of minutes, got {self.time_limit}")
         for name in ("alpha_max", "alpha_min", "clip", "p_full", "init_scale"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
@@ -90,6 +98,7 @@ class Settings:
             init_scale=s.init_scale,
             test_episodes=s.test_episodes,
             max_env_steps=s.max_steps,
+            test_overlap=s.test_overlap,
         )
 
     def rollout_config(self, deterministic: bool = False):
@@ -118,7 +127,9 @@ class Settings:
 
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
-RESUME_FREE = ("out", "quiet", "checkpoint_every", "devices", "coordinator", "num_processes", "process_id")
+RESUME_FREE = (
+    "out", "quiet", "time_limit", "checkpoint_every", "devices", "coordinator", "num_processes", "process_id"
+)
 
 
 def differences(a: Settings, b: Settings) -> list[str]:
@@ -178,6 +189,8 @@ def kind(f: dataclasses.Field) -> str:
     """The parser kind of a settings field: int, ints, float, str or flag."""
     if f.metadata.get("flag"):
         return "flag"
+    if f.metadata.get("kind"):
+        return f.metadata["kind"]
     if isinstance(f.default, tuple):
         return "ints"
     if isinstance(f.default, float):

@@ -11,7 +11,6 @@ agent; their results are dropped before ISL sees them.
 from __future__ import annotations
 
 import os
-from functools import partial
 
 import jax
 import jax.numpy as jnp
@@ -38,23 +37,23 @@ def padded_size(pop: int, mesh: Mesh) -> int:
 
 
 def shard_keys_fn(keys_fn, mesh: Mesh):
-    """Lift ``f(keys: [n], theta: [n, D]) -> (returns [n], steps [n])`` to a sharded fitness
-    function ``g(key, theta: [P, D])`` of the ``isl.step`` kind, padding P to the mesh size."""
+    """Lift ``f(keys: [n], theta: [n, D], test_mask: [n] | None) -> (returns [n], steps [n])``
+    to a sharded fitness function ``g(key, theta: [P, D], test_mask=None)`` of the ``isl.step``
+    kind, padding P to the mesh size."""
 
-    sharded = jax.shard_map(
-        keys_fn, mesh=mesh, in_specs=(P(AXIS), P(AXIS)), out_specs=(P(AXIS), P(AXIS)), check_vma=False
-    )
+    def spec(n):
+        return jax.shard_map(
+            keys_fn, mesh=mesh, in_specs=(P(AXIS),) * n, out_specs=(P(AXIS), P(AXIS)), check_vma=False
+        )
 
-    def fitness(key, theta):
+    def fitness(key, theta, test_mask=None):
         pop = theta.shape[0]
         size = padded_size(pop, mesh)
-        keys = jax.random.split(key, pop)
+        args = [jax.random.split(key, pop), theta] + ([] if test_mask is None else [test_mask])
         if size != pop:
-            pad = size - pop
-            theta = jnp.concatenate([theta, jnp.broadcast_to(theta[-1], (pad, theta.shape[1]))])
-            keys = jnp.concatenate([keys, jnp.broadcast_to(keys[-1], (pad,))])
-        theta = jax.lax.with_sharding_constraint(theta, NamedSharding(mesh, P(AXIS)))
-        returns, steps = sharded(keys, theta)
+            args = [jnp.concatenate([a, jnp.broadcast_to(a[-1], (size - pop, *a.shape[1:]))]) for a in args]
+        args[1] = jax.lax.with_sharding_constraint(args[1], NamedSharding(mesh, P(AXIS)))
+        returns, steps = spec(len(args))(*args)
         return returns[:pop], steps[:pop]
 
     return fitness
@@ -64,9 +63,11 @@ def sharded_fitness_fns(env, rollout_cfg, mesh: Mesh):
     """(fitness_fn, test_fn) for ``isl.step`` with the agent axis sharded over ``mesh``."""
     from isl_jax import rollout
 
-    train = partial(rollout.evaluate_keys, env=env, cfg=rollout_cfg)
-    test = partial(rollout.evaluate_keys, env=env, cfg=rollout_cfg.replace(deterministic=True))
-    return shard_keys_fn(train, mesh), shard_keys_fn(test, mesh)
+    def keys_fn(cfg):
+        return lambda keys, theta, test_mask=None: rollout.evaluate_keys(keys, theta, env, cfg, test_mask)
+
+    test_cfg = rollout_cfg.replace(deterministic=True)
+    return shard_keys_fn(keys_fn(rollout_cfg), mesh), shard_keys_fn(keys_fn(test_cfg), mesh)
 
 
 def initialize_distributed(coordinator: str | None, num_processes: int | None, process_id: int | None):

@@ -208,12 +208,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     from isl_jax.run import timestamp
 
     env = envs.make(settings.env, solver_preset=settings.solver_preset)
-    rollout_cfg = rollout.RolloutConfig(
-        episode_length=settings.episode_length,
-        hidden=settings.hidden,
-        activation=settings.activation,
-        chunk_size=settings.agent_chunk,
-    )
+    rollout_cfg = settings.rollout_config()
     from isl_jax import sharding
 
     host = sharding.to_host
@@ -295,6 +290,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     def meta():
         return {"chunk": chunk_index, "elapsed": elapsed}
 
+    stopped = "budget"
     try:
         while not finished(carry, cfg):
             before = host(carry.isl.env_steps)
@@ -322,6 +318,9 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
                 )
             if chunk_index % settings.checkpoint_every == 0:
                 save_checkpoint(manager, chunk_index, carry, meta())
+            if settings.time_limit is not None and elapsed >= 60 * settings.time_limit:
+                stopped = "time_limit"
+                break
             if interrupted:
                 save_checkpoint(manager, chunk_index, carry, meta())
                 if bar is not None:
@@ -366,8 +365,11 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
         "best_test_return": [float(x) for x in finals],
         "device": device_name(),
         "devices": config_devices(trainer),
+        "stopped": stopped,
     }
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    if stopped == "time_limit":
+        say(f"time limit of {settings.time_limit} min reached; continue with --resume {run_dir} --time-limit MIN")
     say(
         f"done: best test return {finals.mean():.2f} +- {finals.std():.2f} over "
         f"{settings.seeds} seed(s); {elapsed:.1f} s run + {jit_seconds:.1f} s compile; {run_dir}"

@@ -126,6 +126,23 @@ def test_eval_replays_the_best_policy(straight):
     assert line.startswith("reacher: return ") and "over 4 episodes" in line
     mean = float(line.split()[2])
     assert np.isfinite(mean) and -200 < mean < 0
+    result = json.loads((straight / "eval.json").read_text())
+    assert result["steps"] == [50] * 4 and not result["stochastic"]
+    assert np.mean(result["returns"]) == pytest.approx(mean, abs=0.01)
+    # brax's reacher metrics at the last step: the distance reward is part of the return.
+    assert len(result["metrics"]["reward_dist"]) == 4
+
+
+def test_time_limit_stops_with_every_output_and_resume_continues(straight, tmp_path):
+    cli(*BASE, "--max-steps", "30000", "--time-limit", "1e-6", "--out", str(tmp_path))
+    run = only_run(tmp_path)
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["stopped"] == "time_limit" and summary["generations"] == [1]
+    assert (run / "best_policy.msgpack").is_file()
+    resumed = cli("--resume", str(run), "--time-limit", "100")
+    assert "done" in resumed.stdout
+    assert json.loads((run / "summary.json").read_text())["stopped"] == "budget"
+    assert comparable(run) == comparable(straight)
 
 
 def test_list_envs():

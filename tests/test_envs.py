@@ -87,6 +87,21 @@ def test_chunked_and_early_exit_evaluation_equal_the_plain_one(evaluator, varian
     np.testing.assert_allclose(r1, r2, rtol=rtol, atol=rtol)
 
 
+def test_test_mask_rows_act_like_test_episodes_and_the_rest_like_training(evaluator):
+    """Batched test episodes (``test_mask``, ISLConfig.test_overlap): masked rows equal the
+    deterministic evaluator's, the others the stochastic one's, for the same keys."""
+    stochastic, policy, env = evaluator("reacher")
+    deterministic, _, _ = evaluator("reacher", deterministic=True)
+    mixed = jax.jit(rollout.fitness_fn(env, rollout.RolloutConfig(episode_length=50)))
+    theta = 0.3 * jax.random.normal(jax.random.key(8), (6, policy.dim))
+    mask = jnp.array([False, True, False, False, True, True])
+    r_mixed, _ = mixed(jax.random.key(9), theta, test_mask=mask)
+    r_stoch, _ = stochastic(jax.random.key(9), theta)
+    r_det, _ = deterministic(jax.random.key(9), theta)
+    np.testing.assert_allclose(r_mixed, np.where(mask, r_det, r_stoch), rtol=1e-5, atol=1e-5)
+    assert not np.allclose(r_det, r_stoch, rtol=1e-3)  # the mask matters
+
+
 def test_evaluate_refuses_a_wrong_parameter_count():
     env = envs.make("reacher")
     with pytest.raises(ValueError, match="parameters per agent"):

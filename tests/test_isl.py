@@ -193,3 +193,57 @@ def test_bad_config_is_refused_with_a_clear_message(kwargs, message):
 def test_split_against_the_paper_rule_warns():
     with pytest.warns(UserWarning, match="learn >= imitate"):
         isl.ISLConfig(split=(2, 3, 5))
+
+
+def test_test_overlap_batches_the_last_best_with_the_population():
+    """One fitness call per generation of P + T rows; the tests belong to the last generation's
+    best, whose mean reaches the archive one generation late; the first generation's tests
+    (there is no last best yet) add no steps and no archive entry."""
+    cfg = _cfg(test_overlap=True)
+    calls = []
+
+    def fitness(key, theta, test_mask=None):
+        calls.append((theta.shape, None if test_mask is None else np.asarray(test_mask)))
+        value = -jnp.sum((theta - TARGET) ** 2, axis=1)
+        return jnp.where(test_mask, value + 1.0, value), jnp.ones(theta.shape[0], jnp.int32)
+
+    state = isl.init(jax.random.key(0), D, cfg)
+    s1, m1 = isl.step(jax.random.key(1), state, fitness, cfg)
+    P, T = cfg.pop_size, cfg.test_episodes
+    (shape, mask), = calls
+    assert shape == (P + T, D) and mask.tolist() == [False] * P + [True] * T
+    assert int(m1["env_steps"]) == P and int(m1["train_steps"]) == P
+    assert not np.isfinite(float(s1.archive.best_test_fitness))
+    best1 = s1.theta[int(jnp.argmax(s1.fitness))]
+    np.testing.assert_array_equal(s1.pending, best1)
+    s2, m2 = isl.step(jax.random.key(2), s1, fitness, cfg)
+    assert int(m2["env_steps"]) == 2 * P + T
+    np.testing.assert_array_equal(s2.archive.best, best1)
+    expected = float(fitness(None, best1[None], jnp.ones(1, bool))[0][0])
+    assert float(s2.archive.best_test_fitness) == pytest.approx(expected, rel=1e-6)
+
+
+def test_test_overlap_still_optimises_the_sphere():
+    cfg = _cfg(test_overlap=True)
+
+    def fitness(key, theta, test_mask=None):
+        return sphere(key, theta)
+
+    state = isl.init(jax.random.key(0), D, cfg)
+    state, metrics = jax.jit(lambda s: isl.run(jax.random.key(1), s, fitness, cfg, 200))(state)
+    budget = 200 * (cfg.pop_size + cfg.test_episodes)
+    assert float(sphere(None, state.archive.theta)[0][0]) > 0.5 * random_search_best(sphere, budget, D)
+    best = np.asarray(metrics["best_test_fitness"])[1:]
+    assert np.all(np.isfinite(best)) and np.all(np.diff(best) >= 0)
+
+
+@pytest.mark.filterwarnings("ignore:split")
+def test_styles_follow_the_last_best_while_the_archive_is_empty():
+    """Generation 1 with test_overlap: nothing tested yet, so the style phase builds on the
+    last generation's best by training fitness (not on the archive's empty zero row)."""
+    cfg = _cfg(test_overlap=True, split=(0, 10, 0), p_full=1.0, imitate_low=-1e-3, imitate_high=1e-3)
+    state = isl.init(jax.random.key(0), D, cfg)
+    state, _ = isl.step(jax.random.key(1), state, lambda k, th, test_mask=None: sphere(k, th), cfg)
+    theta, _ = isl.ask(jax.random.key(2), state, cfg)
+    assert float(jnp.max(jnp.abs(theta - state.pending))) < 0.05
+    assert float(jnp.min(jnp.abs(theta).mean(axis=1))) > 0.1  # not the zero row

@@ -56,3 +56,11 @@ def test_two_processes_with_jax_distributed_agree_on_the_best_agent():
     assert outs[0]["best_theta_head"] == outs[1]["best_theta_head"]
     # ISL improved on the initial sampling in those 20 generations.
     assert outs[0]["best_test_fitness"][-1] > outs[0]["best_test_fitness"][0]
+
+
+def test_a_test_mask_travels_with_its_agents_through_the_sharded_call():
+    out = _result(subprocess.run([sys.executable, SCRIPT, "mask", "4"], capture_output=True, text=True,
+                                 env=_env(4), timeout=600))
+    assert out["devices"] == 4
+    np.testing.assert_allclose(out["sharded"], out["plain"], rtol=1e-6)
+    assert min(out["sharded"][10:]) > 50 > max(out["sharded"][:10])

@@ -2,6 +2,7 @@
 
     sharded_isl.py reacher DEVICES          one process, DEVICES of the forced host devices
     sharded_isl.py sphere  PROCESS_ID PORT  one of two jax.distributed processes (gloo)
+    sharded_isl.py mask    DEVICES          a masked fitness call, sharded vs not
 """
 
 import json
@@ -18,8 +19,27 @@ import isl_jax as isl  # noqa: E402
 from isl_jax import sharding  # noqa: E402
 
 
+def masked_call(devices: int):
+    """A sharded fitness call with a test mask (P = 15, padded on 4 devices) vs the plain one."""
+
+    def keys_fn(keys, theta, test_mask=None):
+        noise = jax.vmap(lambda k: jax.random.normal(k))(keys)
+        return jnp.sum(theta, axis=1) + noise + 100.0 * test_mask, jnp.ones(theta.shape[0], jnp.int32)
+
+    mesh = sharding.make_mesh(devices)
+    theta = jax.random.normal(jax.random.key(3), (15, 4))
+    mask = jnp.arange(15) >= 10
+    sharded = jax.jit(lambda k, th, m: sharding.shard_keys_fn(keys_fn, mesh)(k, th, test_mask=m)[0])
+    plain = keys_fn(jax.random.split(jax.random.key(4), 15), theta, mask)[0]
+    print(json.dumps({"devices": int(mesh.devices.size),
+                      "sharded": np.asarray(sharded(jax.random.key(4), theta, mask)).tolist(),
+                      "plain": np.asarray(plain).tolist()}))
+
+
 def main():
     task = sys.argv[1]
+    if task == "mask":
+        return masked_call(int(sys.argv[2]))
     cfg = isl.ISLConfig(pop_size=10, max_env_steps=10**6)
     if task == "reacher":
         import envs
