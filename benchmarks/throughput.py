@@ -126,7 +126,7 @@ def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_che
     return row
 
 
-def measure_protocol(name, seeds, pop, overlap, preset, generations=2):
+def measure_protocol(name, seeds, pop, overlap, preset, generations=1):
     """The paper protocol's program for one task: ``seeds`` x P agents in one vmapped trainer
     chunk. Time per generation, and the whole run projected from it when every episode runs
     to the limit (fewer generations than real: early-ending episodes stretch the budget)."""
@@ -206,6 +206,7 @@ def main():
     p.add_argument("--variant-max-pop", type=int, default=10**9, help="time the variants only up to this P")
     p.add_argument("--protocol-envs", default="", help="envs for the paper-protocol timing ('' = none)")
     p.add_argument("--protocol-seeds", type=int, default=5)
+    p.add_argument("--protocol-variants", default="base,overlap", help="base (Alg. 1 as written), overlap")
     p.add_argument("--merge", default="", help="results JSON to start from: its rows stay unless re-measured")
     args = p.parse_args()
 
@@ -277,7 +278,9 @@ def main():
     for name in [n for n in args.protocol_envs.split(",") if n]:
         if time.time() - t_start > args.budget_s:
             break
-        for overlap in (False, True) if args.overlap else (False,):
+        for overlap in [{"base": False, "overlap": True}[v] for v in args.protocol_variants.split(",") if v]:
+            if time.time() - t_start > args.budget_s:
+                break
             row = measure_protocol(name, args.protocol_seeds, 10, overlap, args.preset)
             result.setdefault("protocol", [])
             result["protocol"] = [

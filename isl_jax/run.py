@@ -100,6 +100,12 @@ def _main(argv) -> int:
 
         print("\n".join(envs.names()))
         return 0
+    from isl_jax import cache
+
+    if ns.get("no_compile_cache"):
+        cache.disable()
+    else:
+        cache.enable()
     try:
         if "eval" in ns:
             return evaluate_run(ns)

@@ -54,6 +54,10 @@ class Settings:
     process_id: int | None = _field(None, "multi-host: this process's index, 0 .. num_processes-1")
     out: str = _field("runs", "parent folder of the run folder <env>-<timestamp>")
     quiet: bool = _field(False, "one line per chunk instead of a progress bar", flag=True)
+    no_compile_cache: bool = _field(
+        False, "do not use JAX's persistent compilation cache ($JAX_COMPILATION_CACHE_DIR or "
+        "~/.cache/isl_jax/jax_compilation_cache)", flag=True
+    )
 
     def __post_init__(self):
         for name in ("pop", "seeds", "test_episodes", "checkpoint_every"):
@@ -128,7 +132,7 @@ class Settings:
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (
-    "out", "quiet", "time_limit", "checkpoint_every", "devices", "coordinator", "num_processes", "process_id"
+    "out", "quiet", "time_limit", "no_compile_cache", "checkpoint_every", "devices", "coordinator", "num_processes", "process_id"
 )
 
 

@@ -218,3 +218,13 @@ def test_yaml_config_overrides_defaults(tmp_path):
     run = only_run(out)
     settings = json.loads((run / "config.json").read_text())["settings"]
     assert settings["seed"] == 4 and settings["split"] == [5, 3, 2] and settings["max_steps"] == 900
+
+
+def test_compilation_cache_is_on_by_default_and_can_be_turned_off(tmp_path):
+    env = {**os.environ, "JAX_COMPILATION_CACHE_DIR": str(tmp_path / "cache")}
+    args = [*BASE, "--max-steps", "2000", "--checkpoint-every", "100"]
+    cli(*args, "--out", str(tmp_path / "a"), env=env)
+    assert any((tmp_path / "cache").iterdir())
+    env["JAX_COMPILATION_CACHE_DIR"] = str(tmp_path / "off")
+    cli(*args, "--no-compile-cache", "--out", str(tmp_path / "b"), env=env)
+    assert not (tmp_path / "off").exists() or not any((tmp_path / "off").iterdir())
