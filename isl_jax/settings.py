@@ -132,7 +132,8 @@ class Settings:
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (
-    "out", "quiet", "time_limit", "no_compile_cache", "checkpoint_every", "devices", "coordinator", "num_processes", "process_id"
+    "out", "quiet", "time_limit", "no_compile_cache", "checkpoint_every",
+    "devices", "coordinator", "num_processes", "process_id",
 )
 
 

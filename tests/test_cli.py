@@ -1,5 +1,6 @@
 """The CLI end to end: outputs, exact resume, interruption, evaluation and bad input."""
 
+import dataclasses
 import json
 import os
 import signal
@@ -10,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+from isl_jax.settings import Settings
 
 # Every training run here has the same program shape (reacher, P = 10, T = 50, one generation
 # per chunk), so after the first compile the persistent cache serves the rest.
@@ -171,6 +174,15 @@ def test_help_documents_every_option():
         "--quiet",
     ):
         assert option in text
+    for f in dataclasses.fields(Settings):  # every setting, with its help line
+        assert "--" + f.name.replace("_", "-") in text and f.metadata["help"].split()[0] in text
+
+
+def test_settings_reach_the_optimiser_and_the_rollout():
+    s = Settings(env="hopper", test_overlap=True, exit_check=25, agent_chunk=4).resolved()
+    assert s.isl_config().test_overlap and s.isl_config().max_env_steps == 4_000_000
+    rcfg = s.rollout_config()
+    assert (rcfg.exit_check, rcfg.chunk_size, rcfg.episode_length) == (25, 4, 1000)
 
 
 @pytest.fixture
@@ -196,6 +208,8 @@ def bad_config(tmp_path):
         (["--resume", "/no/such/run"], "run folder not found"),
         (["--eval", "/no/such/run"], "run folder not found"),
         (["--no-such-option"], "unrecognized arguments"),
+        (["--time-limit", "0"], "time_limit must be a positive number"),
+        (["--time-limit", "soon"], "expected a number"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_2(args, message, bad_config):
