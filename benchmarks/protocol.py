@@ -1,0 +1,113 @@
+"""The paper protocol (6 tasks x 5 seeds, P = 10, paper budgets) on one device: every task's
+real training run (``python -m isl_jax.run``) started at once, one process per task sharing
+the device, each stopped by ``--time-limit``. From each run's measured rate of real env steps
+the time to its full budget is projected; the tasks run concurrently, so the protocol's
+projected wall time is the slowest task's. Optionally one task also runs alone first, to show
+what sharing the device costs it.
+
+    python benchmarks/protocol.py --minutes 2 --solo ant --out benchmarks/results
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
+
+
+def launch(task, minutes, seeds, out, extra, mem_fraction):
+    env = {**os.environ, "XLA_PYTHON_CLIENT_MEM_FRACTION": f"{mem_fraction:.3f}", "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", "isl_jax.run", "--env", task, "--seeds", str(seeds), "--quiet",
+           "--time-limit", str(minutes), "--out", str(out / task), *extra]
+    out.mkdir(parents=True, exist_ok=True)
+    log = (out / f"{task}.log").open("w")
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env, cwd=ROOT)
+
+
+def summarise(task, run_parent: Path, wall_s: float, concurrent: int) -> dict:
+    (run,) = [p for p in run_parent.iterdir() if p.is_dir()]
+    s = json.loads((run / "summary.json").read_text())
+    cfg = json.loads((run / "config.json").read_text())
+    budget = cfg["isl_config"]["max_env_steps"]
+    steps = min(s["env_steps"])  # the slowest seed decides when the vmapped run ends
+    rate = steps / s["run_seconds"]
+    return {
+        "task": task,
+        "concurrent_tasks": concurrent,
+        "seeds": len(s["env_steps"]),
+        "device": s["device"],
+        "jit_s": s["jit_seconds"],
+        "run_s": s["run_seconds"],
+        "wall_s": wall_s,
+        "generations": s["generations"],
+        "generations_per_s": min(s["generations"]) / s["run_seconds"],
+        "env_steps_min_seed": steps,
+        "real_steps_per_s_per_seed": rate,
+        "budget": budget,
+        "projected_min_to_budget": budget / rate / 60,
+        "best_test_return": s["best_test_return"],
+    }
+
+
+def run_group(tasks, minutes, seeds, out, extra, mem_fraction):
+    t0 = time.time()
+    procs = {t: launch(t, minutes, seeds, out, extra, mem_fraction) for t in tasks}
+    for t, p in procs.items():
+        if p.wait() != 0:
+            raise SystemExit(f"{t} failed, see {out / (t + '.log')}")
+    wall = time.time() - t0
+    return [summarise(t, out / t, wall, len(tasks)) for t in tasks]
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--tasks", default=",".join(TASKS))
+    p.add_argument("--minutes", type=float, default=2.0, help="--time-limit of every run")
+    p.add_argument("--seeds", type=int, default=5)
+    p.add_argument("--solo", default="", help="a task to run alone first, for comparison ('' = none)")
+    p.add_argument("--extra", default="--test-overlap", help="more isl_jax.run options for every run")
+    p.add_argument("--mem-fraction", type=float, default=0.12, help="device memory per process")
+    p.add_argument("--out", default="benchmarks/results")
+    args = p.parse_args(argv)
+
+    from isl_jax.train import device_name
+
+    tasks = [t for t in args.tasks.split(",") if t]
+    extra = args.extra.split()
+    work = Path(args.out) / "protocol-runs"
+    work.mkdir(parents=True, exist_ok=True)
+    result = {"device": device_name(), "minutes": args.minutes, "options": extra, "solo": [], "concurrent": []}
+    if args.solo:
+        result["solo"] = run_group([args.solo], args.minutes, args.seeds, work / "solo", extra, 0.5)
+    result["concurrent"] = run_group(tasks, args.minutes, args.seeds, work / "concurrent", extra, args.mem_fraction)
+    result["projected_protocol_min"] = max(r["projected_min_to_budget"] for r in result["concurrent"])
+    slug = result["device"].split(":")[-1].replace(" ", "-")
+    path = Path(args.out) / f"protocol-{slug}.json"
+    path.write_text(json.dumps(result, indent=2))
+
+    print(f"device: {result['device']}; every run {args.minutes} min, options {' '.join(extra)}")
+    print(
+        f"{'task':12s} {'tasks':>5s} {'gen/s':>7s} {'steps/s/seed':>12s} {'budget':>10s} {'proj. min':>9s} "
+        f"{'jit s':>6s}"
+    )
+    for r in result["solo"] + result["concurrent"]:
+        print(
+            f"{r['task']:12s} {r['concurrent_tasks']:5d} {r['generations_per_s']:7.2f} "
+            f"{r['real_steps_per_s_per_seed']:12,.0f} {r['budget']:10,d} {r['projected_min_to_budget']:9.1f} "
+            f"{r['jit_s']:6.1f}"
+        )
+    print(f"paper protocol, all tasks at once: {result['projected_protocol_min']:.1f} min projected")
+    return result
+
+
+if __name__ == "__main__":
+    main()
