@@ -2,6 +2,7 @@
 # The GPU measurements quoted in README, in the order they were run. Each part writes under
 # OUT (default benchmarks/results) and merges into the results file of the device it runs on.
 #   benchmarks/gpu_runs.sh ur3 [MIN] | sweep | protocol [MIN] | sweep2
+# Run so far (H100): ur3 2, sweep (cut after P = 4,096 by the call's time limit).
 set -u
 OUT=${OUT:-benchmarks/results}
 DEV=$(python3 -c "from isl_jax.train import device_name; print(device_name().split(':')[-1].replace(' ', '-'))")
@@ -16,13 +17,12 @@ case "${1:-}" in
     grep -v "Warn\|warp" "$OUT/ur3_train.log" | tail -n 4
     R=$(ls -d "$OUT"/runs/ur3_pick_place-* | tail -1)
     python3 -m isl_jax.run --eval "$R" --eval-episodes 20 2>&1 | tail -n 1 ;;
-  sweep)  # Ant: ISL vs the bare loop over P, and test overlap
-    $TP --envs ant --pops 10,4096 --overlap --repeats 3
-    $TP --envs ant --pops 65536 --repeats 1 ;;
+  sweep)  # Ant: ISL vs the bare loop at P = 10 and 4,096, with and without test overlap (run)
+    $TP --envs ant --pops 10,4096 --overlap --repeats 3 ;;
   protocol)  # the paper protocol: 6 tasks x 5 seeds at once, MIN minutes each, Ant alone first
     python3 benchmarks/protocol.py --minutes "${2:-1.5}" --solo ant --out "$OUT" ;;
-  sweep2)  # the rest of the sweep, and early exit at P = 10
-    $TP --envs ant --pops 16384,1024 --overlap --repeats 1
+  sweep2)  # the rest of the sweep: large P (with overlap), early exit at P = 10, other envs
+    $TP --envs ant --pops 65536,16384 --overlap --repeats 1
     $TP --envs ant --pops 10 --exit-check 50 --repeats 3
     $TP --envs halfcheetah,hopper --pops 10,4096 --overlap --repeats 2 ;;
   *) echo "usage: $0 ur3 [MIN] | sweep | protocol [MIN] | sweep2" >&2; exit 2 ;;
