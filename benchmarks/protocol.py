@@ -24,8 +24,10 @@ sys.path.insert(0, str(ROOT))
 TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
 
 
-def launch(task, minutes, seeds, out, extra, mem_fraction):
+def launch(task, minutes, seeds, out, extra, mem_fraction, gpu=None):
     env = {**os.environ, "XLA_PYTHON_CLIENT_MEM_FRACTION": f"{mem_fraction:.3f}", "PYTHONPATH": str(ROOT)}
+    if gpu is not None:  # spread the task processes over the GPUs
+        env["CUDA_VISIBLE_DEVICES"] = str(gpu)
     cmd = [sys.executable, "-m", "isl_jax.run", "--env", task, "--seeds", str(seeds), "--quiet",
            "--time-limit", str(minutes), "--out", str(out / task), *extra]
     out.mkdir(parents=True, exist_ok=True)
@@ -58,9 +60,12 @@ def summarise(task, run_parent: Path, wall_s: float, concurrent: int) -> dict:
     }
 
 
-def run_group(tasks, minutes, seeds, out, extra, mem_fraction):
+def run_group(tasks, minutes, seeds, out, extra, mem_fraction, gpus=0):
     t0 = time.time()
-    procs = {t: launch(t, minutes, seeds, out, extra, mem_fraction) for t in tasks}
+    procs = {
+        t: launch(t, minutes, seeds, out, extra, mem_fraction, i % gpus if gpus else None)
+        for i, t in enumerate(tasks)
+    }
     for t, p in procs.items():
         if p.wait() != 0:
             raise SystemExit(f"{t} failed, see {out / (t + '.log')}")
@@ -76,6 +81,7 @@ def main(argv=None):
     p.add_argument("--solo", default="", help="a task to run alone first, for comparison ('' = none)")
     p.add_argument("--extra", default="--test-overlap", help="more isl_jax.run options for every run")
     p.add_argument("--mem-fraction", type=float, default=0.12, help="device memory per process")
+    p.add_argument("--gpus", type=int, default=0, help="spread the tasks over this many GPUs (0: leave as is)")
     p.add_argument("--out", default="benchmarks/results")
     args = p.parse_args(argv)
 
@@ -88,7 +94,9 @@ def main(argv=None):
     result = {"device": device_name(), "minutes": args.minutes, "options": extra, "solo": [], "concurrent": []}
     if args.solo:
         result["solo"] = run_group([args.solo], args.minutes, args.seeds, work / "solo", extra, 0.5)
-    result["concurrent"] = run_group(tasks, args.minutes, args.seeds, work / "concurrent", extra, args.mem_fraction)
+    per_gpu = -(-len(tasks) // args.gpus) if args.gpus else len(tasks)  # task processes per device
+    fraction = min(args.mem_fraction, 0.9 / per_gpu) if not args.gpus else 0.9 / per_gpu
+    result["concurrent"] = run_group(tasks, args.minutes, args.seeds, work / "concurrent", extra, fraction, args.gpus)
     result["projected_protocol_min"] = max(r["projected_min_to_budget"] for r in result["concurrent"])
     slug = result["device"].split(":")[-1].replace(" ", "-")
     path = Path(args.out) / f"protocol-{slug}.json"
