@@ -242,3 +242,15 @@ def test_compilation_cache_is_on_by_default_and_can_be_turned_off(tmp_path):
     env["JAX_COMPILATION_CACHE_DIR"] = str(tmp_path / "off")
     cli(*args, "--no-compile-cache", "--out", str(tmp_path / "b"), env=env)
     assert not (tmp_path / "off").exists() or not any((tmp_path / "off").iterdir())
+
+
+def test_test_overlap_run_tests_each_best_one_generation_late(tmp_path):
+    cli(*BASE, "--max-steps", "4000", "--test-overlap", "--out", str(tmp_path))
+    run = only_run(tmp_path)
+    assert json.loads((run / "config.json").read_text())["isl_config"]["test_overlap"] is True
+    rows = comparable(run)
+    # Generation 0 has nothing to test yet: no test return, and only the population's steps.
+    assert rows[0]["test_fitness"] is None and rows[0]["env_steps"] == rows[0]["train_steps"] == 500
+    assert all(r["test_fitness"] is not None for r in rows[1:])
+    assert rows[1]["env_steps"] == 2 * 500 + 5 * 50
+    assert (run / "best_policy.msgpack").is_file()
