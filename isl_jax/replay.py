@@ -25,20 +25,34 @@ def load_run_policy(run_dir: Path, settings, stochastic: bool = False):
     return env, rcfg, policy, flat
 
 
+def _stepper(env, rcfg, policy, flat):
+    """``start(key) -> (state, action key)`` and ``advance(action key, state, t) -> (state, action)``
+    with the key discipline of ``rollout.episode``, so a replay sees the training episodes' noise."""
+    params = policy.spec.unravel(flat)
+
+    def start(key):
+        k_reset, k_act = jax.random.split(key)
+        return env.reset(k_reset), k_act
+
+    def advance(k_act, state, t):
+        action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, rcfg.deterministic)
+        return env.step(state, action), action
+
+    return start, advance
+
+
 def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = False) -> dict:
     """``episodes`` episodes of a run's saved best policy, batched: per-episode returns, lengths
     and the env's metrics (``state.metrics``) at each episode's last step."""
     env, rcfg, policy, flat = load_run_policy(run_dir, settings, stochastic)
-    params = policy.spec.unravel(flat)
+    start, advance = _stepper(env, rcfg, policy, flat)
 
     def one(key):
-        k_reset, k_act = jax.random.split(key)
-        state = env.reset(k_reset)
+        state, k_act = start(key)
 
         def body(carry, t):
             state, ret, steps, done, last = carry
-            action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, rcfg.deterministic)
-            state = env.step(state, action)
+            state, _ = advance(k_act, state, t)
             alive = ~done
             ret = ret + jnp.where(alive, state.reward, 0.0)
             last = jax.tree.map(lambda new, old: jnp.where(alive, new, old), state.metrics, last)
@@ -56,21 +70,20 @@ def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = F
         "returns": np.asarray(ret, float).tolist(),
         "steps": np.asarray(steps).tolist(),
         "metrics": {k: np.asarray(v, float).tolist() for k, v in last.items()},
+        "report_metrics": list(getattr(env, "report_metrics", ())),  # what --eval prints
     }
 
 
 def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = False) -> dict:
     """One episode of the run's best policy: qpos, actions, rewards, dones and gripper per step."""
     env, rcfg, policy, flat = load_run_policy(run_dir, settings, stochastic)
-    params = policy.spec.unravel(flat)
+    start, advance = _stepper(env, rcfg, policy, flat)
 
     def run(key):
-        k_reset, k_act = jax.random.split(key)
-        state = env.reset(k_reset)
+        state, k_act = start(key)
 
         def body(state, t):
-            action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, rcfg.deterministic)
-            state = env.step(state, action)
+            state, action = advance(k_act, state, t)
             closed = state.info.get("closed", jnp.zeros(()))  # the UR3 gripper; 0 elsewhere
             return state, (state.pipeline_state.qpos, action, state.reward, state.done, closed)
 

@@ -169,14 +169,13 @@ def evaluate_run(ns: dict) -> int:
     check_env(settings.env)
     import numpy as np
 
-    import envs
     from isl_jax.replay import evaluate_policy
 
     result = evaluate_policy(run_dir, settings, episodes, stochastic=bool(ns.get("eval_stochastic")))
     (run_dir / "eval.json").write_text(json.dumps(result, indent=2))
     returns = np.asarray(result["returns"])
     parts = [f"return {returns.mean():.2f} +- {returns.std():.2f}"]
-    for name in getattr(envs.make(settings.env), "report_metrics", ()):
+    for name in result["report_metrics"]:
         values = np.asarray(result["metrics"][name])
         parts.append(f"{name} {values.mean():.2f} (max {values.max():g})")
     print(f"{settings.env}: {', '.join(parts)} over {episodes} episodes; wrote {run_dir / 'eval.json'}")
