@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The GPU measurements quoted in README, in the order they were run. Each part writes under
 # OUT (default benchmarks/results) and merges into the results file of the device it runs on.
-#   benchmarks/gpu_runs.sh ur3 [MIN] | sweep | protocol [MIN] | sweep2
+#   benchmarks/gpu_runs.sh ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3
 # Run so far (H100): ur3 2, sweep (cut after P = 4,096 by the call's time limit).
+# The device returns at most 8 files, so run folders come back as one .tgz without checkpoints.
 set -u
 OUT=${OUT:-benchmarks/results}
 DEV=$(python3 -c "from isl_jax.train import device_name; print(device_name().split(':')[-1].replace(' ', '-'))")
@@ -16,14 +17,18 @@ case "${1:-}" in
       --out "$OUT/runs" > "$OUT/ur3_train.log" 2>&1
     grep -v "Warn\|warp" "$OUT/ur3_train.log" | tail -n 4
     R=$(ls -d "$OUT"/runs/ur3_pick_place-* | tail -1)
-    python3 -m isl_jax.run --eval "$R" --eval-episodes 20 2>&1 | tail -n 1 ;;
+    python3 -m isl_jax.run --eval "$R" --eval-episodes 20 2>&1 | tail -n 1
+    tar czf "$OUT/ur3-run.tgz" -C "$OUT/runs" --exclude=checkpoints --exclude=tensorboard . && rm -rf "$OUT/runs" ;;
   sweep)  # Ant: ISL vs the bare loop at P = 10 and 4,096, with and without test overlap (run)
     $TP --envs ant --pops 10,4096 --overlap --repeats 3 ;;
   protocol)  # the paper protocol: 6 tasks x 5 seeds at once, MIN minutes each, Ant alone first
-    python3 benchmarks/protocol.py --minutes "${2:-1.5}" --solo ant --out "$OUT" ;;
-  sweep2)  # the rest of the sweep: large P (with overlap), early exit at P = 10, other envs
+    python3 benchmarks/protocol.py --minutes "${2:-1.5}" --solo ant --out "$OUT"
+    tar czf "$OUT/protocol-runs.tgz" -C "$OUT" --exclude=checkpoints --exclude=tensorboard protocol-runs \
+      && rm -rf "$OUT/protocol-runs" ;;
+  sweep2)  # the rest of the Ant sweep: large P (with overlap), early exit at P = 10
     $TP --envs ant --pops 65536,16384 --overlap --repeats 1
-    $TP --envs ant --pops 10 --exit-check 50 --repeats 3
+    $TP --envs ant --pops 10 --exit-check 50 --repeats 3 ;;
+  sweep3)  # other envs, with and without overlap
     $TP --envs halfcheetah,hopper --pops 10,4096 --overlap --repeats 2 ;;
-  *) echo "usage: $0 ur3 [MIN] | sweep | protocol [MIN] | sweep2" >&2; exit 2 ;;
+  *) echo "usage: $0 ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3" >&2; exit 2 ;;
 esac
