@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -24,8 +25,13 @@ sys.path.insert(0, str(ROOT))
 TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
 
 
-def launch(task, minutes, seeds, out, extra, mem_fraction, gpu=None):
+MPS_ENV = {"CUDA_MPS_PIPE_DIRECTORY": "/tmp/isl-mps-pipe", "CUDA_MPS_LOG_DIRECTORY": "/tmp/isl-mps-log"}
+
+
+def launch(task, minutes, seeds, out, extra, mem_fraction, gpu=None, mps=False):
     env = {**os.environ, "XLA_PYTHON_CLIENT_MEM_FRACTION": f"{mem_fraction:.3f}", "PYTHONPATH": str(ROOT)}
+    if mps:
+        env.update(MPS_ENV)
     if gpu is not None:  # spread the task processes over the GPUs
         env["CUDA_VISIBLE_DEVICES"] = str(gpu)
     cmd = [sys.executable, "-m", "isl_jax.run", "--env", task, "--seeds", str(seeds), "--quiet",
@@ -60,14 +66,21 @@ def summarise(task, run_parent: Path, wall_s: float, concurrent: int) -> dict:
     }
 
 
-def run_group(tasks, minutes, seeds, out, extra, mem_fraction, gpus=0):
+def run_group(tasks, minutes, seeds, out, extra, mem_fraction, gpus=0, mps=False):
     t0 = time.time()
     procs = {
-        t: launch(t, minutes, seeds, out, extra, mem_fraction, i % gpus if gpus else None)
+        t: launch(t, minutes, seeds, out, extra, mem_fraction, i % gpus if gpus else None, mps)
         for i, t in enumerate(tasks)
     }
+    deadline = t0 + minutes * 60 + 600  # compile and the last chunk on top of the time limit
     for t, p in procs.items():
-        if p.wait() != 0:
+        try:
+            code = p.wait(timeout=max(1.0, deadline - time.time()))
+        except subprocess.TimeoutExpired:
+            for q in procs.values():
+                q.kill()
+            raise SystemExit(f"{t} did not stop in time, see {out / (t + '.log')}") from None
+        if code != 0:
             raise SystemExit(f"{t} failed, see {out / (t + '.log')}")
     wall = time.time() - t0
     return [summarise(t, out / t, wall, len(tasks)) for t in tasks]
@@ -82,6 +95,8 @@ def main(argv=None):
     p.add_argument("--extra", default="--test-overlap", help="more isl_jax.run options for every run")
     p.add_argument("--mem-fraction", type=float, default=0.12, help="device memory per process")
     p.add_argument("--gpus", type=int, default=0, help="spread the tasks over this many GPUs (0: leave as is)")
+    p.add_argument("--mps", action="store_true",
+                   help="also run the concurrent group under the CUDA MPS daemon (kernels of the processes overlap)")
     p.add_argument("--out", default="benchmarks/results")
     args = p.parse_args(argv)
 
@@ -98,6 +113,8 @@ def main(argv=None):
     fraction = min(args.mem_fraction, 0.9 / per_gpu) if not args.gpus else 0.9 / per_gpu
     result["concurrent"] = run_group(tasks, args.minutes, args.seeds, work / "concurrent", extra, fraction, args.gpus)
     result["projected_protocol_min"] = max(r["projected_min_to_budget"] for r in result["concurrent"])
+    if args.mps:
+        result["mps"] = run_mps(tasks, args, work, extra, fraction)
     slug = result["device"].split(":")[-1].replace(" ", "-")
     path = Path(args.out) / f"protocol-{slug}.json"
     path.write_text(json.dumps(result, indent=2))
@@ -107,14 +124,42 @@ def main(argv=None):
         f"{'task':12s} {'tasks':>5s} {'gen/s':>7s} {'steps/s/seed':>12s} {'budget':>10s} {'proj. min':>9s} "
         f"{'jit s':>6s}"
     )
-    for r in result["solo"] + result["concurrent"]:
+    mps_rows = result.get("mps", {}).get("concurrent", [])
+    for r in result["solo"] + result["concurrent"] + mps_rows:
+        if r in mps_rows:
+            r = {**r, "task": r["task"] + " (MPS)"}
         print(
             f"{r['task']:12s} {r['concurrent_tasks']:5d} {r['generations_per_s']:7.2f} "
             f"{r['real_steps_per_s_per_seed']:12,.0f} {r['budget']:10,d} {r['projected_min_to_budget']:9.1f} "
             f"{r['jit_s']:6.1f}"
         )
     print(f"paper protocol, all tasks at once: {result['projected_protocol_min']:.1f} min projected")
+    if "mps" in result:
+        m = result["mps"]
+        line = f"{m['projected_protocol_min']:.1f} min projected" if "concurrent" in m else m["error"]
+        print(f"with MPS: {line}")
     return result
+
+
+def run_mps(tasks, args, work, extra, fraction):
+    """The concurrent group again, under the CUDA MPS daemon; its failure is a result, not a crash."""
+    control = shutil.which("nvidia-cuda-mps-control")
+    if control is None:
+        return {"error": "nvidia-cuda-mps-control not found"}
+    env = {**os.environ, **MPS_ENV}
+    for d in MPS_ENV.values():
+        Path(d).mkdir(parents=True, exist_ok=True)
+    try:
+        subprocess.run([control, "-d"], env=env, check=True, timeout=30)
+    except (subprocess.SubprocessError, OSError) as err:
+        return {"error": f"MPS daemon did not start: {err}"}
+    try:
+        rows = run_group(tasks, args.minutes, args.seeds, work / "mps", extra, fraction, args.gpus, mps=True)
+        return {"concurrent": rows, "projected_protocol_min": max(r["projected_min_to_budget"] for r in rows)}
+    except SystemExit as err:
+        return {"error": str(err)}
+    finally:
+        subprocess.run([control], input="quit\n", text=True, env=env, timeout=30, check=False)
 
 
 if __name__ == "__main__":
