@@ -21,14 +21,15 @@ case "${1:-}" in
     tar czf "$OUT/ur3-run.tgz" -C "$OUT/runs" --exclude=checkpoints --exclude=tensorboard . && rm -rf "$OUT/runs" ;;
   sweep)  # Ant: ISL vs the bare loop at P = 10 and 4,096, with and without test overlap (run)
     $TP --envs ant --pops 10,4096 --overlap --repeats 3 ;;
-  protocol)  # the paper protocol: 6 tasks x 5 seeds at once, MIN minutes each, Ant alone first
-    python3 benchmarks/protocol.py --minutes "${2:-1.5}" --solo ant --out "$OUT"
+  protocol)  # the paper protocol: 6 tasks x 5 seeds at once, MIN minutes each, Ant alone first, then under MPS
+    python3 benchmarks/protocol.py --minutes "${2:-1}" --solo ant --mps --out "$OUT"
     tar czf "$OUT/protocol-runs.tgz" -C "$OUT" --exclude=checkpoints --exclude=tensorboard protocol-runs \
       && rm -rf "$OUT/protocol-runs" ;;
   sweep2)  # the rest of the Ant sweep: large P (with overlap), early exit at P = 10
     $TP --envs ant --pops 65536,16384 --overlap --repeats 1
     $TP --envs ant --pops 10 --exit-check 50 --repeats 3 ;;
-  sweep3)  # other envs, with and without overlap
-    $TP --envs halfcheetah,hopper --pops 10,4096 --overlap --repeats 2 ;;
+  sweep3)  # each task's protocol program alone (the tasks in sequence), then other envs' ISL rows
+    $TP --envs "" --protocol-envs halfcheetah,swimmer,hopper,ant,walker2d,reacher --protocol-variants overlap
+    $TP --envs halfcheetah,hopper --pops 10,4096 --overlap --repeats 2 --budget-s 240 ;;
   *) echo "usage: $0 ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3" >&2; exit 2 ;;
 esac
