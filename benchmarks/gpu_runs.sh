@@ -26,7 +26,7 @@ case "${1:-}" in
     tar czf "$OUT/protocol-runs.tgz" -C "$OUT" --exclude=checkpoints --exclude=tensorboard protocol-runs \
       && rm -rf "$OUT/protocol-runs" ;;
   sweep2)  # the rest of the Ant sweep: large P (with overlap), early exit at P = 10
-    $TP --envs ant --pops 65536,16384 --overlap --repeats 1
+    $TP --envs ant --pops 16384,65536 --overlap --repeats 1
     $TP --envs ant --pops 10 --exit-check 50 --repeats 3 ;;
   sweep3)  # each task's protocol program alone (the tasks in sequence), then other envs' ISL rows
     $TP --envs "" --protocol-envs halfcheetah,swimmer,hopper,ant,walker2d,reacher --protocol-variants overlap

@@ -71,6 +71,16 @@ def median_time(fn, args, repeats):
     return statistics.median(times), out
 
 
+def program_bytes(compiled):
+    """Device memory one compiled program needs (arguments, outputs, temporaries), from XLA's own
+    analysis: unlike the process-wide peak it does not carry over from a larger earlier row."""
+    try:
+        m = compiled.memory_analysis()
+        return int(m.argument_size_in_bytes + m.output_size_in_bytes + m.temp_size_in_bytes - m.alias_size_in_bytes)
+    except Exception:  # noqa: BLE001 - not every backend reports it
+        return None
+
+
 def peak_bytes():
     stats = jax.devices()[0].memory_stats() or {}
     return stats.get("peak_bytes_in_use")
@@ -84,7 +94,13 @@ def measure_bare(name, pop, episode_length, repeats, preset):
     theta = jax.random.normal(key, (pop, policy.dim))
     compiled, jit_s = timed_compile(bare_loop(env, policy, episode_length), key, theta)
     t, _ = median_time(compiled, (key, theta), repeats)
-    return {"bare_jit_s": jit_s, "bare_s": t, "bare_sim_sps": pop * episode_length / t, "dim": policy.dim}
+    return {
+        "bare_jit_s": jit_s,
+        "bare_s": t,
+        "bare_sim_sps": pop * episode_length / t,
+        "dim": policy.dim,
+        "bare_program_bytes": program_bytes(compiled),
+    }
 
 
 def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_check=None, overlap=False,
@@ -122,7 +138,8 @@ def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_che
     row["isl_real_steps"] = int(metrics["env_steps"])
     row["isl_real_sps"] = int(metrics["env_steps"]) / t
     row["isl_over_bare"] = row["isl_sim_sps"] / row["bare_sim_sps"]
-    row["peak_bytes"] = peak_bytes()
+    row["isl_program_bytes"] = program_bytes(compiled)
+    row["peak_bytes"] = peak_bytes()  # process-wide: includes every earlier row of this process
     return row
 
 
@@ -324,19 +341,20 @@ def main():
     print(
         f"{'env':12s} {'P':>6s} {'exit':>5s} {'ovl':>4s} {'bare sps':>12s} {'ISL sps':>12s} {'ISL/bare':>8s} "
         f"{'gen/s':>7s} "
-        f"{'jit cold':>8s} {'jit warm':>8s} {'peak MB':>8s}"
+        f"{'jit cold':>8s} {'jit warm':>8s} {'peak MB':>8s} {'prog MB':>8s}"
     )
     for r in result["rows"]:
         if "error" in r:
             print(f"{r['env']:12s} {r['pop']:6d} error: {r['error'][:60]}")
             continue
         mb = (r["peak_bytes"] or 0) / 2**20
+        prog = (r.get("isl_program_bytes") or 0) / 2**20
         print(
             f"{r['env']:12s} {r['pop']:6d} {r.get('exit_check') or '-'!s:>5s} "
             f"{'yes' if r.get('test_overlap') else '-':>4s} "
             f"{r['bare_sim_sps']:12,.0f} {r['isl_sim_sps']:12,.0f} "
             f"{r['isl_over_bare']:8.2f} {r['isl_generations_per_s']:7.2f} {r['isl_jit_cold_s']:8.1f} "
-            f"{r.get('isl_jit_warm_s', float('nan')):8.1f} {mb:8.0f}"
+            f"{r.get('isl_jit_warm_s', float('nan')):8.1f} {mb:8.0f} {prog:8.0f}"
         )
 
 
