@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The GPU measurements quoted in README, in the order they were run. Each part writes under
 # OUT (default benchmarks/results) and merges into the results file of the device it runs on.
-#   benchmarks/gpu_runs.sh ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3
+#   benchmarks/gpu_runs.sh ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3 | first [MIN]
 # Run so far (H100): ur3 2, sweep (cut after P = 4,096 by the call's time limit).
 # The device returns at most 8 files, so run folders come back as one .tgz without checkpoints.
 set -u
@@ -25,11 +25,16 @@ case "${1:-}" in
     python3 benchmarks/protocol.py --minutes "${2:-1}" --solo ant --mps --out "$OUT"
     tar czf "$OUT/protocol-runs.tgz" -C "$OUT" --exclude=checkpoints --exclude=tensorboard protocol-runs \
       && rm -rf "$OUT/protocol-runs" ;;
+  first)  # when one short call is all there is: P = 65,536 on Ant, then all six tasks at once for MIN minutes
+    $TP --envs ant --pops 65536 --overlap --repeats 1
+    python3 benchmarks/protocol.py --minutes "${2:-0.75}" --out "$OUT"
+    tar czf "$OUT/protocol-runs.tgz" -C "$OUT" --exclude=checkpoints --exclude=tensorboard protocol-runs \
+      && rm -rf "$OUT/protocol-runs" ;;
   sweep2)  # the rest of the Ant sweep: large P (with overlap), early exit at P = 10
     $TP --envs ant --pops 16384,65536 --overlap --repeats 1
     $TP --envs ant --pops 10 --exit-check 50 --repeats 3 ;;
   sweep3)  # each task's protocol program alone (the tasks in sequence), then other envs' ISL rows
     $TP --envs "" --protocol-envs halfcheetah,swimmer,hopper,ant,walker2d,reacher --protocol-variants overlap
     $TP --envs halfcheetah,hopper --pops 10,4096 --overlap --repeats 2 --budget-s 240 ;;
-  *) echo "usage: $0 ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3" >&2; exit 2 ;;
+  *) echo "usage: $0 ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3 | first" >&2; exit 2 ;;
 esac
