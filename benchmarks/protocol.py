@@ -77,11 +77,12 @@ def run_group(tasks, minutes, seeds, out, extra, mem_fraction, gpus=0, mps=False
         try:
             code = p.wait(timeout=max(1.0, deadline - time.time()))
         except subprocess.TimeoutExpired:
+            code = None
+        if code != 0:  # one task's failure ends the group: the others would only hold the device
             for q in procs.values():
                 q.kill()
-            raise SystemExit(f"{t} did not stop in time, see {out / (t + '.log')}") from None
-        if code != 0:
-            raise SystemExit(f"{t} failed, see {out / (t + '.log')}")
+            why = "did not stop in time" if code is None else f"failed (exit {code})"
+            raise SystemExit(f"{t} {why}, see {out / (t + '.log')}")
     wall = time.time() - t0
     return [summarise(t, out / t, wall, len(tasks)) for t in tasks]
 
