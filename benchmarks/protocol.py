@@ -42,7 +42,7 @@ def launch(task, minutes, seeds, out, extra, mem_fraction, gpu=None, mps=False):
 
 
 def summarise(task, run_parent: Path, wall_s: float, concurrent: int) -> dict:
-    (run,) = [p for p in run_parent.iterdir() if p.is_dir()]
+    run = max((p for p in run_parent.iterdir() if p.is_dir()), key=lambda p: p.stat().st_mtime)  # this group's
     s = json.loads((run / "summary.json").read_text())
     cfg = json.loads((run / "config.json").read_text())
     budget = cfg["isl_config"]["max_env_steps"]
