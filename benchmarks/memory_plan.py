@@ -1,0 +1,94 @@
+"""Device memory XLA plans for one ISL generation and for the bare loop, from compiling alone.
+
+Nothing is run and no population is allocated (the state is abstract), so this answers "does
+P fit?" on any machine in a compile's time; ``--backend`` picks whose compiler plans it (a
+GPU's plan holds for that GPU; a CPU plan is an estimate of the same buffers with the CPU's
+fusion). Per row: argument, output and temporary bytes of the compiled generation, with and
+without ``--test-overlap``, optionally with agent chunking (``--chunk-size``).
+
+    python benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import jax  # noqa: E402
+from throughput import bare_loop, envs, isl, isl_generation, program_bytes, rollout  # noqa: E402
+
+from isl_jax.train import device_name  # noqa: E402
+
+
+def plan(env, pop, episode_length, overlap, chunk_size=None):
+    """XLA's memory plan of one ISL generation at population ``pop`` (bytes)."""
+    rcfg = rollout.RolloutConfig(episode_length=episode_length, chunk_size=chunk_size)
+    policy = rollout.policy_for(env, rcfg)
+    cfg = isl.ISLConfig(pop_size=pop, split=(0.5, 0.3, 0.2), max_env_steps=10**9, test_overlap=overlap)
+    key = jax.random.key(0)
+    state = jax.eval_shape(lambda k: isl.init(k, policy.template, cfg), key)
+    t = time.perf_counter()
+    compiled = isl_generation(env, rcfg, cfg).lower(key, state).compile()
+    m = compiled.memory_analysis()
+    return {
+        "pop": pop,
+        "test_overlap": overlap,
+        "chunk_size": chunk_size,
+        "isl_program_bytes": program_bytes(compiled),
+        "argument_bytes": m.argument_size_in_bytes,
+        "output_bytes": m.output_size_in_bytes,
+        "temp_bytes": m.temp_size_in_bytes,
+        "compile_s": time.perf_counter() - t,
+        "dim": policy.dim,
+    }
+
+
+def bare_plan(env, pop, episode_length):
+    policy = rollout.policy_for(env, rollout.RolloutConfig(episode_length=episode_length))
+    theta = jax.ShapeDtypeStruct((pop, policy.dim), "float32")
+    return program_bytes(bare_loop(env, policy, episode_length).lower(jax.random.key(0), theta).compile())
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--env", default="ant")
+    p.add_argument("--pops", default="4096,65536")
+    p.add_argument("--episode-length", type=int, default=1000)
+    p.add_argument("--chunk-size", type=int, default=None, help="also plan agent chunks of this size (lax.map)")
+    p.add_argument("--out", default="benchmarks/results")
+    args = p.parse_args(argv)
+
+    env = envs.make(args.env)
+    device = device_name()
+    rows = []
+    for pop in [int(x) for x in args.pops.split(",") if x]:
+        variants = [(False, None), (True, None)]
+        if args.chunk_size and args.chunk_size < pop:
+            variants.append((True, args.chunk_size))
+        for overlap, chunk in variants:
+            row = plan(env, pop, args.episode_length, overlap, chunk)
+            if not overlap:
+                row["bare_program_bytes"] = bare_plan(env, pop, args.episode_length)
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    slug = device.split(":")[-1].replace(" ", "-")
+    out = Path(args.out) / f"memory-plan-{args.env}-{slug}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"device": device, "env": args.env, "episode_length": args.episode_length,
+                               "jax": jax.__version__, "rows": rows}, indent=2))
+    print(f"\ncompiled for: {device}")
+    print(f"{'P':>7s} {'overlap':>7s} {'chunk':>6s} {'ISL MB':>9s} {'bare MB':>9s}")
+    for r in rows:
+        bare = f"{r['bare_program_bytes'] / 2**20:9.0f}" if "bare_program_bytes" in r else f"{'-':>9s}"
+        print(f"{r['pop']:7d} {'yes' if r['test_overlap'] else '-':>7s} {r['chunk_size'] or '-'!s:>6s} "
+              f"{r['isl_program_bytes'] / 2**20:9.0f} {bare}")
+    return rows
+
+
+if __name__ == "__main__":
+    main()
