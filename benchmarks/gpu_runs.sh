@@ -27,10 +27,10 @@ case "${1:-}" in
       && rm -rf "$OUT/protocol-runs" ;;
   first)  # when one short call is all there is: P = 65,536 on Ant, then all six tasks at once for MIN minutes
     $TP --envs ant --pops 65536 --overlap --repeats 1
-    python3 benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384 --out "$OUT"
     python3 benchmarks/protocol.py --minutes "${2:-0.75}" --out "$OUT"
     tar czf "$OUT/protocol-runs.tgz" -C "$OUT" --exclude=checkpoints --exclude=tensorboard protocol-runs \
-      && rm -rf "$OUT/protocol-runs" ;;
+      && rm -rf "$OUT/protocol-runs"
+    python3 benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384 --out "$OUT" ;;
   sweep2)  # the rest of the Ant sweep: large P (with overlap), early exit at P = 10
     $TP --envs ant --pops 16384,65536 --overlap --repeats 1
     $TP --envs ant --pops 10 --exit-check 50 --repeats 3 ;;
