@@ -25,3 +25,38 @@ def test_table1_quick_mode_writes_results_table_and_curves(tmp_path):
     table = (tmp_path / json_file.name.replace(".json", ".md")).read_text()
     assert "| reacher |" in table and "not run" in table and saved["device"] in table
     assert (tmp_path / json_file.name.replace(".json", "-reacher.png")).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_protocol_runs_the_tasks_and_projects_each_to_its_budget(tmp_path):
+    from benchmarks import protocol
+
+    result = protocol.main(
+        ["--tasks", "reacher", "--minutes", "0.01", "--seeds", "1", "--mps", "--out", str(tmp_path)]
+    )
+    (saved,) = [json.loads(p.read_text()) for p in tmp_path.glob("protocol-*.json")]
+    assert saved == json.loads(json.dumps(result))
+    (row,) = saved["concurrent"]
+    assert row["task"] == "reacher" and row["seeds"] == 1 and row["concurrent_tasks"] == 1
+    assert row["budget"] == 2_000_000 and row["env_steps_min_seed"] > 0
+    assert math.isclose(row["projected_min_to_budget"], row["budget"] / row["real_steps_per_s_per_seed"] / 60)
+    assert saved["projected_protocol_min"] == row["projected_min_to_budget"]
+    # Without the MPS daemon (no GPU here) the MPS group is a recorded failure, not a crash.
+    assert "concurrent" in saved["mps"] or "error" in saved["mps"]
+
+
+def test_memory_plan_grows_with_the_population_and_counts_the_state(tmp_path):
+    from benchmarks import memory_plan
+
+    rows = memory_plan.main(
+        ["--env", "reacher", "--pops", "4,64", "--episode-length", "20", "--chunk-size", "16", "--out", str(tmp_path)]
+    )
+    (saved,) = [json.loads(p.read_text()) for p in tmp_path.glob("memory-plan-reacher-*.json")]
+    assert saved["rows"] == json.loads(json.dumps(rows))
+    small, big = (next(r for r in rows if r["pop"] == p and not r["test_overlap"]) for p in (4, 64))
+    for r in (small, big):
+        # The state (at least theta: P x D float32) is an argument of the generation.
+        assert r["argument_bytes"] >= r["pop"] * r["dim"] * 4
+        assert r["isl_program_bytes"] >= r["argument_bytes"] and r["bare_program_bytes"] > 0
+    assert big["isl_program_bytes"] > small["isl_program_bytes"]
+    assert big["bare_program_bytes"] > small["bare_program_bytes"]
+    assert any(r["chunk_size"] == 16 for r in rows if r["pop"] == 64)
