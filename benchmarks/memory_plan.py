@@ -4,7 +4,8 @@ Nothing is run and no population is allocated (the state is abstract), so this a
 P fit?" on any machine in a compile's time; ``--backend`` picks whose compiler plans it (a
 GPU's plan holds for that GPU; a CPU plan is an estimate of the same buffers with the CPU's
 fusion). Per row: argument, output and temporary bytes of the compiled generation, with and
-without ``--test-overlap``, optionally with agent chunking (``--chunk-size``).
+without ``--test-overlap``, optionally with agent chunking (``--chunk-size``), and the plans of
+its two halves compiled alone (the rollout of P agents, the optimiser's ``ask``).
 
     python benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384
 """
@@ -35,6 +36,11 @@ def plan(env, pop, episode_length, overlap, chunk_size=None):
     t = time.perf_counter()
     compiled = isl_generation(env, rcfg, cfg).lower(key, state).compile()
     m = compiled.memory_analysis()
+    compile_s = time.perf_counter() - t
+    # The generation's two halves alone: the rollout of P agents, and the optimiser's ask.
+    theta = jax.ShapeDtypeStruct((pop, policy.dim), "float32")
+    rollout_bytes = program_bytes(jax.jit(rollout.fitness_fn(env, rcfg)).lower(key, theta).compile())
+    ask_bytes = program_bytes(jax.jit(lambda k, s: isl.ask(k, s, cfg)).lower(key, state).compile())
     return {
         "pop": pop,
         "test_overlap": overlap,
@@ -43,7 +49,9 @@ def plan(env, pop, episode_length, overlap, chunk_size=None):
         "argument_bytes": m.argument_size_in_bytes,
         "output_bytes": m.output_size_in_bytes,
         "temp_bytes": m.temp_size_in_bytes,
-        "compile_s": time.perf_counter() - t,
+        "rollout_program_bytes": rollout_bytes,
+        "ask_program_bytes": ask_bytes,
+        "compile_s": compile_s,
         "dim": policy.dim,
     }
 
@@ -82,11 +90,12 @@ def main(argv=None):
     out.write_text(json.dumps({"device": device, "env": args.env, "episode_length": args.episode_length,
                                "jax": jax.__version__, "rows": rows}, indent=2))
     print(f"\ncompiled for: {device}")
-    print(f"{'P':>7s} {'overlap':>7s} {'chunk':>6s} {'ISL MB':>9s} {'bare MB':>9s}")
+    print(f"{'P':>7s} {'overlap':>7s} {'chunk':>6s} {'ISL MB':>9s} {'rollout MB':>10s} {'ask MB':>9s} {'bare MB':>9s}")
     for r in rows:
         bare = f"{r['bare_program_bytes'] / 2**20:9.0f}" if "bare_program_bytes" in r else f"{'-':>9s}"
         print(f"{r['pop']:7d} {'yes' if r['test_overlap'] else '-':>7s} {r['chunk_size'] or '-'!s:>6s} "
-              f"{r['isl_program_bytes'] / 2**20:9.0f} {bare}")
+              f"{r['isl_program_bytes'] / 2**20:9.0f} {r['rollout_program_bytes'] / 2**20:10.0f} "
+              f"{r['ask_program_bytes'] / 2**20:9.0f} {bare}")
     return rows
 
 
