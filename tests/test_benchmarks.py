@@ -48,7 +48,7 @@ def test_memory_plan_grows_with_the_population_and_counts_the_state(tmp_path):
     from benchmarks import memory_plan
 
     rows = memory_plan.main(
-        ["--env", "reacher", "--pops", "4,64", "--episode-length", "20", "--chunk-size", "16", "--out", str(tmp_path)]
+        ["--env", "reacher", "--pops", "4,64", "--episode-length", "20", "--out", str(tmp_path)]
     )
     (saved,) = [json.loads(p.read_text()) for p in tmp_path.glob("memory-plan-reacher-*.json")]
     assert saved["rows"] == json.loads(json.dumps(rows))
@@ -57,6 +57,7 @@ def test_memory_plan_grows_with_the_population_and_counts_the_state(tmp_path):
         # The state (at least theta: P x D float32) is an argument of the generation.
         assert r["argument_bytes"] >= r["pop"] * r["dim"] * 4
         assert r["isl_program_bytes"] >= r["argument_bytes"] and r["bare_program_bytes"] > 0
-    assert big["isl_program_bytes"] > small["isl_program_bytes"]
-    assert big["bare_program_bytes"] > small["bare_program_bytes"]
-    assert any(r["chunk_size"] == 16 for r in rows if r["pop"] == 64)
+        assert r["ask_program_bytes"] >= r["pop"] * r["dim"] * 4  # ask returns the new theta
+    for key in ("isl_program_bytes", "bare_program_bytes", "rollout_program_bytes", "ask_program_bytes"):
+        assert big[key] > small[key]
+    assert {(r["pop"], r["test_overlap"]) for r in rows} == {(4, False), (4, True), (64, False), (64, True)}
