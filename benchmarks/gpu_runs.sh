@@ -6,10 +6,13 @@
 # The device returns at most 8 files, so run folders come back as one .tgz without checkpoints.
 set -u
 OUT=${OUT:-benchmarks/results}
-DEV=$(python3 -c "from isl_jax.train import device_name; print(device_name().split(':')[-1].replace(' ', '-'))")
+DEV=$(python3 -c "from isl_jax.train import device_slug; print(device_slug())")
 MERGE=benchmarks/results/throughput-$DEV.json
 [ -f "$OUT/throughput-$DEV.json" ] && MERGE=$OUT/throughput-$DEV.json
 TP="python3 benchmarks/throughput.py --out $OUT --merge $MERGE"
+pack() {  # pack NAME DIR PATH: DIR/PATH (without checkpoints) into OUT/NAME.tgz, then remove it
+  tar czf "$OUT/$1.tgz" -C "$2" --exclude=checkpoints --exclude=tensorboard "$3" && rm -rf "${2:?}/$3"
+}
 case "${1:-}" in
   ur3)  # ISL on the UR3 task, paper settings (P = 10, 5 seeds), test overlap, MIN minutes of run time
     mkdir -p "$OUT/runs"
@@ -18,18 +21,16 @@ case "${1:-}" in
     grep -v "Warn\|warp" "$OUT/ur3_train.log" | tail -n 4
     R=$(ls -d "$OUT"/runs/ur3_pick_place-* | tail -1)
     python3 -m isl_jax.run --eval "$R" --eval-episodes 20 2>&1 | tail -n 1
-    tar czf "$OUT/ur3-run.tgz" -C "$OUT/runs" --exclude=checkpoints --exclude=tensorboard . && rm -rf "$OUT/runs" ;;
+    pack ur3-run "$OUT" runs ;;
   sweep)  # Ant: ISL vs the bare loop at P = 10 and 4,096, with and without test overlap (run)
     $TP --envs ant --pops 10,4096 --overlap --repeats 3 ;;
   protocol)  # the paper protocol: 6 tasks x 5 seeds at once, MIN minutes each, Ant alone first, then under MPS
     python3 benchmarks/protocol.py --minutes "${2:-1}" --solo ant --mps --out "$OUT"
-    tar czf "$OUT/protocol-runs.tgz" -C "$OUT" --exclude=checkpoints --exclude=tensorboard protocol-runs \
-      && rm -rf "$OUT/protocol-runs" ;;
+    pack protocol-runs "$OUT" protocol-runs ;;
   first)  # when one short call is all there is: P = 65,536 on Ant, then all six tasks at once for MIN minutes
     $TP --envs ant --pops 65536 --overlap --repeats 1
     python3 benchmarks/protocol.py --minutes "${2:-0.75}" --out "$OUT"
-    tar czf "$OUT/protocol-runs.tgz" -C "$OUT" --exclude=checkpoints --exclude=tensorboard protocol-runs \
-      && rm -rf "$OUT/protocol-runs"
+    pack protocol-runs "$OUT" protocol-runs
     python3 benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384 --out "$OUT" ;;
   sweep2)  # the rest of the Ant sweep: large P (with overlap), early exit at P = 10
     $TP --envs ant --pops 16384,65536 --overlap --repeats 1

@@ -1,9 +1,9 @@
 """Device memory XLA plans for one ISL generation and for the bare loop, from compiling alone.
 
 Nothing is run and no population is allocated (the state is abstract), so this answers "does
-P fit?" on any machine in a compile's time; ``--backend`` picks whose compiler plans it (a
-GPU's plan holds for that GPU; a CPU plan is an estimate of the same buffers with the CPU's
-fusion). Per row: argument, output and temporary bytes of the compiled generation, with and
+P fit?" on any machine in a compile's time. The default JAX backend plans it (a GPU's plan
+holds for that GPU; a CPU plan, e.g. with ``JAX_PLATFORMS=cpu``, is an estimate of the same
+buffers with the CPU's fusion). Per row: argument, output and temporary bytes of the compiled generation, with and
 without ``--test-overlap``, optionally with agent chunking (``--chunk-size``), and the plans of
 its two halves compiled alone (the rollout of P agents, the optimiser's ``ask``).
 
@@ -23,24 +23,24 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import jax  # noqa: E402
 from throughput import bare_loop, envs, isl, isl_generation, program_bytes, rollout  # noqa: E402
 
-from isl_jax.train import device_name  # noqa: E402
+from isl_jax.train import device_name, device_slug  # noqa: E402
+
+
+def _setup(env, pop, episode_length, overlap=False, chunk_size=None):
+    rcfg = rollout.RolloutConfig(episode_length=episode_length, chunk_size=chunk_size)
+    policy = rollout.policy_for(env, rcfg)
+    cfg = isl.ISLConfig(pop_size=pop, split=(0.5, 0.3, 0.2), max_env_steps=10**9, test_overlap=overlap)
+    state = jax.eval_shape(lambda k: isl.init(k, policy.template, cfg), jax.random.key(0))
+    return rcfg, policy, cfg, state
 
 
 def plan(env, pop, episode_length, overlap, chunk_size=None):
     """XLA's memory plan of one ISL generation at population ``pop`` (bytes)."""
-    rcfg = rollout.RolloutConfig(episode_length=episode_length, chunk_size=chunk_size)
-    policy = rollout.policy_for(env, rcfg)
-    cfg = isl.ISLConfig(pop_size=pop, split=(0.5, 0.3, 0.2), max_env_steps=10**9, test_overlap=overlap)
-    key = jax.random.key(0)
-    state = jax.eval_shape(lambda k: isl.init(k, policy.template, cfg), key)
+    rcfg, policy, cfg, state = _setup(env, pop, episode_length, overlap, chunk_size)
     t = time.perf_counter()
-    compiled = isl_generation(env, rcfg, cfg).lower(key, state).compile()
-    m = compiled.memory_analysis()
+    compiled = isl_generation(env, rcfg, cfg).lower(jax.random.key(0), state).compile()
     compile_s = time.perf_counter() - t
-    # The generation's two halves alone: the rollout of P agents, and the optimiser's ask.
-    theta = jax.ShapeDtypeStruct((pop, policy.dim), "float32")
-    rollout_bytes = program_bytes(jax.jit(rollout.fitness_fn(env, rcfg)).lower(key, theta).compile())
-    ask_bytes = program_bytes(jax.jit(lambda k, s: isl.ask(k, s, cfg)).lower(key, state).compile())
+    m = compiled.memory_analysis()
     return {
         "pop": pop,
         "test_overlap": overlap,
@@ -49,15 +49,26 @@ def plan(env, pop, episode_length, overlap, chunk_size=None):
         "argument_bytes": m.argument_size_in_bytes,
         "output_bytes": m.output_size_in_bytes,
         "temp_bytes": m.temp_size_in_bytes,
-        "rollout_program_bytes": rollout_bytes,
-        "ask_program_bytes": ask_bytes,
         "compile_s": compile_s,
         "dim": policy.dim,
     }
 
 
+def rollout_plan(env, pop, episode_length, chunk_size=None):
+    """The generation's rollout of P agents compiled alone (bytes); test overlap does not change it."""
+    rcfg, policy, _, _ = _setup(env, pop, episode_length, chunk_size=chunk_size)
+    theta = jax.ShapeDtypeStruct((pop, policy.dim), "float32")
+    return program_bytes(jax.jit(rollout.fitness_fn(env, rcfg)).lower(jax.random.key(0), theta).compile())
+
+
+def ask_plan(env, pop, episode_length):
+    """The optimiser's ask compiled alone (bytes); neither overlap nor agent chunking changes it."""
+    _, _, cfg, state = _setup(env, pop, episode_length)
+    return program_bytes(jax.jit(lambda k, s: isl.ask(k, s, cfg)).lower(jax.random.key(0), state).compile())
+
+
 def bare_plan(env, pop, episode_length):
-    policy = rollout.policy_for(env, rollout.RolloutConfig(episode_length=episode_length))
+    _, policy, _, _ = _setup(env, pop, episode_length)
     theta = jax.ShapeDtypeStruct((pop, policy.dim), "float32")
     return program_bytes(bare_loop(env, policy, episode_length).lower(jax.random.key(0), theta).compile())
 
@@ -78,14 +89,18 @@ def main(argv=None):
         variants = [(False, None), (True, None)]
         if args.chunk_size and args.chunk_size < pop:
             variants.append((True, args.chunk_size))
+        ask_bytes = ask_plan(env, pop, args.episode_length)
+        rollout_bytes = {}  # per chunk size
         for overlap, chunk in variants:
+            if chunk not in rollout_bytes:
+                rollout_bytes[chunk] = rollout_plan(env, pop, args.episode_length, chunk)
             row = plan(env, pop, args.episode_length, overlap, chunk)
+            row.update(rollout_program_bytes=rollout_bytes[chunk], ask_program_bytes=ask_bytes)
             if not overlap:
                 row["bare_program_bytes"] = bare_plan(env, pop, args.episode_length)
             rows.append(row)
             print(json.dumps(row), flush=True)
-    slug = device.split(":")[-1].replace(" ", "-")
-    out = Path(args.out) / f"memory-plan-{args.env}-{slug}.json"
+    out = Path(args.out) / f"memory-plan-{args.env}-{device_slug(device)}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"device": device, "env": args.env, "episode_length": args.episode_length,
                                "jax": jax.__version__, "rows": rows}, indent=2))

@@ -101,7 +101,7 @@ def main(argv=None):
     p.add_argument("--out", default="benchmarks/results")
     args = p.parse_args(argv)
 
-    from isl_jax.train import device_name
+    from isl_jax.train import device_name, device_slug
 
     tasks = [t for t in args.tasks.split(",") if t]
     extra = args.extra.split()
@@ -116,8 +116,7 @@ def main(argv=None):
     result["projected_protocol_min"] = max(r["projected_min_to_budget"] for r in result["concurrent"])
     if args.mps:
         result["mps"] = run_mps(tasks, args, work, extra, fraction)
-    slug = result["device"].split(":")[-1].replace(" ", "-")
-    path = Path(args.out) / f"protocol-{slug}.json"
+    path = Path(args.out) / f"protocol-{device_slug(result['device'])}.json"
     path.write_text(json.dumps(result, indent=2))
 
     print(f"device: {result['device']}; every run {args.minutes} min, options {' '.join(extra)}")
@@ -125,10 +124,8 @@ def main(argv=None):
         f"{'task':12s} {'tasks':>5s} {'gen/s':>7s} {'steps/s/seed':>12s} {'budget':>10s} {'proj. min':>9s} "
         f"{'jit s':>6s}"
     )
-    mps_rows = result.get("mps", {}).get("concurrent", [])
+    mps_rows = [{**r, "task": r["task"] + " (MPS)"} for r in result.get("mps", {}).get("concurrent", [])]
     for r in result["solo"] + result["concurrent"] + mps_rows:
-        if r in mps_rows:
-            r = {**r, "task": r["task"] + " (MPS)"}
         print(
             f"{r['task']:12s} {r['concurrent_tasks']:5d} {r['generations_per_s']:7.2f} "
             f"{r['real_steps_per_s_per_seed']:12,.0f} {r['budget']:10,d} {r['projected_min_to_budget']:9.1f} "

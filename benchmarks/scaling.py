@@ -34,7 +34,7 @@ import numpy as np  # noqa: E402
 import envs  # noqa: E402
 import isl_jax as isl  # noqa: E402
 from isl_jax import rollout, sharding  # noqa: E402
-from isl_jax.train import device_name, make_trainer, seed_keys  # noqa: E402
+from isl_jax.train import device_name, device_slug, make_trainer, seed_keys  # noqa: E402
 
 
 def measure(name, pop, devices, generations, episode_length, overlap, repeats=2, seed=0):
@@ -88,7 +88,7 @@ def main(argv=None):
     device = device_name()
     counts = [n for n in (int(x) for x in args.devices.split(",") if x) if n <= jax.device_count()]
     result = {"device": device, "device_count": jax.device_count(), "rows": [], "protocol": []}
-    slug = device.split(":")[-1].replace(" ", "-")
+    slug = device_slug(device)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"scaling-{slug}.json"

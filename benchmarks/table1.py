@@ -33,7 +33,7 @@ import numpy as np  # noqa: E402
 import envs  # noqa: E402
 import isl_jax as isl  # noqa: E402
 from isl_jax import rollout  # noqa: E402
-from isl_jax.train import device_name  # noqa: E402
+from isl_jax.train import device_name, device_slug  # noqa: E402
 
 TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
 ALGOS = ("ISL", "ISL-large", "PPO", "SAC", "DDPG", "EA", "OpenES")
@@ -389,7 +389,7 @@ def main(argv=None):
         args.seeds, args.test_episodes = 2, 2
 
     device = device_name()
-    slug = device.split(":")[-1].replace(" ", "-") + ("-quick" if args.quick else "")
+    slug = device_slug(device) + ("-quick" if args.quick else "")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"table1-{slug}.json"

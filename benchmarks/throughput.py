@@ -28,7 +28,7 @@ import numpy as np  # noqa: E402
 import envs  # noqa: E402
 import isl_jax as isl  # noqa: E402
 from isl_jax import rollout  # noqa: E402
-from isl_jax.train import device_name  # noqa: E402
+from isl_jax.train import device_name, device_slug  # noqa: E402
 
 
 def bare_loop(env, policy, episode_length):
@@ -235,7 +235,7 @@ def main():
     device = device_name()
     t_start = time.time()
     result = {"device": device, "jax": jax.__version__, "rows": [], "presets": []}
-    slug = device.split(":")[-1].replace(" ", "-")
+    slug = device_slug(device)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"throughput-{slug}.json"

@@ -195,6 +195,11 @@ def device_name() -> str:
     return f"{d.platform}:{getattr(d, 'device_kind', d.platform)}"
 
 
+def device_slug(name: str | None = None) -> str:
+    """The device part of ``device_name()`` as results file names use it: "NVIDIA-H100-80GB-HBM3"."""
+    return (name or device_name()).split(":")[-1].replace(" ", "-")
+
+
 def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     """Run (or resume, when ``run_dir`` is given) a training job; returns the exit code."""
     import json
