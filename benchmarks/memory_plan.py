@@ -14,8 +14,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -79,27 +81,34 @@ def main(argv=None):
     p.add_argument("--pops", default="4096,65536")
     p.add_argument("--episode-length", type=int, default=1000)
     p.add_argument("--chunk-size", type=int, default=None, help="also plan agent chunks of this size (lax.map)")
+    p.add_argument("--workers", type=int, default=0, help="programs compiled at once (default: one per CPU)")
     p.add_argument("--out", default="benchmarks/results")
     args = p.parse_args(argv)
 
     env = envs.make(args.env)
     device = device_name()
-    rows = []
+    jobs = {}  # every program of every P, compiled side by side: XLA compiles outside the GIL
     for pop in [int(x) for x in args.pops.split(",") if x]:
-        variants = [(False, None), (True, None)]
-        if args.chunk_size and args.chunk_size < pop:
-            variants.append((True, args.chunk_size))
-        ask_bytes = ask_plan(env, pop, args.episode_length)
-        rollout_bytes = {}  # per chunk size
-        for overlap, chunk in variants:
-            if chunk not in rollout_bytes:
-                rollout_bytes[chunk] = rollout_plan(env, pop, args.episode_length, chunk)
-            row = plan(env, pop, args.episode_length, overlap, chunk)
-            row.update(rollout_program_bytes=rollout_bytes[chunk], ask_program_bytes=ask_bytes)
-            if not overlap:
-                row["bare_program_bytes"] = bare_plan(env, pop, args.episode_length)
-            rows.append(row)
-            print(json.dumps(row), flush=True)
+        chunks = [None] + ([args.chunk_size] if args.chunk_size and args.chunk_size < pop else [])
+        jobs[pop, "ask"] = (ask_plan, env, pop, args.episode_length)
+        jobs[pop, "bare"] = (bare_plan, env, pop, args.episode_length)
+        for chunk in chunks:
+            jobs[pop, "rollout", chunk] = (rollout_plan, env, pop, args.episode_length, chunk)
+        for overlap, chunk in [(False, None), (True, None)] + [(True, c) for c in chunks[1:]]:
+            jobs[pop, "isl", overlap, chunk] = (plan, env, pop, args.episode_length, overlap, chunk)
+    with ThreadPoolExecutor(args.workers or os.cpu_count()) as pool:
+        futures = {key: pool.submit(*job) for key, job in jobs.items()}
+        done = {key: f.result() for key, f in futures.items()}
+    rows = []
+    for key, row in done.items():
+        if key[1] != "isl":
+            continue
+        pop, _, overlap, chunk = key
+        row.update(rollout_program_bytes=done[pop, "rollout", chunk], ask_program_bytes=done[pop, "ask"])
+        if not overlap:
+            row["bare_program_bytes"] = done[pop, "bare"]
+        rows.append(row)
+        print(json.dumps(row), flush=True)
     out = Path(args.out) / f"memory-plan-{args.env}-{device_slug(device)}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"device": device, "env": args.env, "episode_length": args.episode_length,

@@ -32,12 +32,13 @@ def cli(*args, check=True, **kw):
     return proc
 
 
-def start(*args):
+def start(*args, **kw):
     return subprocess.Popen(
         [sys.executable, "-m", "isl_jax.run", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        **kw,
     )
 
 
@@ -235,12 +236,16 @@ def test_yaml_config_overrides_defaults(tmp_path):
 
 
 def test_compilation_cache_is_on_by_default_and_can_be_turned_off(tmp_path):
-    env = {**os.environ, "JAX_COMPILATION_CACHE_DIR": str(tmp_path / "cache")}
     args = [*BASE, "--max-steps", "2000", "--checkpoint-every", "100"]
-    cli(*args, "--out", str(tmp_path / "a"), env=env)
+    # Both runs compile from nothing, so they run side by side.
+    on = start(*args, "--out", str(tmp_path / "a"),
+               env={**os.environ, "JAX_COMPILATION_CACHE_DIR": str(tmp_path / "cache")})
+    off = start(*args, "--no-compile-cache", "--out", str(tmp_path / "b"),
+                env={**os.environ, "JAX_COMPILATION_CACHE_DIR": str(tmp_path / "off")})
+    for proc in (on, off):
+        _, err = proc.communicate(timeout=600)
+        assert proc.returncode == 0, err
     assert any((tmp_path / "cache").iterdir())
-    env["JAX_COMPILATION_CACHE_DIR"] = str(tmp_path / "off")
-    cli(*args, "--no-compile-cache", "--out", str(tmp_path / "b"), env=env)
     assert not (tmp_path / "off").exists() or not any((tmp_path / "off").iterdir())
 
 
