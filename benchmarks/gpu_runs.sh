@@ -27,12 +27,13 @@ case "${1:-}" in
   protocol)  # the paper protocol: 6 tasks x 5 seeds at once, MIN minutes each, Ant alone first, then under MPS
     python3 benchmarks/protocol.py --minutes "${2:-1}" --solo ant --mps --out "$OUT"
     pack protocol-runs "$OUT" protocol-runs ;;
-  first)  # when one short call is all there is: P = 65,536 on Ant, then all six tasks at once for MIN minutes
+  first)  # when one short call is all there is: P = 65,536 on Ant, all six tasks at once for MIN minutes, P = 16,384
     $TP --envs ant --pops 65536 --overlap --repeats 1
     python3 benchmarks/protocol.py --minutes "${2:-0.75}" --out "$OUT"
     pack protocol-runs "$OUT" protocol-runs
+    $TP --envs ant --pops 16384 --overlap --repeats 1
     python3 benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384 --out "$OUT" ;;
-  sweep2)  # the rest of the Ant sweep: large P (with overlap), early exit at P = 10
+  sweep2)  # the rest of the Ant sweep: large P (with overlap) timed again, early exit at P = 10
     $TP --envs ant --pops 16384,65536 --overlap --repeats 1
     $TP --envs ant --pops 10 --exit-check 50 --repeats 3 ;;
   sweep3)  # each task's protocol program alone (the tasks in sequence), then other envs' ISL rows
