@@ -26,11 +26,13 @@ def _result(proc):
 
 def test_same_seed_gives_the_same_result_on_1_and_4_devices_with_padding():
     # P = 10 on 4 devices is padded to 12; the padding agents are evaluated and dropped.
-    one, four = (
-        _result(subprocess.run([sys.executable, SCRIPT, "reacher", str(n)], capture_output=True, text=True,
-                               env=_env(4), timeout=900))
+    procs = [  # side by side: each compiles from nothing
+        subprocess.Popen([sys.executable, SCRIPT, "reacher", str(n)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, env=_env(4))
         for n in (1, 4)
-    )
+    ]
+    outs = [p.communicate(timeout=900) for p in procs]
+    one, four = (_result(subprocess.CompletedProcess(p.args, p.returncode, *o)) for p, o in zip(procs, outs, strict=True))
     assert (one["devices"], four["devices"]) == (1, 4)
     # Every agent is rolled out by the same per-agent program with the same key, so the only
     # possible difference is float reassociation in XLA's partitioned code: tolerance 1e-5.
