@@ -32,7 +32,9 @@ def test_same_seed_gives_the_same_result_on_1_and_4_devices_with_padding():
         for n in (1, 4)
     ]
     outs = [p.communicate(timeout=900) for p in procs]
-    one, four = (_result(subprocess.CompletedProcess(p.args, p.returncode, *o)) for p, o in zip(procs, outs, strict=True))
+    one, four = (
+        _result(subprocess.CompletedProcess(p.args, p.returncode, *o)) for p, o in zip(procs, outs, strict=True)
+    )
     assert (one["devices"], four["devices"]) == (1, 4)
     # Every agent is rolled out by the same per-agent program with the same key, so the only
     # possible difference is float reassociation in XLA's partitioned code: tolerance 1e-5.
