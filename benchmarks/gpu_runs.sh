@@ -33,9 +33,9 @@ case "${1:-}" in
     pack protocol-runs "$OUT" protocol-runs
     $TP --envs ant --pops 16384 --overlap --repeats 1
     python3 benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384 --out "$OUT" ;;
-  sweep2)  # the rest of the Ant sweep: large P (with overlap) timed again, early exit at P = 10
+  sweep2)  # the rest of the Ant sweep: large P (with overlap) timed again; early exit and unroll 8 at P = 10
     $TP --envs ant --pops 16384,65536 --overlap --repeats 1
-    $TP --envs ant --pops 10 --exit-check 50 --repeats 3 ;;
+    $TP --envs ant --pops 10 --exit-check 50 --unroll 8 --repeats 3 ;;
   sweep3)  # each task's protocol program alone (the tasks in sequence), then other envs' ISL rows
     $TP --envs "" --protocol-envs halfcheetah,swimmer,hopper,ant,walker2d,reacher --protocol-variants overlap
     $TP --envs halfcheetah,hopper --pops 10,4096 --overlap --repeats 2 --budget-s 240 ;;

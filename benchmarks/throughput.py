@@ -104,10 +104,12 @@ def measure_bare(name, pop, episode_length, repeats, preset):
 
 
 def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_check=None, overlap=False,
-                bare=None, warm=True):
-    """A full ISL generation (ask, P rollouts, T test episodes, tell) against the bare loop."""
+                bare=None, warm=True, unroll=1):
+    """A full ISL generation (ask, P rollouts, T test episodes, tell) against the bare loop (which
+    is never unrolled: it stays the floor every variant is compared with)."""
     env = envs.make(name, solver_preset=preset)
-    rcfg = rollout.RolloutConfig(episode_length=episode_length, chunk_size=chunk_size, exit_check=exit_check)
+    rcfg = rollout.RolloutConfig(episode_length=episode_length, chunk_size=chunk_size, exit_check=exit_check,
+                                 unroll=unroll)
     policy = rollout.policy_for(env, rcfg)
     key = jax.random.key(0)
     row = {
@@ -118,6 +120,7 @@ def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_che
         "chunk_size": chunk_size,
         "exit_check": exit_check,
         "test_overlap": overlap,
+        "unroll": unroll,
         "dim": policy.dim,
     }
     row.update(bare or measure_bare(name, pop, episode_length, repeats, preset))
@@ -220,6 +223,7 @@ def main():
     p.add_argument("--out", default="benchmarks/results")
     p.add_argument("--budget-s", type=float, default=1e9, help="stop starting new rows after this")
     p.add_argument("--overlap", action="store_true", help="also time ISLConfig(test_overlap=True)")
+    p.add_argument("--unroll", default="1", help="comma list of time-loop unrolls to time (1 = plain scan)")
     p.add_argument("--variant-max-pop", type=int, default=10**9, help="time the variants only up to this P")
     p.add_argument("--protocol-envs", default="", help="envs for the paper-protocol timing ('' = none)")
     p.add_argument("--protocol-seeds", type=int, default=5)
@@ -250,7 +254,7 @@ def main():
         path.write_text(json.dumps(result, indent=2))
 
     def row_key(r):
-        return r["env"], r["pop"], r.get("exit_check"), r.get("test_overlap", False)
+        return r["env"], r["pop"], r.get("exit_check"), r.get("test_overlap", False), r.get("unroll", 1)
 
     def add_row(row):
         result["rows"] = [r for r in result["rows"] if row_key(r) != row_key(row)] + [row]
@@ -264,9 +268,11 @@ def main():
         result["presets"] = [r for r in result["presets"] if r["env"] != name] + [row]
         print(json.dumps(row), flush=True)
         save()
-    variants = [(None, False)] + [(int(x), False) for x in args.exit_check.split(",") if x]
+    variants = [(None, False, 1)] + [(int(x), False, 1) for x in args.exit_check.split(",") if x]
     if args.overlap:
-        variants.append((None, True))
+        variants.append((None, True, 1))
+    for unroll in [int(x) for x in args.unroll.split(",") if x and int(x) != 1]:
+        variants += [(None, False, unroll)] + ([(None, True, unroll)] if args.overlap else [])
     for name in [n for n in args.envs.split(",") if n]:
         first = True
         for pop in [int(x) for x in args.pops.split(",") if x]:
@@ -277,15 +283,15 @@ def main():
                 bare = measure_bare(name, pop, args.episode_length, args.repeats, args.preset)
             except Exception as err:  # noqa: BLE001 - an OOM at large P is a result, not a crash
                 bare = {"error": str(err).splitlines()[0][:300]}
-            for exit_check, overlap in variants:
-                if pop > args.variant_max_pop and (exit_check, overlap) != (None, False):
+            for exit_check, overlap, unroll in variants:
+                if pop > args.variant_max_pop and (exit_check, overlap, unroll) != (None, False, 1):
                     continue
-                key = {"env": name, "pop": pop, "exit_check": exit_check, "test_overlap": overlap}
+                key = {"env": name, "pop": pop, "exit_check": exit_check, "test_overlap": overlap, "unroll": unroll}
                 try:
                     if "error" in bare:
                         raise RuntimeError(f"bare loop: {bare['error']}")
                     row = measure_pop(name, pop, args.episode_length, args.repeats, chunk, args.preset,
-                                      exit_check, overlap, bare, warm=first)
+                                      exit_check, overlap, bare, warm=first, unroll=unroll)
                     first = False
                 except Exception as err:  # noqa: BLE001 - an OOM at large P is a result, not a crash
                     row = {**key, "error": str(err).splitlines()[0][:300]}
@@ -339,8 +345,8 @@ def main():
                 total = sum(r["projected_min_full_length"] for r in rs)
                 print(f"  total over {len(rs)} tasks (overlap {overlap}): {total:.1f} min")
     print(
-        f"{'env':12s} {'P':>6s} {'exit':>5s} {'ovl':>4s} {'bare sps':>12s} {'ISL sps':>12s} {'ISL/bare':>8s} "
-        f"{'gen/s':>7s} "
+        f"{'env':12s} {'P':>6s} {'exit':>5s} {'ovl':>4s} {'unr':>3s} {'bare sps':>12s} {'ISL sps':>12s} "
+        f"{'ISL/bare':>8s} {'gen/s':>7s} "
         f"{'jit cold':>8s} {'jit warm':>8s} {'peak MB':>8s} {'prog MB':>8s}"
     )
     for r in result["rows"]:
@@ -351,7 +357,7 @@ def main():
         prog = (r.get("isl_program_bytes") or 0) / 2**20
         print(
             f"{r['env']:12s} {r['pop']:6d} {r.get('exit_check') or '-'!s:>5s} "
-            f"{'yes' if r.get('test_overlap') else '-':>4s} "
+            f"{'yes' if r.get('test_overlap') else '-':>4s} {r.get('unroll', 1):3d} "
             f"{r['bare_sim_sps']:12,.0f} {r['isl_sim_sps']:12,.0f} "
             f"{r['isl_over_bare']:8.2f} {r['isl_generations_per_s']:7.2f} {r['isl_jit_cold_s']:8.1f} "
             f"{r.get('isl_jit_warm_s', float('nan')):8.1f} {mb:8.0f} {prog:8.0f}"
@@ -364,7 +370,7 @@ def plot(result, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = [r for r in result["rows"] if "error" not in r]
+    rows = [r for r in result["rows"] if "error" not in r and r.get("unroll", 1) == 1]
     if not rows:
         return
     fig, ax = plt.subplots(figsize=(6, 4))

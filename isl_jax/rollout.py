@@ -29,6 +29,9 @@ class RolloutConfig:
     # Early exit: run the time loop in blocks of this many steps inside a while_loop that stops
     # once every agent (of a vmapped batch) is done. None: one scan over the whole episode.
     exit_check: int | None = None
+    # Time steps per iteration of the compiled time loop (lax.scan's unroll). Same numbers; fewer
+    # loop iterations (each one a loop-condition round trip on a GPU) for a longer compile.
+    unroll: int = 1
 
     def __post_init__(self):
         if not isinstance(self.episode_length, int) or self.episode_length <= 0:
@@ -39,6 +42,8 @@ class RolloutConfig:
             not isinstance(self.chunk_size, int) or self.chunk_size <= 0
         ):
             raise ValueError(f"chunk_size must be a positive integer or None, got {self.chunk_size!r}")
+        if not isinstance(self.unroll, int) or isinstance(self.unroll, bool) or self.unroll <= 0:
+            raise ValueError(f"unroll must be a positive integer, got {self.unroll!r}")
         object.__setattr__(self, "hidden", tuple(self.hidden))
 
     def replace(self, **changes) -> RolloutConfig:
@@ -73,7 +78,7 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=
 
     init = (state, jnp.zeros(()), jnp.zeros((), jnp.int32), jnp.zeros((), bool))
     if cfg.exit_check is None:
-        (_, ret, steps, _), _ = jax.lax.scan(body, init, jnp.arange(cfg.episode_length))
+        (_, ret, steps, _), _ = jax.lax.scan(body, init, jnp.arange(cfg.episode_length), unroll=cfg.unroll)
         return ret, steps
 
     block = cfg.exit_check
@@ -84,7 +89,7 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=
 
     def run_block(carry):
         inner, t0 = carry
-        inner, _ = jax.lax.scan(body, inner, t0 + jnp.arange(block))
+        inner, _ = jax.lax.scan(body, inner, t0 + jnp.arange(block), unroll=cfg.unroll)
         return inner, t0 + block
 
     (_, ret, steps, _), _ = jax.lax.while_loop(cond, run_block, (init, jnp.zeros((), jnp.int32)))

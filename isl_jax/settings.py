@@ -41,6 +41,7 @@ class Settings:
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
     agent_chunk: int | None = _field(None, "agents per evaluation block (default: all at once)")
     exit_check: int | None = _field(None, "stop an episode batch once all agents are done, checking every N steps")
+    unroll: int = _field(1, "time steps per iteration of the compiled time loop (lax.scan unroll)")
     test_overlap: bool = _field(
         False, "test each best in the next generation's rollout (one rollout per generation)", flag=True
     )
@@ -60,7 +61,7 @@ class Settings:
     )
 
     def __post_init__(self):
-        for name in ("pop", "seeds", "test_episodes", "checkpoint_every"):
+        for name in ("pop", "seeds", "test_episodes", "checkpoint_every", "unroll"):
             _positive(name, getattr(self, name))
         for name in ("max_steps", "episode_length", "chunk", "agent_chunk", "exit_check", "devices",
                      "num_processes"):
@@ -116,6 +117,7 @@ class Settings:
             deterministic=deterministic,
             chunk_size=self.agent_chunk,
             exit_check=self.exit_check,
+            unroll=self.unroll,
         )
 
     def to_json(self) -> dict:

@@ -27,12 +27,12 @@ def make_env(name: str):
 
 @functools.cache
 def compiled_evaluate(name: str, episode_length: int = T_SHORT, deterministic: bool = False,
-                      chunk_size=None, exit_check=None):
+                      chunk_size=None, exit_check=None, unroll=1):
     """A jitted ``evaluate`` for one env and rollout shape, compiled once per session."""
     env = make_env(name)
     cfg = rollout.RolloutConfig(
         episode_length=episode_length, deterministic=deterministic, chunk_size=chunk_size,
-        exit_check=exit_check,
+        exit_check=exit_check, unroll=unroll,
     )
     return jax.jit(rollout.fitness_fn(env, cfg)), rollout.policy_for(env, cfg), env
 

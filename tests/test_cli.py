@@ -211,6 +211,7 @@ def bad_config(tmp_path):
         (["--no-such-option"], "unrecognized arguments"),
         (["--time-limit", "0"], "time_limit must be a positive number"),
         (["--time-limit", "soon"], "expected a number"),
+        (["--unroll", "0"], "unroll must be a positive integer"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_2(args, message, bad_config):

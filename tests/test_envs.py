@@ -74,10 +74,11 @@ def test_done_agents_add_no_reward_and_no_steps(evaluator):
 
 @pytest.mark.parametrize(
     "variant, rtol",
-    [({"chunk_size": 2}, 1e-5), ({"exit_check": 7}, 1e-6)],  # 7-step blocks overrun T = 50: masked
-    ids=["chunked", "early_exit"],
+    # 7-step blocks overrun T = 50: masked; an unroll of 4 leaves a remainder of T = 50 too.
+    [({"chunk_size": 2}, 1e-5), ({"exit_check": 7}, 1e-6), ({"unroll": 4}, 1e-5)],
+    ids=["chunked", "early_exit", "unrolled"],
 )
-def test_chunked_and_early_exit_evaluation_equal_the_plain_one(evaluator, variant, rtol):
+def test_chunked_early_exit_and_unrolled_evaluation_equal_the_plain_one(evaluator, variant, rtol):
     whole, policy, _ = evaluator("hopper")
     other, _, _ = evaluator("hopper", **variant)
     theta = jax.random.normal(jax.random.key(4), (4, policy.dim))
