@@ -5,7 +5,8 @@ P fit?" on any machine in a compile's time. The default JAX backend plans it (a 
 holds for that GPU; a CPU plan, e.g. with ``JAX_PLATFORMS=cpu``, is an estimate of the same
 buffers with the CPU's fusion). Per row: argument, output and temporary bytes of the compiled generation, with and
 without ``--test-overlap``, optionally with agent chunking (``--chunk-size``), and the plans of
-its two halves compiled alone (the rollout of P agents, the optimiser's ``ask``).
+its two halves compiled alone (the rollout of P agents, the optimiser's ``ask``). The programs
+compile side by side (``--workers``), so a row's ``compile_s`` is wall time shared with others.
 
     python benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384
 """
