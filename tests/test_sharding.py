@@ -24,17 +24,20 @@ def _result(proc):
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+def _run_together(arg_lists, devices, timeout):
+    """The script once per argument list, all at once; their results in order."""
+    procs = [
+        subprocess.Popen([sys.executable, SCRIPT, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, env=_env(devices))
+        for args in arg_lists
+    ]
+    outs = [p.communicate(timeout=timeout) for p in procs]
+    return [_result(subprocess.CompletedProcess(p.args, p.returncode, *o)) for p, o in zip(procs, outs, strict=True)]
+
+
 def test_same_seed_gives_the_same_result_on_1_and_4_devices_with_padding():
     # P = 10 on 4 devices is padded to 12; the padding agents are evaluated and dropped.
-    procs = [  # side by side: each compiles from nothing
-        subprocess.Popen([sys.executable, SCRIPT, "reacher", str(n)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, env=_env(4))
-        for n in (1, 4)
-    ]
-    outs = [p.communicate(timeout=900) for p in procs]
-    one, four = (
-        _result(subprocess.CompletedProcess(p.args, p.returncode, *o)) for p, o in zip(procs, outs, strict=True)
-    )
+    one, four = _run_together([["reacher", "1"], ["reacher", "4"]], 4, 900)  # side by side: both compile cold
     assert (one["devices"], four["devices"]) == (1, 4)
     # Every agent is rolled out by the same per-agent program with the same key, so the only
     # possible difference is float reassociation in XLA's partitioned code: tolerance 1e-5.
@@ -46,15 +49,7 @@ def test_two_processes_with_jax_distributed_agree_on_the_best_agent():
     with socket.socket() as s:
         s.bind(("localhost", 0))
         port = s.getsockname()[1]
-    procs = [
-        subprocess.Popen([sys.executable, SCRIPT, "sphere", str(i), str(port)], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True, env=_env(2))
-        for i in range(2)
-    ]
-    outs = []
-    for p in procs:
-        out, err = p.communicate(timeout=600)
-        outs.append(_result(subprocess.CompletedProcess(p.args, p.returncode, out, err)))
+    outs = _run_together([["sphere", str(i), str(port)] for i in range(2)], 2, 600)
     assert all(o["processes"] == 2 and o["devices"] == 4 for o in outs)
     assert outs[0]["best_test_fitness"] == outs[1]["best_test_fitness"]
     assert outs[0]["best_theta_head"] == outs[1]["best_theta_head"]
