@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The GPU measurements quoted in README, in the order they were run. Each part writes under
 # OUT (default benchmarks/results) and merges into the results file of the device it runs on.
-#   benchmarks/gpu_runs.sh ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3 | first [MIN]
+#   benchmarks/gpu_runs.sh ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3 | first [MIN] | p65536
 # Run so far (H100): ur3 2, sweep (cut after P = 4,096 by the call's time limit).
 # The device returns at most 8 files, so run folders come back as one .tgz without checkpoints.
 set -u
@@ -39,5 +39,21 @@ case "${1:-}" in
   sweep3)  # each task's protocol program alone (the tasks in sequence), then other envs' ISL rows
     $TP --envs "" --protocol-envs halfcheetah,swimmer,hopper,ant,walker2d,reacher --protocol-variants overlap
     $TP --envs halfcheetah,hopper --pops 10,4096 --overlap --repeats 2 --budget-s 240 ;;
-  *) echo "usage: $0 ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3 | first" >&2; exit 2 ;;
+  p65536)  # the least that answers "P = 65,536 on Ant fits": one ISL generation (saved at once), then the bare loop
+    python3 - "$OUT/p65536-$DEV.json" <<'PY'
+import json, sys
+sys.path.insert(0, "benchmarks")
+import throughput as tp
+from isl_jax.train import device_name
+path, res = sys.argv[1], {"device": device_name()}
+def save(**kw):
+    res.update(kw)
+    open(path, "w").write(json.dumps(res, indent=2))
+    print(json.dumps(kw), flush=True)
+save(isl=tp.measure_pop("ant", 65536, 1000, 1, None, "fast", bare={"bare_sim_sps": float("nan")}, warm=False))
+save(bare=tp.measure_bare("ant", 65536, 1000, 1, "fast"))
+save(isl_over_bare=res["isl"]["isl_sim_sps"] / res["bare"]["bare_sim_sps"])
+PY
+    ;;
+  *) echo "usage: $0 ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3 | first | p65536" >&2; exit 2 ;;
 esac
