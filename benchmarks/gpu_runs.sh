@@ -50,7 +50,9 @@ def save(**kw):
     res.update(kw)
     open(path, "w").write(json.dumps(res, indent=2))
     print(json.dumps(kw), flush=True)
-save(isl=tp.measure_pop("ant", 65536, 1000, 1, None, "fast", bare={"bare_sim_sps": float("nan")}, warm=False))
+# A placeholder bare row keeps measure_pop from timing the bare loop first; its ratio is dropped.
+isl = tp.measure_pop("ant", 65536, 1000, 1, None, "fast", bare={"bare_sim_sps": float("nan")}, warm=False)
+save(isl={k: v for k, v in isl.items() if k not in ("bare_sim_sps", "isl_over_bare")})
 save(bare=tp.measure_bare("ant", 65536, 1000, 1, "fast"))
 save(isl_over_bare=res["isl"]["isl_sim_sps"] / res["bare"]["bare_sim_sps"])
 PY
