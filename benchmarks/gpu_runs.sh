@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The GPU measurements quoted in README, in the order they were run. Each part writes under
 # OUT (default benchmarks/results) and merges into the results file of the device it runs on.
-#   benchmarks/gpu_runs.sh ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3 | first [MIN] | p65536
+#   benchmarks/gpu_runs.sh ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3 | first [MIN] | p65536 | rest [MIN]
 # Run so far (H100): ur3 2, sweep (cut after P = 4,096 by the call's time limit).
 # The device returns at most 8 files, so run folders come back as one .tgz without checkpoints.
 set -u
@@ -33,6 +33,10 @@ case "${1:-}" in
     pack protocol-runs "$OUT" protocol-runs
     $TP --envs ant --pops 16384 --overlap --repeats 1
     python3 benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384 --out "$OUT" ;;
+  rest)  # what "first" runs after its P = 65,536 row, for when p65536 has answered that one
+    python3 benchmarks/protocol.py --minutes "${2:-0.75}" --out "$OUT"
+    pack protocol-runs "$OUT" protocol-runs
+    $TP --envs ant --pops 16384 --overlap --repeats 1 ;;
   sweep2)  # the rest of the Ant sweep: large P (with overlap) timed again; early exit and unroll 8 at P = 10
     $TP --envs ant --pops 16384,65536 --overlap --repeats 1
     $TP --envs ant --pops 10 --exit-check 50 --unroll 8 --repeats 3 ;;
@@ -57,5 +61,5 @@ save(bare=tp.measure_bare("ant", 65536, 1000, 1, "fast"))
 save(isl_over_bare=res["isl"]["isl_sim_sps"] / res["bare"]["bare_sim_sps"])
 PY
     ;;
-  *) echo "usage: $0 ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3 | first | p65536" >&2; exit 2 ;;
+  *) echo "usage: $0 ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3 | first | p65536 | rest [MIN]" >&2; exit 2 ;;
 esac
