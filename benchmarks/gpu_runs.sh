@@ -13,6 +13,11 @@ TP="python3 benchmarks/throughput.py --out $OUT --merge $MERGE"
 pack() {  # pack NAME DIR PATH: DIR/PATH (without checkpoints) into OUT/NAME.tgz, then remove it
   tar czf "$OUT/$1.tgz" -C "$2" --exclude=checkpoints --exclude=tensorboard "$3" && rm -rf "${2:?}/$3"
 }
+rest() {  # rest MIN: the six tasks at once for MIN minutes, then Ant at P = 16,384
+  python3 benchmarks/protocol.py --minutes "$1" --out "$OUT"
+  pack protocol-runs "$OUT" protocol-runs
+  $TP --envs ant --pops 16384 --overlap --repeats 1
+}
 case "${1:-}" in
   ur3)  # ISL on the UR3 task, paper settings (P = 10, 5 seeds), test overlap, MIN minutes of run time
     mkdir -p "$OUT/runs"
@@ -29,14 +34,10 @@ case "${1:-}" in
     pack protocol-runs "$OUT" protocol-runs ;;
   first)  # when one short call is all there is: P = 65,536 on Ant, all six tasks at once for MIN minutes, P = 16,384
     $TP --envs ant --pops 65536 --overlap --repeats 1
-    python3 benchmarks/protocol.py --minutes "${2:-0.75}" --out "$OUT"
-    pack protocol-runs "$OUT" protocol-runs
-    $TP --envs ant --pops 16384 --overlap --repeats 1
+    rest "${2:-0.75}"
     python3 benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384 --out "$OUT" ;;
   rest)  # what "first" runs after its P = 65,536 row, for when p65536 has answered that one
-    python3 benchmarks/protocol.py --minutes "${2:-0.75}" --out "$OUT"
-    pack protocol-runs "$OUT" protocol-runs
-    $TP --envs ant --pops 16384 --overlap --repeats 1 ;;
+    rest "${2:-0.75}" ;;
   sweep2)  # the rest of the Ant sweep: large P (with overlap) timed again; early exit and unroll 8 at P = 10
     $TP --envs ant --pops 16384,65536 --overlap --repeats 1
     $TP --envs ant --pops 10 --exit-check 50 --unroll 8 --repeats 3 ;;
@@ -54,9 +55,7 @@ def save(**kw):
     res.update(kw)
     open(path, "w").write(json.dumps(res, indent=2))
     print(json.dumps(kw), flush=True)
-# A placeholder bare row keeps measure_pop from timing the bare loop first; its ratio is dropped.
-isl = tp.measure_pop("ant", 65536, 1000, 1, None, "fast", bare={"bare_sim_sps": float("nan")}, warm=False)
-save(isl={k: v for k, v in isl.items() if k not in ("bare_sim_sps", "isl_over_bare")})
+save(isl=tp.measure_isl("ant", 65536, 1000, 1, None, "fast", warm=False))
 save(bare=tp.measure_bare("ant", 65536, 1000, 1, "fast"))
 save(isl_over_bare=res["isl"]["isl_sim_sps"] / res["bare"]["bare_sim_sps"])
 PY

@@ -105,8 +105,17 @@ def measure_bare(name, pop, episode_length, repeats, preset):
 
 def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_check=None, overlap=False,
                 bare=None, warm=True, unroll=1):
-    """A full ISL generation (ask, P rollouts, T test episodes, tell) against the bare loop (which
+    """A full ISL generation against the bare loop (``bare``: its row, measured here if None; it
     is never unrolled: it stays the floor every variant is compared with)."""
+    bare = bare or measure_bare(name, pop, episode_length, repeats, preset)
+    row = measure_isl(name, pop, episode_length, repeats, chunk_size, preset, exit_check, overlap, warm, unroll)
+    return {**row, **bare, "isl_over_bare": row["isl_sim_sps"] / bare["bare_sim_sps"]}
+
+
+def measure_isl(name, pop, episode_length, repeats, chunk_size, preset, exit_check=None, overlap=False,
+                warm=True, unroll=1):
+    """A full ISL generation (ask, P rollouts, T test episodes, tell): compile times, time,
+    steps/s, the program's device memory and the process's peak."""
     env = envs.make(name, solver_preset=preset)
     rcfg = rollout.RolloutConfig(episode_length=episode_length, chunk_size=chunk_size, exit_check=exit_check,
                                  unroll=unroll)
@@ -123,8 +132,6 @@ def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_che
         "unroll": unroll,
         "dim": policy.dim,
     }
-    row.update(bare or measure_bare(name, pop, episode_length, repeats, preset))
-
     cfg = isl.ISLConfig(pop_size=pop, split=(0.5, 0.3, 0.2), max_env_steps=10**9, test_overlap=overlap)
     state = isl.init(key, policy.template, cfg)
     gen = isl_generation(env, rcfg, cfg)
@@ -140,7 +147,6 @@ def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_che
     row["isl_sim_sps"] = sim_steps / t
     row["isl_real_steps"] = int(metrics["env_steps"])
     row["isl_real_sps"] = int(metrics["env_steps"]) / t
-    row["isl_over_bare"] = row["isl_sim_sps"] / row["bare_sim_sps"]
     row["isl_program_bytes"] = program_bytes(compiled)
     row["peak_bytes"] = peak_bytes()  # process-wide: includes every earlier row of this process
     return row
