@@ -71,6 +71,11 @@ def median_time(fn, args, repeats):
     return statistics.median(times), out
 
 
+def xla_flags():
+    """The XLA flags this process runs under (rows measured under other flags are other rows)."""
+    return os.environ.get("XLA_FLAGS", "").strip()
+
+
 def program_bytes(compiled):
     """Device memory one compiled program needs (arguments, outputs, temporaries), from XLA's own
     analysis: unlike the process-wide peak it does not carry over from a larger earlier row."""
@@ -130,6 +135,7 @@ def measure_isl(name, pop, episode_length, repeats, chunk_size, preset, exit_che
         "exit_check": exit_check,
         "test_overlap": overlap,
         "unroll": unroll,
+        "xla_flags": xla_flags(),
         "dim": policy.dim,
     }
     cfg = isl.ISLConfig(pop_size=pop, split=(0.5, 0.3, 0.2), max_env_steps=10**9, test_overlap=overlap)
@@ -179,6 +185,7 @@ def measure_protocol(name, seeds, pop, overlap, preset, generations=1):
         "generation_s": per_gen,
         "generations_full_length": full_gens,
         "projected_min_full_length": per_gen * full_gens / 60,
+        "xla_flags": xla_flags(),
     }
 
 
@@ -260,7 +267,8 @@ def main():
         path.write_text(json.dumps(result, indent=2))
 
     def row_key(r):
-        return r["env"], r["pop"], r.get("exit_check"), r.get("test_overlap", False), r.get("unroll", 1)
+        return (r["env"], r["pop"], r.get("exit_check"), r.get("test_overlap", False), r.get("unroll", 1),
+                r.get("xla_flags", ""))
 
     def add_row(row):
         result["rows"] = [r for r in result["rows"] if row_key(r) != row_key(row)] + [row]
@@ -292,7 +300,8 @@ def main():
             for exit_check, overlap, unroll in variants:
                 if pop > args.variant_max_pop and (exit_check, overlap, unroll) != (None, False, 1):
                     continue
-                key = {"env": name, "pop": pop, "exit_check": exit_check, "test_overlap": overlap, "unroll": unroll}
+                key = {"env": name, "pop": pop, "exit_check": exit_check, "test_overlap": overlap, "unroll": unroll,
+                       "xla_flags": xla_flags()}
                 try:
                     if "error" in bare:
                         raise RuntimeError(f"bare loop: {bare['error']}")
@@ -313,7 +322,8 @@ def main():
             row = measure_protocol(name, args.protocol_seeds, 10, overlap, args.preset)
             result.setdefault("protocol", [])
             result["protocol"] = [
-                r for r in result["protocol"] if (r["env"], r["test_overlap"]) != (name, overlap)
+                r for r in result["protocol"]
+                if (r["env"], r["test_overlap"], r.get("xla_flags", "")) != (name, overlap, xla_flags())
             ] + [row]
             print(json.dumps(row), flush=True)
             save()
@@ -343,7 +353,8 @@ def main():
         for r in result["protocol"]:
             print(
                 f"{r['env']:12s} {r['seeds']:>4d} x {r['pop']:<3d} {'yes' if r['test_overlap'] else 'no':>7s} "
-                f"{r['generation_s']:7.3f} {r['generations_full_length']:18,.0f} {r['projected_min_full_length']:7.1f}"
+                f"{r['generation_s']:7.3f} {r['generations_full_length']:18,.0f} {r['projected_min_full_length']:7.1f} "
+                f"{r.get('xla_flags', '')}"
             )
         for overlap in (False, True):
             rs = [r for r in result["protocol"] if r["test_overlap"] == overlap]
@@ -353,7 +364,7 @@ def main():
     print(
         f"{'env':12s} {'P':>6s} {'exit':>5s} {'ovl':>4s} {'unr':>3s} {'bare sps':>12s} {'ISL sps':>12s} "
         f"{'ISL/bare':>8s} {'gen/s':>7s} "
-        f"{'jit cold':>8s} {'jit warm':>8s} {'peak MB':>8s} {'prog MB':>8s}"
+        f"{'jit cold':>8s} {'jit warm':>8s} {'peak MB':>8s} {'prog MB':>8s} XLA_FLAGS"
     )
     for r in result["rows"]:
         if "error" in r:
@@ -366,7 +377,7 @@ def main():
             f"{'yes' if r.get('test_overlap') else '-':>4s} {r.get('unroll', 1):3d} "
             f"{r['bare_sim_sps']:12,.0f} {r['isl_sim_sps']:12,.0f} "
             f"{r['isl_over_bare']:8.2f} {r['isl_generations_per_s']:7.2f} {r['isl_jit_cold_s']:8.1f} "
-            f"{r.get('isl_jit_warm_s', float('nan')):8.1f} {mb:8.0f} {prog:8.0f}"
+            f"{r.get('isl_jit_warm_s', float('nan')):8.1f} {mb:8.0f} {prog:8.0f} {r.get('xla_flags', '')}"
         )
 
 
@@ -376,7 +387,7 @@ def plot(result, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = [r for r in result["rows"] if "error" not in r and r.get("unroll", 1) == 1]
+    rows = [r for r in result["rows"] if "error" not in r and r.get("unroll", 1) == 1 and not r.get("xla_flags")]
     if not rows:
         return
     fig, ax = plt.subplots(figsize=(6, 4))
