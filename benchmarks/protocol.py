@@ -29,7 +29,8 @@ MPS_ENV = {"CUDA_MPS_PIPE_DIRECTORY": "/tmp/isl-mps-pipe", "CUDA_MPS_LOG_DIRECTO
 
 
 def launch(task, minutes, seeds, out, extra, mem_fraction, gpu=None, mps=False):
-    env = {**os.environ, "XLA_PYTHON_CLIENT_MEM_FRACTION": f"{mem_fraction:.3f}", "PYTHONPATH": str(ROOT)}
+    path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)  # keep the caller's
+    env = {**os.environ, "XLA_PYTHON_CLIENT_MEM_FRACTION": f"{mem_fraction:.3f}", "PYTHONPATH": path}
     if mps:
         env.update(MPS_ENV)
     if gpu is not None:  # spread the task processes over the GPUs
