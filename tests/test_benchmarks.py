@@ -61,3 +61,16 @@ def test_memory_plan_grows_with_the_population_and_counts_the_state(tmp_path):
     for key in ("isl_program_bytes", "bare_program_bytes", "rollout_program_bytes", "ask_program_bytes"):
         assert big[key] > small[key]
     assert {(r["pop"], r["test_overlap"]) for r in rows} == {(4, False), (4, True), (64, False), (64, True)}
+
+
+def test_protocol_task_processes_keep_the_callers_python_path(tmp_path, monkeypatch):
+    from benchmarks import protocol
+
+    seen = {}
+    monkeypatch.setenv("PYTHONPATH", "/opt/site-packages")
+    monkeypatch.setattr(protocol.subprocess, "Popen", lambda cmd, **kw: seen.update(cmd=cmd, **kw))
+    protocol.launch("reacher", 0.1, 2, tmp_path, [], 0.15)
+    path = seen["env"]["PYTHONPATH"].split(":")
+    assert path == [str(protocol.ROOT), "/opt/site-packages"]
+    assert seen["env"]["XLA_PYTHON_CLIENT_MEM_FRACTION"] == "0.150"
+    assert seen["cmd"][seen["cmd"].index("--env") + 1] == "reacher"
