@@ -49,6 +49,10 @@ def summarise(task, run_parent: Path, wall_s: float, concurrent: int) -> dict:
     budget = cfg["isl_config"]["max_env_steps"]
     steps = min(s["env_steps"])  # the slowest seed decides when the vmapped run ends
     rate = steps / s["run_seconds"]
+    per_s = min(s["generations"]) / s["run_seconds"]
+    # The fewest generations the budget allows: every episode (P agents + T tests) to its limit.
+    cells = cfg["isl_config"]["pop_size"] + cfg["isl_config"]["test_episodes"]
+    full_gens = budget / (cells * cfg["settings"]["episode_length"])
     return {
         "task": task,
         "concurrent_tasks": concurrent,
@@ -58,11 +62,15 @@ def summarise(task, run_parent: Path, wall_s: float, concurrent: int) -> dict:
         "run_s": s["run_seconds"],
         "wall_s": wall_s,
         "generations": s["generations"],
-        "generations_per_s": min(s["generations"]) / s["run_seconds"],
+        "exit_check": cfg["settings"].get("exit_check"),
+        "generations_per_s": per_s,
         "env_steps_min_seed": steps,
         "real_steps_per_s_per_seed": rate,
         "budget": budget,
         "projected_min_to_budget": budget / rate / 60,
+        # A floor where episodes end early and early exit is off: more generations, none cheaper.
+        "generations_full_length": full_gens,
+        "projected_min_full_length": full_gens / per_s / 60,
         "best_test_return": s["best_test_return"],
     }
 
@@ -123,14 +131,14 @@ def main(argv=None):
     print(f"device: {result['device']}; every run {args.minutes} min, options {' '.join(extra)}")
     print(
         f"{'task':12s} {'tasks':>5s} {'gen/s':>7s} {'steps/s/seed':>12s} {'budget':>10s} {'proj. min':>9s} "
-        f"{'jit s':>6s}"
+        f"{'full-length min':>15s} {'jit s':>6s}"
     )
     mps_rows = [{**r, "task": r["task"] + " (MPS)"} for r in result.get("mps", {}).get("concurrent", [])]
     for r in result["solo"] + result["concurrent"] + mps_rows:
         print(
             f"{r['task']:12s} {r['concurrent_tasks']:5d} {r['generations_per_s']:7.2f} "
             f"{r['real_steps_per_s_per_seed']:12,.0f} {r['budget']:10,d} {r['projected_min_to_budget']:9.1f} "
-            f"{r['jit_s']:6.1f}"
+            f"{r['projected_min_full_length']:15.1f} {r['jit_s']:6.1f}"
         )
     print(f"paper protocol, all tasks at once: {result['projected_protocol_min']:.1f} min projected")
     if "mps" in result:

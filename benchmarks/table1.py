@@ -282,7 +282,9 @@ def run_algo(algo, task, budget, seeds, test_episodes, quick, preset):
     env = envs.make(task, solver_preset=preset)
     object.__setattr__(env, "_isl_name", task)
     length = envs.spec(task).episode_length
-    rcfg = rollout.RolloutConfig(episode_length=length if not quick else min(length, 50))
+    # 50-step early exit, as the CLI's default: the same returns, fewer simulated steps after every
+    # agent has fallen (ISL, EA and OpenES share this engine).
+    rcfg = rollout.RolloutConfig(episode_length=length if not quick else min(length, 50), exit_check=50)
     if algo == "ISL":
         return run_isl(env, rcfg, budget, seeds, test_episodes)
     if algo == "ISL-large":

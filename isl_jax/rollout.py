@@ -27,7 +27,8 @@ class RolloutConfig:
     deterministic: bool = False  # mean action instead of a sample (test episodes, deployment)
     chunk_size: int | None = None  # agents per lax.map block; None evaluates all at once
     # Early exit: run the time loop in blocks of this many steps inside a while_loop that stops
-    # once every agent (of a vmapped batch) is done. None: one scan over the whole episode.
+    # once every agent (of a vmapped batch) is done. None (or a block as long as the episode):
+    # one scan over the whole episode.
     exit_check: int | None = None
     # Time steps per iteration of the compiled time loop (lax.scan's unroll). Same numbers; fewer
     # loop iterations (each one a loop-condition round trip on a GPU) for a longer compile.
@@ -62,6 +63,7 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=
     deterministic = cfg.deterministic if test is None or cfg.deterministic else test
     k_reset, k_act = jax.random.split(key)
     state = env.reset(k_reset)
+    blocked = cfg.exit_check is not None and cfg.exit_check < cfg.episode_length
 
     def body(carry, t):
         state, ret, steps, done = carry
@@ -69,7 +71,7 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=
         action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, deterministic)
         state = env.step(state, action)
         alive = ~done
-        if cfg.exit_check is not None:  # the last block may overrun the episode limit
+        if blocked:  # the last block may overrun the episode limit
             alive = alive & (t < cfg.episode_length)
         ret = ret + jnp.where(alive, state.reward, 0.0)
         steps = steps + alive.astype(jnp.int32)
@@ -77,7 +79,7 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=
         return (state, ret, steps, done), None
 
     init = (state, jnp.zeros(()), jnp.zeros((), jnp.int32), jnp.zeros((), bool))
-    if cfg.exit_check is None:
+    if not blocked:
         (_, ret, steps, _), _ = jax.lax.scan(body, init, jnp.arange(cfg.episode_length), unroll=cfg.unroll)
         return ret, steps
 

@@ -40,7 +40,9 @@ class Settings:
     solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
     agent_chunk: int | None = _field(None, "agents per evaluation block (default: all at once)")
-    exit_check: int | None = _field(None, "stop an episode batch once all agents are done, checking every N steps")
+    exit_check: int = _field(
+        50, "stop an episode batch once all agents are done, checking every N steps (0: never, one scan)"
+    )
     unroll: int = _field(1, "time steps per iteration of the compiled time loop (lax.scan unroll)")
     test_overlap: bool = _field(
         False, "test each best in the next generation's rollout (one rollout per generation)", flag=True
@@ -63,8 +65,9 @@ class Settings:
     def __post_init__(self):
         for name in ("pop", "seeds", "test_episodes", "checkpoint_every", "unroll"):
             _positive(name, getattr(self, name))
-        for name in ("max_steps", "episode_length", "chunk", "agent_chunk", "exit_check", "devices",
-                     "num_processes"):
+        if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
+            raise ValueError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
+        for name in ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes"):
             if getattr(self, name) is not None:
                 _positive(name, getattr(self, name))
         if self.process_id is not None and self.process_id < 0:
@@ -116,7 +119,7 @@ class Settings:
             activation=self.activation,
             deterministic=deterministic,
             chunk_size=self.agent_chunk,
-            exit_check=self.exit_check,
+            exit_check=self.exit_check or None,
             unroll=self.unroll,
         )
 
@@ -129,6 +132,8 @@ class Settings:
         unknown = sorted(set(data) - set(names))
         if unknown:
             raise ValueError(f"unknown setting(s): {', '.join(unknown)}")
+        if "exit_check" in data and data["exit_check"] is None:  # run folders from before 0 meant off
+            data = {**data, "exit_check": 0}
         return cls(**{k: coerce(names[k], v) for k, v in data.items()})
 
 

@@ -184,6 +184,10 @@ def test_settings_reach_the_optimiser_and_the_rollout():
     assert s.isl_config().test_overlap and s.isl_config().max_env_steps == 4_000_000
     rcfg = s.rollout_config()
     assert (rcfg.exit_check, rcfg.chunk_size, rcfg.episode_length) == (25, 4, 1000)
+    # Early exit is on by default (50-step blocks); 0 turns it off, as does null in an old config.json.
+    assert Settings().resolved().rollout_config().exit_check == 50
+    assert Settings(exit_check=0).resolved().rollout_config().exit_check is None
+    assert Settings.from_dict({"exit_check": None}).exit_check == 0
 
 
 @pytest.fixture
@@ -212,6 +216,7 @@ def bad_config(tmp_path):
         (["--time-limit", "0"], "time_limit must be a positive number"),
         (["--time-limit", "soon"], "expected a number"),
         (["--unroll", "0"], "unroll must be a positive integer"),
+        (["--exit-check", "-1"], "exit_check must be a non-negative integer"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_2(args, message, bad_config):

@@ -88,6 +88,24 @@ def test_chunked_early_exit_and_unrolled_evaluation_equal_the_plain_one(evaluato
     np.testing.assert_allclose(r1, r2, rtol=rtol, atol=rtol)
 
 
+def test_early_exit_blocks_the_time_loop_only_when_a_block_is_shorter_than_the_episode(evaluator):
+    # A block as long as the episode could only stop at its end: it is the plain scan.
+    _, _, env = evaluator("reacher")
+    T = 50
+
+    def time_loops(exit_check):
+        cfg = rollout.RolloutConfig(episode_length=T, exit_check=exit_check)
+        policy = rollout.policy_for(env, cfg)
+        jaxpr = jax.make_jaxpr(lambda k, th: rollout.episode(k, th, env, policy, cfg))(
+            jax.random.key(0), jnp.zeros(policy.dim)
+        )
+        return [e.primitive.name for e in jaxpr.jaxpr.eqns if e.primitive.name in ("scan", "while")]
+
+    assert "while" in time_loops(7)
+    assert time_loops(T) == time_loops(T + 10) == time_loops(None)
+    assert "while" not in time_loops(None)
+
+
 def test_test_mask_rows_act_like_test_episodes_and_the_rest_like_training(evaluator):
     """Batched test episodes (``test_mask``, ISLConfig.test_overlap): masked rows equal the
     deterministic evaluator's, the others the stochastic one's, for the same keys."""
