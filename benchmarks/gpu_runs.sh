@@ -2,7 +2,10 @@
 # The GPU measurements quoted in README, in the order they were run. Each part writes under
 # OUT (default benchmarks/results) and merges into the results file of the device it runs on.
 #   benchmarks/gpu_runs.sh ur3 [MIN] | sweep | protocol [MIN] | sweep2 | sweep3 | first [MIN] | p65536 | rest [MIN] | xla
-# Run so far (H100): ur3 2, sweep (cut after P = 4,096 by the call's time limit).
+# Run so far (H100): ur3 2, sweep (cut after P = 4,096 by the call's time limit); p65536; rest 0.5
+# (its protocol step failed, the task processes had lost PYTHONPATH, since fixed); xla (its flagged
+# step was cut by the time limit and ran again alone); protocol.py --minutes 0.75 [--mps]
+# [--extra "--test-overlap --exit-check 50"] by hand.
 # The device returns at most 8 files, so run folders come back as one .tgz without checkpoints.
 set -u
 OUT=${OUT:-benchmarks/results}
