@@ -43,6 +43,9 @@ def launch(task, minutes, seeds, out, extra, mem_fraction, gpu=None, mps=False):
 
 
 def summarise(task, run_parent: Path, wall_s: float, concurrent: int) -> dict:
+    from isl_jax.config import ISLConfig
+    from isl_jax.train import steps_per_generation
+
     run = max((p for p in run_parent.iterdir() if p.is_dir()), key=lambda p: p.stat().st_mtime)  # this group's
     s = json.loads((run / "summary.json").read_text())
     cfg = json.loads((run / "config.json").read_text())
@@ -51,8 +54,7 @@ def summarise(task, run_parent: Path, wall_s: float, concurrent: int) -> dict:
     rate = steps / s["run_seconds"]
     per_s = min(s["generations"]) / s["run_seconds"]
     # The fewest generations the budget allows: every episode (P agents + T tests) to its limit.
-    cells = cfg["isl_config"]["pop_size"] + cfg["isl_config"]["test_episodes"]
-    full_gens = budget / (cells * cfg["settings"]["episode_length"])
+    full_gens = budget / steps_per_generation(ISLConfig(**cfg["isl_config"]), cfg["settings"]["episode_length"])
     return {
         "task": task,
         "concurrent_tasks": concurrent,
