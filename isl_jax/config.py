@@ -43,6 +43,10 @@ class ISLConfig:
     # of its own: one sequential episode per generation instead of two, at the cost of a
     # one-generation lag of the archive (see isl.step).
     test_overlap: bool = False
+    # Test the archive's best again every generation (``test_episodes`` more episodes, in the
+    # same call as the generation's best) and score it by the mean of all its test episodes, so
+    # the archive does not keep a lucky draw (the maximum of noisy means).
+    retest: bool = False
 
     def __post_init__(self):
         split = tuple(self.split)
@@ -95,8 +99,9 @@ class ISLConfig:
             raise ConfigError(f"clip must be > 0, got {self.clip}")
         if self.init_scale <= 0:
             raise ConfigError(f"init_scale must be > 0, got {self.init_scale}")
-        if not isinstance(self.test_overlap, bool):
-            raise ConfigError(f"test_overlap must be True or False, got {self.test_overlap!r}")
+        for name in ("test_overlap", "retest"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")
         for name in ("test_episodes", "init_generations", "max_env_steps", "archive_size"):
             value = getattr(self, name)
             if not _is_int(value) or value <= 0:

@@ -27,10 +27,17 @@ FitnessFn = Callable[[jax.Array, jax.Array], tuple[jax.Array, jax.Array]]
 
 @struct.dataclass
 class Archive:
-    """The storage space R: the top-k agents by test fitness, best first. ``theta: [k, D]``."""
+    """The storage space R: the top-k agents by test fitness, best first. ``theta: [k, D]``.
+
+    ``test_count: [k]`` is how many test episodes an entry's score averages (more than
+    ``test_episodes`` once ``ISLConfig.retest`` has re-tested it). ``context`` is whatever else the
+    fitness of an entry was measured with (a pytree of ``[k, ...]`` leaves, e.g. observation
+    statistics; ``{}`` when the fitness depends on theta alone)."""
 
     theta: jax.Array
     test_fitness: jax.Array
+    test_count: jax.Array
+    context: object = struct.field(default_factory=dict)
 
     @property
     def best(self) -> jax.Array:
@@ -61,17 +68,21 @@ def sanitize(fitness: jax.Array) -> jax.Array:
     return jnp.where(jnp.isfinite(fitness), fitness, -jnp.inf)
 
 
-def init(key, template, cfg: ISLConfig) -> ISLState:
-    """A fresh state. ``template`` is a parameter pytree (its leaves are the layers) or an int D."""
+def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
+    """A fresh state. ``template`` is a parameter pytree (its leaves are the layers) or an int D.
+    ``context``: an example of what ``step``/``tell`` will store beside each archived agent."""
     if isinstance(template, int):
         layer_sizes = (template,)
     else:
         layer_sizes = params.flatten(template)[1].layer_sizes
     dim = sum(layer_sizes)
     theta = cfg.init_scale * jax.random.normal(key, (cfg.pop_size, dim))
+    k = cfg.archive_size
     archive = Archive(
-        theta=jnp.zeros((cfg.archive_size, dim)),
-        test_fitness=jnp.full((cfg.archive_size,), -jnp.inf, jnp.float32),
+        theta=jnp.zeros((k, dim)),
+        test_fitness=jnp.full((k,), -jnp.inf, jnp.float32),
+        test_count=jnp.zeros((k,), jnp.float32),
+        context=jax.tree.map(lambda x: jnp.broadcast_to(jnp.asarray(x), (k, *jnp.shape(x))), context or {}),
     )
     zero = jnp.zeros((), jnp.int32)
     return ISLState(
@@ -147,14 +158,37 @@ def best_style(index: jax.Array, generation: jax.Array, cfg: ISLConfig) -> jax.A
     return jnp.where(generation < cfg.init_generations, STYLE_INIT, style).astype(jnp.int32)
 
 
-def _push(archive: Archive, theta: jax.Array, test_fitness: jax.Array) -> Archive:
-    """Insert (theta, test_fitness) and keep the top-k; a non-finite entry is never kept."""
-    scores = jnp.concatenate([archive.test_fitness, sanitize(test_fitness)[None]])
-    thetas = jnp.concatenate([archive.theta, theta[None]])
+def _sorted(archive: Archive, order: jax.Array) -> Archive:
+    return jax.tree.map(lambda x: x[order], archive)
+
+
+def _push(archive: Archive, theta: jax.Array, test_fitness: jax.Array, count, context) -> Archive:
+    """Insert an entry and keep the top-k; a non-finite entry is never kept."""
+    entry = Archive(
+        theta=theta,
+        test_fitness=sanitize(test_fitness),
+        test_count=jnp.asarray(count, jnp.float32),
+        context=context,
+    )
+    both = jax.tree.map(lambda a, e: jnp.concatenate([a, jnp.asarray(e, a.dtype)[None]]), archive, entry)
     k = archive.test_fitness.shape[0]
     # Stable descending order: on ties the older entry stays first.
-    order = jnp.argsort(-scores, stable=True)[:k]
-    return Archive(theta=thetas[order], test_fitness=scores[order])
+    return _sorted(both, jnp.argsort(-both.test_fitness, stable=True)[:k])
+
+
+def _retest(archive: Archive, retest_fitness: jax.Array, context) -> Archive:
+    """Fold fresh test episodes of the best entry into its score (the mean of all its test
+    episodes), give it the context they ran with, and re-sort."""
+    n = retest_fitness.shape[0]
+    count = archive.test_count[0]
+    score = (archive.test_fitness[0] * count + jnp.sum(sanitize(retest_fitness))) / (count + n)
+    score = jnp.where(jnp.isfinite(score), score, -jnp.inf)
+    updated = archive.replace(
+        test_fitness=archive.test_fitness.at[0].set(score),
+        test_count=archive.test_count.at[0].add(n),
+        context=jax.tree.map(lambda a, c: a.at[0].set(c), archive.context, context),
+    )
+    return _sorted(updated, jnp.argsort(-updated.test_fitness, stable=True))
 
 
 def tell(
@@ -165,11 +199,17 @@ def tell(
     test_fitness: jax.Array,
     test_steps: jax.Array,
     cfg: ISLConfig,
+    retest_fitness: jax.Array | None = None,
+    retest_steps: jax.Array | None = None,
+    context=None,
 ) -> tuple[ISLState, dict]:
     """Record an evaluated generation. ``test_fitness: [T]`` are the test returns of the
     generation's best (``argmax(sanitize(fitness))``); their mean goes into the archive.
     With ``cfg.test_overlap`` they are the test returns of ``state.pending`` instead, the last
-    generation's best (ignored in the first generation, when there is none)."""
+    generation's best (ignored in the first generation, when there is none).
+    With ``cfg.retest``, ``retest_fitness: [T]`` are fresh test returns of the archive's best
+    (ignored while the archive is empty). ``context``: stored beside the tested agent (and the
+    re-tested best); default: the archive's own (``{}``)."""
     clean = sanitize(fitness)
     index = jnp.argmax(clean)
     finite = jnp.isfinite(fitness)
@@ -177,10 +217,19 @@ def tell(
         tested, valid = state.pending, state.has_pending
     else:
         tested, valid = theta[index], jnp.ones((), bool)
-    mean_test = jnp.where(valid, jnp.mean(test_fitness), -jnp.inf)
-    archive = _push(state.archive, tested, mean_test)
-    train = jnp.sum(steps).astype(jnp.int32)
+    if context is None:
+        context = jax.tree.map(lambda x: x[0], state.archive.context)
+    archive = state.archive
     tests = jnp.where(valid, jnp.sum(test_steps), 0).astype(jnp.int32)
+    if cfg.retest:
+        has_best = jnp.isfinite(archive.best_test_fitness)
+        archive = jax.tree.map(
+            lambda new, old: jnp.where(has_best, new, old), _retest(archive, retest_fitness, context), archive
+        )
+        tests = tests + jnp.where(has_best, jnp.sum(retest_steps), 0).astype(jnp.int32)
+    mean_test = jnp.where(valid, jnp.mean(test_fitness), -jnp.inf)
+    archive = _push(archive, tested, mean_test, test_fitness.shape[0], context)
+    train = jnp.sum(steps).astype(jnp.int32)
     metrics = {
         "generation": state.generation,
         "env_steps": state.env_steps + train + tests,
@@ -212,7 +261,9 @@ def step(
     fitness_fn: FitnessFn,
     cfg: ISLConfig,
     test_fn: FitnessFn | None = None,
-) -> tuple[ISLState, dict]:
+    has_aux: bool = False,
+    context=None,
+):
     """One generation: ask, evaluate all P agents, test the generation's best ``test_episodes``
     times (in one batched call of ``test_fn``, default ``fitness_fn``), tell.
 
@@ -221,20 +272,37 @@ def step(
     (``rollout.fitness_fn`` accepts it; masked rows are test episodes), ``test_fn`` unused.
     One sequential rollout per generation instead of two; the archive, and with it the agent
     the styles follow, lags one generation behind, and the last generation's best is never
-    tested."""
+    tested. With ``cfg.retest`` the archive's best is tested again in the same call as the
+    generation's best (T more rows).
+
+    ``has_aux``: ``fitness_fn`` returns ``(fitness, steps, aux)`` (``test_fn`` too, its aux
+    ignored) and ``step`` returns ``(state, metrics, aux)`` with the population call's aux.
+    ``context`` is stored beside the tested agents in the archive (see ``Archive``)."""
     k_ask, k_eval, k_test = jax.random.split(key, 3)
     theta, state = ask(k_ask, state, cfg)
+    pop, tests, dim = theta.shape[0], cfg.test_episodes, theta.shape[1]
+    retest_rows = [jnp.broadcast_to(state.archive.best, (tests, dim))] if cfg.retest else []
     if cfg.test_overlap:
-        pop, tests = theta.shape[0], cfg.test_episodes
-        batch = jnp.concatenate([theta, jnp.broadcast_to(state.pending, (tests, theta.shape[1]))])
-        fitness, steps = fitness_fn(k_eval, batch, test_mask=jnp.arange(pop + tests) >= pop)
-        return tell(state, theta, fitness[:pop], steps[:pop], fitness[pop:], steps[pop:], cfg)
-    fitness, steps = fitness_fn(k_eval, theta)
-    best = theta[jnp.argmax(sanitize(fitness))]
-    test_fn = fitness_fn if test_fn is None else test_fn
-    tests = jnp.broadcast_to(best, (cfg.test_episodes, *best.shape))
-    test_fitness, test_steps = test_fn(k_test, tests)
-    return tell(state, theta, fitness, steps, test_fitness, test_steps, cfg)
+        rows = [theta, jnp.broadcast_to(state.pending, (tests, dim)), *retest_rows]
+        batch = jnp.concatenate(rows)
+        out = fitness_fn(k_eval, batch, test_mask=jnp.arange(batch.shape[0]) >= pop)
+        fitness, steps = out[0][:pop], out[1][:pop]
+        test_fitness, test_steps = out[0][pop:], out[1][pop:]
+    else:
+        out = fitness_fn(k_eval, theta)
+        fitness, steps = out[0], out[1]
+        best = theta[jnp.argmax(sanitize(fitness))]
+        test_fn = fitness_fn if test_fn is None else test_fn
+        batch = jnp.concatenate([jnp.broadcast_to(best, (tests, dim)), *retest_rows])
+        test_out = test_fn(k_test, batch)
+        test_fitness, test_steps = test_out[0], test_out[1]
+    retest = {}
+    if cfg.retest:
+        retest = {"retest_fitness": test_fitness[tests:], "retest_steps": test_steps[tests:]}
+    state, metrics = tell(
+        state, theta, fitness, steps, test_fitness[:tests], test_steps[:tests], cfg, context=context, **retest
+    )
+    return (state, metrics, out[2]) if has_aux else (state, metrics)
 
 
 def run(

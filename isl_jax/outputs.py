@@ -126,11 +126,14 @@ class TensorBoard:
             self.writer.close()
 
 
-def save_policy(run_dir: Path, params, meta: dict):
-    """Best policy as flax msgpack (no pickle) plus a JSON description of the network."""
+def save_policy(run_dir: Path, params, meta: dict, obs_stats=None):
+    """Best policy as flax msgpack (no pickle) plus a JSON description of the network; with
+    observation normalisation also ``obs_stats.msgpack`` (count, mean, m2; std = sqrt(m2 / count))."""
     from flax import serialization
 
     (run_dir / "best_policy.msgpack").write_bytes(serialization.to_bytes(params))
+    if obs_stats is not None:
+        (run_dir / "obs_stats.msgpack").write_bytes(serialization.to_bytes(obs_stats))
     (run_dir / "policy.json").write_text(json.dumps(meta, indent=2))
 
 
@@ -138,3 +141,15 @@ def load_policy(run_dir: Path, template):
     from flax import serialization
 
     return serialization.from_bytes(template, (run_dir / "best_policy.msgpack").read_bytes())
+
+
+def load_obs_stats(run_dir: Path, size: int):
+    """The saved observation statistics of a run's policy, or None if it has none."""
+    from flax import serialization
+
+    from isl_jax import normalizer
+
+    path = run_dir / "obs_stats.msgpack"
+    if not path.is_file():
+        return None
+    return serialization.from_bytes(normalizer.init(size), path.read_bytes())

@@ -15,19 +15,22 @@ from isl_jax.params import flatten
 
 
 def load_run_policy(run_dir: Path, settings, stochastic: bool = False):
-    """(env, rollout config, policy, flat best params ``[D]``) of a finished run."""
+    """(env, rollout config, policy, flat best weights ``[D]``, observation statistics or None)
+    of a finished run."""
     import envs
 
     env = envs.make(settings.env, solver_preset=settings.solver_preset)
     rcfg = settings.rollout_config(deterministic=not stochastic)
     policy = rollout.policy_for(env, rcfg)
     flat, _ = flatten(outputs.load_policy(run_dir, policy.template))
-    return env, rcfg, policy, flat
+    stats = outputs.load_obs_stats(run_dir, policy.observation_size) if rcfg.normalize_obs else None
+    return env, rcfg, policy, flat, stats
 
 
-def _stepper(env, rcfg, policy, flat):
+def _stepper(env, rcfg, policy, flat, stats=None):
     """``start(key) -> (state, action key)`` and ``advance(action key, state, t) -> (state, action)``
-    with the key discipline of ``rollout.episode``, so a replay sees the training episodes' noise."""
+    with the key discipline of ``rollout.episode``, so a replay sees the training episodes' noise.
+    ``flat`` holds the network's weights as saved (already scaled)."""
     params = policy.spec.unravel(flat)
 
     def start(key):
@@ -35,7 +38,7 @@ def _stepper(env, rcfg, policy, flat):
         return env.reset(k_reset), k_act
 
     def advance(k_act, state, t):
-        action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, rcfg.deterministic)
+        action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, rcfg.deterministic, stats)
         return env.step(state, action), action
 
     return start, advance
@@ -43,9 +46,12 @@ def _stepper(env, rcfg, policy, flat):
 
 def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = False) -> dict:
     """``episodes`` episodes of a run's saved best policy, batched: per-episode returns, lengths
-    and the env's metrics (``state.metrics``) at each episode's last step."""
-    env, rcfg, policy, flat = load_run_policy(run_dir, settings, stochastic)
-    start, advance = _stepper(env, rcfg, policy, flat)
+    and the env's metrics (``state.metrics``) at each episode's last step. The episodes' keys are
+    those of the run's final evaluation (``train.eval_key``), never used in training."""
+    from isl_jax.train import eval_key
+
+    env, rcfg, policy, flat, stats = load_run_policy(run_dir, settings, stochastic)
+    start, advance = _stepper(env, rcfg, policy, flat, stats)
 
     def one(key):
         state, k_act = start(key)
@@ -62,7 +68,7 @@ def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = F
         (_, ret, steps, _, last), _ = jax.lax.scan(body, init, jnp.arange(rcfg.episode_length))
         return ret, steps, last
 
-    keys = jax.random.split(jax.random.key(settings.seed), episodes)
+    keys = jax.random.split(eval_key(settings.seed), episodes)
     ret, steps, last = jax.device_get(jax.jit(jax.vmap(one))(keys))
     return {
         "episodes": episodes,
@@ -76,8 +82,8 @@ def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = F
 
 def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = False) -> dict:
     """One episode of the run's best policy: qpos, actions, rewards, dones and gripper per step."""
-    env, rcfg, policy, flat = load_run_policy(run_dir, settings, stochastic)
-    start, advance = _stepper(env, rcfg, policy, flat)
+    env, rcfg, policy, flat, stats = load_run_policy(run_dir, settings, stochastic)
+    start, advance = _stepper(env, rcfg, policy, flat, stats)
 
     def run(key):
         state, k_act = start(key)

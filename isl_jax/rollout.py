@@ -4,6 +4,13 @@
 episode (``vmap`` over agents of a ``lax.scan`` over time). A ``done`` mask is carried so a
 finished agent adds no reward and no steps; ``steps`` are the true episode lengths (Alg. 2's
 ``t``). Agents can be evaluated in chunks (``lax.map``) to bound memory for large populations.
+
+Selection noise and observation handling are options of ``RolloutConfig``: ``common_keys`` gives
+every agent of a call the same episode keys (the same start states and action noise),
+``episodes`` averages several episodes per agent, and ``normalize_obs`` feeds the policy
+observations normalised by running statistics (``isl_jax.normalizer``); the fitness functions
+then take ``obs_stats`` and also return the training episodes' pooled observation statistics.
+Test episodes (mean action) never add to those statistics and always get distinct keys.
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ from functools import partial
 import jax
 import jax.numpy as jnp
 
+from isl_jax import normalizer
 from isl_jax.policy import Policy
 
 
@@ -33,6 +41,16 @@ class RolloutConfig:
     # Time steps per iteration of the compiled time loop (lax.scan's unroll). Same numbers; fewer
     # loop iterations (each one a loop-condition round trip on a GPU) for a longer compile.
     unroll: int = 1
+    # The policy (see isl_jax.policy): theta -> weights, and the training episodes' action noise.
+    param: str = "plain"
+    hidden_gain: float = 1.0
+    output_gain: float = 1.0
+    noise: str = "state"
+    # Selection noise: every agent of a fitness call meets the same episode keys; episodes per agent.
+    common_keys: bool = False
+    episodes: int = 1
+    # Observation normalisation by running statistics of the training episodes' observations.
+    normalize_obs: bool = False
 
     def __post_init__(self):
         if not isinstance(self.episode_length, int) or self.episode_length <= 0:
@@ -45,6 +63,8 @@ class RolloutConfig:
             raise ValueError(f"chunk_size must be a positive integer or None, got {self.chunk_size!r}")
         if not isinstance(self.unroll, int) or isinstance(self.unroll, bool) or self.unroll <= 0:
             raise ValueError(f"unroll must be a positive integer, got {self.unroll!r}")
+        if not isinstance(self.episodes, int) or isinstance(self.episodes, bool) or self.episodes <= 0:
+            raise ValueError(f"episodes must be a positive integer, got {self.episodes!r}")
         object.__setattr__(self, "hidden", tuple(self.hidden))
 
     def replace(self, **changes) -> RolloutConfig:
@@ -53,40 +73,57 @@ class RolloutConfig:
 
 def policy_for(env, cfg: RolloutConfig) -> Policy:
     """The policy an env is evaluated with under ``cfg``."""
-    return Policy.for_env(env, cfg.hidden, cfg.activation)
+    return Policy.for_env(
+        env, cfg.hidden, cfg.activation, noise=cfg.noise, param=cfg.param,
+        hidden_gain=cfg.hidden_gain, output_gain=cfg.output_gain,
+    )
 
 
-def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=None):
+def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=None, obs_stats=None):
     """One agent's episode: ``(return, steps)``; rewards after ``done`` are masked out.
-    ``test``: an optional bool scalar; True acts with the mean action (a test episode)."""
-    params = policy.spec.unravel(flat)
+    ``test``: an optional bool scalar; True acts with the mean action (a test episode).
+    ``obs_stats``: normalise observations with them (see ``episode_obs``)."""
+    ret, steps, _ = episode_obs(key, flat, env, policy, cfg, test, obs_stats)
+    return ret, steps
+
+
+def episode_obs(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=None, obs_stats=None):
+    """``episode`` that also returns the ObsStats of the observations the policy acted on (none
+    for a test episode). With ``obs_stats`` the policy sees them normalised by those statistics."""
+    params = policy.params(flat)
     deterministic = cfg.deterministic if test is None or cfg.deterministic else test
+    counted = ~jnp.asarray(deterministic if test is None else test | cfg.deterministic, bool)
     k_reset, k_act = jax.random.split(key)
     state = env.reset(k_reset)
     blocked = cfg.exit_check is not None and cfg.exit_check < cfg.episode_length
+    obs_size = state.obs.shape[-1]
+    shift = jnp.zeros((obs_size,)) if obs_stats is None else obs_stats.mean
 
     def body(carry, t):
-        state, ret, steps, done = carry
-        # Per-step keys by fold_in: the action noise at step t does not depend on the horizon.
-        action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, deterministic)
-        state = env.step(state, action)
+        state, ret, steps, done, moments = carry
         alive = ~done
         if blocked:  # the last block may overrun the episode limit
             alive = alive & (t < cfg.episode_length)
+        moments = normalizer.moments_add(moments, state.obs, shift, (alive & counted).astype(jnp.float32))
+        # Per-step keys by fold_in: the action noise at step t does not depend on the horizon.
+        action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, deterministic, obs_stats)
+        state = env.step(state, action)
         ret = ret + jnp.where(alive, state.reward, 0.0)
         steps = steps + alive.astype(jnp.int32)
         done = done | (state.done > 0)
-        return (state, ret, steps, done), None
+        return (state, ret, steps, done, moments), None
 
-    init = (state, jnp.zeros(()), jnp.zeros((), jnp.int32), jnp.zeros((), bool))
+    init = (state, jnp.zeros(()), jnp.zeros((), jnp.int32), jnp.zeros((), bool), normalizer.moments_init(obs_size))
     if not blocked:
-        (_, ret, steps, _), _ = jax.lax.scan(body, init, jnp.arange(cfg.episode_length), unroll=cfg.unroll)
-        return ret, steps
+        (_, ret, steps, _, moments), _ = jax.lax.scan(
+            body, init, jnp.arange(cfg.episode_length), unroll=cfg.unroll
+        )
+        return ret, steps, normalizer.moments_stats(moments, shift)
 
     block = cfg.exit_check
 
     def cond(carry):
-        (_, _, _, done), t0 = carry
+        (_, _, _, done, _), t0 = carry
         return (t0 < cfg.episode_length) & ~done
 
     def run_block(carry):
@@ -94,38 +131,75 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=
         inner, _ = jax.lax.scan(body, inner, t0 + jnp.arange(block), unroll=cfg.unroll)
         return inner, t0 + block
 
-    (_, ret, steps, _), _ = jax.lax.while_loop(cond, run_block, (init, jnp.zeros((), jnp.int32)))
-    return ret, steps
+    (_, ret, steps, _, moments), _ = jax.lax.while_loop(cond, run_block, (init, jnp.zeros((), jnp.int32)))
+    return ret, steps, normalizer.moments_stats(moments, shift)
 
 
-def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None):
+def agent_keys(key, n: int, cfg: RolloutConfig, test_mask: jax.Array | None = None) -> jax.Array:
+    """One key per agent row of a fitness call: ``split(key, n)``; with ``cfg.common_keys`` every
+    training row gets the same key (test rows, which act with the mean, keep distinct ones)."""
+    keys = jax.random.split(key, n)
+    if not cfg.common_keys or cfg.deterministic:
+        return keys
+    common = jax.random.fold_in(key, n)
+    same = jnp.broadcast_to(common, keys.shape)
+    if test_mask is None:
+        return same
+    return jnp.where(test_mask.reshape((n,) + (1,) * (keys.ndim - 1)), keys, same)
+
+
+def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None, obs_stats=None):
     """Returns and true step counts of every agent: ``theta: [P, D] -> ([P], [P])``.
-    ``test_mask: [P]`` bool marks test episodes (mean action) batched with training ones."""
-    return evaluate_keys(jax.random.split(key, theta.shape[0]), theta, env, cfg, test_mask)
+    ``test_mask: [P]`` bool marks test episodes (mean action) batched with training ones.
+    With ``cfg.normalize_obs`` also the pooled ObsStats of the training episodes."""
+    keys = agent_keys(key, theta.shape[0], cfg, test_mask)
+    out = evaluate_keys(keys, theta, env, cfg, test_mask, obs_stats)
+    if not cfg.normalize_obs:
+        return out
+    returns, steps, stats = out
+    return returns, steps, normalizer.merge_batch(stats)
 
 
-def evaluate_keys(keys: jax.Array, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None):
-    """``evaluate`` with one key per agent (``keys: [P]``): what a device shard runs."""
+def evaluate_keys(
+    keys: jax.Array, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None, obs_stats=None
+):
+    """``evaluate`` with one key per agent (``keys: [P]``): what a device shard runs. With
+    ``cfg.normalize_obs`` the third output holds every row's ObsStats (``[P]`` leaves)."""
     policy = policy_for(env, cfg)
     if theta.shape[-1] != policy.dim:
         raise ValueError(
             f"theta has {theta.shape[-1]} parameters per agent, the policy needs {policy.dim}"
         )
+    stats = obs_stats if cfg.normalize_obs else None
+
     def run(key, flat, test=None):
-        return episode(key, flat, env, policy, cfg, test)
+        if cfg.episodes == 1:
+            return episode_obs(key, flat, env, policy, cfg, test, stats)
+        rets, steps, obs = jax.vmap(lambda k: episode_obs(k, flat, env, policy, cfg, test, stats))(
+            jax.random.split(key, cfg.episodes)
+        )
+        return jnp.mean(rets), jnp.sum(steps), normalizer.merge_batch(obs)
 
     args = (keys, theta) if test_mask is None else (keys, theta, test_mask)
     if cfg.chunk_size is None or cfg.chunk_size >= theta.shape[0]:
-        return jax.vmap(run)(*args)
-    return jax.lax.map(lambda a: run(*a), args, batch_size=cfg.chunk_size)
+        returns, steps, obs = jax.vmap(run)(*args)
+    else:
+        returns, steps, obs = jax.lax.map(lambda a: run(*a), args, batch_size=cfg.chunk_size)
+    return (returns, steps, obs) if cfg.normalize_obs else (returns, steps)
 
 
 def fitness_fn(env, cfg: RolloutConfig):
-    """``f(key, theta, test_mask=None) -> (returns, steps)`` for ``isl.step``; rows marked in
-    ``test_mask`` (batched test episodes, ``ISLConfig.test_overlap``) use the mean action."""
+    """``f(key, theta, test_mask=None[, obs_stats]) -> (returns, steps[, stats])`` for
+    ``isl.step``; rows marked in ``test_mask`` (batched test episodes, ``ISLConfig.test_overlap``)
+    use the mean action."""
     return partial(evaluate, env=env, cfg=cfg)
+
+
+def test_cfg(cfg: RolloutConfig) -> RolloutConfig:
+    """The settings of test episodes: the mean action, one episode per row, distinct keys."""
+    return cfg.replace(deterministic=True, episodes=1, common_keys=False)
 
 
 def test_fn(env, cfg: RolloutConfig):
     """The deterministic (mean-action) evaluator for the best agent's test episodes."""
-    return partial(evaluate, env=env, cfg=cfg.replace(deterministic=True))
+    return partial(evaluate, env=env, cfg=test_cfg(cfg))

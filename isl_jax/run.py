@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from isl_jax.settings import Settings, differences, kind, load_file, parse_int
+from isl_jax.settings import PRESETS, Settings, differences, kind, load_file, parse_int
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -36,6 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
     for f in dataclasses.fields(Settings):
         flag = "--" + f.name.replace("_", "-")
         default = f.default if not isinstance(f.default, tuple) else ",".join(map(str, f.default))
+        if f.name in PRESETS["default"]:
+            default = ", ".join(f"{name}: {values[f.name]}" for name, values in PRESETS.items())
         help_text = f"{f.metadata['help']} (default: {default})"
         if kind(f) == "flag":
             parser.add_argument(flag, dest=f.name, action="store_true", help=help_text)
@@ -45,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR")
     parser.add_argument("--eval", metavar="RUN_DIR", help="replay RUN_DIR's best policy and exit")
     parser.add_argument(
-        "--eval-episodes", metavar="INT", help="episodes for --eval (default: 10)"
+        "--eval-episodes", metavar="INT", help="episodes for --eval, with the final evaluation's keys (default: 100)"
     )
     parser.add_argument(
         "--eval-stochastic", action="store_true", help="--eval samples actions instead of the mean"
@@ -161,7 +163,7 @@ def evaluate_run(ns: dict) -> int:
     if not policy_file.is_file():
         raise ValueError(f"{run_dir} has no best_policy.msgpack")
     try:
-        episodes = parse_int(ns.get("eval_episodes", 10))
+        episodes = parse_int(ns.get("eval_episodes", 100))
     except ValueError as err:
         raise ValueError(f"eval-episodes: {err}") from None
     if episodes <= 0:

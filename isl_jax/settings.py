@@ -14,6 +14,33 @@ from pathlib import Path
 
 from isl_jax.config import ISLConfig
 
+# The choices the paper leaves open (see README "What ISL needs to learn"). A preset fills every
+# such setting that is left unset; "paper" is the literal reading of the paper's text.
+PRESETS = {
+    "default": {
+        "param": "fan_in",
+        "hidden_gain": 1.0,
+        "output_gain": 0.1,
+        "init_scale": 1.0,
+        "noise": "none",
+        "normalize_obs": True,
+        "common_keys": True,
+        "episodes": 1,
+        "retest": True,
+    },
+    "paper": {
+        "param": "plain",
+        "hidden_gain": 1.0,
+        "output_gain": 1.0,
+        "init_scale": 1.0,
+        "noise": "state",
+        "normalize_obs": False,
+        "common_keys": False,
+        "episodes": 1,
+        "retest": False,
+    },
+}
+
 
 def _field(default, help: str, **meta):
     return dataclasses.field(default=default, metadata={"help": help, **meta})
@@ -36,7 +63,31 @@ class Settings:
     alpha_schedule: str = _field("cos_p2", "Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2")
     clip: float = _field(1.5, "clamp factor on best's per-layer bounds")
     p_full: float = _field(0.5, "imitation: probability of perturbing every parameter")
-    init_scale: float = _field(1.0, "std of the initial N(0, s^2) sampling")
+    preset: str = _field("default", "fills the settings below left unset: default (measured best) or paper")
+    param: str | None = _field(
+        None, "theta -> weights: plain (w = theta, the paper) or fan_in (w = gain * theta / sqrt(fan_in))", kind="str"
+    )
+    hidden_gain: float | None = _field(None, "fan_in: gain of the hidden layers", kind="float")
+    output_gain: float | None = _field(None, "fan_in: gain of the output heads", kind="float")
+    init_scale: float | None = _field(None, "std of the initial N(0, s^2) sampling of theta", kind="float")
+    noise: str | None = _field(
+        None, "training action noise: state (log-variance head), bounded (std in [0.01, 0.5]) or none", kind="str"
+    )
+    normalize_obs: bool | None = _field(
+        None, "normalise observations by running statistics of the training episodes (true/false)", kind="bool"
+    )
+    common_keys: bool | None = _field(
+        None, "every agent of a generation meets the same start states and noise (true/false)", kind="bool"
+    )
+    episodes: int | None = _field(None, "training episodes per agent; its fitness is their mean", kind="int")
+    retest: bool | None = _field(
+        None, "re-test the archived best every generation; score it by all its tests (true/false)", kind="bool"
+    )
+    beta: float = _field(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
+    imitate_low: float = _field(-1.0, "imitation range a of U(a, b) (Eq. 11)")
+    imitate_high: float = _field(1.0, "imitation range b of U(a, b) (Eq. 11)")
+    archive_size: int = _field(1, "agents kept in the archive R (top-k by test return)")
+    final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
     solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
     agent_chunk: int | None = _field(None, "agents per evaluation block (default: all at once)")
@@ -63,11 +114,11 @@ class Settings:
     )
 
     def __post_init__(self):
-        for name in ("pop", "seeds", "test_episodes", "checkpoint_every", "unroll"):
+        for name in ("pop", "seeds", "test_episodes", "checkpoint_every", "unroll", "archive_size", "final_episodes"):
             _positive(name, getattr(self, name))
         if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
             raise ValueError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
-        for name in ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes"):
+        for name in ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes", "episodes"):
             if getattr(self, name) is not None:
                 _positive(name, getattr(self, name))
         if self.process_id is not None and self.process_id < 0:
@@ -76,26 +127,45 @@ class Settings:
             raise ValueError(f"seed must be >= 0, got {self.seed}")
         if self.time_limit is not None and not (math.isfinite(self.time_limit) and self.time_limit > 0):
             raise ValueError(f"time_limit must be a positive number of minutes, got {self.time_limit}")
-        for name in ("alpha_max", "alpha_min", "clip", "p_full", "init_scale"):
-            if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
+        for name in ("alpha_max", "alpha_min", "clip", "p_full", "init_scale", "hidden_gain", "output_gain", "beta",
+                     "imitate_low", "imitate_high"):
+            value = getattr(self, name)
+            if value is not None and not math.isfinite(value):
+                raise ValueError(f"{name} must be finite, got {value}")
+        for name in ("hidden_gain", "output_gain", "init_scale"):
+            if getattr(self, name) is not None and getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.solver_preset not in ("fast", "brax"):
             raise ValueError(f"solver_preset must be fast or brax, got {self.solver_preset!r}")
+        if self.preset not in PRESETS:
+            raise ValueError(f"unknown preset {self.preset!r}; valid: {', '.join(PRESETS)}")
+        from isl_jax.policy import ACTIVATIONS, NOISES, PARAMS
+
+        for name, valid in (("param", PARAMS), ("noise", NOISES), ("activation", ACTIVATIONS)):
+            if getattr(self, name) is not None and getattr(self, name) not in valid:
+                raise ValueError(f"unknown {name} {getattr(self, name)!r}; valid: {', '.join(valid)}")
 
     def resolved(self) -> Settings:
         """Fill per-env defaults (episode length, step budget) from ``envs.SPECS``."""
         import envs
 
         spec = envs.spec(self.env)
+        preset = {k: v for k, v in PRESETS[self.preset].items() if getattr(self, k) is None}
         return dataclasses.replace(
             self,
             max_steps=self.max_steps or spec.max_env_steps,
             episode_length=self.episode_length or spec.episode_length,
+            **preset,
         )
 
     def isl_config(self) -> ISLConfig:
         s = self.resolved()
         return ISLConfig(
+            beta=s.beta,
+            imitate_low=s.imitate_low,
+            imitate_high=s.imitate_high,
+            archive_size=s.archive_size,
+            retest=s.retest,
             pop_size=s.pop,
             split=s.split,
             alpha_max=s.alpha_max,
@@ -110,10 +180,18 @@ class Settings:
         )
 
     def rollout_config(self, deterministic: bool = False):
-        """The episode settings of this run (``resolved()`` first for per-env defaults)."""
+        """The episode settings of this run (per-env and preset defaults filled in)."""
         from isl_jax.rollout import RolloutConfig
 
+        self = self.resolved()
         return RolloutConfig(
+            param=self.param,
+            hidden_gain=self.hidden_gain,
+            output_gain=self.output_gain,
+            noise=self.noise,
+            common_keys=self.common_keys,
+            episodes=self.episodes,
+            normalize_obs=self.normalize_obs,
             episode_length=self.episode_length,
             hidden=self.hidden,
             activation=self.activation,
@@ -185,6 +263,18 @@ def parse_ints(text) -> tuple:
     return tuple(parse_int(p) for p in parts)
 
 
+def parse_bool(text) -> bool:
+    """true/false, also written as on/off, yes/no or 1/0."""
+    if isinstance(text, bool):
+        return text
+    word = str(text).strip().lower()
+    if word in ("true", "on", "yes", "1"):
+        return True
+    if word in ("false", "off", "no", "0"):
+        return False
+    raise ValueError(f"expected true or false, got {text!r}")
+
+
 def parse_float(text) -> float:
     if isinstance(text, bool):
         raise ValueError(f"expected a number, got {text!r}")
@@ -198,7 +288,7 @@ def parse_float(text) -> float:
 
 
 def kind(f: dataclasses.Field) -> str:
-    """The parser kind of a settings field: int, ints, float, str or flag."""
+    """The parser kind of a settings field: int, ints, float, str, bool or flag."""
     if f.metadata.get("flag"):
         return "flag"
     if f.metadata.get("kind"):
@@ -222,6 +312,8 @@ def coerce(f: dataclasses.Field, value):
             if not isinstance(value, bool):
                 raise ValueError(f"expected true or false, got {value!r}")
             return value
+        if k == "bool":
+            return parse_bool(value)
         if k == "ints":
             return parse_ints(value)
         if k == "float":

@@ -36,25 +36,37 @@ def padded_size(pop: int, mesh: Mesh) -> int:
     return -(-pop // n) * n
 
 
-def shard_keys_fn(keys_fn, mesh: Mesh):
-    """Lift ``f(keys: [n], theta: [n, D], test_mask: [n] | None) -> (returns [n], steps [n])``
-    to a sharded fitness function ``g(key, theta: [P, D], test_mask=None)`` of the ``isl.step``
-    kind, padding P to the mesh size."""
+def shard_keys_fn(keys_fn, mesh: Mesh, keys_for=None, with_obs: bool = False):
+    """Lift ``f(keys: [n], theta: [n, D], test_mask: [n] | None, obs_stats) -> (returns [n],
+    steps [n][, obs [n]])`` to a sharded fitness function ``g(key, theta: [P, D],
+    test_mask=None, obs_stats=None)`` of the ``isl.step`` kind, padding P to the mesh size.
+    ``keys_for(key, P, test_mask)`` gives the rows' keys (default ``split(key, P)``);
+    ``with_obs``: f also returns per-row ObsStats, which g pools over the real rows."""
+    from isl_jax import normalizer
 
-    def spec(n):
+    n_out = 3 if with_obs else 2
+
+    def spec(n, obs_stats):
+        def local(*args):
+            return keys_fn(*args, obs_stats=obs_stats) if with_obs else keys_fn(*args)
+
         return jax.shard_map(
-            keys_fn, mesh=mesh, in_specs=(P(AXIS),) * n, out_specs=(P(AXIS), P(AXIS)), check_vma=False
+            local, mesh=mesh, in_specs=(P(AXIS),) * n, out_specs=(P(AXIS),) * n_out, check_vma=False
         )
 
-    def fitness(key, theta, test_mask=None):
+    def fitness(key, theta, test_mask=None, obs_stats=None):
         pop = theta.shape[0]
         size = padded_size(pop, mesh)
-        args = [jax.random.split(key, pop), theta] + ([] if test_mask is None else [test_mask])
+        keys = jax.random.split(key, pop) if keys_for is None else keys_for(key, pop, test_mask)
+        args = [keys, theta] + ([] if test_mask is None else [test_mask])
         if size != pop:
             args = [jnp.concatenate([a, jnp.broadcast_to(a[-1], (size - pop, *a.shape[1:]))]) for a in args]
         args[1] = jax.lax.with_sharding_constraint(args[1], NamedSharding(mesh, P(AXIS)))
-        returns, steps = spec(len(args))(*args)
-        return returns[:pop], steps[:pop]
+        out = spec(len(args), obs_stats)(*args)
+        returns, steps = out[0][:pop], out[1][:pop]
+        if not with_obs:
+            return returns, steps
+        return returns, steps, normalizer.merge_batch(jax.tree.map(lambda x: x[:pop], out[2]))
 
     return fitness
 
@@ -63,11 +75,16 @@ def sharded_fitness_fns(env, rollout_cfg, mesh: Mesh):
     """(fitness_fn, test_fn) for ``isl.step`` with the agent axis sharded over ``mesh``."""
     from isl_jax import rollout
 
-    def keys_fn(cfg):
-        return lambda keys, theta, test_mask=None: rollout.evaluate_keys(keys, theta, env, cfg, test_mask)
+    def lift(cfg):
+        def keys_fn(keys, theta, test_mask=None, obs_stats=None):
+            return rollout.evaluate_keys(keys, theta, env, cfg, test_mask, obs_stats)
 
-    test_cfg = rollout_cfg.replace(deterministic=True)
-    return shard_keys_fn(keys_fn(rollout_cfg), mesh), shard_keys_fn(keys_fn(test_cfg), mesh)
+        def keys_for(key, n, test_mask):
+            return rollout.agent_keys(key, n, cfg, test_mask)
+
+        return shard_keys_fn(keys_fn, mesh, keys_for, with_obs=cfg.normalize_obs)
+
+    return lift(rollout_cfg), lift(rollout.test_cfg(rollout_cfg))
 
 
 def initialize_distributed(coordinator: str | None, num_processes: int | None, process_id: int | None):

@@ -17,18 +17,25 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from isl_jax import isl, rollout
+from isl_jax import isl, normalizer, rollout
 from isl_jax.config import ISLConfig
 
 INT32_MAX = 2**31 - 1
+# The final evaluation's keys come from fold_in(key(seed), EVAL_TAG); training's from
+# fold_in(key(seed), i) for the seed index i < --seeds, so the two never meet.
+EVAL_TAG = INT32_MAX
+FINAL_EPISODES = 100
 
 
 @struct.dataclass
 class TrainState:
-    """One seed's optimiser state and its PRNG key (raw key data, so it checkpoints as uint32)."""
+    """One seed's optimiser state, its PRNG key (raw key data, so it checkpoints as uint32) and
+    the running statistics of the observations its training episodes saw (unused, count 0,
+    unless the rollout normalises observations)."""
 
     isl: isl.ISLState
     key: jax.Array
+    obs_stats: normalizer.ObsStats
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,19 +62,34 @@ class Trainer:
 
         def one(key):
             k_init, k_run = jax.random.split(key)
-            state = isl.init(k_init, self.policy.template, self.cfg)
-            return TrainState(isl=state, key=jax.random.key_data(k_run))
+            stats = normalizer.init(self.policy.observation_size)
+            context = stats if self.rollout_cfg.normalize_obs else None
+            state = isl.init(k_init, self.policy.template, self.cfg, context)
+            return TrainState(isl=state, key=jax.random.key_data(k_run), obs_stats=stats)
 
         return jax.vmap(one)(seed_keys)
 
     def _generation(self, carry: TrainState, _):
         key, sub = jax.random.split(jax.random.wrap_key_data(carry.key))
         fitness_fn, test_fn = self.fitness_fns()
-        new, metrics = isl.step(sub, carry.isl, fitness_fn, self.cfg, test_fn)
+        obs_stats = carry.obs_stats
+        if self.rollout_cfg.normalize_obs:
+            # This generation's episodes (tests included) see the statistics as they stand; its
+            # training episodes' observations are merged in afterwards.
+            fitness_fn = _with_stats(fitness_fn, carry.obs_stats)
+            test_fn = _with_stats(test_fn, carry.obs_stats)
+            new, metrics, seen = isl.step(
+                sub, carry.isl, fitness_fn, self.cfg, test_fn, has_aux=True, context=carry.obs_stats
+            )
+            obs_stats = normalizer.merge(carry.obs_stats, seen)
+        else:
+            new, metrics = isl.step(sub, carry.isl, fitness_fn, self.cfg, test_fn)
         active = carry.isl.env_steps < self.cfg.max_env_steps
-        state = jax.tree.map(lambda n, o: jnp.where(active, n, o), new, carry.isl)
+        state, obs_stats = jax.tree.map(
+            lambda n, o: jnp.where(active, n, o), (new, obs_stats), (carry.isl, carry.obs_stats)
+        )
         metrics["active"] = active
-        return TrainState(isl=state, key=jax.random.key_data(key)), metrics
+        return TrainState(isl=state, key=jax.random.key_data(key), obs_stats=obs_stats), metrics
 
     def chunk(self, carry: TrainState) -> tuple[TrainState, dict]:
         """``generations_per_chunk`` generations of every seed; metrics are ``[K, S]``."""
@@ -79,12 +101,65 @@ class Trainer:
         return carry, jax.tree.map(lambda m: jnp.swapaxes(m, 0, 1), metrics)
 
     def best_params(self, carry: TrainState):
-        """The best agent over all seeds (by archived test fitness) as a parameter pytree."""
+        """The best agent over all seeds (by archived test fitness): its network weights (a
+        pytree), the observation statistics it acts with (None without normalisation) and the seed."""
         from isl_jax.sharding import to_host
 
         scores = to_host(carry.isl.archive.test_fitness[:, 0])
         seed = int(np.argmax(scores))
-        return self.policy.spec.unravel(jnp.asarray(to_host(carry.isl.archive.theta[seed, 0]))), seed
+        weights = self.policy.params(jnp.asarray(to_host(carry.isl.archive.theta[seed, 0])))
+        stats = None
+        if self.rollout_cfg.normalize_obs:
+            stats = jax.tree.map(lambda x: jnp.asarray(to_host(x[seed, 0])), carry.isl.archive.context)
+        return weights, stats, seed
+
+    def final_evaluation(self, carry: TrainState, key, episodes: int = FINAL_EPISODES):
+        """Every seed's returned policy (its archive's best, with the observation statistics it
+        was tested with) on ``episodes`` fresh episodes, mean action: ``(returns [S, N], steps)``."""
+        archive = carry.isl.archive
+        stats = jax.tree.map(lambda x: x[:, 0], archive.context) if self.rollout_cfg.normalize_obs else None
+        return evaluate_policies(self.env, self.rollout_cfg, archive.theta[:, 0], key, episodes, stats)
+
+
+def evaluate_policies(env, rollout_cfg, thetas: jax.Array, key, episodes: int = FINAL_EPISODES, obs_stats=None):
+    """``thetas: [S, D]`` (one returned policy per seed) on ``episodes`` episodes each, mean
+    action: ``(returns [S, N], steps [S, N])``. Every policy meets the same start states.
+    ``obs_stats``: per-policy observation statistics (``[S, ...]`` leaves) or None."""
+    test_cfg = rollout.test_cfg(rollout_cfg)
+
+    def one(theta, stats):
+        batch = jnp.broadcast_to(theta, (episodes, theta.shape[-1]))
+        out = rollout.evaluate(key, batch, env, test_cfg, obs_stats=stats)
+        return out[0], out[1]
+
+    if obs_stats is None:
+        return jax.vmap(lambda t: one(t, None))(thetas)
+    return jax.vmap(one)(thetas, obs_stats)
+
+
+def _with_stats(fn, stats):
+    def call(key, theta, **kwargs):
+        return fn(key, theta, obs_stats=stats, **kwargs)
+
+    return call
+
+
+def eval_key(seed: int) -> jax.Array:
+    """The root of the final evaluation's keys, apart from every key training uses."""
+    return jax.random.fold_in(jax.random.key(seed), EVAL_TAG)
+
+
+def summarize_final(returns) -> dict:
+    """Per-seed mean and std of a final evaluation ``[S, N]``, and mean +- std over seeds."""
+    returns = np.asarray(returns, float)
+    per_seed = returns.mean(axis=1)
+    return {
+        "episodes": int(returns.shape[1]),
+        "per_seed_mean": per_seed.tolist(),
+        "per_seed_std": returns.std(axis=1).tolist(),
+        "mean": float(per_seed.mean()),
+        "std": float(per_seed.std()),
+    }
 
 
 def steps_per_generation(cfg: ISLConfig, episode_length: int) -> int:
@@ -346,7 +421,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     save_checkpoint(manager, chunk_index, carry, meta())
     if not main:
         return 0
-    params, seed = trainer.best_params(carry)
+    params, stats, seed = trainer.best_params(carry)
     outputs.save_policy(
         run_dir,
         jax.tree.map(host, params),
@@ -354,12 +429,21 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
             "env": settings.env,
             "hidden": list(settings.hidden),
             "activation": settings.activation,
+            "noise": settings.noise,
+            "normalize_obs": settings.normalize_obs,
+            "weights": "best_policy.msgpack holds the network's weights (theta already scaled)",
             "seed": seed,
-            "test_return": float(carry.isl.archive.test_fitness[seed, 0]),
+            "archived_test_return": float(carry.isl.archive.test_fitness[seed, 0]),
         },
+        None if stats is None else jax.tree.map(host, stats),
     )
     outputs.plot_curve(metrics_path, run_dir / "curve.png", f"ISL on {settings.env}")
     finals = host(carry.isl.archive.test_fitness[:, 0])
+    t_eval = time.time()
+    returns, _ = jax.jit(trainer.final_evaluation, static_argnums=2)(carry, eval_key(settings.seed), settings.final_episodes)
+    final = summarize_final(host(returns))
+    final["seconds"] = time.time() - t_eval
+    final["keys"] = f"fold_in(key({settings.seed}), {EVAL_TAG}), never used in training; mean action"
     summary = {
         "env": settings.env,
         "jit_seconds": jit_seconds,
@@ -367,7 +451,9 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
         "env_steps": [int(x) for x in host(carry.isl.env_steps)],
         "train_steps": [int(x) for x in host(carry.isl.train_steps)],
         "generations": [int(x) for x in host(carry.isl.generation)],
+        "final_eval": final,
         "best_test_return": [float(x) for x in finals],
+        "best_test_return_note": "the archive's score of each seed's returned policy (its own test episodes)",
         "device": device_name(),
         "devices": config_devices(trainer),
         "stopped": stopped,
@@ -376,7 +462,8 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     if stopped == "time_limit":
         say(f"time limit of {settings.time_limit} min reached; continue with --resume {run_dir} --time-limit MIN")
     say(
-        f"done: best test return {finals.mean():.2f} +- {finals.std():.2f} over "
-        f"{settings.seeds} seed(s); {elapsed:.1f} s run + {jit_seconds:.1f} s compile; {run_dir}"
+        f"done: final evaluation {final['mean']:.2f} +- {final['std']:.2f} "
+        f"({final['episodes']} fresh episodes per seed, mean +- std over {settings.seeds} seed(s)); "
+        f"archived best test return {finals.mean():.2f}; {elapsed:.1f} s run + {jit_seconds:.1f} s compile; {run_dir}"
     )
     return 0

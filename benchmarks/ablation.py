@@ -1,0 +1,322 @@
+"""What ISL needs to learn: variants x tasks x 5 seeds, each scored by a fresh evaluation.
+
+Every ISL cell is one CLI run (``python -m isl_jax.run``, all seeds vmapped in one program) of the
+``default`` preset with one or more settings changed, so each variant isolates one choice; its
+score is the run's final evaluation (100 fresh episodes per seed, mean action, keys never used in
+training), mean +- std over seeds. An OpenES cell (evosax, as in ``table1.py``) runs in the same
+harness at the same budget and is scored the same way.
+
+Cells are resumable: a cell's run folder lives under ``--runs`` and a cell cut by ``--time-limit``
+resumes from its last checkpoint on the next call. Results merge into
+``benchmarks/results/ablation-<device>.json`` as each cell finishes.
+
+    python -m benchmarks.ablation --tasks reacher --variants default,paper --time-limit 60
+    python -m benchmarks.ablation --plan          # what is left
+    python -m benchmarks.ablation --table         # README table and plot from the results file
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+
+# Each variant: CLI settings over the default preset (the measured best; see README).
+VARIANTS = {
+    "default": {},
+    "paper": {"preset": "paper"},
+    # Parameterisation and scale.
+    "plain-1.0": {"param": "plain", "init_scale": 1.0},
+    "plain-0.1": {"param": "plain", "init_scale": 0.1},
+    "out-gain-1": {"output_gain": 1.0},
+    "out-gain-0.01": {"output_gain": 0.01},
+    # The training episodes' action noise.
+    "noise-state": {"noise": "state"},
+    "noise-bounded": {"noise": "bounded"},
+    # Observation normalisation.
+    "no-obs-norm": {"normalize_obs": "false"},
+    # Selection noise.
+    "no-common-keys": {"common_keys": "false"},
+    "no-retest": {"retest": "false"},
+    "episodes-3": {"episodes": 3},
+    # The imitation range and the clamp.
+    "imitate-0.5": {"imitate_low": -0.5, "imitate_high": 0.5},
+    "clip-3": {"clip": 3.0},
+    "OpenES": {"algo": "OpenES"},
+}
+BUDGETS = {"reacher": 2_000_000, "swimmer": 2_000_000, "hopper": 4_000_000, "halfcheetah": 4_000_000,
+           "ant": 6_000_000, "walker2d": 6_000_000}
+OPENES_POP = 256
+
+
+def cell_dir(runs: Path, task: str, variant: str) -> Path:
+    return runs / f"{task}--{variant}"
+
+
+def load_results(path: Path) -> dict:
+    return json.loads(path.read_text()) if path.is_file() else {"cells": {}}
+
+
+def save_result(path: Path, task: str, variant: str, record: dict):
+    """Merge one cell into the results file (re-read first: other processes may have written)."""
+    results = load_results(path)
+    results.setdefault("cells", {}).setdefault(task, {})[variant] = record
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(results, indent=1))
+    tmp.replace(path)
+
+
+def _run_folder(parent: Path) -> Path | None:
+    folders = sorted(p for p in parent.glob("*-2*") if (p / "config.json").is_file())
+    return folders[-1] if folders else None
+
+
+def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=()) -> dict | None:
+    """One CLI run (resumed if its folder exists); the record, or None if cut by the time limit."""
+    parent = cell_dir(runs, task, variant)
+    parent.mkdir(parents=True, exist_ok=True)
+    folder = _run_folder(parent)
+    base = [sys.executable, "-m", "isl_jax.run", "--quiet", "--time-limit", f"{minutes:.2f}"]
+    if folder is not None and (folder / "summary.json").is_file():
+        summary = json.loads((folder / "summary.json").read_text())
+        if summary["stopped"] == "budget":
+            return _record(folder, summary)
+    if folder is not None and (folder / "checkpoints").is_dir():
+        cmd = base + ["--resume", str(folder)]
+    else:
+        overrides = []
+        for k, v in VARIANTS[variant].items():
+            overrides += [f"--{k.replace('_', '-')}", str(v)]
+        cmd = base + ["--env", task, "--seeds", str(seeds), "--max-steps", str(budget), "--out", str(parent),
+                      *overrides, *extra]
+    print(" ".join(cmd[1:]), flush=True)
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if "warp" not in ln.lower()]
+    print("\n".join(lines[-2:]), flush=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{task}/{variant}: exit {proc.returncode}: {lines[-1] if lines else ''}")
+    folder = _run_folder(parent)
+    summary = json.loads((folder / "summary.json").read_text())
+    return _record(folder, summary) if summary["stopped"] == "budget" else None
+
+
+def _record(folder: Path, summary: dict) -> dict:
+    config = json.loads((folder / "config.json").read_text())
+    curve = []
+    with (folder / "metrics.jsonl").open() as f:
+        for line in f:
+            row = json.loads(line)
+            curve.append([row["seed"], row["env_steps"], row["best_test_fitness"]])
+    return {
+        "algo": "ISL",
+        "settings": {k: config["settings"][k] for k in (
+            "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
+            "common_keys", "episodes", "retest", "imitate_low", "imitate_high", "clip", "pop", "split")},
+        "final_eval": summary["final_eval"],
+        "archived_best_test_return": summary["best_test_return"],
+        "env_steps": summary["env_steps"],
+        "train_steps": summary["train_steps"],
+        "generations": summary["generations"],
+        "run_seconds": summary["run_seconds"],
+        "jit_seconds": summary["jit_seconds"],
+        "device": summary["device"],
+        "run_folder": folder.name,
+        "archived_curve": _thin(curve),
+    }
+
+
+def _thin(curve, points=40):
+    by_seed = {}
+    for seed, steps, best in curve:
+        by_seed.setdefault(seed, []).append([steps, best])
+    out = {}
+    for seed, rows in by_seed.items():
+        stride = max(1, len(rows) // points)
+        out[str(seed)] = rows[::stride] + ([rows[-1]] if (len(rows) - 1) % stride else [])
+    return out
+
+
+def run_openes_cell(task, budget, seeds) -> dict:
+    """evosax OpenES (``table1.py``'s settings: P = 256, 0.1 N(0, 1) start, Adam 1e-2, sigma 0.05)
+    on the same engine; its returned policy is the search mean, scored like ISL's. Its budget
+    counts every episode it ran (it has no test episodes: the mean is what it returns)."""
+    import evosax.algorithms as ea
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+    import optax
+
+    import envs
+    from isl_jax import rollout
+    from isl_jax.train import device_name, eval_key, evaluate_policies, summarize_final
+
+    env = envs.make(task)
+    rcfg = rollout.RolloutConfig(episode_length=envs.spec(task).episode_length, exit_check=50)
+    policy = rollout.policy_for(env, rcfg)
+    fit = rollout.fitness_fn(env, rcfg)
+    strategy = ea.Open_ES(OPENES_POP, jnp.zeros(policy.dim), optimizer=optax.adam(1e-2),
+                          std_schedule=optax.constant_schedule(0.05))
+    params = strategy.default_params
+
+    def init(key):
+        k1, k2 = jax.random.split(key)
+        return strategy.init(k2, 0.1 * jax.random.normal(k1, (policy.dim,)), params), jnp.zeros((), jnp.int32)
+
+    def gen(carry, key):
+        state, steps = carry
+        k_ask, k_eval, k_tell = jax.random.split(key, 3)
+        x, new = strategy.ask(k_ask, state, params)
+        returns, used = fit(k_eval, x)
+        new, _ = strategy.tell(k_tell, x, jnp.where(jnp.isfinite(returns), -returns, jnp.inf), new, params)
+        active = steps < budget
+        state = jax.tree.map(lambda n, o: jnp.where(active, n, o), new, state)
+        return (state, steps + jnp.where(active, jnp.sum(used), 0)), None
+
+    per_gen = OPENES_POP * rcfg.episode_length
+    gens = int(-(-budget // per_gen)) + 1
+
+    def train(key):
+        carry = init(key)
+        carry, _ = jax.lax.scan(gen, carry, jax.random.split(jax.random.fold_in(key, 1), gens))
+        return carry[0].mean, carry[1]
+
+    keys = jax.vmap(lambda i: jax.random.fold_in(jax.random.key(0), i))(jnp.arange(seeds))
+    t0 = time.time()
+    means, steps = jax.jit(jax.vmap(train))(keys)
+    jax.block_until_ready(means)
+    run_s = time.time() - t0
+    returns, _ = jax.jit(evaluate_policies, static_argnums=(0, 1, 4))(env, rcfg, means, eval_key(0), 100)
+    return {
+        "algo": "OpenES",
+        "settings": {"pop": OPENES_POP, "library": "evosax", "init": "0.1 N(0, 1)", "param": "plain",
+                     "optimizer": "adam 1e-2", "sigma": 0.05, "normalize_obs": False},
+        "final_eval": summarize_final(np.asarray(returns)),
+        "env_steps": np.asarray(steps).tolist(),
+        "train_steps": np.asarray(steps).tolist(),
+        "run_seconds": run_s,
+        "device": device_name(),
+    }
+
+
+def plan(results, tasks, variants, runs: Path):
+    left = []
+    for task in tasks:
+        for variant in variants:
+            if variant in results.get("cells", {}).get(task, {}):
+                continue
+            folder = _run_folder(cell_dir(runs, task, variant))
+            state = "not started"
+            if folder is not None and (folder / "metrics.jsonl").is_file():
+                rows = (folder / "metrics.jsonl").read_text().splitlines()
+                if rows:
+                    last = json.loads(rows[-1])
+                    state = f"at {last['env_steps']:,} of {BUDGETS[task]:,} steps, {last['wall_time']/60:.1f} min run"
+            left.append(f"{task}/{variant}: {state}")
+    return left
+
+
+def table(results) -> str:
+    """The README table: per task and variant, the fresh evaluation (mean +- std over seeds)."""
+    lines = ["| task | variant | what changes | fresh eval (100 ep./seed) | archived best | env steps | "
+             "wall min | device |", "|---|---|---|---|---|---|---|---|"]
+    for task, cells in results.get("cells", {}).items():
+        for variant, c in cells.items():
+            fe = c["final_eval"]
+            arch = c.get("archived_best_test_return")
+            arch_s = f"{sum(arch) / len(arch):.2f}" if arch else "—"
+            what = ", ".join(f"{k}={v}" for k, v in VARIANTS.get(variant, {}).items()) or "—"
+            steps = sum(c["env_steps"]) / len(c["env_steps"])
+            wall = (c["run_seconds"] + c.get("jit_seconds", 0)) / 60
+            lines.append(
+                f"| {task} | {variant} | {what} | {fe['mean']:.2f} ± {fe['std']:.2f} ({len(fe['per_seed_mean'])} seeds) "
+                f"| {arch_s} | {steps / 1e6:.2f}M | {wall:.1f} | {c['device'].split(':')[-1]} |"
+            )
+    return "\n".join(lines)
+
+
+def plot(results, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cells = results.get("cells", {})
+    fig, axes = plt.subplots(1, max(1, len(cells)), figsize=(5 * max(1, len(cells)), 4), squeeze=False)
+    for ax, (task, variants) in zip(axes[0], cells.items(), strict=False):
+        names = list(variants)
+        means = [variants[v]["final_eval"]["mean"] for v in names]
+        stds = [variants[v]["final_eval"]["std"] for v in names]
+        ax.barh(names, means, xerr=stds, color=["C1" if v == "default" else "C0" for v in names])
+        ax.set_title(f"{task}: fresh evaluation, mean ± std over seeds", fontsize=9)
+        ax.tick_params(labelsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.ablation", description=__doc__.splitlines()[0])
+    ap.add_argument("--tasks", default="reacher")
+    ap.add_argument("--variants", default=",".join(VARIANTS))
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--budget", type=float, default=None, help="env steps per seed (default: BUDGETS[task])")
+    ap.add_argument("--time-limit", type=float, default=60.0, help="minutes for this call, all cells together")
+    ap.add_argument("--runs", default=str(ROOT / "runs" / "ablation"), help="parent of the cells' run folders")
+    ap.add_argument("--results", default=None, help="results file (default: results/ablation-<device>.json)")
+    ap.add_argument("--plan", action="store_true", help="print the cells not yet done and exit")
+    ap.add_argument("--table", action="store_true", help="print the markdown table, write the plot, exit")
+    args = ap.parse_args(argv)
+    tasks = [t for t in args.tasks.split(",") if t]
+    variants = [v for v in args.variants.split(",") if v]
+    unknown = [v for v in variants if v not in VARIANTS] + [t for t in tasks if t not in BUDGETS]
+    if unknown:
+        print(f"ablation: error: unknown task or variant: {', '.join(unknown)}", file=sys.stderr)
+        return 2
+    if args.results:
+        path = Path(args.results)
+    else:
+        from isl_jax.train import device_slug
+
+        path = RESULTS / f"ablation-{device_slug()}.json"
+    runs = Path(args.runs)
+    results = load_results(path)
+    if args.plan:
+        print("\n".join(plan(results, tasks, variants, runs)) or "nothing left")
+        return 0
+    if args.table:
+        print(table(results))
+        plot(results, path.with_suffix(".png"))
+        return 0
+    t_end = time.time() + 60 * args.time_limit
+    for task in tasks:
+        budget = int(args.budget or BUDGETS[task])
+        for variant in variants:
+            if variant in load_results(path).get("cells", {}).get(task, {}):
+                continue
+            minutes = (t_end - time.time()) / 60
+            if minutes < 1:
+                print("time limit reached", flush=True)
+                return 0
+            if VARIANTS[variant].get("algo") == "OpenES":
+                record = run_openes_cell(task, budget, args.seeds)
+            else:
+                record = run_isl_cell(task, variant, budget, args.seeds, runs, minutes)
+            if record is None:
+                print(f"{task}/{variant}: cut by the time limit; resumes next call", flush=True)
+                return 0
+            record["budget"] = budget
+            save_result(path, task, variant, record)
+            fe = record["final_eval"]
+            print(f"{task}/{variant}: fresh eval {fe['mean']:.2f} +- {fe['std']:.2f}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
