@@ -62,10 +62,8 @@ def normalize(obs: jax.Array, stats: ObsStats | None) -> jax.Array:
     """``(obs - mean) / std``, clipped to +-CLIP; the identity while no observation was seen."""
     if stats is None:
         return obs
-    seen = stats.count > 0
-    mean = jnp.where(seen, stats.mean, 0.0)
-    std = jnp.where(seen, jnp.sqrt(stats.var + EPS), 1.0)
-    return jnp.clip((obs - mean) / std, -CLIP, CLIP)
+    normed = jnp.clip((obs - stats.mean) / jnp.sqrt(stats.var + EPS), -CLIP, CLIP)
+    return jnp.where(stats.count > 0, normed, obs)
 
 
 # --- one episode's moments, accumulated step by step around a fixed shift ---------------------

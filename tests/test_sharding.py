@@ -63,3 +63,13 @@ def test_a_test_mask_travels_with_its_agents_through_the_sharded_call():
     assert out["devices"] == 4
     np.testing.assert_allclose(out["sharded"], out["plain"], rtol=1e-6)
     assert min(out["sharded"][10:]) > 50 > max(out["sharded"][:10])
+
+
+def test_observation_statistics_of_a_sharded_padded_call_equal_numpy():
+    out = _result(subprocess.run([sys.executable, SCRIPT, "obsnorm", "4"], capture_output=True, text=True,
+                                 env=_env(4), timeout=600))
+    assert out["devices"] == 4
+    # The padding row and the test rows add nothing; every training step counts once.
+    assert out["count"] == out["n"] == out["train_steps"]
+    np.testing.assert_allclose(out["mean"], out["np_mean"], rtol=1e-5)
+    np.testing.assert_allclose(out["var"], out["np_var"], rtol=1e-4)

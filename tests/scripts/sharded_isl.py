@@ -3,6 +3,7 @@
     sharded_isl.py reacher DEVICES          one process, DEVICES of the forced host devices
     sharded_isl.py sphere  PROCESS_ID PORT  one of two jax.distributed processes (gloo)
     sharded_isl.py mask    DEVICES          a masked fitness call, sharded vs not
+    sharded_isl.py obsnorm DEVICES          observation statistics of a sharded call vs NumPy
 """
 
 import json
@@ -36,10 +37,41 @@ def masked_call(devices: int):
                       "plain": np.asarray(plain).tolist()}))
 
 
+def obs_stats_call(devices: int):
+    """Observation statistics of a sharded, padded fitness call (P = 7 on 4 devices, with test
+    rows) on the toy env, against every observation the training rows acted on, in NumPy."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    import toy
+
+    from isl_jax import normalizer, rollout
+
+    env = toy.ToyEnv()
+    cfg = rollout.RolloutConfig(episode_length=10, normalize_obs=True, noise="none")
+    mesh = sharding.make_mesh(devices)
+    fit, _ = sharding.sharded_fitness_fns(env, cfg, mesh)
+    theta = jnp.zeros((7, rollout.policy_for(env, cfg).dim))
+    mask = jnp.arange(7) >= 5
+    key = jax.random.key(3)
+    _, steps, stats = jax.jit(lambda k, th, m: fit(k, th, test_mask=m, obs_stats=normalizer.init(toy.OBS)))(
+        key, theta, mask)
+    seen = []
+    for agent_key in rollout.agent_keys(key, 7, cfg, mask)[:5]:
+        seed = jax.random.key_data(jax.random.split(agent_key)[0])
+        length = min(int(toy.episode_length(seed, toy.ToyEnv.limit)), cfg.episode_length)
+        seen += [np.asarray(toy.observation(seed, t)) for t in range(length)]
+    seen = np.stack(seen)
+    print(json.dumps({"devices": int(mesh.devices.size), "count": float(stats.count),
+                      "train_steps": int(np.sum(np.asarray(steps)[:5])), "n": len(seen),
+                      "mean": np.asarray(stats.mean).tolist(), "var": np.asarray(stats.var).tolist(),
+                      "np_mean": seen.mean(0).tolist(), "np_var": seen.var(0).tolist()}))
+
+
 def main():
     task = sys.argv[1]
     if task == "mask":
         return masked_call(int(sys.argv[2]))
+    if task == "obsnorm":
+        return obs_stats_call(int(sys.argv[2]))
     cfg = isl.ISLConfig(pop_size=10, max_env_steps=10**6)
     if task == "reacher":
         import envs

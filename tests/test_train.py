@@ -1,0 +1,98 @@
+"""The trainer on a cheap env: the final evaluation's keys, observation statistics in the state,
+and chunked runs that equal straight ones."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import toy
+
+import isl_jax as isl
+from isl_jax import rollout, train
+
+CFG = isl.ISLConfig(pop_size=6, split=(3, 2, 1), test_episodes=2, max_env_steps=2_000, retest=True)
+RCFG = rollout.RolloutConfig(episode_length=10, normalize_obs=True, common_keys=True, noise="none",
+                             param="fan_in", output_gain=0.1)
+
+
+def _trainer(env, cfg=CFG, rcfg=RCFG, k=3):
+    return train.make_trainer(env, cfg, rcfg, generations_per_chunk=k)
+
+
+def test_final_evaluation_never_reuses_a_training_key():
+    seen = []
+    env = toy.ToyEnv()
+    env.on_reset = lambda seed: seen.append(np.asarray(seed).reshape(-1, 2).copy())
+    trainer = _trainer(env)
+    carry = trainer.init(train.seed_keys(0, 2))
+    for _ in range(3):
+        carry, _ = jax.jit(trainer.chunk)(carry)
+    jax.effects_barrier()
+    training = {tuple(k) for batch in seen for k in batch}
+    seen.clear()
+    returns, _ = jax.jit(trainer.final_evaluation, static_argnums=2)(carry, train.eval_key(0), 20)
+    jax.effects_barrier()
+    final = {tuple(k) for batch in seen for k in batch}
+    assert returns.shape == (2, 20)
+    assert len(training) > 50 and len(final) == 20  # 20 distinct start states, shared by both seeds
+    assert not training & final
+
+
+def test_observation_statistics_count_every_training_step_and_travel_with_the_archive():
+    env = toy.ToyEnv()
+    trainer = _trainer(env)
+    carry = trainer.init(train.seed_keys(1, 2))
+    carry, metrics = jax.jit(trainer.chunk)(carry)
+    # Every training step of every generation was merged in (no test step).
+    np.testing.assert_array_equal(carry.obs_stats.count, np.asarray(carry.isl.train_steps, np.float32))
+    assert (carry.isl.env_steps > carry.isl.train_steps).all()
+    # The archive keeps the statistics its best was tested with: an earlier generation's.
+    ctx = carry.isl.archive.context
+    assert (ctx.count[:, 0] <= carry.obs_stats.count).all() and (ctx.count[:, 0] > 0).all()
+
+
+def test_chunks_of_any_size_give_the_same_run():
+    env = toy.ToyEnv()
+    a, b = _trainer(env, k=2), _trainer(env, k=3)
+    ca, cb = a.init(train.seed_keys(5, 2)), b.init(train.seed_keys(5, 2))
+    for _ in range(3):
+        ca, _ = jax.jit(a.chunk)(ca)
+    for _ in range(2):
+        cb, _ = jax.jit(b.chunk)(cb)
+    for x, y in zip(jax.tree.leaves(ca), jax.tree.leaves(cb), strict=True):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_retest_scores_the_archived_best_by_all_its_test_episodes():
+    cfg = isl.ISLConfig(pop_size=4, split=(2, 1, 1), test_episodes=3, retest=True)
+    ones = jnp.ones(4, jnp.int32)
+    state = isl.init(jax.random.key(0), 8, cfg)
+    theta0 = jax.random.normal(jax.random.key(1), (4, 8))
+    state, m0 = isl.tell(state, theta0, jnp.arange(4.0), ones, jnp.array([3.0, 4.0, 5.0]), jnp.ones(3, jnp.int32),
+                         cfg, retest_fitness=jnp.zeros(3), retest_steps=jnp.ones(3, jnp.int32))
+    # Nothing to re-test yet: only the generation's best (agent 3) is archived, its retest uncounted.
+    assert float(state.archive.test_fitness[0]) == 4.0 and float(state.archive.test_count[0]) == 3
+    assert int(m0["env_steps"]) == 4 + 3
+    np.testing.assert_array_equal(state.archive.best, theta0[3])
+    # Its fresh tests score 1, 1, 1: its score becomes the mean of all six, (12 + 3) / 6 = 2.5, and a
+    # challenger tested at 2.0 stays behind it.
+    theta1 = theta0 + 1.0
+    state, m1 = isl.tell(state, theta1, jnp.arange(4.0), ones, jnp.full(3, 2.0), jnp.ones(3, jnp.int32),
+                         cfg, retest_fitness=jnp.ones(3), retest_steps=jnp.ones(3, jnp.int32))
+    assert float(state.archive.test_fitness[0]) == 2.5 and float(state.archive.test_count[0]) == 6
+    np.testing.assert_array_equal(state.archive.best, theta0[3])
+    assert int(m1["env_steps"]) == 7 + 4 + 3 + 3
+    # Fresh tests at -10 sink it below a challenger at 2.0: the challenger takes its place.
+    state, _ = isl.tell(state, theta1, jnp.arange(4.0), ones, jnp.full(3, 2.0), jnp.ones(3, jnp.int32),
+                        cfg, retest_fitness=jnp.full(3, -10.0), retest_steps=jnp.ones(3, jnp.int32))
+    assert float(state.archive.test_fitness[0]) == 2.0 and float(state.archive.test_count[0]) == 3
+    np.testing.assert_array_equal(state.archive.best, theta1[3])
+
+
+def test_paper_preset_is_the_plain_reading():
+    from isl_jax.settings import Settings
+
+    s = Settings(preset="paper").resolved()
+    r, c = s.rollout_config(), s.isl_config()
+    assert (r.param, r.noise, r.normalize_obs, r.common_keys, r.episodes, c.retest, c.init_scale) == (
+        "plain", "state", False, False, 1, False, 1.0)
+    assert Settings(preset="paper", noise="none").resolved().noise == "none"  # a flag beats the preset
