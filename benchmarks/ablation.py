@@ -118,7 +118,7 @@ def _record(folder: Path, summary: dict) -> dict:
         "algo": "ISL",
         "settings": {k: config["settings"][k] for k in (
             "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
-            "common_keys", "episodes", "retest", "imitate_low", "imitate_high", "clip", "pop", "split")},
+            "common_keys", "episodes", "retest", "archive_size", "imitate_low", "imitate_high", "clip", "pop", "split")},
         "final_eval": summary["final_eval"],
         "archived_best_test_return": summary["best_test_return"],
         "env_steps": summary["env_steps"],

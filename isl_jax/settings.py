@@ -27,6 +27,7 @@ PRESETS = {
         "common_keys": True,
         "episodes": 1,
         "retest": True,
+        "archive_size": 5,
     },
     "paper": {
         "param": "plain",
@@ -38,6 +39,7 @@ PRESETS = {
         "common_keys": False,
         "episodes": 1,
         "retest": False,
+        "archive_size": 1,
     },
 }
 
@@ -86,7 +88,7 @@ class Settings:
     beta: float = _field(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
     imitate_low: float = _field(-1.0, "imitation range a of U(a, b) (Eq. 11)")
     imitate_high: float = _field(1.0, "imitation range b of U(a, b) (Eq. 11)")
-    archive_size: int = _field(1, "agents kept in the archive R (top-k by test return)")
+    archive_size: int | None = _field(None, "agents kept in the archive R (top-k by test return)", kind="int")
     final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
     solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
@@ -114,11 +116,11 @@ class Settings:
     )
 
     def __post_init__(self):
-        for name in ("pop", "seeds", "test_episodes", "checkpoint_every", "unroll", "archive_size", "final_episodes"):
+        for name in ("pop", "seeds", "test_episodes", "checkpoint_every", "unroll", "final_episodes"):
             _positive(name, getattr(self, name))
         if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
             raise ValueError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
-        for name in ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes", "episodes"):
+        for name in ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes", "episodes", "archive_size"):
             if getattr(self, name) is not None:
                 _positive(name, getattr(self, name))
         if self.process_id is not None and self.process_id < 0:

@@ -314,7 +314,16 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
             code = multihost_utils.broadcast_one_to_all(np.frombuffer(stamp.encode(), np.uint8))
             stamp = bytes(np.asarray(code)).decode()
         run_dir = Path(settings.out) / f"{settings.env}-{stamp}"
-        run_dir.mkdir(parents=True, exist_ok=jax.process_count() > 1)
+        if jax.process_count() > 1:
+            run_dir.mkdir(parents=True, exist_ok=True)
+        else:  # two runs started in the same second get folders of their own
+            run_dir.parent.mkdir(parents=True, exist_ok=True)
+            for n in range(2, 1000):
+                try:
+                    run_dir.mkdir()
+                    break
+                except FileExistsError:
+                    run_dir = Path(settings.out) / f"{settings.env}-{stamp}-{n}"
         config = {
             "settings": settings.to_json(),
             "isl_config": dataclasses.asdict(cfg),
