@@ -42,6 +42,7 @@ VARIANTS = {
     # Observation normalisation.
     "no-obs-norm": {"normalize_obs": "false"},
     # Selection noise.
+    "archive-1": {"archive_size": 1},
     "no-common-keys": {"common_keys": "false"},
     "no-retest": {"retest": "false"},
     "episodes-3": {"episodes": 3},
