@@ -78,20 +78,34 @@ def test_run_writes_every_output(straight):
     config = json.loads((straight / "config.json").read_text())
     assert config["settings"]["env"] == "reacher" and config["settings"]["episode_length"] == 50
     assert config["versions"]["jax"] and config["device"].startswith("cpu")
+    assert config["settings"]["preset"] == "default" and config["settings"]["normalize_obs"] is True
     rows = comparable(straight)
-    assert len(rows) == 40 and rows[-1]["env_steps"] >= 30000
+    # 500 training steps a generation, 250 of tests, and from the second one 250 of re-tests.
+    assert len(rows) == 31 and rows[0]["env_steps"] == 750 and rows[1]["env_steps"] == 1750
+    assert rows[-1]["env_steps"] >= 30000
     assert {"best_test_fitness", "gen_best", "mean_fitness", "alpha", "best_style", "nan_count"} <= set(
         rows[0]
     )
     best = [r["best_test_fitness"] for r in rows]
-    assert best == sorted(best)  # best-so-far never decreases
     assert (straight / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (straight / "best_policy.msgpack").stat().st_size > 5000 * 4
     assert json.loads((straight / "policy.json").read_text())["hidden"] == [64, 64]
     assert list((straight / "tensorboard").glob("events.out.tfevents.*"))
     assert any(p.name.isdigit() for p in (straight / "checkpoints").iterdir())
+    assert (straight / "obs_stats.msgpack").is_file()
     summary = json.loads((straight / "summary.json").read_text())
     assert summary["best_test_return"][0] == pytest.approx(best[-1], rel=1e-6)
+    final = summary["final_eval"]
+    assert final["episodes"] == 100 and len(final["per_seed_mean"]) == 1
+    assert -60 < final["mean"] < 0 and final["std"] == 0.0  # one seed: no spread over seeds
+
+
+def test_the_last_line_is_the_final_evaluation(straight):
+    summary = json.loads((straight / "summary.json").read_text())
+    proc = cli("--eval", str(straight))  # the default: the final evaluation's 100 episodes again
+    line = proc.stdout.strip().splitlines()[-1]
+    assert "over 100 episodes" in line
+    assert float(line.split()[2]) == pytest.approx(summary["final_eval"]["mean"], abs=0.01)
 
 
 def test_ctrl_c_saves_and_resume_equals_an_uninterrupted_run(straight, tmp_path):
@@ -105,6 +119,10 @@ def test_ctrl_c_saves_and_resume_equals_an_uninterrupted_run(straight, tmp_path)
     cli("--resume", str(run))
     assert comparable(run) == comparable(straight)
     assert (run / "best_policy.msgpack").read_bytes() == (straight / "best_policy.msgpack").read_bytes()
+    # The observation statistics were checkpointed and resumed bit for bit.
+    assert (run / "obs_stats.msgpack").read_bytes() == (straight / "obs_stats.msgpack").read_bytes()
+    finals = [json.loads((r / "summary.json").read_text())["final_eval"] for r in (run, straight)]
+    assert finals[0]["per_seed_mean"] == finals[1]["per_seed_mean"]
 
 
 def test_killed_run_resumes_from_its_last_checkpoint(straight, tmp_path):
@@ -116,6 +134,27 @@ def test_killed_run_resumes_from_its_last_checkpoint(straight, tmp_path):
     resumed = cli("--resume", str(run))
     assert "done" in resumed.stdout
     assert comparable(run) == comparable(straight)
+
+
+# Generation by generation (gen best, mean fitness, test return) of the same command, with the
+# same numbers, before the paper's choices became options: ``--preset paper`` reproduces them.
+PAPER_REFERENCE = [
+    (-95.58879089355469, -101.79166412353516, -94.56073760986328),
+    (-95.69600677490234, -101.3502426147461, -100.7707748413086),
+    (-95.07633972167969, -103.7284927368164, -96.83153533935547),
+    (-100.00501251220703, -103.32475280761719, -104.537353515625),
+    (-100.67359161376953, -104.3339614868164, -100.10384368896484),
+    (-95.29723358154297, -100.79586029052734, -101.3668441772461),
+    (-91.84031677246094, -101.24691009521484, -101.98135375976562),
+    (-98.29110717773438, -103.28629302978516, -102.52178955078125),
+]
+
+
+def test_paper_preset_reproduces_the_literal_reading(tmp_path):
+    cli(*BASE, "--max-steps", "6000", "--preset", "paper", "--out", str(tmp_path))
+    rows = comparable(only_run(tmp_path))
+    got = [(r["gen_best"], r["mean_fitness"], r["test_fitness"]) for r in rows]
+    np.testing.assert_allclose(got, PAPER_REFERENCE, rtol=1e-5)
 
 
 def test_resume_refuses_other_settings(straight):
