@@ -353,7 +353,10 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     say = print if main else (lambda *a, **k: None)
     t0 = time.time()
     donate = (0,) if jax.default_backend() != "cpu" else ()
-    compiled = jax.jit(trainer.chunk, donate_argnums=donate).lower(carry).compile()
+    # On a mesh the carry stays replicated from chunk to chunk (the rollout shards the agents
+    # inside), so every chunk is called with the shardings it was compiled for.
+    out = {} if trainer.mesh is None else {"out_shardings": sharding.replicated(trainer.mesh)}
+    compiled = jax.jit(trainer.chunk, donate_argnums=donate, **out).lower(carry).compile()
     jit_seconds = time.time() - t0
     say(
         f"{settings.env}: P={cfg.pop_size} split={cfg.split} seeds={settings.seeds} "
