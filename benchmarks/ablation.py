@@ -119,7 +119,8 @@ def _record(folder: Path, summary: dict) -> dict:
         "algo": "ISL",
         "settings": {k: config["settings"][k] for k in (
             "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
-            "common_keys", "episodes", "retest", "archive_size", "imitate_low", "imitate_high", "clip", "pop", "split")},
+            "common_keys", "episodes", "retest", "archive_size", "imitate_low", "imitate_high", "clip", "pop", "split",
+            "test_overlap")},
         "final_eval": summary["final_eval"],
         "archived_best_test_return": summary["best_test_return"],
         "env_steps": summary["env_steps"],
@@ -271,6 +272,7 @@ def main(argv=None) -> int:
     ap.add_argument("--time-limit", type=float, default=60.0, help="minutes for this call, all cells together")
     ap.add_argument("--runs", default=str(ROOT / "runs" / "ablation"), help="parent of the cells' run folders")
     ap.add_argument("--results", default=None, help="results file (default: results/ablation-<device>.json)")
+    ap.add_argument("--extra", default="", help="more CLI options for new ISL cells, e.g. \"--test-overlap\"")
     ap.add_argument("--plan", action="store_true", help="print the cells not yet done and exit")
     ap.add_argument("--table", action="store_true", help="print the markdown table, write the plot, exit")
     args = ap.parse_args(argv)
@@ -308,7 +310,7 @@ def main(argv=None) -> int:
             if VARIANTS[variant].get("algo") == "OpenES":
                 record = run_openes_cell(task, budget, args.seeds)
             else:
-                record = run_isl_cell(task, variant, budget, args.seeds, runs, minutes)
+                record = run_isl_cell(task, variant, budget, args.seeds, runs, minutes, args.extra.split())
             if record is None:
                 print(f"{task}/{variant}: cut by the time limit; resumes next call", flush=True)
                 return 0

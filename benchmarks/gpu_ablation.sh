@@ -3,7 +3,8 @@
 #   benchmarks/gpu_ablation.sh MIN TASK/VARIANT [TASK/VARIANT ...]
 # Each cell runs `python -m benchmarks.ablation` with its own results file and run folder under
 # runs/gpu (git-ignored). The folder travels between calls as runs/gpu/state.tgz: the next call
-# unpacks it and resumes every unfinished cell. OUT gets the results files, the logs and the tgz.
+# unpacks it and resumes every unfinished cell. OUT gets the logs and the tgz (results files inside).
+# GPU cells run with --test-overlap: one sequential rollout per generation (README, "Test overlap").
 set -u
 MIN=$1; shift
 OUT=${OUT:-runs/gpu/out}
@@ -17,7 +18,8 @@ export XLA_PYTHON_CLIENT_MEM_FRACTION=$(python3 -c "print(round(0.9 / $n, 3))")
 pids=()
 for cell in "$@"; do
   task=${cell%%/*}; variant=${cell#*/}
-  python3 -m benchmarks.ablation --tasks "$task" --variants "$variant" --time-limit "$MIN" \
+  timeout $(python3 -c "print(int(60 * $MIN + 100))") python3 -m benchmarks.ablation --tasks "$task" \
+    --variants "$variant" --time-limit "$MIN" --extra "--test-overlap" \
     --runs runs/gpu/cells --results "runs/gpu/ablation-$task-$variant.json" > "$OUT/$task-$variant.log" 2>&1 &
   pids+=($!)
 done

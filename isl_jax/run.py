@@ -135,6 +135,11 @@ def _main(argv) -> int:
 
         if settings.devices is not None and settings.devices > jax.device_count():
             raise ValueError(f"--devices {settings.devices}: only {jax.device_count()} device(s) here")
+        if run_dir is None:
+            try:
+                Path(settings.out).mkdir(parents=True, exist_ok=True)
+            except OSError as err:
+                raise ValueError(f"--out {settings.out}: cannot create it ({err.strerror or err})") from None
     except (ValueError, OSError) as err:
         raise UsageError(str(err).splitlines()[0]) from None
     from isl_jax.train import train_run

@@ -137,6 +137,8 @@ class Settings:
         for name in ("hidden_gain", "output_gain", "init_scale"):
             if getattr(self, name) is not None and getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not self.hidden or any(not isinstance(h, int) or isinstance(h, bool) or h <= 0 for h in self.hidden):
+            raise ValueError(f"hidden sizes must be positive integers, got {','.join(map(str, self.hidden))}")
         if self.solver_preset not in ("fast", "brax"):
             raise ValueError(f"solver_preset must be fast or brax, got {self.solver_preset!r}")
         if self.preset not in PRESETS:

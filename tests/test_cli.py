@@ -256,6 +256,12 @@ def bad_config(tmp_path):
         (["--time-limit", "soon"], "expected a number"),
         (["--unroll", "0"], "unroll must be a positive integer"),
         (["--exit-check", "-1"], "exit_check must be a non-negative integer"),
+        (["--hidden", "0,4"], "hidden sizes must be positive"),
+        (["--activation", "swish"], "unknown activation 'swish'"),
+        (["--noise", "loud"], "unknown noise 'loud'"),
+        (["--preset", "fast"], "unknown preset 'fast'"),
+        (["--normalize-obs", "maybe"], "expected true or false"),
+        (["--out", "/proc/no/such/dir"], "--out /proc/no/such/dir: cannot create it"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_2(args, message, bad_config):
@@ -304,3 +310,18 @@ def test_test_overlap_run_tests_each_best_one_generation_late(tmp_path):
     assert all(r["test_fitness"] is not None for r in rows[1:])
     assert rows[1]["env_steps"] == 2 * 500 + 5 * 50
     assert (run / "best_policy.msgpack").is_file()
+
+
+def test_four_devices_for_several_chunks_and_a_resume_equal_one_device(straight, tmp_path):
+    env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4"}
+    # Stopped after its first chunk, then resumed: P = 10 on 4 devices is padded to 12.
+    cli(*BASE, "--max-steps", "30000", "--devices", "4", "--time-limit", "1e-6", "--out", str(tmp_path), env=env)
+    run = only_run(tmp_path)
+    assert json.loads((run / "config.json").read_text())["devices"] == 4
+    cli("--resume", str(run), "--time-limit", "100", env=env)
+    got, want = comparable(run), comparable(straight)
+    assert len(got) == len(want)
+    for g, w in zip(got, want, strict=True):  # float reassociation in partitioned code only
+        assert g["env_steps"] == w["env_steps"] and g["best_style"] == w["best_style"]
+        np.testing.assert_allclose([g["gen_best"], g["best_test_fitness"]], [w["gen_best"], w["best_test_fitness"]],
+                                   rtol=1e-5)
