@@ -1,6 +1,6 @@
 """isl_jax: Intelligent Social Learning, a gradient-free population optimiser, in JAX.
 
-Public API. ``init / ask / tell / step / run`` are pure and jittable (``cfg`` static),
+Public API. ``init / ask / tell / step / evolve`` are pure and jittable (``cfg`` static),
 vmappable over seeds and scannable over generations.
 """
 
@@ -11,8 +11,8 @@ from isl_jax.isl import (
     ISLState,
     alpha,
     ask,
+    evolve,
     init,
-    run,
     sanitize,
     step,
     tell,
@@ -34,13 +34,13 @@ __all__ = [
     "alpha_schedule",
     "ask",
     "clamp",
+    "evolve",
     "flatten",
     "imitate",
     "init",
     "learn",
     "levy",
     "mantegna_sigma",
-    "run",
     "sanitize",
     "self_study",
     "step",

@@ -305,7 +305,7 @@ def step(
     return (state, metrics, out[2]) if has_aux else (state, metrics)
 
 
-def run(
+def evolve(
     key,
     state: ISLState,
     fitness_fn: FitnessFn,

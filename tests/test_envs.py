@@ -194,7 +194,7 @@ def test_isl_improves_reacher_over_its_initial_best():
     cfg = isl.ISLConfig(pop_size=10, max_env_steps=30 * 800, test_episodes=5)
     state = isl.init(jax.random.key(0), policy.template, cfg)
     run = jax.jit(
-        lambda key, state: isl.run(
+        lambda key, state: isl.evolve(
             key, state, rollout.fitness_fn(env, rcfg), cfg, 30, rollout.test_fn(env, rcfg)
         )
     )

@@ -22,7 +22,7 @@ def _cfg(**kw):
 
 def _run(seed, cfg, generations, fitness_fn=sphere, template=D):
     state = isl.init(jax.random.key(seed), template, cfg)
-    return isl.run(jax.random.key(seed + 1), state, fitness_fn, cfg, generations)
+    return isl.evolve(jax.random.key(seed + 1), state, fitness_fn, cfg, generations)
 
 
 run_jit = jax.jit(_run, static_argnums=(1, 2, 3, 4))
@@ -50,7 +50,7 @@ def test_jit_vmap_and_plain_call_agree():
 
     def by_seed(seed):
         state = isl.init(jax.random.key(seed), D, cfg)
-        return isl.run(jax.random.key(seed + 1), state, sphere, cfg, 5)
+        return isl.evolve(jax.random.key(seed + 1), state, sphere, cfg, 5)
 
     vmapped, m_vmap = jax.jit(jax.vmap(by_seed))(seeds)
     np.testing.assert_allclose(plain.archive.theta, jitted.archive.theta, rtol=1e-6, atol=1e-6)
@@ -230,7 +230,7 @@ def test_test_overlap_still_optimises_the_sphere():
         return sphere(key, theta)
 
     state = isl.init(jax.random.key(0), D, cfg)
-    state, metrics = jax.jit(lambda s: isl.run(jax.random.key(1), s, fitness, cfg, 200))(state)
+    state, metrics = jax.jit(lambda s: isl.evolve(jax.random.key(1), s, fitness, cfg, 200))(state)
     budget = 200 * (cfg.pop_size + cfg.test_episodes)
     assert float(sphere(None, state.archive.theta)[0][0]) > 0.5 * random_search_best(sphere, budget, D)
     best = np.asarray(metrics["best_test_fitness"])[1:]

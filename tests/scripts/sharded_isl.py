@@ -98,7 +98,7 @@ def main():
 
     def run():
         state = isl.init(jax.random.key(0), template, cfg)
-        return isl.run(jax.random.key(1), state, fit, cfg, generations, test)
+        return isl.evolve(jax.random.key(1), state, fit, cfg, generations, test)
 
     state, metrics = jax.jit(run, out_shardings=sharding.replicated(mesh))()
     best = sharding.to_host(state.archive.theta[0])
