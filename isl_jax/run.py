@@ -66,10 +66,10 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def settings_from_args(ns: dict) -> Settings:
-    """Defaults < --config file < command-line options."""
+def settings_from_args(ns: dict, base: dict | None = None) -> Settings:
+    """Defaults (or ``base``, a resumed run's settings) < --config file < command-line options."""
     fields = {f.name: f for f in dataclasses.fields(Settings)}
-    values = {}
+    values = dict(base or {})
     if "config" in ns:
         values.update(load_file(ns["config"]))
         unknown = sorted(set(values) - set(fields))
@@ -117,7 +117,7 @@ def _main(argv) -> int:
             run_dir = Path(ns["resume"])
             saved = load_run_settings(run_dir)
             given = {k: v for k, v in ns.items() if k != "resume"}
-            requested = settings_from_args({**saved.to_json(), **given}).resolved()
+            requested = settings_from_args(given, base=saved.to_json()).resolved()
             diff = differences(saved, requested)
             if diff:
                 raise ValueError(f"{run_dir} was run with other settings: {'; '.join(diff)}")

@@ -348,7 +348,8 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
             print(f"isl_jax.run: error: {err}", file=sys.stderr)
             return 2
         chunk_index, elapsed = int(meta["chunk"]), float(meta["elapsed"])
-        outputs.truncate_metrics(metrics_path, host(carry.isl.generation))
+        if main:  # process 0 alone writes the run folder's logs
+            outputs.truncate_metrics(metrics_path, host(carry.isl.generation))
 
     say = print if main else (lambda *a, **k: None)
     t0 = time.time()

@@ -157,6 +157,13 @@ def test_paper_preset_reproduces_the_literal_reading(tmp_path):
     np.testing.assert_allclose(got, PAPER_REFERENCE, rtol=1e-5)
 
 
+def test_resume_reads_its_config_file_too(straight, tmp_path):
+    cfg = tmp_path / "other.yaml"
+    cfg.write_text("pop: 20\nsplit: [10, 6, 4]\n")
+    proc = cli("--resume", str(straight), "--config", str(cfg), check=False)
+    assert proc.returncode == 2 and "pop: 10 != 20" in proc.stderr
+
+
 def test_resume_refuses_other_settings(straight):
     proc = cli("--resume", str(straight), "--pop", "20", "--split", "10,6,4", check=False)
     assert proc.returncode == 2
