@@ -229,24 +229,49 @@ def save_checkpoint(manager, chunk_index: int, carry: TrainState, meta: dict):
 
 
 def restore_checkpoint(manager, template: TrainState):
-    """The latest checkpoint as (carry, meta); ValueError if there is none or it is unreadable."""
+    """The newest readable checkpoint as (carry, meta, damaged): ``damaged`` lists the newer
+    steps that could not be read (each with its first error line). ValueError if there is no
+    checkpoint or none is readable."""
     import orbax.checkpoint as ocp
 
-    step = manager.latest_step()
-    if step is None:
+    steps = sorted(manager.all_steps(), reverse=True)
+    if not steps:
         raise ValueError(f"no checkpoint in {manager.directory}")
     abstract = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), template)
-    try:
-        restored = manager.restore(
-            step,
-            args=ocp.args.Composite(
-                state=ocp.args.StandardRestore(abstract), meta=ocp.args.JsonRestore()
-            ),
-        )
-    except Exception as err:  # noqa: BLE001 - orbax raises many types for a damaged checkpoint
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ValueError(f"cannot restore checkpoint {step} in {manager.directory}: {first}") from None
-    return restored["state"], restored["meta"]
+    damaged = []
+    for step in steps:
+        try:
+            restored = manager.restore(
+                step,
+                args=ocp.args.Composite(
+                    state=ocp.args.StandardRestore(abstract), meta=ocp.args.JsonRestore()
+                ),
+            )
+            return restored["state"], restored["meta"], damaged
+        except Exception as err:  # noqa: BLE001 - orbax raises many types for a damaged checkpoint
+            first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+            damaged.append((step, first))
+            _quiet_abandoned_reads()
+    step, first = damaged[0]
+    raise ValueError(f"cannot restore checkpoint {step} in {manager.directory}: {first}")
+
+
+def _quiet_abandoned_reads():
+    """A failed orbax restore leaves reads in flight whose callbacks later find their event loop
+    closed; their tracebacks (logged by concurrent.futures, or raised in a thread) say nothing
+    the one-line error has not said. Keep them off stderr."""
+    import logging
+    import threading
+
+    logging.getLogger("concurrent.futures").setLevel(logging.CRITICAL)
+    default = threading.excepthook
+
+    def hook(args):
+        if isinstance(args.exc_value, RuntimeError) and "Event loop is closed" in str(args.exc_value):
+            return
+        default(args)
+
+    threading.excepthook = hook
 
 
 def _versions() -> dict:
@@ -343,10 +368,15 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     chunk_index, elapsed = 0, 0.0
     if resume:
         try:
-            carry, meta = restore_checkpoint(manager, carry)
+            carry, meta, damaged = restore_checkpoint(manager, carry)
         except ValueError as err:
+            manager.close()
             print(f"isl_jax.run: error: {err}", file=sys.stderr)
             return 2
+        for step, why in damaged:
+            print(f"isl_jax.run: warning: checkpoint {step} is damaged ({why}); "
+                  f"resuming from chunk {int(meta['chunk'])}", file=sys.stderr)
+            manager.delete(step)  # rewritten when the run gets there again
         chunk_index, elapsed = int(meta["chunk"]), float(meta["elapsed"])
         if main:  # process 0 alone writes the run folder's logs
             outputs.truncate_metrics(metrics_path, host(carry.isl.generation))
@@ -423,6 +453,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
                     f"continue with --resume {run_dir}",
                     file=sys.stderr,
                 )
+                manager.close()
                 return 130
     finally:
         for s, h in old_handlers.items():
@@ -432,6 +463,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     if bar is not None:
         bar.close()
     save_checkpoint(manager, chunk_index, carry, meta())
+    manager.close()
     if not main:
         return 0
     params, stats, seed = trainer.best_params(carry)

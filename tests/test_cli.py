@@ -332,3 +332,20 @@ def test_four_devices_for_several_chunks_and_a_resume_equal_one_device(straight,
         assert g["env_steps"] == w["env_steps"] and g["best_style"] == w["best_style"]
         np.testing.assert_allclose([g["gen_best"], g["best_test_fitness"]], [w["gen_best"], w["best_test_fitness"]],
                                    rtol=1e-5)
+
+
+def test_a_damaged_latest_checkpoint_falls_back_to_the_one_before(straight, tmp_path):
+    import shutil
+
+    run = tmp_path / straight.name
+    shutil.copytree(straight, run)
+    (run / "summary.json").unlink()
+    steps = sorted(int(p.name) for p in (run / "checkpoints").iterdir() if p.name.isdigit())
+    assert len(steps) == 2
+    for f in (run / "checkpoints" / str(steps[-1])).rglob("*"):
+        if f.is_file() and f.stat().st_size > 0 and f.parent.name == "d":  # the array files
+            f.write_bytes(f.read_bytes()[: f.stat().st_size // 2])
+    proc = cli("--resume", str(run))
+    assert f"checkpoint {steps[-1]} is damaged" in proc.stderr
+    assert "Traceback" not in proc.stderr and "Event loop is closed" not in proc.stderr
+    assert comparable(run) == comparable(straight)
