@@ -27,11 +27,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 
-# Each variant: CLI settings over the default preset (the measured best; see README).
+# Each variant: CLI settings over the default preset (the measured best; see README). The preset
+# may differ per task (settings.ENV_PRESETS): for swimmer "default" is plain-1.0's settings.
 VARIANTS = {
     "default": {},
     "paper": {"preset": "paper"},
     # Parameterisation and scale.
+    "fan-in": {"param": "fan_in"},
     "plain-1.0": {"param": "plain", "init_scale": 1.0},
     "plain-0.1": {"param": "plain", "init_scale": 0.1},
     "out-gain-1": {"output_gain": 1.0},

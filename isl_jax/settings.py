@@ -44,6 +44,20 @@ PRESETS = {
 }
 
 
+# Per-task entries of a preset, where the ablation found a task to need another choice
+# (benchmarks/results/ablation-cpu.json): swimmer learns with the paper's unscaled N(0, 1)
+# weights (fresh evaluation 154 with fan_in, see README), so its default keeps them.
+ENV_PRESETS = {
+    "default": {"swimmer": {"param": "plain"}},
+    "paper": {},
+}
+
+
+def preset_values(preset: str, env: str) -> dict:
+    """The settings a preset fills for a task."""
+    return {**PRESETS[preset], **ENV_PRESETS[preset].get(env, {})}
+
+
 def _field(default, help: str, **meta):
     return dataclasses.field(default=default, metadata={"help": help, **meta})
 
@@ -154,7 +168,7 @@ class Settings:
         import envs
 
         spec = envs.spec(self.env)
-        preset = {k: v for k, v in PRESETS[self.preset].items() if getattr(self, k) is None}
+        preset = {k: v for k, v in preset_values(self.preset, self.env).items() if getattr(self, k) is None}
         return dataclasses.replace(
             self,
             max_steps=self.max_steps or spec.max_env_steps,

@@ -96,3 +96,11 @@ def test_paper_preset_is_the_plain_reading():
     assert (r.param, r.noise, r.normalize_obs, r.common_keys, r.episodes, c.retest, c.init_scale) == (
         "plain", "state", False, False, 1, False, 1.0)
     assert Settings(preset="paper", noise="none").resolved().noise == "none"  # a flag beats the preset
+
+
+def test_a_preset_can_choose_per_task():
+    from isl_jax.settings import Settings
+
+    assert Settings(env="swimmer").resolved().param == "plain"
+    assert Settings(env="reacher").resolved().param == "fan_in"
+    assert Settings(env="swimmer", param="fan_in").resolved().param == "fan_in"
