@@ -238,8 +238,9 @@ def table(results) -> str:
             what = ", ".join(f"{k}={v}" for k, v in VARIANTS.get(variant, {}).items()) or "—"
             steps = sum(c["env_steps"]) / len(c["env_steps"])
             wall = (c["run_seconds"] + c.get("jit_seconds", 0)) / 60
+            seeds = len(fe["per_seed_mean"])
             lines.append(
-                f"| {task} | {variant} | {what} | {fe['mean']:.2f} ± {fe['std']:.2f} ({len(fe['per_seed_mean'])} seeds) "
+                f"| {task} | {variant} | {what} | {fe['mean']:.2f} ± {fe['std']:.2f} ({seeds} seeds) "
                 f"| {arch_s} | {steps / 1e6:.2f}M | {wall:.1f} | {c['device'].split(':')[-1]} |"
             )
     return "\n".join(lines)

@@ -134,7 +134,9 @@ class Settings:
             _positive(name, getattr(self, name))
         if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
             raise ValueError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
-        for name in ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes", "episodes", "archive_size"):
+        optional = ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes", "episodes",
+                    "archive_size")
+        for name in optional:
             if getattr(self, name) is not None:
                 _positive(name, getattr(self, name))
         if self.process_id is not None and self.process_id < 0:

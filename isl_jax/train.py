@@ -485,7 +485,8 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     outputs.plot_curve(metrics_path, run_dir / "curve.png", f"ISL on {settings.env}")
     finals = host(carry.isl.archive.test_fitness[:, 0])
     t_eval = time.time()
-    returns, _ = jax.jit(trainer.final_evaluation, static_argnums=2)(carry, eval_key(settings.seed), settings.final_episodes)
+    evaluate = jax.jit(trainer.final_evaluation, static_argnums=2)
+    returns, _ = evaluate(carry, eval_key(settings.seed), settings.final_episodes)
     final = summarize_final(host(returns))
     final["seconds"] = time.time() - t_eval
     final["keys"] = f"fold_in(key({settings.seed}), {EVAL_TAG}), never used in training; mean action"
