@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from isl_jax.settings import PRESETS, Settings, differences, kind, load_file, parse_int
+from isl_jax.settings import ENV_PRESETS, PRESETS, Settings, differences, kind, load_file, parse_int
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -37,7 +37,11 @@ def build_parser() -> argparse.ArgumentParser:
         flag = "--" + f.name.replace("_", "-")
         default = f.default if not isinstance(f.default, tuple) else ",".join(map(str, f.default))
         if f.name in PRESETS["default"]:
-            default = ", ".join(f"{name}: {values[f.name]}" for name, values in PRESETS.items())
+            parts = []
+            for name, values in PRESETS.items():
+                per_env = [f"{env}: {v[f.name]}" for env, v in ENV_PRESETS[name].items() if f.name in v]
+                parts.append(f"{name}: {values[f.name]}" + (f" ({', '.join(per_env)})" if per_env else ""))
+            default = ", ".join(parts)
         help_text = f"{f.metadata['help']} (default: {default})"
         if kind(f) == "flag":
             parser.add_argument(flag, dest=f.name, action="store_true", help=help_text)

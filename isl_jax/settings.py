@@ -79,7 +79,10 @@ class Settings:
     alpha_schedule: str = _field("cos_p2", "Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2")
     clip: float = _field(1.5, "clamp factor on best's per-layer bounds")
     p_full: float = _field(0.5, "imitation: probability of perturbing every parameter")
-    preset: str = _field("default", "fills the settings below left unset: default (measured best) or paper")
+    preset: str = _field(
+        "default", "default (the measured best) or paper (the literal reading): fills the options whose default "
+        "names both, where left unset"
+    )
     param: str | None = _field(
         None, "theta -> weights: plain (w = theta, the paper) or fan_in (w = gain * theta / sqrt(fan_in))", kind="str"
     )
