@@ -91,7 +91,12 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=()) ->
         summary = json.loads((folder / "summary.json").read_text())
         if summary["stopped"] == "budget":
             return _record(folder, summary)
-    if folder is not None and (folder / "checkpoints").is_dir():
+    if folder is not None and not any(p.name.isdigit() for p in (folder / "checkpoints").glob("*")):
+        import shutil
+
+        shutil.rmtree(folder)  # cut before its first checkpoint: start the cell again
+        folder = None
+    if folder is not None:
         cmd = base + ["--resume", str(folder)]
     else:
         overrides = []

@@ -44,11 +44,12 @@ PRESETS = {
 }
 
 
-# Per-task entries of a preset, where the ablation found a task to need another choice
-# (benchmarks/results/ablation-cpu.json): swimmer learns with the paper's unscaled N(0, 1)
-# weights (fresh evaluation 154 with fan_in, see README), so its default keeps them.
+# Per-task entries of a preset, where the ablation found a task to need other choices
+# (benchmarks/results/ablation-cpu.json, README): on swimmer none of the departures helped (the
+# paper's reading 303 +- 33, unscaled weights with the rest of the default 289 +- 39, fan_in
+# 154 +- 26), so its default is the paper's reading.
 ENV_PRESETS = {
-    "default": {"swimmer": {"param": "plain"}},
+    "default": {"swimmer": dict(PRESETS["paper"])},
     "paper": {},
 }
 

@@ -102,5 +102,6 @@ def test_a_preset_can_choose_per_task():
     from isl_jax.settings import Settings
 
     assert Settings(env="swimmer").resolved().param == "plain"
+    assert Settings(env="swimmer").resolved().normalize_obs is False
     assert Settings(env="reacher").resolved().param == "fan_in"
     assert Settings(env="swimmer", param="fan_in").resolved().param == "fan_in"
