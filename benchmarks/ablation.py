@@ -232,20 +232,30 @@ def plan(results, tasks, variants, runs: Path):
 
 
 def table(results) -> str:
-    """The README table: per task and variant, the fresh evaluation (mean +- std over seeds)."""
-    lines = ["| task | variant | what changes | fresh eval (100 ep./seed) | archived best | env steps | "
-             "wall min | device |", "|---|---|---|---|---|---|---|---|"]
+    """The README table: per task and variant, the settings that run used and its fresh evaluation
+    (mean +- std over seeds of each seed's 100-episode mean) beside the archive's own score."""
+    lines = ["| task | variant | param (gains) | noise | obs norm | common keys | re-test, archive | a, b "
+             "| fresh eval (100 ep./seed) | archived best | env steps | wall min | device |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for task, cells in results.get("cells", {}).items():
         for variant, c in cells.items():
-            fe = c["final_eval"]
+            fe, st = c["final_eval"], c["settings"]
             arch = c.get("archived_best_test_return")
             arch_s = f"{sum(arch) / len(arch):.2f}" if arch else "—"
-            what = ", ".join(f"{k}={v}" for k, v in VARIANTS.get(variant, {}).items()) or "—"
             steps = sum(c["env_steps"]) / len(c["env_steps"])
             wall = (c["run_seconds"] + c.get("jit_seconds", 0)) / 60
             seeds = len(fe["per_seed_mean"])
+            if c["algo"] == "OpenES":
+                cols = f"plain, 0.1 N(0, 1) | — | no | no | — | — (evosax OpenES, P = {st['pop']})"
+            else:
+                param = st["param"] + (f" ({st['hidden_gain']:g}, {st['output_gain']:g})" if st["param"] == "fan_in"
+                                       else f" (init {st['init_scale']:g})")
+                yes = {True: "yes", False: "no"}
+                retest = f"{yes[st['retest']]}, {st.get('archive_size') or 1}"
+                cols = (f"{param} | {st['noise']} | {yes[st['normalize_obs']]} | {yes[st['common_keys']]} | {retest} "
+                        f"| {st['imitate_low']:g}, {st['imitate_high']:g}")
             lines.append(
-                f"| {task} | {variant} | {what} | {fe['mean']:.2f} ± {fe['std']:.2f} ({seeds} seeds) "
+                f"| {task} | {variant} | {cols} | **{fe['mean']:.2f} ± {fe['std']:.2f}** ({seeds} seeds) "
                 f"| {arch_s} | {steps / 1e6:.2f}M | {wall:.1f} | {c['device'].split(':')[-1]} |"
             )
     return "\n".join(lines)
