@@ -104,7 +104,8 @@ def episode_obs(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, t
         alive = ~done
         if blocked:  # the last block may overrun the episode limit
             alive = alive & (t < cfg.episode_length)
-        moments = normalizer.moments_add(moments, state.obs, shift, (alive & counted).astype(jnp.float32))
+        if cfg.normalize_obs:  # the statistics cost nothing where nobody reads them
+            moments = normalizer.moments_add(moments, state.obs, shift, (alive & counted).astype(jnp.float32))
         # Per-step keys by fold_in: the action noise at step t does not depend on the horizon.
         action = policy.act(jax.random.fold_in(k_act, t), params, state.obs, deterministic, obs_stats)
         state = env.step(state, action)

@@ -11,6 +11,7 @@ chunks.
 from __future__ import annotations
 
 import dataclasses
+from functools import partial
 
 import jax
 import jax.numpy as jnp
@@ -76,8 +77,8 @@ class Trainer:
         if self.rollout_cfg.normalize_obs:
             # This generation's episodes (tests included) see the statistics as they stand; its
             # training episodes' observations are merged in afterwards.
-            fitness_fn = _with_stats(fitness_fn, carry.obs_stats)
-            test_fn = _with_stats(test_fn, carry.obs_stats)
+            fitness_fn = partial(fitness_fn, obs_stats=carry.obs_stats)
+            test_fn = partial(test_fn, obs_stats=carry.obs_stats)
             new, metrics, seen = isl.step(
                 sub, carry.isl, fitness_fn, self.cfg, test_fn, has_aux=True, context=carry.obs_stats
             )
@@ -135,13 +136,6 @@ def evaluate_policies(env, rollout_cfg, thetas: jax.Array, key, episodes: int = 
     if obs_stats is None:
         return jax.vmap(lambda t: one(t, None))(thetas)
     return jax.vmap(one)(thetas, obs_stats)
-
-
-def _with_stats(fn, stats):
-    def call(key, theta, **kwargs):
-        return fn(key, theta, obs_stats=stats, **kwargs)
-
-    return call
 
 
 def eval_key(seed: int) -> jax.Array:
