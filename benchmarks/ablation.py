@@ -50,6 +50,9 @@ VARIANTS = {
     "episodes-3": {"episodes": 3},
     # The imitation range and the clamp.
     "imitate-0.5": {"imitate_low": -0.5, "imitate_high": 0.5},
+    "imitate-0.2": {"imitate_low": -0.2, "imitate_high": 0.2},
+    "imitate-0.1": {"imitate_low": -0.1, "imitate_high": 0.1},
+    "imitate-0.2-episodes-3": {"imitate_low": -0.2, "imitate_high": 0.2, "episodes": 3},
     "clip-3": {"clip": 3.0},
     "OpenES": {"algo": "OpenES"},
 }

@@ -11,6 +11,7 @@ chunks.
 from __future__ import annotations
 
 import dataclasses
+import sys
 from functools import partial
 
 import jax
@@ -232,6 +233,7 @@ def restore_checkpoint(manager, template: TrainState):
     if not steps:
         raise ValueError(f"no checkpoint in {manager.directory}")
     abstract = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), template)
+    _quiet_abandoned_reads()  # before the first read: a failing one's siblings report at once
     damaged = []
     for step in steps:
         try:
@@ -245,27 +247,41 @@ def restore_checkpoint(manager, template: TrainState):
         except Exception as err:  # noqa: BLE001 - orbax raises many types for a damaged checkpoint
             first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
             damaged.append((step, first))
-            _quiet_abandoned_reads()
     step, first = damaged[0]
     raise ValueError(f"cannot restore checkpoint {step} in {manager.directory}: {first}")
 
 
 def _quiet_abandoned_reads():
-    """A failed orbax restore leaves reads in flight whose callbacks later find their event loop
-    closed; their tracebacks (logged by concurrent.futures, or raised in a thread) say nothing
-    the one-line error has not said. Keep them off stderr."""
+    """A failed orbax restore leaves reads in flight whose callbacks then find their event loop
+    closed; their tracebacks (logged by concurrent.futures, raised in a thread, or printed from
+    a native callback) say nothing the one-line error has not said. Keep them off stderr."""
     import logging
     import threading
 
     logging.getLogger("concurrent.futures").setLevel(logging.CRITICAL)
-    default = threading.excepthook
+    logging.getLogger("asyncio").setLevel(logging.CRITICAL)
 
-    def hook(args):
-        if isinstance(args.exc_value, RuntimeError) and "Event loop is closed" in str(args.exc_value):
-            return
-        default(args)
+    def closed_loop(exc) -> bool:
+        return isinstance(exc, RuntimeError) and "Event loop is closed" in str(exc)
 
-    threading.excepthook = hook
+    if getattr(threading.excepthook, "_isl_quiet", False):
+        return
+    thread_hook, sys_hook, unraisable_hook = threading.excepthook, sys.excepthook, sys.unraisablehook
+
+    def on_thread(args):
+        if not closed_loop(args.exc_value):
+            thread_hook(args)
+
+    def on_error(kind, value, tb):
+        if not closed_loop(value):
+            sys_hook(kind, value, tb)
+
+    def on_unraisable(args):
+        if not closed_loop(args.exc_value):
+            unraisable_hook(args)
+
+    on_thread._isl_quiet = True
+    threading.excepthook, sys.excepthook, sys.unraisablehook = on_thread, on_error, on_unraisable
 
 
 def _versions() -> dict:
@@ -298,7 +314,6 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     """Run (or resume, when ``run_dir`` is given) a training job; returns the exit code."""
     import json
     import signal
-    import sys
     import time
     from pathlib import Path
 
