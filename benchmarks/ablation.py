@@ -54,6 +54,9 @@ VARIANTS = {
     "imitate-0.1": {"imitate_low": -0.1, "imitate_high": 0.1},
     "imitate-0.2-episodes-3": {"imitate_low": -0.2, "imitate_high": 0.2, "episodes": 3},
     "clip-3": {"clip": 3.0},
+    # Which agents the learning style moves.
+    "ranked": {"learners": "ranked"},
+    "ranked-imitate-0.2": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2},
     "OpenES": {"algo": "OpenES"},
 }
 BUDGETS = {"reacher": 2_000_000, "swimmer": 2_000_000, "hopper": 4_000_000, "halfcheetah": 4_000_000,
@@ -127,9 +130,9 @@ def _record(folder: Path, summary: dict) -> dict:
             curve.append([row["seed"], row["env_steps"], row["best_test_fitness"]])
     return {
         "algo": "ISL",
-        "settings": {k: config["settings"][k] for k in (
+        "settings": {k: config["settings"].get(k) for k in (
             "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
-            "common_keys", "episodes", "retest", "archive_size", "imitate_low", "imitate_high", "clip", "pop", "split",
+            "common_keys", "episodes", "retest", "archive_size", "learners", "imitate_low", "imitate_high", "clip", "pop", "split",
             "test_overlap")},
         "final_eval": summary["final_eval"],
         "archived_best_test_return": summary["best_test_return"],

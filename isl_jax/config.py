@@ -10,6 +10,7 @@ import math
 import warnings
 
 SCHEDULES = ("cos_p2", "cos2")
+LEARNERS = ("own", "ranked")
 
 
 class ConfigError(ValueError):
@@ -47,6 +48,10 @@ class ISLConfig:
     # same call as the generation's best) and score it by the mean of all its test episodes, so
     # the archive does not keep a lucky draw (the maximum of noisy means).
     retest: bool = False
+    # Which agents the learning style moves (Eq. 8's theta_i(t)): "own", each learner its own
+    # vector from generation to generation; "ranked", the n_learn fittest agents of the last
+    # generation (by training fitness), whichever style produced them.
+    learners: str = "own"
 
     def __post_init__(self):
         split = tuple(self.split)
@@ -99,6 +104,8 @@ class ISLConfig:
             raise ConfigError(f"clip must be > 0, got {self.clip}")
         if self.init_scale <= 0:
             raise ConfigError(f"init_scale must be > 0, got {self.init_scale}")
+        if self.learners not in LEARNERS:
+            raise ConfigError(f"learners must be one of {', '.join(LEARNERS)}, got {self.learners!r}")
         for name in ("test_overlap", "retest"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")

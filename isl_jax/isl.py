@@ -119,7 +119,10 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     imitate = partial(
         styles.imitate, low=cfg.imitate_low, high=cfg.imitate_high, p_full=cfg.p_full
     )
-    learners = state.theta[:n_learn]
+    if cfg.learners == "ranked":  # the last generation's n_learn fittest, fittest first
+        learners = state.theta[jnp.argsort(-sanitize(state.fitness), stable=True)[:n_learn]]
+    else:  # each learner's own vector
+        learners = state.theta[:n_learn]
     learned = styles.learn(k_learn, learners, best, alpha(state, cfg), cfg.beta)
     # A learner equal to best gets a zero Levy step (Eq. 9) and would stay frozen forever:
     # re-seed it with the imitation rule instead.

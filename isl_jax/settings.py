@@ -28,6 +28,9 @@ PRESETS = {
         "episodes": 1,
         "retest": True,
         "archive_size": 5,
+        "learners": "own",
+        "imitate_low": -1.0,
+        "imitate_high": 1.0,
     },
     "paper": {
         "param": "plain",
@@ -40,6 +43,9 @@ PRESETS = {
         "episodes": 1,
         "retest": False,
         "archive_size": 1,
+        "learners": "own",
+        "imitate_low": -1.0,
+        "imitate_high": 1.0,
     },
 }
 
@@ -104,8 +110,13 @@ class Settings:
         None, "re-test the archived best every generation; score it by all its tests (true/false)", kind="bool"
     )
     beta: float = _field(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
-    imitate_low: float = _field(-1.0, "imitation range a of U(a, b) (Eq. 11)")
-    imitate_high: float = _field(1.0, "imitation range b of U(a, b) (Eq. 11)")
+    imitate_low: float | None = _field(None, "imitation range a of U(a, b) (Eq. 11)", kind="float")
+    imitate_high: float | None = _field(None, "imitation range b of U(a, b) (Eq. 11)", kind="float")
+    learners: str | None = _field(
+        None,
+        "the agents the learning style moves: own (each its own vector) or ranked (the last generation's fittest)",
+        kind="str",
+    )
     archive_size: int | None = _field(None, "agents kept in the archive R (top-k by test return)", kind="int")
     final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
     solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
@@ -168,6 +179,10 @@ class Settings:
         for name, valid in (("param", PARAMS), ("noise", NOISES), ("activation", ACTIVATIONS)):
             if getattr(self, name) is not None and getattr(self, name) not in valid:
                 raise ValueError(f"unknown {name} {getattr(self, name)!r}; valid: {', '.join(valid)}")
+        from isl_jax.config import LEARNERS
+
+        if self.learners is not None and self.learners not in LEARNERS:
+            raise ValueError(f"unknown learners {self.learners!r}; valid: {', '.join(LEARNERS)}")
 
     def resolved(self) -> Settings:
         """Fill per-env defaults (episode length, step budget) from ``envs.SPECS``."""
@@ -190,6 +205,7 @@ class Settings:
             imitate_high=s.imitate_high,
             archive_size=s.archive_size,
             retest=s.retest,
+            learners=s.learners,
             pop_size=s.pop,
             split=s.split,
             alpha_max=s.alpha_max,

@@ -247,3 +247,26 @@ def test_styles_follow_the_last_best_while_the_archive_is_empty():
     theta, _ = isl.ask(jax.random.key(2), state, cfg)
     assert float(jnp.max(jnp.abs(theta - state.pending))) < 0.05
     assert float(jnp.min(jnp.abs(theta).mean(axis=1))) > 0.1  # not the zero row
+
+
+@pytest.mark.filterwarnings("ignore:split")
+@pytest.mark.parametrize("learners", ["own", "ranked"])
+def test_learners_own_keep_their_rows_ranked_take_the_fittest(learners, monkeypatch):
+    """With the Levy step switched off, the learning group is exactly the agents it moves:
+    rows 0..n-1 of the last population ("own") or its n fittest, fittest first ("ranked")."""
+    cfg = _cfg(pop_size=6, split=(2, 2, 2), learners=learners, clip=100.0)
+    state = isl.init(jax.random.key(0), D, cfg)
+    state, _ = isl.step(jax.random.key(1), state, sphere, cfg)
+    # A best that is none of the agents (a learner equal to best would be re-seeded).
+    archive = state.archive.replace(theta=state.archive.theta.at[0].multiply(0.5))
+    state = state.replace(archive=archive)
+    monkeypatch.setattr(isl.styles, "learn", lambda key, theta, best, alpha, beta: theta)
+    theta, _ = isl.ask(jax.random.key(2), state, cfg)
+    rows = np.argsort(-np.asarray(state.fitness), kind="stable")[:2] if learners == "ranked" else [0, 1]
+    np.testing.assert_array_equal(theta[:2], state.theta[np.asarray(rows)])
+    assert list(rows) != [0, 1] or learners == "own"  # the case tells the two apart
+
+
+def test_unknown_learners_is_refused():
+    with pytest.raises(isl.ConfigError, match="learners"):
+        isl.ISLConfig(learners="best")
