@@ -54,6 +54,10 @@ VARIANTS = {
     "imitate-0.1": {"imitate_low": -0.1, "imitate_high": 0.1},
     "imitate-0.2-episodes-3": {"imitate_low": -0.2, "imitate_high": 0.2, "episodes": 3},
     "clip-3": {"clip": 3.0},
+    # The network and the population.
+    "hidden-32": {"hidden": "32,32"},
+    "hidden-16": {"hidden": "16,16"},
+    "pop-20": {"pop": 20, "split": "10,6,4"},
     # Which agents the learning style moves.
     "ranked": {"learners": "ranked"},
     "ranked-imitate-0.2": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2},
@@ -132,8 +136,8 @@ def _record(folder: Path, summary: dict) -> dict:
         "algo": "ISL",
         "settings": {k: config["settings"].get(k) for k in (
             "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
-            "common_keys", "episodes", "retest", "archive_size", "learners", "imitate_low", "imitate_high", "clip", "pop", "split",
-            "test_overlap")},
+            "common_keys", "episodes", "retest", "archive_size", "learners", "imitate_low", "imitate_high", "clip",
+            "pop", "split", "hidden", "test_overlap")},
         "final_eval": summary["final_eval"],
         "archived_best_test_return": summary["best_test_return"],
         "env_steps": summary["env_steps"],

@@ -16,6 +16,7 @@ from flax import struct
 
 from isl_jax import params, styles
 from isl_jax.config import ISLConfig
+from isl_jax.count import Count
 from isl_jax.levy import alpha_schedule
 
 # Which style produced an agent (the "best_style" metric).
@@ -56,8 +57,8 @@ class ISLState:
     fitness: jax.Array
     archive: Archive
     generation: jax.Array  # int32 scalar
-    env_steps: jax.Array  # int32: every agent's real steps plus the test episodes' steps
-    train_steps: jax.Array  # int32: the population's steps only
+    env_steps: Count  # every agent's real steps plus the test episodes' steps (64-bit)
+    train_steps: Count  # the population's steps only (64-bit)
     pending: jax.Array  # [D]: the last generation's best by training fitness
     has_pending: jax.Array  # bool: ``pending`` is set (and, with test_overlap, not yet tested)
     layer_sizes: tuple = struct.field(pytree_node=False, default=())
@@ -90,8 +91,8 @@ def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
         fitness=jnp.full((cfg.pop_size,), -jnp.inf, jnp.float32),
         archive=archive,
         generation=zero,
-        env_steps=zero,
-        train_steps=zero,
+        env_steps=Count.zeros(),
+        train_steps=Count.zeros(),
         pending=jnp.zeros((dim,)),
         has_pending=jnp.zeros((), bool),
         layer_sizes=layer_sizes,
@@ -100,7 +101,7 @@ def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
 
 def alpha(state: ISLState, cfg: ISLConfig) -> jax.Array:
     """Eq. 10 at the state's budget progress ``env_steps / max_env_steps``."""
-    progress = state.env_steps.astype(jnp.float32) / cfg.max_env_steps
+    progress = state.env_steps.to_float() / float(cfg.max_env_steps)
     return alpha_schedule(progress, cfg.alpha_min, cfg.alpha_max, cfg.alpha_schedule)
 
 

@@ -12,7 +12,17 @@ import json
 import sys
 from pathlib import Path
 
-from isl_jax.settings import ENV_PRESETS, PRESETS, Settings, differences, kind, load_file, parse_int
+from isl_jax.config import ConfigError
+from isl_jax.settings import (
+    ENV_PRESETS,
+    PRESETS,
+    Settings,
+    SettingsError,
+    differences,
+    kind,
+    load_file,
+    parse_int,
+)
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -78,7 +88,7 @@ def settings_from_args(ns: dict, base: dict | None = None) -> Settings:
         values.update(load_file(ns["config"]))
         unknown = sorted(set(values) - set(fields))
         if unknown:
-            raise ValueError(f"unknown setting(s) in {ns['config']}: {', '.join(unknown)}")
+            raise SettingsError(f"unknown setting(s) in {ns['config']}: {', '.join(unknown)}")
     values.update({k: v for k, v in ns.items() if k in fields})
     return Settings.from_dict(values)
 
@@ -87,7 +97,7 @@ def check_env(name: str):
     import envs
 
     if name not in envs.names():
-        raise ValueError(f"unknown env {name!r}; valid: {', '.join(envs.names())}")
+        raise SettingsError(f"unknown env {name!r}; valid: {', '.join(envs.names())}")
 
 
 def main(argv=None) -> int:
@@ -124,7 +134,7 @@ def _main(argv) -> int:
             requested = settings_from_args(given, base=saved.to_json()).resolved()
             diff = differences(saved, requested)
             if diff:
-                raise ValueError(f"{run_dir} was run with other settings: {'; '.join(diff)}")
+                raise SettingsError(f"{run_dir} was run with other settings: {'; '.join(diff)}")
             settings = requested
         else:
             settings = settings_from_args(ns)
@@ -138,13 +148,13 @@ def _main(argv) -> int:
         import jax
 
         if settings.devices is not None and settings.devices > jax.device_count():
-            raise ValueError(f"--devices {settings.devices}: only {jax.device_count()} device(s) here")
+            raise SettingsError(f"--devices {settings.devices}: only {jax.device_count()} device(s) here")
         if run_dir is None:
             try:
                 Path(settings.out).mkdir(parents=True, exist_ok=True)
             except OSError as err:
-                raise ValueError(f"--out {settings.out}: cannot create it ({err.strerror or err})") from None
-    except (ValueError, OSError) as err:
+                raise SettingsError(f"--out {settings.out}: cannot create it ({err.strerror or err})") from None
+    except (SettingsError, ConfigError) as err:  # the settings' own validation, nothing deeper
         raise UsageError(str(err).splitlines()[0]) from None
     from isl_jax.train import train_run
 
@@ -154,13 +164,13 @@ def _main(argv) -> int:
 def load_run_settings(run_dir: Path) -> Settings:
     config = run_dir / "config.json"
     if not run_dir.is_dir():
-        raise ValueError(f"run folder not found: {run_dir}")
+        raise SettingsError(f"run folder not found: {run_dir}")
     if not config.is_file():
-        raise ValueError(f"{run_dir} is not a run folder (no config.json)")
+        raise SettingsError(f"{run_dir} is not a run folder (no config.json)")
     try:
         data = json.loads(config.read_text())["settings"]
-    except (ValueError, KeyError) as err:
-        raise ValueError(f"cannot read {config}: {err}") from None
+    except (OSError, ValueError, KeyError) as err:
+        raise SettingsError(f"cannot read {config}: {err}") from None
     return Settings.from_dict(data)
 
 
@@ -170,13 +180,13 @@ def evaluate_run(ns: dict) -> int:
     settings = load_run_settings(run_dir).resolved()
     policy_file = run_dir / "best_policy.msgpack"
     if not policy_file.is_file():
-        raise ValueError(f"{run_dir} has no best_policy.msgpack")
+        raise SettingsError(f"{run_dir} has no best_policy.msgpack")
     try:
         episodes = parse_int(ns.get("eval_episodes", 100))
-    except ValueError as err:
-        raise ValueError(f"eval-episodes: {err}") from None
+    except SettingsError as err:
+        raise SettingsError(f"eval-episodes: {err}") from None
     if episodes <= 0:
-        raise ValueError(f"eval-episodes must be positive, got {episodes}")
+        raise SettingsError(f"eval-episodes must be positive, got {episodes}")
     check_env(settings.env)
     import numpy as np
 
@@ -198,10 +208,10 @@ def replay_run(ns: dict) -> int:
     run_dir = Path(ns["render"] if "render" in ns else ns["export_trajectory"][0])
     settings = load_run_settings(run_dir).resolved()
     if not (run_dir / "best_policy.msgpack").is_file():
-        raise ValueError(f"{run_dir} has no best_policy.msgpack")
+        raise SettingsError(f"{run_dir} has no best_policy.msgpack")
     frames = parse_int(ns.get("render_frames", 8))
     if frames <= 0:
-        raise ValueError(f"render-frames must be positive, got {frames}")
+        raise SettingsError(f"render-frames must be positive, got {frames}")
     check_env(settings.env)
     from isl_jax import replay
 

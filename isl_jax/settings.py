@@ -14,8 +14,14 @@ from pathlib import Path
 
 from isl_jax.config import ISLConfig
 
+
 # The choices the paper leaves open (see README "What ISL needs to learn"). A preset fills every
 # such setting that is left unset; "paper" is the literal reading of the paper's text.
+class SettingsError(ValueError):
+    """A setting (flag, config-file entry or run folder) a job cannot run with: the CLI prints
+    its message as one line and exits 2."""
+
+
 PRESETS = {
     "default": {
         "param": "fan_in",
@@ -73,7 +79,9 @@ def _field(default, help: str, **meta):
 class Settings:
     env: str = _field("reacher", "task name (see --list-envs)")
     pop: int = _field(10, "population size P")
-    split: tuple = _field((5, 3, 2), "learn,imitate,self-study counts summing to --pop")
+    split: tuple = _field(
+        (5, 3, 2), "learn,imitate,self-study: counts summing to --pop, or fractions summing to 1", kind="split"
+    )
     max_steps: int | None = _field(None, "env-step budget incl. test episodes (default: the paper's per env)")
     seeds: int = _field(1, "independent seeds, run together in one compiled program")
     seed: int = _field(0, "base random seed")
@@ -148,41 +156,41 @@ class Settings:
         for name in ("pop", "seeds", "test_episodes", "checkpoint_every", "unroll", "final_episodes"):
             _positive(name, getattr(self, name))
         if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
-            raise ValueError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
+            raise SettingsError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
         optional = ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes", "episodes",
                     "archive_size")
         for name in optional:
             if getattr(self, name) is not None:
                 _positive(name, getattr(self, name))
         if self.process_id is not None and self.process_id < 0:
-            raise ValueError(f"process_id must be >= 0, got {self.process_id}")
+            raise SettingsError(f"process_id must be >= 0, got {self.process_id}")
         if self.seed < 0:
-            raise ValueError(f"seed must be >= 0, got {self.seed}")
+            raise SettingsError(f"seed must be >= 0, got {self.seed}")
         if self.time_limit is not None and not (math.isfinite(self.time_limit) and self.time_limit > 0):
-            raise ValueError(f"time_limit must be a positive number of minutes, got {self.time_limit}")
+            raise SettingsError(f"time_limit must be a positive number of minutes, got {self.time_limit}")
         for name in ("alpha_max", "alpha_min", "clip", "p_full", "init_scale", "hidden_gain", "output_gain", "beta",
                      "imitate_low", "imitate_high"):
             value = getattr(self, name)
             if value is not None and not math.isfinite(value):
-                raise ValueError(f"{name} must be finite, got {value}")
+                raise SettingsError(f"{name} must be finite, got {value}")
         for name in ("hidden_gain", "output_gain", "init_scale"):
             if getattr(self, name) is not None and getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+                raise SettingsError(f"{name} must be > 0, got {getattr(self, name)}")
         if not self.hidden or any(not isinstance(h, int) or isinstance(h, bool) or h <= 0 for h in self.hidden):
-            raise ValueError(f"hidden sizes must be positive integers, got {','.join(map(str, self.hidden))}")
+            raise SettingsError(f"hidden sizes must be positive integers, got {','.join(map(str, self.hidden))}")
         if self.solver_preset not in ("fast", "brax"):
-            raise ValueError(f"solver_preset must be fast or brax, got {self.solver_preset!r}")
+            raise SettingsError(f"solver_preset must be fast or brax, got {self.solver_preset!r}")
         if self.preset not in PRESETS:
-            raise ValueError(f"unknown preset {self.preset!r}; valid: {', '.join(PRESETS)}")
+            raise SettingsError(f"unknown preset {self.preset!r}; valid: {', '.join(PRESETS)}")
         from isl_jax.policy import ACTIVATIONS, NOISES, PARAMS
 
         for name, valid in (("param", PARAMS), ("noise", NOISES), ("activation", ACTIVATIONS)):
             if getattr(self, name) is not None and getattr(self, name) not in valid:
-                raise ValueError(f"unknown {name} {getattr(self, name)!r}; valid: {', '.join(valid)}")
+                raise SettingsError(f"unknown {name} {getattr(self, name)!r}; valid: {', '.join(valid)}")
         from isl_jax.config import LEARNERS
 
         if self.learners is not None and self.learners not in LEARNERS:
-            raise ValueError(f"unknown learners {self.learners!r}; valid: {', '.join(LEARNERS)}")
+            raise SettingsError(f"unknown learners {self.learners!r}; valid: {', '.join(LEARNERS)}")
 
     def resolved(self) -> Settings:
         """Fill per-env defaults (episode length, step budget) from ``envs.SPECS``."""
@@ -249,7 +257,7 @@ class Settings:
         names = {f.name: f for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - set(names))
         if unknown:
-            raise ValueError(f"unknown setting(s): {', '.join(unknown)}")
+            raise SettingsError(f"unknown setting(s): {', '.join(unknown)}")
         if "exit_check" in data and data["exit_check"] is None:  # run folders from before 0 meant off
             data = {**data, "exit_check": 0}
         return cls(**{k: coerce(names[k], v) for k, v in data.items()})
@@ -276,21 +284,21 @@ def differences(a: Settings, b: Settings) -> list[str]:
 
 def _positive(name, value):
     if not isinstance(value, int) or isinstance(value, bool) or value <= 0:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        raise SettingsError(f"{name} must be a positive integer, got {value!r}")
 
 
 def parse_int(text) -> int:
     """An integer, also written as 4e6 or 4_000_000."""
     if isinstance(text, bool):
-        raise ValueError(f"expected an integer, got {text!r}")
+        raise SettingsError(f"expected an integer, got {text!r}")
     if isinstance(text, int):
         return text
     try:
         value = float(str(text).replace("_", ""))
     except ValueError:
-        raise ValueError(f"expected an integer, got {text!r}") from None
+        raise SettingsError(f"expected an integer, got {text!r}") from None
     if not math.isfinite(value) or value != int(value):
-        raise ValueError(f"expected an integer, got {text!r}")
+        raise SettingsError(f"expected an integer, got {text!r}")
     return int(value)
 
 
@@ -299,8 +307,18 @@ def parse_ints(text) -> tuple:
         return tuple(parse_int(t) for t in text)
     parts = [p for p in str(text).replace(" ", "").split(",") if p]
     if not parts:
-        raise ValueError(f"expected comma-separated integers, got {text!r}")
+        raise SettingsError(f"expected comma-separated integers, got {text!r}")
     return tuple(parse_int(p) for p in parts)
+
+
+def parse_split(text) -> tuple:
+    """Three counts (5,3,2) or three fractions (0.5,0.3,0.2)."""
+    parts = list(text) if isinstance(text, (list, tuple)) else [p for p in str(text).replace(" ", "").split(",") if p]
+    if not all(isinstance(p, (int, float, str)) and not isinstance(p, bool) for p in parts):
+        raise SettingsError(f"expected comma-separated counts or fractions, got {text!r}")
+    if any("." in str(p) or "e" in str(p).lower() for p in parts):
+        return tuple(parse_float(p) for p in parts)
+    return parse_ints(parts)
 
 
 def parse_bool(text) -> bool:
@@ -312,18 +330,18 @@ def parse_bool(text) -> bool:
         return True
     if word in ("false", "off", "no", "0"):
         return False
-    raise ValueError(f"expected true or false, got {text!r}")
+    raise SettingsError(f"expected true or false, got {text!r}")
 
 
 def parse_float(text) -> float:
     if isinstance(text, bool):
-        raise ValueError(f"expected a number, got {text!r}")
+        raise SettingsError(f"expected a number, got {text!r}")
     try:
         value = float(text)
     except (TypeError, ValueError):
-        raise ValueError(f"expected a number, got {text!r}") from None
+        raise SettingsError(f"expected a number, got {text!r}") from None
     if not math.isfinite(value):
-        raise ValueError(f"expected a finite number, got {text!r}")
+        raise SettingsError(f"expected a finite number, got {text!r}")
     return value
 
 
@@ -343,36 +361,41 @@ def kind(f: dataclasses.Field) -> str:
 
 
 def coerce(f: dataclasses.Field, value):
-    """Convert a config-file or CLI value to the field's type, or raise ValueError."""
+    """Convert a config-file or CLI value to the field's type, or raise SettingsError."""
     k = kind(f)
     try:
         if value is None and f.default is None:
             return None
         if k == "flag":
             if not isinstance(value, bool):
-                raise ValueError(f"expected true or false, got {value!r}")
+                raise SettingsError(f"expected true or false, got {value!r}")
             return value
         if k == "bool":
             return parse_bool(value)
         if k == "ints":
             return parse_ints(value)
+        if k == "split":
+            return parse_split(value)
         if k == "float":
             return parse_float(value)
         if k == "str":
             if not isinstance(value, str):
-                raise ValueError(f"expected a string, got {value!r}")
+                raise SettingsError(f"expected a string, got {value!r}")
             return value
         return parse_int(value)
     except (TypeError, ValueError) as err:
-        raise ValueError(f"{f.name}: {err}") from None
+        raise SettingsError(f"{f.name}: {err}") from None
 
 
 def load_file(path: str) -> dict:
     """Settings overrides from a JSON or YAML file."""
     p = Path(path)
     if not p.is_file():
-        raise ValueError(f"config file not found: {path}")
-    text = p.read_text()
+        raise SettingsError(f"config file not found: {path}")
+    try:
+        text = p.read_text()
+    except OSError as err:
+        raise SettingsError(f"cannot read config file {path}: {err.strerror or err}") from None
     try:
         if p.suffix in (".yaml", ".yml"):
             import yaml
@@ -381,7 +404,7 @@ def load_file(path: str) -> dict:
         else:
             data = json.loads(text)
     except Exception as err:  # noqa: BLE001 - any parse failure is a bad file
-        raise ValueError(f"cannot parse config file {path}: {str(err).splitlines()[0]}") from None
+        raise SettingsError(f"cannot parse config file {path}: {str(err).splitlines()[0]}") from None
     if not isinstance(data, dict):
-        raise ValueError(f"config file {path} must hold a mapping of settings")
+        raise SettingsError(f"config file {path} must hold a mapping of settings")
     return data

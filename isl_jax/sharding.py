@@ -115,7 +115,11 @@ def replicated(mesh: Mesh) -> NamedSharding:
 
 
 def to_host(x):
-    """A NumPy copy of a (possibly multi-process, replicated) array."""
-    if isinstance(x, jax.Array) and not x.is_fully_addressable:
-        return np.asarray(x.addressable_data(0))
-    return np.asarray(jax.device_get(x))
+    """A NumPy copy of a (possibly multi-process, replicated) array, or of a ``Count`` (uint64)."""
+
+    def leaf(a):
+        if isinstance(a, jax.Array) and not a.is_fully_addressable:
+            return np.asarray(a.addressable_data(0))
+        return np.asarray(jax.device_get(a))
+
+    return np.asarray(jax.tree.map(leaf, x))

@@ -20,7 +20,8 @@ import numpy as np
 from flax import struct
 
 from isl_jax import isl, normalizer, rollout
-from isl_jax.config import ISLConfig
+from isl_jax.config import ConfigError, ISLConfig
+from isl_jax.count import Count
 
 INT32_MAX = 2**31 - 1
 # The final evaluation's keys come from fold_in(key(seed), EVAL_TAG); training's from
@@ -157,14 +158,15 @@ def summarize_final(returns) -> dict:
     }
 
 
-def steps_per_generation(cfg: ISLConfig, episode_length: int) -> int:
+def steps_per_generation(cfg: ISLConfig, episode_length: int, episodes: int = 1) -> int:
     """The most env steps one generation can take (every episode runs to the limit)."""
-    return (cfg.pop_size + cfg.test_episodes) * episode_length
+    tests = cfg.test_episodes * (2 if cfg.retest else 1)
+    return (cfg.pop_size * episodes + tests) * episode_length
 
 
 def default_generations_per_chunk(cfg: ISLConfig, episode_length: int, updates: int = 100) -> int:
     """Enough generations per jitted call for about ``updates`` progress updates per run."""
-    per_gen = steps_per_generation(cfg, episode_length)
+    per_gen = (cfg.pop_size + cfg.test_episodes) * episode_length  # nominal: chunking must not change with options
     return int(max(1, min(50, cfg.max_env_steps // (updates * per_gen))))
 
 
@@ -176,8 +178,9 @@ def make_trainer(
     mesh=None,
 ) -> Trainer:
     """Build the jittable training pieces for ``env``."""
-    if cfg.max_env_steps + steps_per_generation(cfg, rollout_cfg.episode_length) > INT32_MAX:
-        raise ValueError(f"max_env_steps must stay below {INT32_MAX:,} (int32 step counters)")
+    # A generation's steps are summed in int32 (the run's total is 64-bit: isl_jax.count).
+    if steps_per_generation(cfg, rollout_cfg.episode_length, rollout_cfg.episodes) > INT32_MAX:
+        raise ConfigError(f"one generation's steps must stay below {INT32_MAX:,}: fewer agents or shorter episodes")
     k = generations_per_chunk or default_generations_per_chunk(cfg, rollout_cfg.episode_length)
     return Trainer(
         env=env,
@@ -226,27 +229,39 @@ def save_checkpoint(manager, chunk_index: int, carry: TrainState, meta: dict):
 def restore_checkpoint(manager, template: TrainState):
     """The newest readable checkpoint as (carry, meta, damaged): ``damaged`` lists the newer
     steps that could not be read (each with its first error line). ValueError if there is no
-    checkpoint or none is readable."""
+    checkpoint or none is readable. Checkpoints from before the 64-bit step counts (int32
+    ``env_steps`` / ``train_steps``) are read too."""
     import orbax.checkpoint as ocp
 
     steps = sorted(manager.all_steps(), reverse=True)
     if not steps:
         raise ValueError(f"no checkpoint in {manager.directory}")
     abstract = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), template)
+    is_count = lambda x: isinstance(x, Count)  # noqa: E731
+    legacy = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.lo.shape, jnp.int32) if is_count(x) else x,
+                          abstract, is_leaf=is_count)
+
+    def restore(step, tree):
+        args = ocp.args.Composite(state=ocp.args.StandardRestore(tree), meta=ocp.args.JsonRestore())
+        restored = manager.restore(step, args=args)
+        return restored["state"], restored["meta"]
+
     _quiet_abandoned_reads()  # before the first read: a failing one's siblings report at once
     damaged = []
     for step in steps:
         try:
-            restored = manager.restore(
-                step,
-                args=ocp.args.Composite(
-                    state=ocp.args.StandardRestore(abstract), meta=ocp.args.JsonRestore()
-                ),
-            )
-            return restored["state"], restored["meta"], damaged
+            state, meta = restore(step, abstract)
+            return state, meta, damaged
         except Exception as err:  # noqa: BLE001 - orbax raises many types for a damaged checkpoint
-            first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-            damaged.append((step, first))
+            try:
+                state, meta = restore(step, legacy)
+            except Exception:  # noqa: BLE001
+                first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+                damaged.append((step, first))
+                continue
+            state = jax.tree.map(lambda t, r: Count.of(np.asarray(r)) if is_count(t) else r, abstract, state,
+                                 is_leaf=is_count)
+            return state, meta, damaged
     step, first = damaged[0]
     raise ValueError(f"cannot restore checkpoint {step} in {manager.directory}: {first}")
 

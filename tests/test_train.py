@@ -105,3 +105,45 @@ def test_a_preset_can_choose_per_task():
     assert Settings(env="swimmer").resolved().normalize_obs is False
     assert Settings(env="reacher").resolved().param == "fan_in"
     assert Settings(env="swimmer", param="fan_in").resolved().param == "fan_in"
+
+
+def test_step_counts_pass_2_to_the_31_without_wrapping_and_alpha_keeps_falling():
+    """The library path: a budget past int32 (P = 65,536 at 1,000-step episodes passes 2^31 in
+    33 generations). Counts stay exact, the budget check holds, alpha only decreases."""
+    budget = 2**34
+    cfg = isl.ISLConfig(pop_size=4, split=(2, 1, 1), test_episodes=1, max_env_steps=budget)
+    per_gen = 2**30  # each agent "takes" 2^28 steps, the test episode 2^28 more
+
+    def fitness(key, theta):
+        return -jnp.sum(theta**2, axis=1), jnp.full(theta.shape[0], 2**28, jnp.int32)
+
+    state = isl.init(jax.random.key(0), 5, cfg)
+    state, metrics = jax.jit(lambda s: isl.evolve(jax.random.key(1), s, fitness, cfg, 8))(state)
+    steps = np.asarray(metrics["env_steps"])
+    assert steps.dtype == np.uint64
+    np.testing.assert_array_equal(steps, (per_gen + 2**28) * np.arange(1, 9, dtype=np.uint64))
+    assert int(state.env_steps) == 8 * (per_gen + 2**28) > 2**32
+    assert int(state.train_steps) == 8 * per_gen
+    assert np.all(np.diff(np.asarray(metrics["alpha"])) <= 0) and float(metrics["alpha"][-1]) < cfg.alpha_max
+    assert not bool(state.env_steps >= budget) and bool(state.env_steps >= 8 * (per_gen + 2**28))
+    assert bool(state.env_steps > state.train_steps)
+    assert int(metrics["env_steps"][1] - metrics["env_steps"][0]) == per_gen + 2**28
+
+
+def test_a_checkpoint_with_int32_step_counts_still_resumes(tmp_path):
+    """Run folders written before the 64-bit counts hold int32 ``env_steps``/``train_steps``."""
+    from isl_jax.count import Count
+
+    trainer = _trainer(toy.ToyEnv())
+    carry, _ = jax.jit(trainer.chunk)(trainer.init(train.seed_keys(2, 2)))
+    is_count = lambda x: isinstance(x, Count)  # noqa: E731
+    old = jax.tree.map(lambda x: jnp.asarray(np.asarray(x), jnp.int32) if is_count(x) else x, carry, is_leaf=is_count)
+    manager = train._checkpoint_manager(tmp_path)
+    train.save_checkpoint(manager, 1, old, {"chunk": 1, "elapsed": 0.0})
+    restored, meta, damaged = train.restore_checkpoint(manager, carry)
+    manager.close()
+    assert meta["chunk"] == 1 and damaged == []
+    assert isinstance(restored.isl.env_steps, Count)
+    np.testing.assert_array_equal(np.asarray(restored.isl.env_steps), np.asarray(carry.isl.env_steps))
+    np.testing.assert_array_equal(np.asarray(restored.isl.train_steps), np.asarray(carry.isl.train_steps))
+    np.testing.assert_array_equal(restored.isl.theta, carry.isl.theta)

@@ -1,0 +1,83 @@
+"""Property: any combination of the CLI's flags either reaches a job (its ISL config, rollout
+config and trainer built, the population initialised) or exits 2 with one line; never a traceback.
+The job runs on the cheap toy env (MJX compiles are for the CLI tests)."""
+
+import jax
+import pytest
+import toy
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from isl_jax import run, train
+
+VALUES = {
+    "--env": ["reacher", "hopper", "nope"],
+    "--pop": ["1", "6", "10", "0", "-3", "2.5", "x"],
+    "--split": ["5,3,2", "3,2,1", "0.5,0.3,0.2", "0.6,0.3,0.2", "1,1", "a,b,c", "4,1,1", "1,0,0"],
+    "--seeds": ["1", "2", "0"],
+    "--seed": ["0", "7", "-1"],
+    "--max-steps": ["1000", "3000000000", "0", "-5", "1e3"],
+    "--episode-length": ["10", "0", "abc"],
+    "--test-episodes": ["1", "5", "0"],
+    "--hidden": ["8,8", "4", "0,4", "x", ""],
+    "--activation": ["tanh", "relu", "elu", "sigmoid"],
+    "--alpha-max": ["0.1", "0.005", "nan", "-1"],
+    "--alpha-min": ["0.01", "0.5"],
+    "--alpha-schedule": ["cos_p2", "cos2", "linear"],
+    "--clip": ["1.5", "0", "-2", "inf"],
+    "--p-full": ["0.5", "1.5"],
+    "--preset": ["default", "paper", "best"],
+    "--param": ["plain", "fan_in", "xavier"],
+    "--hidden-gain": ["1", "0", "-1"],
+    "--output-gain": ["0.1", "2"],
+    "--init-scale": ["1", "0.1", "0"],
+    "--noise": ["none", "state", "bounded", "loud"],
+    "--normalize-obs": ["true", "false", "maybe"],
+    "--common-keys": ["on", "off", "2"],
+    "--episodes": ["1", "3", "0"],
+    "--retest": ["yes", "no"],
+    "--beta": ["1.5", "2.5", "0"],
+    "--imitate-low": ["-1", "-0.2", "1"],
+    "--imitate-high": ["1", "0.2", "-2"],
+    "--learners": ["own", "ranked", "all"],
+    "--archive-size": ["1", "5", "0"],
+    "--final-episodes": ["10", "0"],
+    "--chunk": ["1", "0"],
+    "--devices": ["1", "64"],
+    "--time-limit": ["1", "0", "-1"],
+}
+
+
+@pytest.fixture(scope="module")
+def jobs():
+    return []
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(flags=st.dictionaries(st.sampled_from(sorted(VALUES)), st.none(), max_size=8).flatmap(
+    lambda picked: st.fixed_dictionaries({k: st.sampled_from(VALUES[k]) for k in picked})))
+def test_any_flags_reach_a_job_or_exit_2_with_one_line(flags, tmp_path, monkeypatch, capsys, jobs):
+    def job(settings, cfg, run_dir):
+        trainer = train.make_trainer(toy.ToyEnv(), cfg, settings.rollout_config(), settings.chunk)
+        carry = trainer.init(train.seed_keys(settings.seed, min(settings.seeds, 2)))
+        assert carry.isl.theta.shape[-2:] == (cfg.pop_size, trainer.policy.dim)
+        jobs.append(settings)
+        return 0
+
+    monkeypatch.setattr(train, "train_run", job)
+    argv = [x for kv in flags.items() for x in kv] + ["--out", str(tmp_path), "--quiet"]
+    before = len(jobs)
+    code = run.main(argv)
+    err = capsys.readouterr().err.strip()
+    assert code in (0, 2), (argv, code, err)
+    if code == 2:
+        assert len(err.splitlines()) == 1 and err.startswith("isl_jax.run: error: "), (argv, err)
+        assert len(jobs) == before
+    else:
+        assert len(jobs) == before + 1 and "Traceback" not in err, (argv, err)
+
+
+def test_the_property_reached_jobs(jobs):
+    """Some generated flags reached a job (a property that only ever refuses proves little)."""
+    assert len(jobs) > 0
+    jax.clear_caches()
