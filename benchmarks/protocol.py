@@ -53,8 +53,10 @@ def summarise(task, run_parent: Path, wall_s: float, concurrent: int) -> dict:
     steps = min(s["env_steps"])  # the slowest seed decides when the vmapped run ends
     rate = steps / s["run_seconds"]
     per_s = min(s["generations"]) / s["run_seconds"]
-    # The fewest generations the budget allows: every episode (P agents + T tests) to its limit.
-    full_gens = budget / steps_per_generation(ISLConfig(**cfg["isl_config"]), cfg["settings"]["episode_length"])
+    # The fewest generations the budget allows: every episode (P agents + T tests + T re-tests) to its limit.
+    episodes = cfg["settings"].get("episodes") or 1
+    per_gen = steps_per_generation(ISLConfig(**cfg["isl_config"]), cfg["settings"]["episode_length"], episodes)
+    full_gens = budget / per_gen
     return {
         "task": task,
         "concurrent_tasks": concurrent,

@@ -40,8 +40,9 @@ def test_protocol_runs_the_tasks_and_projects_each_to_its_budget(tmp_path):
     assert row["budget"] == 2_000_000 and row["env_steps_min_seed"] > 0
     assert math.isclose(row["projected_min_to_budget"], row["budget"] / row["real_steps_per_s_per_seed"] / 60)
     assert saved["projected_protocol_min"] == row["projected_min_to_budget"]
-    # The floor if every episode ran to its limit: 2M steps / ((10 agents + 5 tests) x 50 steps).
-    assert math.isclose(row["generations_full_length"], 2_000_000 / (15 * 50))
+    # The floor if every episode ran to its limit: 2M steps / ((10 agents + 5 tests of the
+    # generation's best + 5 re-tests of the archived best) x 50 steps).
+    assert math.isclose(row["generations_full_length"], 2_000_000 / (20 * 50))
     assert math.isclose(row["projected_min_full_length"],
                         row["generations_full_length"] / row["generations_per_s"] / 60)
     assert row["exit_check"] == 50
