@@ -63,7 +63,8 @@ VARIANTS = {
     "ranked-imitate-0.2": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2},
     "ranked-imitate-0.1": {"learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1},
     "ranked-imitate-0.2-episodes-3": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2, "episodes": 3},
-    "ranked-imitate-0.2-hidden-32": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2, "hidden": "32,32"},
+    "ranked-imitate-0.2-pop-20": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2, "pop": 20,
+                                  "split": "10,6,4"},
     "OpenES": {"algo": "OpenES"},
 }
 BUDGETS = {"reacher": 2_000_000, "swimmer": 2_000_000, "hopper": 4_000_000, "halfcheetah": 4_000_000,

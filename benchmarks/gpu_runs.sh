@@ -13,14 +13,14 @@ DEV=$(python3 -c "from isl_jax.train import device_slug; print(device_slug())")
 TP() {  # throughput.py, merging into this call's results file once there is one (else the committed one)
   local merge=benchmarks/results/throughput-$DEV.json
   [ -f "$OUT/throughput-$DEV.json" ] && merge=$OUT/throughput-$DEV.json
-  python3 benchmarks/throughput.py --out "$OUT" --merge "$merge" "$@"
+  python3 -m benchmarks.throughput --out "$OUT" --merge "$merge" "$@"
 }
 CB="--xla_gpu_enable_command_buffer=+WHILE,+CONDITIONAL"  # loops on the device, as CUDA graph nodes
 pack() {  # pack NAME DIR PATH: DIR/PATH (without checkpoints) into OUT/NAME.tgz, then remove it
   tar czf "$OUT/$1.tgz" -C "$2" --exclude=checkpoints --exclude=tensorboard "$3" && rm -rf "${2:?}/$3"
 }
 rest() {  # rest MIN: the six tasks at once for MIN minutes, then Ant at P = 16,384
-  python3 benchmarks/protocol.py --minutes "$1" --out "$OUT"
+  python3 -m benchmarks.protocol --minutes "$1" --out "$OUT"
   pack protocol-runs "$OUT" protocol-runs
   TP --envs ant --pops 16384 --overlap --repeats 1
 }
@@ -36,12 +36,12 @@ case "${1:-}" in
   sweep)  # Ant: ISL vs the bare loop at P = 10 and 4,096, with and without test overlap (run)
     TP --envs ant --pops 10,4096 --overlap --repeats 3 ;;
   protocol)  # the paper protocol: 6 tasks x 5 seeds at once, MIN minutes each, Ant alone first, then under MPS
-    python3 benchmarks/protocol.py --minutes "${2:-1}" --solo ant --mps --out "$OUT"
+    python3 -m benchmarks.protocol --minutes "${2:-1}" --solo ant --mps --out "$OUT"
     pack protocol-runs "$OUT" protocol-runs ;;
   first)  # when one short call is all there is: P = 65,536 on Ant, all six tasks at once for MIN minutes, P = 16,384
     TP --envs ant --pops 65536 --overlap --repeats 1
     rest "${2:-0.75}"
-    python3 benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384 --out "$OUT" ;;
+    python3 -m benchmarks.memory_plan --env ant --pops 4096,65536 --chunk-size 16384 --out "$OUT" ;;
   rest)  # what "first" runs after its P = 65,536 row, for when p65536 has answered that one
     rest "${2:-0.75}" ;;
   sweep2)  # the rest of the Ant sweep: large P (with overlap) timed again; early exit and unroll 8 at P = 10
@@ -56,8 +56,7 @@ case "${1:-}" in
   p65536)  # the least that answers "P = 65,536 on Ant fits": one ISL generation (saved at once), then the bare loop
     python3 - "$OUT/p65536-$DEV.json" <<'PY'
 import json, sys
-sys.path.insert(0, "benchmarks")
-import throughput as tp
+from benchmarks import throughput as tp
 from isl_jax.train import device_name
 path, res = sys.argv[1], {"device": device_name()}
 def save(**kw):

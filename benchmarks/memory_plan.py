@@ -8,7 +8,7 @@ without ``--test-overlap``, optionally with agent chunking (``--chunk-size``), a
 its two halves compiled alone (the rollout of P agents, the optimiser's ``ask``). The programs
 compile side by side (``--workers``), so a row's ``compile_s`` is wall time shared with others.
 
-    python benchmarks/memory_plan.py --env ant --pops 4096,65536 --chunk-size 16384
+    python -m benchmarks.memory_plan --env ant --pops 4096,65536 --chunk-size 16384
 """
 
 from __future__ import annotations
@@ -16,17 +16,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import jax
 
-import jax  # noqa: E402
-from throughput import bare_loop, envs, isl, isl_generation, program_bytes, rollout  # noqa: E402
-
-from isl_jax.train import device_name, device_slug  # noqa: E402
+from benchmarks.throughput import bare_loop, envs, isl, isl_generation, program_bytes, rollout
+from isl_jax.train import device_name, device_slug
 
 
 def _setup(env, pop, episode_length, overlap=False, chunk_size=None):

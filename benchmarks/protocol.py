@@ -5,7 +5,7 @@ the time to its full budget is projected; the tasks run concurrently, so the pro
 projected wall time is the slowest task's. Optionally one task also runs alone first, to show
 what sharing the device costs it.
 
-    python benchmarks/protocol.py --minutes 2 --solo ant --out benchmarks/results
+    python -m benchmarks.protocol --minutes 2 --solo ant --out benchmarks/results
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
 

@@ -7,9 +7,9 @@ the same for the same seed on every device count. Then, optionally, the paper pr
 (``benchmarks/protocol.py``) with its six task processes spread over the devices.
 NVLink multicast stays off (NCCL_NVLS_ENABLE=0 and friends are set before JAX starts).
 
-    python benchmarks/scaling.py --env ant --pops 16384,131072 --devices 1,2,4,8
+    python -m benchmarks.scaling --env ant --pops 16384,131072 --devices 1,2,4,8
     XLA_FLAGS=--xla_force_host_platform_device_count=4 JAX_PLATFORMS=cpu \\
-        python benchmarks/scaling.py --env reacher --pops 8 --episode-length 10 --devices 1,2,4
+        python -m benchmarks.scaling --env reacher --pops 8 --episode-length 10 --devices 1,2,4
 """
 
 from __future__ import annotations
@@ -25,8 +25,6 @@ import statistics  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import jax  # noqa: E402
 import numpy as np  # noqa: E402
@@ -109,8 +107,8 @@ def main(argv=None):
 
         for n in counts:
             sub = out / f"protocol-{n}dev"
-            subprocess.run([sys.executable, str(Path(__file__).parent / "protocol.py"), "--minutes",
-                            str(args.protocol_minutes), "--gpus", str(n), "--out", str(sub)], check=True)
+            subprocess.run([sys.executable, "-m", "benchmarks.protocol", "--minutes", str(args.protocol_minutes),
+                            "--gpus", str(n), "--out", str(sub)], check=True, cwd=Path(__file__).resolve().parents[1])
             (res,) = sub.glob("protocol-*.json")
             result["protocol"].append({"devices": n, **json.loads(res.read_text())})
             path.write_text(json.dumps(result, indent=2))

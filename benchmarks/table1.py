@@ -6,8 +6,8 @@ test return (mean of ``--test-episodes`` deterministic episodes), env steps, wal
 and without compilation. Results merge into ``benchmarks/results/table1-<device>.json`` (so the
 table fills up over several runs), then the markdown table and learning curves are redrawn.
 
-    python benchmarks/table1.py --tasks reacher,swimmer --algos ISL,OpenES --seeds 5
-    python benchmarks/table1.py --quick        # 2 tasks, small budgets, 2 seeds (CPU smoke)
+    python -m benchmarks.table1 --tasks reacher,swimmer --algos ISL,OpenES --seeds 5
+    python -m benchmarks.table1 --quick        # 2 tasks, small budgets, 2 seeds (CPU smoke)
 
 Population methods (ISL, ISL-large, EA = evosax SimpleGA, OpenES) share our rollout engine and
 run their seeds vmapped in one program; PPO and SAC are brax's (``brax.training.agents``), one
@@ -20,20 +20,17 @@ import argparse
 import dataclasses
 import json
 import math
-import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import jax
+import jax.numpy as jnp
+import numpy as np
 
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-import envs  # noqa: E402
-import isl_jax as isl  # noqa: E402
-from isl_jax import rollout  # noqa: E402
-from isl_jax.train import device_name, device_slug  # noqa: E402
+import envs
+import isl_jax as isl
+from isl_jax import rollout
+from isl_jax.train import device_name, device_slug
 
 TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
 ALGOS = ("ISL", "ISL-large", "PPO", "SAC", "DDPG", "EA", "OpenES")

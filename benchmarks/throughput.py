@@ -5,7 +5,7 @@ compile time (cold, and warm from the persistent compilation cache) and peak dev
 Also the solver presets ("brax" as shipped vs "fast") per env: step latency and how much a
 fixed policy's return changes between them. Writes ``throughput-<device>.json`` and a plot.
 
-    python benchmarks/throughput.py --envs ant,halfcheetah,hopper --pops 10,1024,16384
+    python -m benchmarks.throughput --envs ant,halfcheetah,hopper --pops 10,1024,16384
 """
 
 from __future__ import annotations
@@ -14,21 +14,18 @@ import argparse
 import json
 import os
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import jax
+import jax.numpy as jnp
+import numpy as np
 
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-import envs  # noqa: E402
-import isl_jax as isl  # noqa: E402
-from isl_jax import rollout  # noqa: E402
-from isl_jax.train import device_name, device_slug  # noqa: E402
+import envs
+import isl_jax as isl
+from isl_jax import rollout
+from isl_jax.train import device_name, device_slug
 
 
 def bare_loop(env, policy, episode_length):

@@ -2,12 +2,8 @@
 
 import json
 import math
-import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from benchmarks import table1  # noqa: E402
+from benchmarks import table1
 
 
 def test_table1_quick_mode_writes_results_table_and_curves(tmp_path):
