@@ -1,7 +1,8 @@
 """Environment registry: ``make(name, **overrides)`` returns a brax ``Env`` on the MJX backend.
 
 Names: the paper's six tasks (``halfcheetah``, ``swimmer``, ``hopper``, ``ant``, ``walker2d``,
-``reacher``) plus ``ur3_pick_place``; any other name brax registers passes through.
+``reacher``) plus ``ur3_pick_place`` and ``point`` (pure JAX, compiles in a second: for trying
+the command line and for plumbing tests); any other name brax registers passes through.
 Solver settings are a named preset (``"brax"``: as brax ships each env; ``"fast"``: Newton,
 1 iteration, 4 line-search iterations, Euler damping off, as brax's ant) and each setting can
 be overridden. The per-env defaults of the paper's protocol live in ``SPECS``.
@@ -20,6 +21,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 
 PAPER_TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
+PURE_JAX = ("point",)  # no MuJoCo model: no solver settings, nothing to render
 PRESETS = ("brax", "fast")
 DEFAULT_PRESET = "fast"  # chosen by measurement: see README, "Solver presets"
 
@@ -40,6 +42,7 @@ SPECS = {
     "walker2d": EnvSpec(1000, 4_000_000),
     "reacher": EnvSpec(50, 2_000_000),  # Gym's Reacher ends after 50 steps
     "ur3_pick_place": EnvSpec(500, 4_000_000),
+    "point": EnvSpec(100, 200_000),
 }
 _FALLBACK_SPEC = EnvSpec(1000, 1_000_000)
 
@@ -65,10 +68,16 @@ def _brax_envs():
 
 
 def _own():
+    from envs.point import Point
     from envs.swimmer import Swimmer
     from envs.ur3_pick_place import UR3PickPlace
 
-    return {"swimmer": Swimmer, "ur3_pick_place": UR3PickPlace}
+    return {"swimmer": Swimmer, "ur3_pick_place": UR3PickPlace, "point": Point}
+
+
+def is_mjx(env) -> bool:
+    """Whether ``env`` runs MuJoCo physics (``point`` is pure JAX: no solver, nothing to render)."""
+    return hasattr(env.unwrapped if hasattr(env, "unwrapped") else env, "sys")
 
 
 def names() -> list[str]:
@@ -98,8 +107,10 @@ def observation_size(env) -> int:
     return cached
 
 
-def solver_settings(env) -> dict:
-    """The solver settings an env runs with, in the names ``make`` takes."""
+def solver_settings(env) -> dict | None:
+    """The solver settings an env runs with, in the names ``make`` takes (None: no physics)."""
+    if not is_mjx(env):
+        return None
     opt = env.unwrapped.sys.opt
     solver = {int(v): k for k, v in _SOLVERS.items()}.get(int(opt.solver), str(opt.solver))
     eulerdamp = not (int(opt.disableflags) & int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP))
@@ -117,7 +128,7 @@ def apply_solver(env, preset: str = DEFAULT_PRESET, **overrides):
         raise ValueError(f"unknown solver preset {preset!r}; valid: {', '.join(PRESETS)}")
     settings = dict(_FAST) if preset == "fast" else {}
     settings.update({k: v for k, v in overrides.items() if v is not None})
-    if not settings:
+    if not settings or not is_mjx(env):
         return env
     base = env.unwrapped
     opt = base.sys.opt

@@ -213,6 +213,10 @@ def replay_run(ns: dict) -> int:
     if frames <= 0:
         raise SettingsError(f"render-frames must be positive, got {frames}")
     check_env(settings.env)
+    import envs
+
+    if settings.env in envs.PURE_JAX:
+        raise SettingsError(f"--render and --export-trajectory need a MuJoCo task; {settings.env} has no model")
     from isl_jax import replay
 
     episode = replay.record_episode(run_dir, settings, seed=settings.seed)

@@ -14,9 +14,11 @@ import pytest
 
 from isl_jax.settings import Settings
 
-# Every training run here has the same program shape (reacher, P = 10, T = 50, one generation
-# per chunk), so after the first compile the persistent cache serves the rest.
-BASE = ["--env", "reacher", "--pop", "10", "--chunk", "1", "--quiet", "--seed", "3"]
+# Plumbing runs on ``point`` (pure JAX, compiles in seconds; the physics is tested in
+# test_envs.py), all with the same program shape (P = 10, 100-step episodes, one generation per
+# chunk), so after the first compile the persistent cache serves the rest.
+BASE = ["--env", "point", "--pop", "10", "--chunk", "1", "--quiet", "--seed", "3"]
+STEPS = "100000"  # 51 generations
 
 
 def cli(*args, check=True, **kw):
@@ -68,27 +70,27 @@ def wait_for_checkpoint(run_parent: Path, proc, at_least: int, timeout=300):
 
 @pytest.fixture(scope="module")
 def straight(tmp_path_factory):
-    """An uninterrupted reference run: 40 generations."""
+    """An uninterrupted reference run: 51 generations."""
     out = tmp_path_factory.mktemp("straight")
-    cli(*BASE, "--max-steps", "30000", "--checkpoint-every", "1", "--out", str(out))
+    cli(*BASE, "--max-steps", STEPS, "--checkpoint-every", "1", "--out", str(out))
     return only_run(out)
 
 
 def test_run_writes_every_output(straight):
     config = json.loads((straight / "config.json").read_text())
-    assert config["settings"]["env"] == "reacher" and config["settings"]["episode_length"] == 50
+    assert config["settings"]["env"] == "point" and config["settings"]["episode_length"] == 100
     assert config["versions"]["jax"] and config["device"].startswith("cpu")
     assert config["settings"]["preset"] == "default" and config["settings"]["normalize_obs"] is True
     rows = comparable(straight)
-    # 500 training steps a generation, 250 of tests, and from the second one 250 of re-tests.
-    assert len(rows) == 31 and rows[0]["env_steps"] == 750 and rows[1]["env_steps"] == 1750
-    assert rows[-1]["env_steps"] >= 30000
+    # 1,000 training steps a generation, 500 of tests, and from the second one 500 of re-tests.
+    assert len(rows) == 51 and rows[0]["env_steps"] == 1500 and rows[1]["env_steps"] == 3500
+    assert rows[0]["train_steps"] == 1000 and rows[-1]["env_steps"] >= int(STEPS)
     assert {"best_test_fitness", "gen_best", "mean_fitness", "alpha", "best_style", "nan_count"} <= set(
         rows[0]
     )
     best = [r["best_test_fitness"] for r in rows]
     assert (straight / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert (straight / "best_policy.msgpack").stat().st_size > 5000 * 4
+    assert (straight / "best_policy.msgpack").stat().st_size > (6 * 64 + 64 * 64 + 64 * 2) * 4
     assert json.loads((straight / "policy.json").read_text())["hidden"] == [64, 64]
     assert list((straight / "tensorboard").glob("events.out.tfevents.*"))
     assert any(p.name.isdigit() for p in (straight / "checkpoints").iterdir())
@@ -97,7 +99,7 @@ def test_run_writes_every_output(straight):
     assert summary["best_test_return"][0] == pytest.approx(best[-1], rel=1e-6)
     final = summary["final_eval"]
     assert final["episodes"] == 100 and len(final["per_seed_mean"]) == 1
-    assert -60 < final["mean"] < 0 and final["std"] == 0.0  # one seed: no spread over seeds
+    assert -100 < final["mean"] < 0 and final["std"] == 0.0  # one seed: no spread over seeds
 
 
 def test_the_last_line_is_the_final_evaluation(straight):
@@ -109,13 +111,13 @@ def test_the_last_line_is_the_final_evaluation(straight):
 
 
 def test_ctrl_c_saves_and_resume_equals_an_uninterrupted_run(straight, tmp_path):
-    proc = start(*BASE, "--max-steps", "30000", "--checkpoint-every", "1", "--out", str(tmp_path))
+    proc = start(*BASE, "--max-steps", STEPS, "--checkpoint-every", "1", "--out", str(tmp_path))
     run = wait_for_checkpoint(tmp_path, proc, 3)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, (out, err)
     assert "Traceback" not in err and "--resume" in err
-    assert len(comparable(run)) < 40
+    assert len(comparable(run)) < len(comparable(straight))
     cli("--resume", str(run))
     assert comparable(run) == comparable(straight)
     assert (run / "best_policy.msgpack").read_bytes() == (straight / "best_policy.msgpack").read_bytes()
@@ -126,7 +128,7 @@ def test_ctrl_c_saves_and_resume_equals_an_uninterrupted_run(straight, tmp_path)
 
 
 def test_killed_run_resumes_from_its_last_checkpoint(straight, tmp_path):
-    proc = start(*BASE, "--max-steps", "30000", "--checkpoint-every", "2", "--out", str(tmp_path))
+    proc = start(*BASE, "--max-steps", STEPS, "--checkpoint-every", "2", "--out", str(tmp_path))
     run = wait_for_checkpoint(tmp_path, proc, 4)
     proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=60)
@@ -156,18 +158,25 @@ def test_resume_refuses_other_settings(straight):
 def test_eval_replays_the_best_policy(straight):
     proc = cli("--eval", str(straight), "--eval-episodes", "4")
     line = proc.stdout.strip().splitlines()[-1]
-    assert line.startswith("reacher: return ") and "over 4 episodes" in line
+    assert line.startswith("point: return ") and "over 4 episodes" in line
     mean = float(line.split()[2])
     assert np.isfinite(mean) and -200 < mean < 0
     result = json.loads((straight / "eval.json").read_text())
-    assert result["steps"] == [50] * 4 and not result["stochastic"]
+    assert len(result["steps"]) == 4 and max(result["steps"]) <= 100 and not result["stochastic"]
     assert np.mean(result["returns"]) == pytest.approx(mean, abs=0.01)
-    # brax's reacher metrics at the last step: the distance reward is part of the return.
-    assert len(result["metrics"]["reward_dist"]) == 4
+    # The env's metrics at each episode's last step.
+    assert len(result["metrics"]["distance"]) == 4 and min(result["metrics"]["distance"]) >= 0
+
+
+def test_render_of_a_task_without_a_model_is_one_line(straight):
+    proc = cli("--render", str(straight), check=False)
+    assert proc.returncode == 2 and proc.stderr.strip() == (
+        "isl_jax.run: error: --render and --export-trajectory need a MuJoCo task; point has no model"
+    )
 
 
 def test_time_limit_stops_with_every_output_and_resume_continues(straight, tmp_path):
-    cli(*BASE, "--max-steps", "30000", "--time-limit", "1e-6", "--out", str(tmp_path))
+    cli(*BASE, "--max-steps", STEPS, "--time-limit", "1e-6", "--out", str(tmp_path))
     run = only_run(tmp_path)
     summary = json.loads((run / "summary.json").read_text())
     assert summary["stopped"] == "time_limit" and summary["generations"] == [1]
@@ -267,13 +276,13 @@ def test_bad_input_is_one_line_and_exit_code_2(args, message, bad_config):
 
 def test_yaml_config_overrides_defaults(tmp_path):
     cfg = tmp_path / "c.yaml"
-    # Same program shape as BASE (P = 10, T = 50), so the compilation cache serves it.
-    cfg.write_text("env: reacher\npop: 10\nsplit: [5, 3, 2]\nmax_steps: 900\nseed: 4\nquiet: true\ntest_episodes: 5\n")
+    # Same program shape as BASE, so the compilation cache serves it.
+    cfg.write_text("env: point\npop: 10\nsplit: [5, 3, 2]\nmax_steps: 3000\nseed: 4\nquiet: true\ntest_episodes: 5\n")
     out = tmp_path / "runs"
     cli("--config", str(cfg), "--chunk", "1", "--out", str(out), env={**os.environ})
     run = only_run(out)
     settings = json.loads((run / "config.json").read_text())["settings"]
-    assert settings["seed"] == 4 and settings["split"] == [5, 3, 2] and settings["max_steps"] == 900
+    assert settings["seed"] == 4 and settings["split"] == [5, 3, 2] and settings["max_steps"] == 3000
 
 
 def test_compilation_cache_is_on_by_default_and_can_be_turned_off(tmp_path):
@@ -291,12 +300,12 @@ def test_compilation_cache_is_on_by_default_and_can_be_turned_off(tmp_path):
 
 
 def test_test_overlap_run_tests_each_best_one_generation_late(tmp_path):
-    cli(*BASE, "--max-steps", "4000", "--test-overlap", "--out", str(tmp_path))
+    cli(*BASE, "--max-steps", "8000", "--test-overlap", "--out", str(tmp_path))
     run = only_run(tmp_path)
     assert json.loads((run / "config.json").read_text())["isl_config"]["test_overlap"] is True
     rows = comparable(run)
     # Generation 0 has nothing to test yet: no test return, and only the population's steps.
-    assert rows[0]["test_fitness"] is None and rows[0]["env_steps"] == rows[0]["train_steps"] == 500
+    assert rows[0]["test_fitness"] is None and rows[0]["env_steps"] == rows[0]["train_steps"] == 1000
     assert all(r["test_fitness"] is not None for r in rows[1:])
-    assert rows[1]["env_steps"] == 2 * 500 + 5 * 50
+    assert rows[1]["env_steps"] == 2 * 1000 + 5 * 100
     assert (run / "best_policy.msgpack").is_file()

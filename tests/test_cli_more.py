@@ -6,14 +6,18 @@ import os
 
 import numpy as np
 import pytest
-from test_cli import BASE, cli, comparable, only_run
+from test_cli import BASE, STEPS, cli, comparable, only_run
+
+
+# The paper preset's reference numbers are reacher's (physics, not plumbing).
+REACHER = ["--env", "reacher", "--pop", "10", "--chunk", "1", "--quiet", "--seed", "3"]
 
 
 @pytest.fixture(scope="module")
 def straight(tmp_path_factory):
     """The same uninterrupted reference run as test_cli's (the compilation cache serves it)."""
     out = tmp_path_factory.mktemp("straight")
-    cli(*BASE, "--max-steps", "30000", "--checkpoint-every", "1", "--out", str(out))
+    cli(*BASE, "--max-steps", STEPS, "--checkpoint-every", "1", "--out", str(out))
     return only_run(out)
 
 
@@ -31,7 +35,7 @@ PAPER_REFERENCE = [
 ]
 
 def test_paper_preset_reproduces_the_literal_reading(tmp_path):
-    cli(*BASE, "--max-steps", "6000", "--preset", "paper", "--out", str(tmp_path))
+    cli(*REACHER, "--max-steps", "6000", "--preset", "paper", "--out", str(tmp_path))
     rows = comparable(only_run(tmp_path))
     got = [(r["gen_best"], r["mean_fitness"], r["test_fitness"]) for r in rows]
     np.testing.assert_allclose(got, PAPER_REFERENCE, rtol=1e-5)
@@ -39,7 +43,7 @@ def test_paper_preset_reproduces_the_literal_reading(tmp_path):
 def test_four_devices_for_several_chunks_and_a_resume_equal_one_device(straight, tmp_path):
     env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4"}
     # Stopped after its first chunk, then resumed: P = 10 on 4 devices is padded to 12.
-    cli(*BASE, "--max-steps", "30000", "--devices", "4", "--time-limit", "1e-6", "--out", str(tmp_path), env=env)
+    cli(*BASE, "--max-steps", STEPS, "--devices", "4", "--time-limit", "1e-6", "--out", str(tmp_path), env=env)
     run = only_run(tmp_path)
     assert json.loads((run / "config.json").read_text())["devices"] == 4
     cli("--resume", str(run), "--time-limit", "100", env=env)

@@ -81,3 +81,32 @@ def test_the_property_reached_jobs(jobs):
     """Some generated flags reached a job (a property that only ever refuses proves little)."""
     assert len(jobs) > 0
     jax.clear_caches()
+
+
+def test_an_internal_value_error_is_not_reported_as_bad_input(monkeypatch, tmp_path):
+    """Only the settings' own validation becomes a one-line usage error; a ValueError from deeper
+    down (JAX, flax, our own code) keeps its traceback."""
+
+    def job(settings, cfg, run_dir):
+        raise ValueError("an internal error")
+
+    monkeypatch.setattr(train, "train_run", job)
+    with pytest.raises(ValueError, match="an internal error"):
+        run.main(["--env", "point", "--out", str(tmp_path)])
+
+
+def test_an_internal_value_error_in_eval_keeps_its_traceback(monkeypatch, tmp_path):
+    import json
+
+    from isl_jax import replay
+    from isl_jax.settings import Settings
+
+    (tmp_path / "config.json").write_text(json.dumps({"settings": Settings(env="point").to_json()}))
+    (tmp_path / "best_policy.msgpack").write_bytes(b"")
+
+    def evaluate_policy(*args, **kwargs):
+        raise ValueError("an internal error")
+
+    monkeypatch.setattr(replay, "evaluate_policy", evaluate_policy)
+    with pytest.raises(ValueError, match="an internal error"):
+        run.main(["--eval", str(tmp_path)])
