@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from test_cli import BASE, STEPS, cli, comparable, only_run
 
-
 # The paper preset's reference numbers are reacher's (physics, not plumbing).
 REACHER = ["--env", "reacher", "--pop", "10", "--chunk", "1", "--quiet", "--seed", "3"]
 
