@@ -63,6 +63,8 @@ VARIANTS = {
     "ranked-imitate-0.2": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2},
     "ranked-imitate-0.1": {"learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1},
     "ranked-imitate-0.2-episodes-3": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2, "episodes": 3},
+    "ranked-imitate-0.05": {"learners": "ranked", "imitate_low": -0.05, "imitate_high": 0.05},
+    "ranked-imitate-0.1-episodes-3": {"learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1, "episodes": 3},
     "ranked-imitate-0.2-alpha-0.5": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2,
                                      "alpha_max": 0.5},
     "ranked-imitate-0.2-split-631": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2,
