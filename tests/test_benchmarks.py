@@ -50,9 +50,9 @@ def test_memory_plan_grows_with_the_population_and_counts_the_state(tmp_path):
     from benchmarks import memory_plan
 
     rows = memory_plan.main(
-        ["--env", "reacher", "--pops", "4,64", "--episode-length", "20", "--out", str(tmp_path)]
+        ["--env", "point", "--pops", "4,64", "--episode-length", "20", "--out", str(tmp_path)]
     )
-    (saved,) = [json.loads(p.read_text()) for p in tmp_path.glob("memory-plan-reacher-*.json")]
+    (saved,) = [json.loads(p.read_text()) for p in tmp_path.glob("memory-plan-point-*.json")]
     assert saved["rows"] == json.loads(json.dumps(rows))
     small, big = (next(r for r in rows if r["pop"] == p and not r["test_overlap"]) for p in (4, 64))
     for r in (small, big):
