@@ -253,12 +253,30 @@ def plan(results, tasks, variants, runs: Path):
     return left
 
 
+def _other(st: dict) -> str:
+    """The settings a cell changed beyond the table's columns (the paper's values otherwise)."""
+    out = []
+    if (st.get("episodes") or 1) != 1:
+        out.append(f"{st['episodes']} episodes")
+    if st.get("hidden") and list(st["hidden"]) != [64, 64]:
+        out.append("hidden " + ",".join(map(str, st["hidden"])))
+    if st.get("pop") not in (None, 10):
+        out.append(f"P {st['pop']} ({','.join(f'{x:g}' for x in st['split'])})")
+    elif st.get("split") and list(st["split"]) != [5, 3, 2]:
+        out.append("split " + ",".join(f"{x:g}" for x in st["split"]))
+    if st.get("alpha_max") not in (None, 0.1):
+        out.append(f"α_max {st['alpha_max']:g}")
+    if st.get("clip") not in (None, 1.5):
+        out.append(f"clip {st['clip']:g}")
+    return ", ".join(out) or "—"
+
+
 def table(results) -> str:
     """The README table: per task and variant, the settings that run used and its fresh evaluation
     (mean +- std over seeds of each seed's 100-episode mean) beside the archive's own score."""
-    lines = ["| task | variant | param (gains) | noise | obs norm | common keys | re-test, archive | a, b "
-             "| fresh eval (100 ep./seed) | archived best | env steps | wall min | device |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| task | variant | param (gains) | noise | obs norm | common keys | re-test, archive | learners | a, b "
+             "| other | fresh eval (100 ep./seed) | archived best | env steps | wall min | device |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for task, cells in results.get("cells", {}).items():
         for variant, c in cells.items():
             fe, st = c["final_eval"], c["settings"]
@@ -268,14 +286,15 @@ def table(results) -> str:
             wall = (c["run_seconds"] + c.get("jit_seconds", 0)) / 60
             seeds = len(fe["per_seed_mean"])
             if c["algo"] == "OpenES":
-                cols = f"plain, 0.1 N(0, 1) | — | no | no | — | — (evosax OpenES, P = {st['pop']})"
+                cols = f"plain, 0.1 N(0, 1) | — | no | no | — | — | — | evosax OpenES, P = {st['pop']}"
             else:
                 param = st["param"] + (f" ({st['hidden_gain']:g}, {st['output_gain']:g})" if st["param"] == "fan_in"
                                        else f" (init {st['init_scale']:g})")
                 yes = {True: "yes", False: "no"}
                 retest = f"{yes[st['retest']]}, {st.get('archive_size') or 1}"
                 cols = (f"{param} | {st['noise']} | {yes[st['normalize_obs']]} | {yes[st['common_keys']]} | {retest} "
-                        f"| {st['imitate_low']:g}, {st['imitate_high']:g}")
+                        f"| {st.get('learners') or 'own'} | {st['imitate_low']:g}, {st['imitate_high']:g} "
+                        f"| {_other(st)}")
             lines.append(
                 f"| {task} | {variant} | {cols} | **{fe['mean']:.2f} ± {fe['std']:.2f}** ({seeds} seeds) "
                 f"| {arch_s} | {steps / 1e6:.2f}M | {wall:.1f} | {c['device'].split(':')[-1]} |"
