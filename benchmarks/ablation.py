@@ -65,6 +65,8 @@ VARIANTS = {
     "ranked-imitate-0.2-episodes-3": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2, "episodes": 3},
     "ranked-imitate-0.05": {"learners": "ranked", "imitate_low": -0.05, "imitate_high": 0.05},
     "ranked-imitate-0.1-episodes-3": {"learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1, "episodes": 3},
+    "ranked-imitate-0.1-tests-2": {"learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1, "test_episodes": 2},
+    "ranked-imitate-0.1-tests-3": {"learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1, "test_episodes": 3},
     "ranked-imitate-0.2-alpha-0.5": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2,
                                      "alpha_max": 0.5},
     "ranked-imitate-0.2-split-631": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2,
@@ -149,7 +151,7 @@ def _record(folder: Path, summary: dict) -> dict:
         "settings": {k: config["settings"].get(k) for k in (
             "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
             "common_keys", "episodes", "retest", "archive_size", "learners", "imitate_low", "imitate_high", "clip",
-            "pop", "split", "hidden", "alpha_max", "test_overlap")},
+            "pop", "split", "hidden", "alpha_max", "test_episodes", "test_overlap")},
         "final_eval": summary["final_eval"],
         "archived_best_test_return": summary["best_test_return"],
         "env_steps": summary["env_steps"],
@@ -266,6 +268,8 @@ def _other(st: dict) -> str:
         out.append("split " + ",".join(f"{x:g}" for x in st["split"]))
     if st.get("alpha_max") not in (None, 0.1):
         out.append(f"α_max {st['alpha_max']:g}")
+    if st.get("test_episodes") not in (None, 5):
+        out.append(f"{st['test_episodes']} test episodes")
     if st.get("clip") not in (None, 1.5):
         out.append(f"clip {st['clip']:g}")
     return ", ".join(out) or "—"
