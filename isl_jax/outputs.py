@@ -153,3 +153,10 @@ def load_obs_stats(run_dir: Path, size: int):
     if not path.is_file():
         return None
     return serialization.from_bytes(normalizer.init(size), path.read_bytes())
+
+
+def timestamp() -> str:
+    """The run folder's suffix: local time to the second (a collision gets -2, -3, ...)."""
+    import datetime as dt
+
+    return dt.datetime.now().strftime("%Y%m%d-%H%M%S")

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime as dt
 import json
 import sys
 from pathlib import Path
@@ -230,9 +229,6 @@ def replay_run(ns: dict) -> int:
         print(f"wrote {csv_path} and {json_path} ({len(episode['actions'])} steps)")
     return 0
 
-
-def timestamp() -> str:
-    return dt.datetime.now().strftime("%Y%m%d-%H%M%S")
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -334,7 +334,6 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
 
     import envs
     from isl_jax import outputs
-    from isl_jax.run import timestamp
 
     env = envs.make(settings.env, solver_preset=settings.solver_preset)
     rollout_cfg = settings.rollout_config()
@@ -356,7 +355,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     if resume:
         run_dir = Path(run_dir)
     else:
-        stamp = timestamp()
+        stamp = outputs.timestamp()
         if jax.process_count() > 1:  # every process must name the same run folder
             from jax.experimental import multihost_utils
 

@@ -24,3 +24,23 @@ def test_the_readme_library_snippet_runs_and_optimises(capsys):
     best = float(capsys.readouterr().out.strip().splitlines()[-1])
     # A 1000-D sphere around 0.3: the initial N(0, 1) sample scores about -1,090.
     assert np.isfinite(best) and best > -600
+
+
+def test_no_layer_imports_the_cli():
+    """The CLI (isl_jax/run.py) sits on top: no other module of the package imports it."""
+    import ast
+    from pathlib import Path
+
+    import isl_jax
+
+    for path in Path(isl_jax.__file__).parent.glob("*.py"):
+        if path.name == "run.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                names = [node.module or ""] + [f"{node.module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            assert "isl_jax.run" not in names, f"{path.name} imports the CLI"
