@@ -188,7 +188,7 @@ def run_openes_cell(task, budget, seeds) -> dict:
 
     import envs
     from isl_jax import rollout
-    from isl_jax.train import device_name, eval_key, evaluate_policies, summarize_final
+    from isl_jax.train import device_name, eval_keys, evaluate_policies, summarize_final
 
     env = envs.make(task)
     rcfg = rollout.RolloutConfig(episode_length=envs.spec(task).episode_length, exit_check=50)
@@ -225,17 +225,41 @@ def run_openes_cell(task, budget, seeds) -> dict:
     means, steps = jax.jit(jax.vmap(train))(keys)
     jax.block_until_ready(means)
     run_s = time.time() - t0
-    returns, _ = jax.jit(evaluate_policies, static_argnums=(0, 1, 4))(env, rcfg, means, eval_key(0), 100)
+    returns, _ = jax.jit(evaluate_policies, static_argnums=(0, 1, 4))(env, rcfg, means, eval_keys(0, seeds), 100)
     return {
         "algo": "OpenES",
         "settings": {"pop": OPENES_POP, "library": "evosax", "init": "0.1 N(0, 1)", "param": "plain",
                      "optimizer": "adam 1e-2", "sigma": 0.05, "normalize_obs": False},
-        "final_eval": summarize_final(np.asarray(returns)),
+        "final_eval": {**summarize_final(np.asarray(returns)),
+                       "keys": "seed index i: fold_in(fold_in(key(0), 2147483647), i); mean"},
         "env_steps": np.asarray(steps).tolist(),
         "train_steps": np.asarray(steps).tolist(),
         "run_seconds": run_s,
         "device": device_name(),
     }
+
+
+PROTOCOL = "seed index i"  # final_eval["keys"] of the current protocol: distinct episodes per seed
+
+
+def reevaluate(path: Path, tasks, variants, runs: Path, seeds: int):
+    """Finished cells whose final evaluation predates the current protocol (every seed on the
+    same start states): evaluate again, from the cell's last checkpoint (OpenES: rerun)."""
+    from isl_jax import train
+
+    for task in tasks:
+        for variant in variants:
+            cell = load_results(path).get("cells", {}).get(task, {}).get(variant)
+            if cell is None or str(cell["final_eval"].get("keys", "")).startswith(PROTOCOL):
+                continue
+            if cell["algo"] == "OpenES":
+                new = run_openes_cell(task, cell["budget"], seeds)
+                cell = {**new, "budget": cell["budget"]}
+            else:
+                cell = {**cell, "final_eval": train.reevaluate_run(cell_dir(runs, task, variant) / cell["run_folder"])}
+            save_result(path, task, variant, cell)
+            print(f"{task}/{variant}: fresh eval {cell['final_eval']['mean']:.2f} +- {cell['final_eval']['std']:.2f}",
+                  flush=True)
 
 
 def plan(results, tasks, variants, runs: Path):
@@ -338,6 +362,8 @@ def main(argv=None) -> int:
     ap.add_argument("--extra", default="", help="more CLI options for new ISL cells, e.g. \"--test-overlap\"")
     ap.add_argument("--plan", action="store_true", help="print the cells not yet done and exit")
     ap.add_argument("--table", action="store_true", help="print the markdown table, write the plot, exit")
+    ap.add_argument("--reevaluate", action="store_true",
+                    help="redo the final evaluation of finished cells made with an older protocol, then exit")
     args = ap.parse_args(argv)
     tasks = [t for t in args.tasks.split(",") if t]
     variants = [v for v in args.variants.split(",") if v]
@@ -355,6 +381,9 @@ def main(argv=None) -> int:
     results = load_results(path)
     if args.plan:
         print("\n".join(plan(results, tasks, variants, runs)) or "nothing left")
+        return 0
+    if args.reevaluate:
+        reevaluate(path, tasks, variants, runs, args.seeds)
         return 0
     if args.table:
         print(table(results))

@@ -47,8 +47,11 @@ def _stepper(env, rcfg, policy, flat, stats=None):
 def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = False) -> dict:
     """``episodes`` episodes of a run's saved best policy, batched: per-episode returns, lengths
     and the env's metrics (``state.metrics``) at each episode's last step. The episodes' keys are
-    those of the run's final evaluation (``train.eval_key``), never used in training."""
-    from isl_jax.train import eval_key
+    those of the saved policy's seed in the run's final evaluation (``train.eval_keys``), never
+    used in training."""
+    import json
+
+    from isl_jax.train import eval_keys
 
     env, rcfg, policy, flat, stats = load_run_policy(run_dir, settings, stochastic)
     start, advance = _stepper(env, rcfg, policy, flat, stats)
@@ -68,7 +71,8 @@ def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = F
         (_, ret, steps, _, last), _ = jax.lax.scan(body, init, jnp.arange(rcfg.episode_length))
         return ret, steps, last
 
-    keys = jax.random.split(eval_key(settings.seed), episodes)
+    seed_index = int(json.loads((run_dir / "policy.json").read_text()).get("seed", 0))
+    keys = jax.random.split(eval_keys(settings.seed, seed_index + 1)[seed_index], episodes)
     ret, steps, last = jax.device_get(jax.jit(jax.vmap(one))(keys))
     return {
         "episodes": episodes,

@@ -116,33 +116,81 @@ class Trainer:
             stats = jax.tree.map(lambda x: jnp.asarray(to_host(x[seed, 0])), carry.isl.archive.context)
         return weights, stats, seed
 
-    def final_evaluation(self, carry: TrainState, key, episodes: int = FINAL_EPISODES):
+    def final_evaluation(self, carry: TrainState, keys, episodes: int = FINAL_EPISODES):
         """Every seed's returned policy (its archive's best, with the observation statistics it
-        was tested with) on ``episodes`` fresh episodes, mean action: ``(returns [S, N], steps)``."""
+        was tested with) on ``episodes`` fresh episodes, mean action, seed i's from ``keys[i]``
+        (``eval_keys``): ``(returns [S, N], steps)``."""
         archive = carry.isl.archive
         stats = jax.tree.map(lambda x: x[:, 0], archive.context) if self.rollout_cfg.normalize_obs else None
-        return evaluate_policies(self.env, self.rollout_cfg, archive.theta[:, 0], key, episodes, stats)
+        return evaluate_policies(self.env, self.rollout_cfg, archive.theta[:, 0], keys, episodes, stats)
 
 
-def evaluate_policies(env, rollout_cfg, thetas: jax.Array, key, episodes: int = FINAL_EPISODES, obs_stats=None):
+def evaluate_policies(env, rollout_cfg, thetas: jax.Array, keys, episodes: int = FINAL_EPISODES, obs_stats=None):
     """``thetas: [S, D]`` (one returned policy per seed) on ``episodes`` episodes each, mean
-    action: ``(returns [S, N], steps [S, N])``. Every policy meets the same start states.
+    action, policy i's episodes from ``keys[i]``: ``(returns [S, N], steps [S, N])``.
     ``obs_stats``: per-policy observation statistics (``[S, ...]`` leaves) or None."""
     test_cfg = rollout.test_cfg(rollout_cfg)
 
-    def one(theta, stats):
+    def one(theta, key, stats):
         batch = jnp.broadcast_to(theta, (episodes, theta.shape[-1]))
         out = rollout.evaluate(key, batch, env, test_cfg, obs_stats=stats)
         return out[0], out[1]
 
     if obs_stats is None:
-        return jax.vmap(lambda t: one(t, None))(thetas)
-    return jax.vmap(one)(thetas, obs_stats)
+        return jax.vmap(lambda t, k: one(t, k, None))(thetas, keys)
+    return jax.vmap(one)(thetas, keys, obs_stats)
 
 
 def eval_key(seed: int) -> jax.Array:
     """The root of the final evaluation's keys, apart from every key training uses."""
     return jax.random.fold_in(jax.random.key(seed), EVAL_TAG)
+
+
+def eval_keys(seed: int, seeds: int) -> jax.Array:
+    """``[S]`` keys of the final evaluation: seed index i's episodes from ``fold_in(eval_key(seed), i)``,
+    so the seeds are evaluated on distinct start states (and seed i of any run on the same ones)."""
+    root = eval_key(seed)
+    return jax.vmap(lambda i: jax.random.fold_in(root, i))(jnp.arange(seeds))
+
+
+def run_final_evaluation(trainer: Trainer, carry: TrainState, settings) -> dict:
+    """The final evaluation of a run's carry as ``summary.json`` records it (``final_eval``)."""
+    import time
+
+    from isl_jax.sharding import to_host
+
+    t0 = time.time()
+    evaluate = jax.jit(trainer.final_evaluation, static_argnums=2)
+    returns, _ = evaluate(carry, eval_keys(settings.seed, settings.seeds), settings.final_episodes)
+    final = summarize_final(to_host(returns))
+    final["seconds"] = time.time() - t0
+    final["keys"] = (f"seed index i: fold_in(fold_in(key({settings.seed}), {EVAL_TAG}), i), never used in training; "
+                     "mean action")
+    return final
+
+
+def reevaluate_run(run_dir) -> dict:
+    """The final evaluation again, from a run folder's last checkpoint (e.g. after the protocol
+    changed): rewrites ``summary.json``'s ``final_eval`` and returns it."""
+    import json
+    from pathlib import Path
+
+    import envs
+    from isl_jax.settings import Settings
+
+    run_dir = Path(run_dir)
+    settings = Settings.from_dict(json.loads((run_dir / "config.json").read_text())["settings"]).resolved()
+    env = envs.make(settings.env, solver_preset=settings.solver_preset)
+    trainer = make_trainer(env, settings.isl_config(), settings.rollout_config(), settings.chunk)
+    manager = _checkpoint_manager(run_dir)
+    carry, _, _ = restore_checkpoint(manager, trainer.init(seed_keys(settings.seed, settings.seeds)))
+    manager.close()
+    final = run_final_evaluation(trainer, carry, settings)
+    summary_path = run_dir / "summary.json"
+    summary = json.loads(summary_path.read_text())
+    summary["final_eval"] = final
+    summary_path.write_text(json.dumps(summary, indent=2))
+    return final
 
 
 def summarize_final(returns) -> dict:
@@ -507,12 +555,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     )
     outputs.plot_curve(metrics_path, run_dir / "curve.png", f"ISL on {settings.env}")
     finals = host(carry.isl.archive.test_fitness[:, 0])
-    t_eval = time.time()
-    evaluate = jax.jit(trainer.final_evaluation, static_argnums=2)
-    returns, _ = evaluate(carry, eval_key(settings.seed), settings.final_episodes)
-    final = summarize_final(host(returns))
-    final["seconds"] = time.time() - t_eval
-    final["keys"] = f"fold_in(key({settings.seed}), {EVAL_TAG}), never used in training; mean action"
+    final = run_final_evaluation(trainer, carry, settings)
     summary = {
         "env": settings.env,
         "jit_seconds": jit_seconds,

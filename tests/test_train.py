@@ -29,11 +29,11 @@ def test_final_evaluation_never_reuses_a_training_key():
     jax.effects_barrier()
     training = {tuple(k) for batch in seen for k in batch}
     seen.clear()
-    returns, _ = jax.jit(trainer.final_evaluation, static_argnums=2)(carry, train.eval_key(0), 20)
+    returns, _ = jax.jit(trainer.final_evaluation, static_argnums=2)(carry, train.eval_keys(0, 2), 20)
     jax.effects_barrier()
     final = {tuple(k) for batch in seen for k in batch}
     assert returns.shape == (2, 20)
-    assert len(training) > 50 and len(final) == 20  # 20 distinct start states, shared by both seeds
+    assert len(training) > 50 and len(final) == 40  # 20 distinct start states per seed, none shared
     assert not training & final
 
 
