@@ -32,6 +32,8 @@ RESULTS = ROOT / "benchmarks" / "results"
 VARIANTS = {
     "default": {},
     "paper": {"preset": "paper"},
+    # The default before the learning style took the ranked agents and imitation a narrow range.
+    "own-imitate-1": {"learners": "own", "imitate_low": -1.0, "imitate_high": 1.0},
     # Parameterisation and scale.
     "fan-in": {"param": "fan_in"},
     "plain-1.0": {"param": "plain", "init_scale": 1.0},

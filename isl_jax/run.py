@@ -170,7 +170,7 @@ def load_run_settings(run_dir: Path) -> Settings:
         data = json.loads(config.read_text())["settings"]
     except (OSError, ValueError, KeyError) as err:
         raise SettingsError(f"cannot read {config}: {err}") from None
-    return Settings.from_dict(data)
+    return Settings.from_run(data)
 
 
 def evaluate_run(ns: dict) -> int:

@@ -34,9 +34,9 @@ PRESETS = {
         "episodes": 1,
         "retest": True,
         "archive_size": 5,
-        "learners": "own",
-        "imitate_low": -1.0,
-        "imitate_high": 1.0,
+        "learners": "ranked",
+        "imitate_low": -0.1,
+        "imitate_high": 0.1,
     },
     "paper": {
         "param": "plain",
@@ -253,6 +253,12 @@ class Settings:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
 
     @classmethod
+    def from_run(cls, data: dict) -> Settings:
+        """The settings a run folder's ``config.json`` saved. A setting added since the run was
+        made takes the value that run used (``RUN_FOLDER_DEFAULTS``), not today's preset."""
+        return cls.from_dict({**RUN_FOLDER_DEFAULTS, **data})
+
+    @classmethod
     def from_dict(cls, data: dict) -> Settings:
         names = {f.name: f for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - set(names))
@@ -262,6 +268,9 @@ class Settings:
             data = {**data, "exit_check": 0}
         return cls(**{k: coerce(names[k], v) for k, v in data.items()})
 
+
+# Settings added after run folders were first saved, with the value those runs used.
+RUN_FOLDER_DEFAULTS = {"learners": "own"}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

@@ -179,7 +179,7 @@ def reevaluate_run(run_dir) -> dict:
     from isl_jax.settings import Settings
 
     run_dir = Path(run_dir)
-    settings = Settings.from_dict(json.loads((run_dir / "config.json").read_text())["settings"]).resolved()
+    settings = Settings.from_run(json.loads((run_dir / "config.json").read_text())["settings"]).resolved()
     env = envs.make(settings.env, solver_preset=settings.solver_preset)
     trainer = make_trainer(env, settings.isl_config(), settings.rollout_config(), settings.chunk)
     manager = _checkpoint_manager(run_dir)

@@ -226,6 +226,10 @@ def test_settings_reach_the_optimiser_and_the_rollout():
     assert Settings().resolved().rollout_config().exit_check == 50
     assert Settings(exit_check=0).resolved().rollout_config().exit_check is None
     assert Settings.from_dict({"exit_check": None}).exit_check == 0
+    # A run folder saved before --learners existed resumes with the learners it ran with.
+    assert Settings.from_run({"env": "reacher"}).resolved().learners == "own"
+    assert Settings.from_dict({"env": "reacher"}).resolved().learners == "ranked"
+    assert Settings.from_run({"env": "reacher", "learners": "ranked"}).learners == "ranked"
 
 
 @pytest.fixture
