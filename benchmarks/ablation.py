@@ -341,6 +341,14 @@ def table(results) -> str:
     return "\n".join(lines)
 
 
+def write_between_markers(path: Path, name: str, text: str):
+    """Replace what lies between ``<!-- name -->`` and ``<!-- /name -->`` in ``path``."""
+    doc = path.read_text()
+    start, end = f"<!-- {name} -->\n", f"<!-- /{name} -->"
+    i, j = doc.index(start) + len(start), doc.index(end)
+    path.write_text(doc[:i] + text + "\n" + doc[j:])
+
+
 def plot(results, path: Path):
     import matplotlib
 
@@ -373,6 +381,8 @@ def main(argv=None) -> int:
     ap.add_argument("--extra", default="", help="more CLI options for new ISL cells, e.g. \"--test-overlap\"")
     ap.add_argument("--plan", action="store_true", help="print the cells not yet done and exit")
     ap.add_argument("--table", action="store_true", help="print the markdown table, write the plot, exit")
+    ap.add_argument("--readme", default=None,
+                    help="with --table: also write the table into this file between its ablation-table markers")
     ap.add_argument("--reevaluate", action="store_true",
                     help="redo the final evaluation of finished cells made with an older protocol, then exit")
     args = ap.parse_args(argv)
@@ -397,8 +407,11 @@ def main(argv=None) -> int:
         reevaluate(path, tasks, variants, runs, args.seeds)
         return 0
     if args.table:
-        print(table(results))
+        text = table(results)
+        print(text)
         plot(results, path.with_suffix(".png"))
+        if args.readme:
+            write_between_markers(Path(args.readme), "ablation-table", text)
         return 0
     t_end = time.time() + 60 * args.time_limit
     for task in tasks:

@@ -76,3 +76,24 @@ def test_protocol_task_processes_keep_the_callers_python_path(tmp_path, monkeypa
     assert path == [str(protocol.ROOT), "/opt/site-packages"]
     assert seen["env"]["XLA_PYTHON_CLIENT_MEM_FRACTION"] == "0.150"
     assert seen["cmd"][seen["cmd"].index("--env") + 1] == "reacher"
+
+
+def test_ablation_table_lists_each_cells_settings_and_goes_into_the_readme(tmp_path):
+    from benchmarks import ablation
+
+    settings = {"preset": "default", "param": "fan_in", "hidden_gain": 1.0, "output_gain": 0.1, "init_scale": 1.0,
+                "noise": "none", "normalize_obs": True, "common_keys": True, "episodes": 3, "retest": True,
+                "archive_size": 5, "learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1, "clip": 1.5,
+                "pop": 20, "split": [10, 6, 4], "hidden": [64, 64], "alpha_max": 0.1, "test_episodes": 5}
+    cell = {"algo": "ISL", "settings": settings, "device": "cpu:cpu", "run_seconds": 60.0, "jit_seconds": 30.0,
+            "env_steps": [2_000_000, 2_000_500], "archived_best_test_return": [-5.0, -6.0],
+            "final_eval": {"mean": -6.25, "std": 0.5, "per_seed_mean": [-5.75, -6.75]}}
+    text = ablation.table({"cells": {"reacher": {"some-variant": cell}}})
+    row = text.splitlines()[2]
+    assert row.startswith("| reacher | some-variant | fan_in (1, 0.1) | none | yes | yes | yes, 5 | ranked | -0.1, 0.1 |")
+    assert "| 3 episodes, P 20 (10,6,4) |" in row and "**-6.25 ± 0.50** (2 seeds)" in row
+    assert "| -5.50 | 2.00M | 1.5 | cpu |" in row
+    readme = tmp_path / "README.md"
+    readme.write_text("before\n<!-- ablation-table -->\nold\n<!-- /ablation-table -->\nafter\n")
+    ablation.write_between_markers(readme, "ablation-table", text)
+    assert readme.read_text() == f"before\n<!-- ablation-table -->\n{text}\n<!-- /ablation-table -->\nafter\n"
