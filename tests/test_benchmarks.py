@@ -90,7 +90,9 @@ def test_ablation_table_lists_each_cells_settings_and_goes_into_the_readme(tmp_p
             "final_eval": {"mean": -6.25, "std": 0.5, "per_seed_mean": [-5.75, -6.75]}}
     text = ablation.table({"cells": {"reacher": {"some-variant": cell}}})
     row = text.splitlines()[2]
-    assert row.startswith("| reacher | some-variant | fan_in (1, 0.1) | none | yes | yes | yes, 5 | ranked | -0.1, 0.1 |")
+    assert row.startswith(
+        "| reacher | some-variant | fan_in (1, 0.1) | none | yes | yes | yes, 5 | ranked | -0.1, 0.1 |"
+    )
     assert "| 3 episodes, P 20 (10,6,4) |" in row and "**-6.25 ± 0.50** (2 seeds)" in row
     assert "| -5.50 | 2.00M | 1.5 | cpu |" in row
     readme = tmp_path / "README.md"
