@@ -83,6 +83,10 @@ VARIANTS = {
     "ranked-imitate-0.1-episodes-3-pfull-0": {"learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1,
                                               "episodes": 3, "p_full": 0.0},
     "ranked-imitate-0.05-episodes-3": {"learners": "ranked", "imitate_low": -0.05, "imitate_high": 0.05, "episodes": 3},
+    "ranked-imitate-0.1-episodes-3-relu": {"learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1,
+                                           "episodes": 3, "activation": "relu"},
+    "ranked-imitate-0.1-episodes-3-hidden-gain-2": {"learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1,
+                                                    "episodes": 3, "hidden_gain": 2.0},
     "ranked-imitate-0.2-alpha-0.5": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2,
                                      "alpha_max": 0.5},
     "ranked-imitate-0.2-split-631": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2,
@@ -167,7 +171,7 @@ def _record(folder: Path, summary: dict) -> dict:
         "settings": {k: config["settings"].get(k) for k in (
             "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
             "common_keys", "episodes", "retest", "archive_size", "learners", "imitate_low", "imitate_high", "clip",
-            "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "test_overlap")},
+            "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "activation", "test_overlap")},
         "final_eval": summary["final_eval"],
         "archived_best_test_return": summary["best_test_return"],
         "env_steps": summary["env_steps"],
@@ -310,6 +314,8 @@ def _other(st: dict) -> str:
         out.append(f"α_max {st['alpha_max']:g}")
     if st.get("test_episodes") not in (None, 5):
         out.append(f"{st['test_episodes']} test episodes")
+    if st.get("activation") not in (None, "tanh"):
+        out.append(st["activation"])
     if st.get("p_full") not in (None, 0.5):
         out.append(f"p_full {st['p_full']:g}")
     if st.get("clip") not in (None, 1.5):

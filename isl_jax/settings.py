@@ -61,7 +61,12 @@ PRESETS = {
 # paper's reading 303 +- 33, unscaled weights with the rest of the default 289 +- 39, fan_in
 # 154 +- 26), so its default is the paper's reading.
 ENV_PRESETS = {
-    "default": {"swimmer": dict(PRESETS["paper"])},
+    "default": {
+        "swimmer": dict(PRESETS["paper"]),
+        # Reacher's start states (the target) vary much more than the locomotion tasks': three
+        # episodes per agent (ablation: -6.12 vs -6.28 with one).
+        "reacher": {"episodes": 3},
+    },
     "paper": {},
 }
 
