@@ -329,8 +329,9 @@ def table(results) -> str:
     lines = ["| task | variant | param (gains) | noise | obs norm | common keys | re-test, archive | learners | a, b "
              "| other | fresh eval (100 ep./seed) | archived best | env steps | wall min | device |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    order = {name: i for i, name in enumerate(VARIANTS)}
     for task, cells in results.get("cells", {}).items():
-        for variant, c in cells.items():
+        for variant, c in sorted(cells.items(), key=lambda kv: order.get(kv[0], len(order))):
             fe, st = c["final_eval"], c["settings"]
             arch = c.get("archived_best_test_return")
             arch_s = f"{sum(arch) / len(arch):.2f}" if arch else "—"
