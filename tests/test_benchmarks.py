@@ -36,9 +36,12 @@ def test_protocol_runs_the_tasks_and_projects_each_to_its_budget(tmp_path):
     assert row["budget"] == 2_000_000 and row["env_steps_min_seed"] > 0
     assert math.isclose(row["projected_min_to_budget"], row["budget"] / row["real_steps_per_s_per_seed"] / 60)
     assert saved["projected_protocol_min"] == row["projected_min_to_budget"]
-    # The floor if every episode ran to its limit: 2M steps / ((10 agents + 5 tests of the
-    # generation's best + 5 re-tests of the archived best) x 50 steps).
-    assert math.isclose(row["generations_full_length"], 2_000_000 / (20 * 50))
+    # The floor if every episode ran to its limit: 2M steps / ((10 agents x their episodes + 5
+    # tests of the generation's best + 5 re-tests of the archived best) x 50 steps).
+    from isl_jax.settings import preset_values
+
+    episodes = preset_values("default", "reacher")["episodes"]
+    assert math.isclose(row["generations_full_length"], 2_000_000 / ((10 * episodes + 10) * 50))
     assert math.isclose(row["projected_min_full_length"],
                         row["generations_full_length"] / row["generations_per_s"] / 60)
     assert row["exit_check"] == 50
