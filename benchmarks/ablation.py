@@ -87,6 +87,8 @@ VARIANTS = {
                                            "episodes": 3, "activation": "relu"},
     "ranked-imitate-0.1-episodes-3-hidden-gain-2": {"learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1,
                                                     "episodes": 3, "hidden_gain": 2.0},
+    "ranked-imitate-0.1-episodes-3-hidden-128": {"learners": "ranked", "imitate_low": -0.1, "imitate_high": 0.1,
+                                                 "episodes": 3, "hidden": "128,128"},
     "ranked-imitate-0.2-alpha-0.5": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2,
                                      "alpha_max": 0.5},
     "ranked-imitate-0.2-split-631": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2,
