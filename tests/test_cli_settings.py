@@ -110,3 +110,44 @@ def test_an_internal_value_error_in_eval_keeps_its_traceback(monkeypatch, tmp_pa
     monkeypatch.setattr(replay, "evaluate_policy", evaluate_policy)
     with pytest.raises(ValueError, match="an internal error"):
         run.main(["--eval", str(tmp_path)])
+
+
+def test_rollout_config_resolves_the_settings_itself():
+    from isl_jax.settings import Settings
+
+    assert Settings(env="hopper").rollout_config().episode_length == 1000
+    assert Settings(env="reacher").rollout_config().episodes == 3  # reacher's entry of the default preset
+
+
+def test_two_runs_started_in_the_same_second_get_their_own_folders(monkeypatch, tmp_path, capsys):
+    from isl_jax import outputs
+
+    monkeypatch.setattr(outputs, "timestamp", lambda: "20260101-000000")
+    args = ["--env", "point", "--pop", "4", "--split", "2,1,1", "--max-steps", "600", "--episode-length", "20",
+            "--test-episodes", "1", "--final-episodes", "2", "--quiet", "--out", str(tmp_path)]
+    assert run.main(args) == 0 and run.main(args) == 0
+    capsys.readouterr()
+    folders = sorted(p.name for p in tmp_path.iterdir())
+    assert folders == ["point-20260101-000000", "point-20260101-000000-2"]
+    assert all((tmp_path / f / "summary.json").is_file() for f in folders)
+
+
+def test_on_resume_only_process_0_rewrites_the_metrics(monkeypatch, tmp_path, capsys):
+    import json
+
+    from isl_jax import sharding
+
+    args = ["--env", "point", "--pop", "4", "--split", "2,1,1", "--max-steps", "3000", "--episode-length", "20",
+            "--test-episodes", "1", "--final-episodes", "2", "--chunk", "1", "--quiet"]
+    assert run.main([*args, "--time-limit", "1e-6", "--out", str(tmp_path)]) == 0
+    (folder,) = tmp_path.iterdir()
+    metrics = folder / "metrics.jsonl"
+    lost = json.dumps({"seed": 0, "generation": 99}) + "\n"  # a row of work lost to a kill
+    metrics.write_text(metrics.read_text() + lost)
+    monkeypatch.setattr(sharding, "is_main_process", lambda: False)
+    assert run.main(["--resume", str(folder), "--time-limit", "1e-6"]) == 0
+    assert metrics.read_text().endswith(lost)  # another process's resume leaves the file alone
+    monkeypatch.setattr(sharding, "is_main_process", lambda: True)
+    assert run.main(["--resume", str(folder), "--time-limit", "1e-6"]) == 0
+    capsys.readouterr()
+    assert lost not in metrics.read_text()  # process 0 drops it
