@@ -210,7 +210,7 @@ def run_openes_cell(task, budget, seeds) -> dict:
 
     import envs
     from isl_jax import rollout
-    from isl_jax.train import device_name, eval_keys, evaluate_policies, summarize_final
+    from isl_jax.train import device_name, eval_keys, eval_keys_note, evaluate_policies, summarize_final
 
     env = envs.make(task)
     rcfg = rollout.RolloutConfig(episode_length=envs.spec(task).episode_length, exit_check=50)
@@ -253,7 +253,7 @@ def run_openes_cell(task, budget, seeds) -> dict:
         "settings": {"pop": OPENES_POP, "library": "evosax", "init": "0.1 N(0, 1)", "param": "plain",
                      "optimizer": "adam 1e-2", "sigma": 0.05, "normalize_obs": False},
         "final_eval": {**summarize_final(np.asarray(returns)),
-                       "keys": "seed index i: fold_in(fold_in(key(0), 2147483647), i); mean"},
+                       "keys": eval_keys_note(0)},
         "env_steps": np.asarray(steps).tolist(),
         "train_steps": np.asarray(steps).tolist(),
         "run_seconds": run_s,
@@ -261,7 +261,7 @@ def run_openes_cell(task, budget, seeds) -> dict:
     }
 
 
-PROTOCOL = "seed index i"  # final_eval["keys"] of the current protocol: distinct episodes per seed
+PROTOCOL = "seed index i"  # how train.eval_keys_note starts: the current protocol, distinct episodes per seed
 
 
 def reevaluate(path: Path, tasks, variants, runs: Path, seeds: int):

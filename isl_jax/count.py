@@ -44,10 +44,6 @@ class Count:
     def __getitem__(self, index) -> Count:
         return Count(hi=self.hi[index], lo=self.lo[index])
 
-    @property
-    def shape(self) -> tuple:
-        return jnp.shape(self.lo)
-
     def to_float(self) -> jax.Array:
         return self.hi.astype(jnp.float32) * float(_HALF) + self.lo.astype(jnp.float32)
 
@@ -68,12 +64,8 @@ class Count:
         hi, lo = self._halves(other)
         return (self.hi > hi) | ((self.hi == hi) & (self.lo > lo))
 
-    def __le__(self, other) -> jax.Array:
-        return ~(self > other)
-
     def __array__(self, dtype=None, copy=None):
-        value = (np.asarray(self.hi).astype(np.uint64) << np.uint64(32)) | np.asarray(self.lo).astype(np.uint64)
-        value = np.asarray(value)
+        value = np.asarray((np.asarray(self.hi, np.uint64) << np.uint64(32)) | np.asarray(self.lo, np.uint64))
         return value if dtype is None else value.astype(dtype)
 
     def __int__(self) -> int:

@@ -15,13 +15,13 @@ from pathlib import Path
 from isl_jax.config import ISLConfig
 
 
-# The choices the paper leaves open (see README "What ISL needs to learn"). A preset fills every
-# such setting that is left unset; "paper" is the literal reading of the paper's text.
 class SettingsError(ValueError):
     """A setting (flag, config-file entry or run folder) a job cannot run with: the CLI prints
     its message as one line and exits 2."""
 
 
+# The choices the paper leaves open (see README "What ISL needs to learn"). A preset fills every
+# such setting that is left unset; "paper" is the literal reading of the paper's text.
 PRESETS = {
     "default": {
         "param": "fan_in",

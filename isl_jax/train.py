@@ -153,6 +153,11 @@ def eval_keys(seed: int, seeds: int) -> jax.Array:
     return jax.vmap(lambda i: jax.random.fold_in(root, i))(jnp.arange(seeds))
 
 
+def eval_keys_note(seed: int) -> str:
+    """How ``eval_keys(seed, S)`` derives its keys, as ``final_eval["keys"]`` records it."""
+    return f"seed index i: fold_in(fold_in(key({seed}), {EVAL_TAG}), i), never used in training; mean action"
+
+
 def run_final_evaluation(trainer: Trainer, carry: TrainState, settings) -> dict:
     """The final evaluation of a run's carry as ``summary.json`` records it (``final_eval``)."""
     import time
@@ -164,8 +169,7 @@ def run_final_evaluation(trainer: Trainer, carry: TrainState, settings) -> dict:
     returns, _ = evaluate(carry, eval_keys(settings.seed, settings.seeds), settings.final_episodes)
     final = summarize_final(to_host(returns))
     final["seconds"] = time.time() - t0
-    final["keys"] = (f"seed index i: fold_in(fold_in(key({settings.seed}), {EVAL_TAG}), i), never used in training; "
-                     "mean action")
+    final["keys"] = eval_keys_note(settings.seed)
     return final
 
 
@@ -307,7 +311,7 @@ def restore_checkpoint(manager, template: TrainState):
                 first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
                 damaged.append((step, first))
                 continue
-            state = jax.tree.map(lambda t, r: Count.of(np.asarray(r)) if is_count(t) else r, abstract, state,
+            state = jax.tree.map(lambda t, r: Count.of(r) if is_count(t) else r, abstract, state,
                                  is_leaf=is_count)
             return state, meta, damaged
     step, first = damaged[0]
