@@ -97,6 +97,10 @@ VARIANTS = {
                                      "split": "7,3,0"},
     "ranked-imitate-0.2-pop-20": {"learners": "ranked", "imitate_low": -0.2, "imitate_high": 0.2, "pop": 20,
                                   "split": "10,6,4"},
+    # The imitation range narrowing with the learning step's schedule (Eq. 10).
+    "imitate-anneal": {"imitate_schedule": "alpha"},
+    "imitate-0.2-anneal": {"imitate_low": -0.2, "imitate_high": 0.2, "imitate_schedule": "alpha"},
+    "imitate-0.3-anneal": {"imitate_low": -0.3, "imitate_high": 0.3, "imitate_schedule": "alpha"},
     "OpenES": {"algo": "OpenES"},
 }
 BUDGETS = {"reacher": 2_000_000, "swimmer": 2_000_000, "hopper": 4_000_000, "halfcheetah": 4_000_000,
@@ -127,8 +131,9 @@ def _run_folder(parent: Path) -> Path | None:
     return folders[-1] if folders else None
 
 
-def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=()) -> dict | None:
-    """One CLI run (resumed if its folder exists); the record, or None if cut by the time limit."""
+def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), overrides=None) -> dict | None:
+    """One CLI run (resumed if its folder exists); the record, or None if cut by the time limit.
+    ``overrides``: the CLI settings of the cell (default ``VARIANTS[variant]``)."""
     parent = cell_dir(runs, task, variant)
     parent.mkdir(parents=True, exist_ok=True)
     folder = _run_folder(parent)
@@ -145,11 +150,11 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=()) ->
     if folder is not None:
         cmd = base + ["--resume", str(folder)]
     else:
-        overrides = []
-        for k, v in VARIANTS[variant].items():
-            overrides += [f"--{k.replace('_', '-')}", str(v)]
+        options = []
+        for k, v in (VARIANTS[variant] if overrides is None else overrides).items():
+            options += [f"--{k.replace('_', '-')}", str(v)]
         cmd = base + ["--env", task, "--seeds", str(seeds), "--max-steps", str(budget), "--out", str(parent),
-                      *overrides, *extra]
+                      *options, *extra]
     print(" ".join(cmd[1:]), flush=True)
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if "warp" not in ln.lower()]
@@ -172,7 +177,8 @@ def _record(folder: Path, summary: dict) -> dict:
         "algo": "ISL",
         "settings": {k: config["settings"].get(k) for k in (
             "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
-            "common_keys", "episodes", "retest", "archive_size", "learners", "imitate_low", "imitate_high", "clip",
+            "common_keys", "episodes", "retest", "archive_size", "learners", "imitate_low", "imitate_high",
+            "imitate_schedule", "clip",
             "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "activation", "test_overlap")},
         "final_eval": summary["final_eval"],
         "archived_best_test_return": summary["best_test_return"],
@@ -322,6 +328,8 @@ def _other(st: dict) -> str:
         out.append(f"p_full {st['p_full']:g}")
     if st.get("clip") not in (None, 1.5):
         out.append(f"clip {st['clip']:g}")
+    if st.get("imitate_schedule") not in (None, "constant"):
+        out.append("a, b × α(t)/α_max")
     return ", ".join(out) or "—"
 
 

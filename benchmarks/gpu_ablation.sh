@@ -19,7 +19,7 @@ pids=()
 for cell in "$@"; do
   task=${cell%%/*}; variant=${cell#*/}
   timeout $(python3 -c "print(int(60 * $MIN + 100))") python3 -m benchmarks.ablation --tasks "$task" \
-    --variants "$variant" --time-limit "$MIN" --extra "--test-overlap" \
+    --variants "$variant" --time-limit "$MIN" --extra=--test-overlap \
     --runs runs/gpu/cells --results "runs/gpu/ablation-$task-$variant.json" > "$OUT/$task-$variant.log" 2>&1 &
   pids+=($!)
 done

@@ -1,17 +1,29 @@
-"""The paper's Table 1, side by side: ISL vs PPO, SAC, DDPG and EA (+ ISL-large, OpenES).
+"""The paper's Table 1, side by side: ISL vs PPO, SAC, DDPG and EA (+ ISL (paper), ISL-large, OpenES).
 
 Every algorithm runs on the same MJX envs (``envs.make``, the same solver preset and episode
-length) on the same device, with the paper's step budgets and seeds. Per run: the max and final
-test return (mean of ``--test-episodes`` deterministic episodes), env steps, wall minutes with
-and without compilation. Results merge into ``benchmarks/results/table1-<device>.json`` (so the
-table fills up over several runs), then the markdown table and learning curves are redrawn.
+length), with the paper's step budgets and 5 seeds. A cell is one task x algorithm; its headline is
+the **fresh evaluation** of every seed's returned policy (100 episodes per seed on the start
+states of ``train.eval_keys``, which no training uses, mean action), mean +- std over seeds. The
+paper's statistic, the maximum test return seen during training, stands beside it, labelled so.
 
-    python -m benchmarks.table1 --tasks reacher,swimmer --algos ISL,OpenES --seeds 5
-    python -m benchmarks.table1 --quick        # 2 tasks, small budgets, 2 seeds (CPU smoke)
+Cells are resumable jobs. ISL cells are CLI runs (``python -m isl_jax.run``, run folders under
+``--runs``, cut by ``--time-limit`` and resumed from their last checkpoint); EA and OpenES run in
+jitted chunks and checkpoint their carry after each; PPO, SAC and DDPG keep each finished seed and
+restart an unfinished one. Results merge into ``benchmarks/results/table1-<device>.json`` as each
+cell finishes; ``--plan`` prints what is left with its projected time from measured rates.
 
-Population methods (ISL, ISL-large, EA = evosax SimpleGA, OpenES) share our rollout engine and
-run their seeds vmapped in one program; PPO and SAC are brax's (``brax.training.agents``), one
-seed after another.
+    python -m benchmarks.table1 --tasks reacher --algos ISL,EA,OpenES --time-limit 60
+    python -m benchmarks.table1 --plan
+    python -m benchmarks.table1 --table --readme README.md   # README table and curves from the file
+    python -m benchmarks.table1 --quick --tasks reacher       # small budgets, 2 seeds (CPU smoke)
+
+Fairness (README, "Table 1"): the population methods (ISL, EA, OpenES) act with one policy
+definition, issue I's default (64-64 tanh, ``fan_in`` parameterisation, output gain 0.1,
+observation normalisation, deterministic training episodes, common start states per generation),
+and start from theta ~ N(0, 1). Every episode an algorithm runs to choose its returned policy counts
+against its budget (ISL's test episodes; EA's and OpenES's training episodes); the harness's curve
+points count for nobody. PPO and SAC are brax's trainers with brax's published hyperparameters and
+networks; DDPG is ``benchmarks/baselines/ddpg.py``.
 """
 
 from __future__ import annotations
@@ -20,22 +32,31 @@ import argparse
 import dataclasses
 import json
 import math
+import pickle
+import sys
 import time
+from functools import partial
 from pathlib import Path
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
-import envs
-import isl_jax as isl
-from isl_jax import rollout
-from isl_jax.train import device_name, device_slug
+from benchmarks import ablation
 
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
 TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
-ALGOS = ("ISL", "ISL-large", "PPO", "SAC", "DDPG", "EA", "OpenES")
+ALGOS = ("ISL", "ISL (paper)", "ISL-large", "PPO", "SAC", "DDPG", "EA", "OpenES")
 PAPER_ALGOS = ("ISL", "DDPG", "SAC", "PPO", "EA")
-ISL_LARGE_POP = 256
+POP_LARGE = 256  # ISL-large, EA and OpenES
+# ISL columns: CLI settings over the default preset.
+ISL_COLUMNS = {
+    "ISL": {},
+    "ISL (paper)": {"preset": "paper"},
+    "ISL-large": {"pop": POP_LARGE, "split": "0.5,0.3,0.2"},
+}
+# The same ISL runs the ablation makes (benchmarks/ablation.py): reused, not run twice.
+ABLATION_VARIANT = {"ISL": "default", "ISL (paper)": "paper"}
+CURVE_EPISODES = 10  # fresh episodes per curve point of EA and OpenES (counted for nobody)
 
 # brax's published hyperparameters (brax/notebooks/training.ipynb, "train_fn" per env).
 # Envs without an entry there use the halfcheetah (PPO) / hopper (SAC) settings.
@@ -53,145 +74,200 @@ SAC_HPARAMS = {
 }
 
 
+def slug(algo: str) -> str:
+    return algo.replace(" (", "-").replace(")", "").replace(" ", "-")
+
+
+def budget_for(task: str) -> int:
+    import envs
+
+    return int(envs.spec(task).max_env_steps)
+
+
 # ---------------------------------------------------------------------------------------------
-# Population methods on our rollout engine.
+# The final evaluation's record (train.summarize_final plus its keys).
 
 
-def _population_run(env, rcfg, init_fn, gen_fn, solution_fn, budget, seeds, test_episodes, chunk):
-    """Generic loop: ``chunk`` generations per jitted call, all seeds vmapped; after each chunk
-    every seed's current solution is tested with ``test_episodes`` deterministic episodes."""
-    test = rollout.test_fn(env, rcfg)
+def final_record(returns) -> dict:
+    from isl_jax.train import eval_keys_note, summarize_final
 
-    def run_chunk(carry):
-        def one(carry):
-            def body(carry, _):
-                key, state, steps = carry
-                key, sub = jax.random.split(key)
-                new, used = gen_fn(sub, state)
-                active = steps < budget
-                state = jax.tree.map(lambda n, o: jnp.where(active, n, o), new, state)
-                return (key, state, steps + jnp.where(active, used, 0)), None
-
-            carry, _ = jax.lax.scan(body, carry, None, chunk)
-            key, state, steps = carry
-            sol = solution_fn(state)
-            returns, _ = test(jax.random.fold_in(key, 7), jnp.broadcast_to(sol, (test_episodes, sol.shape[0])))
-            return carry, returns.mean()
-
-        return jax.vmap(one)(carry)
-
-    keys = jax.random.split(jax.random.key(0), seeds)
-    carry = jax.vmap(lambda k: (k, init_fn(k), jnp.zeros((), jnp.int32)))(keys)
-    t0 = time.time()
-    compiled = jax.jit(run_chunk).lower(carry).compile()
-    jit_s = time.time() - t0
-    curves, run_s = [], 0.0
-    while True:
-        t = time.time()
-        carry, returns = compiled(carry)
-        jax.block_until_ready(returns)
-        run_s += time.time() - t
-        steps = np.asarray(carry[2])
-        curves.append((steps.tolist(), np.asarray(returns).tolist()))
-        if np.all(steps >= budget):
-            break
-    return _summarise(curves, seeds, jit_s, run_s)
+    return {**summarize_final(returns), "keys": eval_keys_note(0)}
 
 
-def _summarise(curves, seeds, jit_s, run_s):
-    per_seed = []
-    for s in range(seeds):
-        xs = [c[0][s] for c in curves]
-        ys = [c[1][s] for c in curves]
-        finite = [y for y in ys if y is not None and math.isfinite(y)]
-        per_seed.append({
-            "curve": list(zip(xs, ys, strict=True)),
-            "max_return": max(finite) if finite else None,
-            "final_return": ys[-1],
-            "env_steps": xs[-1],
-        })
-    return {"seeds": per_seed, "jit_minutes": jit_s / 60, "run_minutes": run_s / 60,
-            "wall_minutes": (jit_s + run_s) / 60}
+# ---------------------------------------------------------------------------------------------
+# ISL: CLI runs.
 
 
-def _chunk_for(budget, per_gen, points=20):
-    return int(max(1, budget // (points * per_gen)))
+def run_isl(task, algo, budget, seeds, runs: Path, minutes, ablation_results: dict, quick: bool):
+    variant = ABLATION_VARIANT.get(algo)
+    if not quick and variant and variant in ablation_results.get("cells", {}).get(task, {}):
+        rec = ablation_results["cells"][task][variant]
+        if rec.get("budget") == budget and len(rec["final_eval"]["per_seed_mean"]) == seeds:
+            return {**rec, "source": f"benchmarks/results/ablation: {task}/{variant}"}
+    extra = ["--episode-length", "50", "--test-episodes", "2"] if quick else []
+    rec = ablation.run_isl_cell(task, slug(algo), budget, seeds, runs, minutes, extra, ISL_COLUMNS[algo])
+    return rec
 
 
-def run_isl(env, rcfg, budget, seeds, test_episodes, pop=10):
-    split = (5, 3, 2) if pop == 10 else (0.5, 0.3, 0.2)
-    cfg = isl.ISLConfig(pop_size=pop, split=split, max_env_steps=budget)
-    policy = rollout.policy_for(env, rcfg)
-    fit, tst = rollout.fitness_fn(env, rcfg), rollout.test_fn(env, rcfg)
+def isl_summary(rec: dict) -> dict:
+    """A Table 1 cell from an ISL run record (ablation._record's fields)."""
+    curve = rec.get("archived_curve", {})
+    maxes = [max(y for _, y in pts) for pts in curve.values()] if curve else list(rec["archived_best_test_return"])
+    return {
+        "final_eval": rec["final_eval"],
+        "paper_max_test_return": maxes,
+        "paper_max_note": "the archive's best test return over training (5 test episodes per generation)",
+        "env_steps": rec["env_steps"],
+        "train_steps": rec["train_steps"],
+        "wall_minutes": (rec["run_seconds"] + rec["jit_seconds"]) / 60,
+        "device": rec["device"],
+        "settings": rec["settings"],
+        "curve": {"kind": "archived best test return", "points": curve},
+        **({"source": rec["source"]} if "source" in rec else {}),
+    }
 
-    def gen(key, state):
-        new, metrics = isl.step(key, state, fit, cfg, tst)
-        return new, metrics["env_steps"] - state.env_steps
 
-    per_gen = (pop + cfg.test_episodes) * rcfg.episode_length
-    out = _population_run(
-        env, rcfg, lambda k: isl.init(k, policy.template, cfg), gen, lambda s: s.archive.best,
-        budget, seeds, test_episodes, _chunk_for(budget, per_gen),
-    )
-    out["config"] = {"pop": pop, "split": list(cfg.split), "steps_include_isl_test_episodes": True}
-    return out
+# ---------------------------------------------------------------------------------------------
+# EA (evosax SimpleGA) and OpenES: jitted chunks, checkpointed.
 
 
-def _evosax_run(env, rcfg, budget, seeds, test_episodes, strategy_name, pop):
+def _pop_setup(task, algo, budget, seeds, quick):
     import evosax.algorithms as ea
+    import jax
+    import jax.numpy as jnp
+    import optax
 
+    import envs
+    from isl_jax import normalizer, rollout
+    from isl_jax.settings import Settings
+
+    settings = Settings(env=task, episode_length=50 if quick else None).resolved()
+    # ISL's default policy and rollout, one training episode per agent.
+    rcfg = settings.rollout_config().replace(episodes=1)
+    env = envs.make(task, solver_preset=settings.solver_preset)
     policy = rollout.policy_for(env, rcfg)
     fit = rollout.fitness_fn(env, rcfg)
+    pop = 16 if quick else POP_LARGE
     dummy = jnp.zeros(policy.dim)
-    if strategy_name == "OpenES":
-        import optax
-
-        strategy = ea.Open_ES(pop, dummy, optimizer=optax.adam(1e-2),
-                              std_schedule=optax.constant_schedule(0.05))
+    if algo == "OpenES":
+        strategy = ea.Open_ES(pop, dummy, optimizer=optax.adam(1e-2), std_schedule=optax.constant_schedule(0.05))
     else:
-        import optax
-
         strategy = ea.SimpleGA(pop, dummy, std_schedule=optax.constant_schedule(0.1))
     params = strategy.default_params
 
     def init(key):
         k1, k2 = jax.random.split(key)
-        theta0 = 0.1 * jax.random.normal(k1, (policy.dim,))
-        if strategy_name == "OpenES":
-            state = strategy.init(k2, theta0, params)
+        if algo == "OpenES":
+            state = strategy.init(k2, jax.random.normal(k1, (policy.dim,)), params)
         else:
-            popn = theta0 + 0.1 * jax.random.normal(k2, (pop, policy.dim))
-            state = strategy.init(k2, popn, jnp.full((pop,), jnp.inf), params)
-        return state
+            state = strategy.init(k2, jax.random.normal(k1, (pop, policy.dim)), jnp.full((pop,), jnp.inf), params)
+        stats = normalizer.init(policy.observation_size)
+        return {"es": state, "stats": stats, "steps": jnp.zeros((), jnp.int32),
+                "best": jnp.zeros(policy.dim), "best_fit": jnp.array(-jnp.inf), "best_stats": stats,
+                "key": jax.random.key_data(jax.random.fold_in(key, 1))}
 
-    def gen(key, state):
-        k_ask, k_eval, k_tell = jax.random.split(key, 3)
-        x, state = strategy.ask(k_ask, state, params)
-        returns, steps = fit(k_eval, x)
-        # evosax minimises; a NaN return is the worst.
-        loss = jnp.where(jnp.isfinite(returns), -returns, jnp.inf)
-        state, _ = strategy.tell(k_tell, x, loss, state, params)
-        return state, jnp.sum(steps).astype(jnp.int32)
+    def gen(c, _):
+        key, k_ask, k_eval, k_tell = jax.random.split(jax.random.wrap_key_data(c["key"]), 4)
+        x, es = strategy.ask(k_ask, c["es"], params)
+        returns, used, seen = fit(k_eval, x, obs_stats=c["stats"])
+        returns = jnp.where(jnp.isfinite(returns), returns, -jnp.inf)
+        es, _ = strategy.tell(k_tell, x, -returns, es, params)  # evosax minimises
+        i = jnp.argmax(returns)
+        better = returns[i] > c["best_fit"]
+        new = {"es": es, "stats": normalizer.merge(c["stats"], seen), "steps": c["steps"] + jnp.sum(used),
+               "best": jnp.where(better, x[i], c["best"]), "best_fit": jnp.maximum(returns[i], c["best_fit"]),
+               "best_stats": jax.tree.map(lambda n, o: jnp.where(better, n, o), c["stats"], c["best_stats"]),
+               "key": jax.random.key_data(key)}
+        active = c["steps"] < budget
+        return jax.tree.map(lambda n, o: jnp.where(active, n, o), new, c), None
 
-    def solution(state):
-        if strategy_name == "OpenES":
-            return state.mean
-        return state.best_solution
+    def returned(c):
+        """OpenES returns its search mean (with the latest statistics); EA its fittest agent
+        (with the statistics it was evaluated with). Neither needs extra episodes to choose it."""
+        if algo == "OpenES":
+            return c["es"].mean, c["stats"]
+        return c["best"], c["best_stats"]
 
-    out = _population_run(env, rcfg, init, gen, solution, budget, seeds, test_episodes,
-                          _chunk_for(budget, pop * rcfg.episode_length))
-    out["config"] = {"pop": pop, "library": "evosax", "strategy": strategy_name,
-                     "steps_include_test_episodes": False}
-    return out
+    per_gen = pop * rcfg.episode_length
+    return env, rcfg, policy, init, gen, returned, per_gen, pop
+
+
+def run_population(task, algo, budget, seeds, runs: Path, minutes, quick) -> dict | None:
+    import jax
+    import jax.numpy as jnp
+
+    from isl_jax.train import device_name, evaluate_policies
+
+    env, rcfg, policy, init, gen, returned, per_gen, pop = _pop_setup(task, algo, budget, seeds, quick)
+    folder = runs / f"{task}--{slug(algo)}"
+    folder.mkdir(parents=True, exist_ok=True)
+    ckpt = folder / "carry.pkl"
+    gens_total = -(-budget // per_gen)
+    chunk = max(1, gens_total // 20)
+    keys = jax.vmap(lambda i: jax.random.fold_in(jax.random.key(0), i))(jnp.arange(seeds))
+    carry = jax.vmap(init)(keys)
+    saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0}
+    if ckpt.is_file():
+        saved = pickle.loads(ckpt.read_bytes())
+        carry = jax.tree.unflatten(jax.tree.structure(carry), [jnp.asarray(x) for x in saved.pop("leaves")])
+    t0 = time.time()
+    step = jax.jit(jax.vmap(lambda c: jax.lax.scan(gen, c, None, chunk)[0]))
+    compiled = step.lower(carry).compile()
+    test = jax.jit(lambda th, k, st: evaluate_policies(env, rcfg, th, k, CURVE_EPISODES, st)[0])
+    saved["jit_seconds"] += time.time() - t0
+    t_end = time.time() + 60 * minutes
+    while not bool(np.all(np.asarray(carry["steps"]) >= budget)):
+        if time.time() > t_end:
+            return None
+        t = time.time()
+        carry = compiled(carry)
+        jax.block_until_ready(carry["steps"])
+        saved["run_seconds"] += time.time() - t
+        theta, stats = jax.vmap(returned)(carry)
+        # Curve points on start states of the final evaluation's stream, folded apart from its own.
+        from isl_jax.train import eval_keys
+
+        point_keys = jax.vmap(lambda k: jax.random.fold_in(k, len(saved["curve"]) + 1))(eval_keys(0, seeds))
+        ys = np.asarray(test(theta, point_keys, stats)).mean(1)
+        saved["curve"].append([np.asarray(carry["steps"]).tolist(), ys.tolist()])
+        leaves = [np.asarray(x) for x in jax.tree.leaves(carry)]
+        tmp = ckpt.with_suffix(".tmp")
+        tmp.write_bytes(pickle.dumps({**saved, "leaves": leaves}))
+        tmp.replace(ckpt)
+    theta, stats = jax.vmap(returned)(carry)
+    from isl_jax.train import eval_keys
+
+    t = time.time()
+    returns = np.asarray(jax.jit(lambda th, st: evaluate_policies(env, rcfg, th, eval_keys(0, seeds), 100, st)[0])(
+        theta, stats))
+    steps = np.asarray(carry["steps"]).tolist()
+    curve = {str(s): [[c[0][s], c[1][s]] for c in saved["curve"]] for s in range(seeds)}
+    return {
+        "final_eval": {**final_record(returns), "seconds": time.time() - t},
+        "paper_max_test_return": [max(y for _, y in pts) for pts in curve.values()],
+        "paper_max_note": f"the best curve point ({CURVE_EPISODES} fresh episodes each, after every chunk)",
+        "env_steps": steps, "train_steps": steps,
+        "wall_minutes": (saved["run_seconds"] + saved["jit_seconds"]) / 60,
+        "device": device_name(),
+        "settings": {"library": "evosax", "strategy": "Open_ES" if algo == "OpenES" else "SimpleGA", "pop": pop,
+                     "init": "theta ~ N(0, 1)", "param": rcfg.param, "output_gain": rcfg.output_gain,
+                     "normalize_obs": rcfg.normalize_obs, "common_keys": rcfg.common_keys,
+                     **({"optimizer": "adam 1e-2", "sigma": 0.05} if algo == "OpenES" else {"sigma": 0.1}),
+                     "returned": "search mean" if algo == "OpenES" else "fittest agent by training return"},
+        "curve": {"kind": f"fresh evaluation, {CURVE_EPISODES} episodes", "points": curve},
+    }
 
 
 # ---------------------------------------------------------------------------------------------
-# brax's PPO and SAC.
+# Gradient methods: brax's PPO and SAC, our DDPG; seed by seed.
 
 
 def _patch_jax_for_brax():
     """brax 0.14.2's trainers call ``jax.device_put_replicated``, which jax 0.10 removed; give
     them the drop-in replacement (a leading device axis, as pmap expects)."""
+    import jax
+    import jax.numpy as jnp
+
     try:
         jax.device_put_replicated  # noqa: B018
     except AttributeError:
@@ -201,224 +277,321 @@ def _patch_jax_for_brax():
         jax.device_put_replicated = device_put_replicated
 
 
-def _brax_run(env, rcfg, budget, seeds, test_episodes, algo, quick):
-    _patch_jax_for_brax()
-    from brax.training.agents.ppo import train as ppo
-    from brax.training.agents.sac import train as sac
+def _gradient_seed(env, task, algo, budget, length, seed, quick):
+    """Train one seed; returns (act(obs) -> mean action, curve [(steps, return)], hyperparameters)."""
+    curve = []
 
-    name = getattr(env, "_isl_name", None) or "halfcheetah"
+    def progress(step, metrics):
+        curve.append([int(step), float(metrics.get("eval/episode_reward", float("nan")))])
+
+    if algo == "DDPG":
+        from benchmarks.baselines import ddpg
+
+        cfg = ddpg.DDPGConfig()
+        if quick:
+            cfg = dataclasses.replace(cfg, num_envs=8, updates_per_iteration=1, batch_size=32, warmup_steps=200)
+        actor_params = ddpg.train(env, budget, length, seed, cfg, num_evals=6 if quick else 20,
+                                  eval_episodes=CURVE_EPISODES, progress_fn=progress)
+        actor = ddpg.Actor(env.action_size)
+        return (lambda obs: actor.apply(actor_params, obs)), curve, dataclasses.asdict(cfg)
+    _patch_jax_for_brax()
     if algo == "PPO":
-        hp = dict(PPO_HPARAMS.get(name, PPO_HPARAMS["halfcheetah"]))
-        train = ppo.train
+        from brax.training.agents.ppo import train as trainer
+
+        hp = dict(PPO_HPARAMS.get(task, PPO_HPARAMS["halfcheetah"]))
     else:
-        hp = dict(SAC_HPARAMS.get(name, SAC_HPARAMS["hopper"]))
-        train = sac.train
+        from brax.training.agents.sac import train as trainer
+
+        hp = dict(SAC_HPARAMS.get(task, SAC_HPARAMS["hopper"]))
     if quick:
         hp.update(num_envs=16, batch_size=16)
         if algo == "PPO":
             hp.update(num_minibatches=4, unroll_length=5, num_updates_per_batch=1)
         else:
             hp.update(min_replay_size=64, max_replay_size=4096, grad_updates_per_step=1)
-    per_seed, jit_s, run_s = [], 0.0, 0.0
-    for seed in range(seeds):
-        curve, times = [], [time.time()]
+    make_policy, params, _ = trainer.train(
+        environment=env, num_timesteps=budget, episode_length=length, num_evals=6 if quick else 20,
+        num_eval_envs=CURVE_EPISODES, normalize_observations=True, action_repeat=1, seed=seed,
+        deterministic_eval=True, progress_fn=progress, **hp)
+    policy = make_policy(params, deterministic=True)
+    import jax
 
-        def progress(step, metrics, curve=curve, times=times):
-            times.append(time.time())
-            curve.append((int(step), float(metrics.get("eval/episode_reward", float("nan")))))
-
-        train(
-            environment=env, num_timesteps=budget, episode_length=rcfg.episode_length,
-            num_evals=6 if quick else 20, num_eval_envs=test_episodes, normalize_observations=True,
-            action_repeat=1, seed=seed, progress_fn=progress, **hp,
-        )
-        # brax evaluates once before training: time to the first report includes its compile.
-        jit_s += times[1] - times[0] if len(times) > 1 else 0.0
-        run_s += times[-1] - (times[1] if len(times) > 1 else times[0])
-        ys = [y for _, y in curve if math.isfinite(y)]
-        per_seed.append({"curve": curve, "max_return": max(ys) if ys else None,
-                         "final_return": curve[-1][1] if curve else None,
-                         "env_steps": curve[-1][0] if curve else 0})
-    return {"seeds": per_seed, "jit_minutes": jit_s / 60, "run_minutes": run_s / 60,
-            "wall_minutes": (jit_s + run_s) / 60,
-            "config": {"library": "brax.training", "hyperparameters": hp,
-                       "note": "jit_minutes is the time to brax's first evaluation (compile + one eval)"}}
+    return (lambda obs: policy(obs, jax.random.key(0))[0]), curve, hp
 
 
-def _ddpg_run(env, rcfg, budget, seeds, test_episodes, quick):
-    from benchmarks.baselines import ddpg
+def run_gradient(task, algo, budget, seeds, runs: Path, minutes, quick, length) -> dict | None:
+    """Seeds one after another; each finished seed (its fresh evaluation included) is kept in the
+    cell's folder, so a cut cell resumes at its first unfinished seed. A seed is started only if
+    the time left covers the last seed's measured time."""
+    import jax
 
-    cfg = ddpg.DDPGConfig()
-    if quick:
-        cfg = dataclasses.replace(cfg, num_envs=8, updates_per_iteration=1, batch_size=32, warmup_steps=200)
-    per_seed, run_s, jit_s = [], 0.0, 0.0
-    for seed in range(seeds):
-        curve, times = [], [time.time()]
+    import envs
+    from isl_jax.train import device_name, eval_keys
 
-        def progress(step, metrics, curve=curve, times=times):
-            times.append(time.time())
-            curve.append((int(step), float(metrics["eval/episode_reward"])))
+    env = envs.make(task)
+    folder = runs / f"{task}--{slug(algo)}"
+    folder.mkdir(parents=True, exist_ok=True)
+    done_file = folder / "seeds.json"
+    done = json.loads(done_file.read_text()) if done_file.is_file() else []
+    t_end = time.time() + 60 * minutes
+    for seed in range(len(done), seeds):
+        last = done[-1]["seconds"] if done else 0.0
+        if time.time() + last > t_end:
+            return None
+        t0 = time.time()
+        act, curve, hp = _gradient_seed(env, task, algo, budget, length, seed, quick)
+        train_s = time.time() - t0
+        key = eval_keys(0, seeds)[seed]
+        returns = np.asarray(jax.jit(jax.vmap(partial(_episode, env, act, length=length)))(
+            jax.random.split(key, 100)))
+        done.append({"seed": seed, "returns": returns.tolist(), "curve": curve, "seconds": train_s,
+                     "hyperparameters": hp, "env_steps": curve[-1][0] if curve else 0})
+        tmp = done_file.with_suffix(".tmp")
+        tmp.write_text(json.dumps(done))
+        tmp.replace(done_file)
+    returns = np.asarray([d["returns"] for d in done])
+    return {
+        "final_eval": final_record(returns),
+        "paper_max_test_return": [max((y for _, y in d["curve"] if math.isfinite(y)), default=None) for d in done],
+        "paper_max_note": f"the best of the trainer's evaluations ({CURVE_EPISODES} episodes each, deterministic)",
+        "env_steps": [d["env_steps"] for d in done], "train_steps": [d["env_steps"] for d in done],
+        "wall_minutes": sum(d["seconds"] for d in done) / 60,
+        "device": device_name(),
+        "settings": {"library": "benchmarks/baselines/ddpg.py" if algo == "DDPG" else "brax.training",
+                     "hyperparameters": done[0]["hyperparameters"], "normalize_obs": algo != "DDPG",
+                     "returned": "the final parameters, mean action"},
+        "curve": {"kind": f"the trainer's evaluations, {CURVE_EPISODES} episodes",
+                  "points": {str(d["seed"]): d["curve"] for d in done}},
+    }
 
-        ddpg.train(env, budget, rcfg.episode_length, seed, cfg, num_evals=6 if quick else 20,
-                   eval_episodes=test_episodes, progress_fn=progress)
-        jit_s += times[1] - times[0]
-        run_s += times[-1] - times[1]
-        ys = [y for _, y in curve if math.isfinite(y)]
-        per_seed.append({"curve": curve, "max_return": max(ys) if ys else None,
-                         "final_return": curve[-1][1], "env_steps": curve[-1][0]})
-    return {"seeds": per_seed, "jit_minutes": jit_s / 60, "run_minutes": run_s / 60,
-            "wall_minutes": (jit_s + run_s) / 60,
-            "config": {"library": "benchmarks/baselines/ddpg.py", "hyperparameters": dataclasses.asdict(cfg),
-                       "note": "jit_minutes is the time to the first evaluation (compile + first chunk)"}}
+
+def _episode(env, act, key, *, length):
+    """One episode of ``act`` from ``key`` (split as ISL's episodes split theirs): its return."""
+    import jax
+    import jax.numpy as jnp
+
+    k_reset, _ = jax.random.split(key)
+    state = env.reset(k_reset)
+
+    def body(carry, _):
+        state, ret, done = carry
+        state = env.step(state, act(state.obs))
+        ret = ret + jnp.where(done, 0.0, state.reward)
+        return (state, ret, done | (state.done > 0)), None
+
+    return jax.lax.scan(body, (state, jnp.zeros(()), jnp.zeros((), bool)), None, length)[0][1]
 
 
 # ---------------------------------------------------------------------------------------------
+# Cells, plan, table.
 
 
-def run_algo(algo, task, budget, seeds, test_episodes, quick, preset):
-    env = envs.make(task, solver_preset=preset)
-    object.__setattr__(env, "_isl_name", task)
-    length = envs.spec(task).episode_length
-    # 50-step early exit, as the CLI's default: the same returns, fewer simulated steps after every
-    # agent has fallen (ISL, EA and OpenES share this engine).
-    rcfg = rollout.RolloutConfig(episode_length=length if not quick else min(length, 50), exit_check=50)
-    if algo == "ISL":
-        return run_isl(env, rcfg, budget, seeds, test_episodes)
-    if algo == "ISL-large":
-        return run_isl(env, rcfg, budget, seeds, test_episodes, pop=16 if quick else ISL_LARGE_POP)
+def run_cell(task, algo, budget, seeds, runs: Path, minutes, quick, ablation_results) -> dict | None:
+    """One cell (all its seeds), resumed where an earlier call left it; None if cut by the time."""
+    import envs
+
+    length = 50 if quick else envs.spec(task).episode_length
+    if algo in ISL_COLUMNS:
+        rec = run_isl(task, algo, budget, seeds, runs, minutes, ablation_results, quick)
+        return None if rec is None else isl_summary(rec)
     if algo in ("EA", "OpenES"):
-        return _evosax_run(env, rcfg, budget, seeds, test_episodes, algo, 16 if quick else 256)
-    if algo in ("PPO", "SAC"):
-        return _brax_run(env, rcfg, budget, seeds, test_episodes, algo, quick)
-    if algo == "DDPG":
-        return _ddpg_run(env, rcfg, budget, seeds, test_episodes, quick)
-    raise NotImplementedError(f"{algo} is not implemented in this harness yet")
+        return run_population(task, algo, budget, seeds, runs, minutes, quick)
+    return run_gradient(task, algo, budget, seeds, runs, minutes, quick, length)
 
 
-def _stats(cell):
-    if not cell or "seeds" not in cell:
-        return None
-    finals = [s["final_return"] for s in cell["seeds"] if s["final_return"] is not None]
-    maxes = [s["max_return"] for s in cell["seeds"] if s["max_return"] is not None]
-    if not maxes:
-        return None
-    return {"max": float(np.max(maxes)), "mean": float(np.mean(finals)), "std": float(np.std(finals)),
-            "minutes": cell["wall_minutes"], "n": len(cell["seeds"])}
+def load(path: Path) -> dict:
+    return json.loads(path.read_text()) if path.is_file() else {"cells": {}}
 
 
-def markdown(results) -> str:
-    """The paper's layout: value (rank) per task and algorithm, wall minutes [time rank]."""
-    algos = [a for a in ALGOS]
-    lines = [f"Device: {results['device']}. Max test return over seeds, mean +- std of the final test "
-             "return, (rank by max); wall minutes incl. compile [rank by time]. \"not run\" = no result yet.",
-             "", "| task | " + " | ".join(algos) + " |", "|---|" + "---|" * len(algos)]
-    for task in TASKS:
-        cells = {a: _stats(results["cells"].get(task, {}).get(a)) for a in algos}
-        done = [a for a in algos if cells[a]]
-        rank = {a: i + 1 for i, a in enumerate(sorted(done, key=lambda a: -cells[a]["max"]))}
-        trank = {a: i + 1 for i, a in enumerate(sorted(done, key=lambda a: cells[a]["minutes"]))}
+def save_cell(path: Path, task: str, algo: str, cell: dict):
+    """Merge one cell into the results file (re-read first: another process may have written)."""
+    results = load(path)
+    results.setdefault("cells", {}).setdefault(task, {})[algo] = cell
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(results, indent=1))
+    tmp.replace(path)
+
+
+def rate(cell: dict) -> float | None:
+    """Env steps per wall second of a finished cell, all its seeds together."""
+    steps = sum(cell.get("env_steps") or [0])
+    return steps / (60 * cell["wall_minutes"]) if cell.get("wall_minutes") else None
+
+
+def plan(results: dict, tasks, algos, seeds: int, budgets: dict) -> list[str]:
+    """The cells not yet in the results file, each with a projection from the measured rate of
+    the same algorithm on the same task, or on the nearest task measured (said so)."""
+    rates = {(t, a): rate(c) for t, cs in results.get("cells", {}).items() for a, c in cs.items()}
+    lines, total = [], 0.0
+    for task in tasks:
+        for algo in algos:
+            if algo in results.get("cells", {}).get(task, {}):
+                continue
+            steps = seeds * budgets[task]
+            r = rates.get((task, algo))
+            source = task
+            if r is None:
+                known = [(t, v) for (t, a), v in rates.items() if a == algo and v]
+                if known:
+                    source, r = min(known, key=lambda tv: tv[1])  # the slowest measured task
+            if r:
+                minutes = steps / r / 60
+                total += minutes
+                note = f"~{minutes:.0f} min at {r:,.0f} steps/s" + ("" if source == task else f" (rate of {source})")
+            else:
+                note = "no rate measured yet"
+            lines.append(f"{task}/{algo}: {steps:,} env steps; {note}")
+    if lines:
+        lines.append(f"projected: {total / 60:.1f} h for the cells with a rate")
+    return lines
+
+
+def _fmt(x, digits=1):
+    return "—" if x is None else f"{x:.{digits}f}"
+
+
+def markdown(results: dict, tasks=TASKS, algos=ALGOS) -> str:
+    """Per cell: fresh-evaluation mean ± std over seeds (rank per row), the paper's max test
+    return, wall minutes, device; cells short of their budget say how far they got."""
+    lines = ["| task | " + " | ".join(algos) + " |", "|---|" + "---|" * len(algos)]
+    for task in tasks:
+        cells = results.get("cells", {}).get(task, {})
+        done = [a for a in algos if a in cells]
+        order = sorted(done, key=lambda a: -cells[a]["final_eval"]["mean"])
+        rank = {a: i + 1 for i, a in enumerate(order)}
         row = []
         for a in algos:
-            c = cells[a]
-            if not c:
+            c = cells.get(a)
+            if c is None:
                 row.append("not run")
-            else:
-                row.append(f"{c['max']:.1f} ({rank[a]}); {c['mean']:.1f} ± {c['std']:.1f}; "
-                           f"{c['minutes']:.1f} min [{trank[a]}]; {c['n']} seeds")
+                continue
+            fe = c["final_eval"]
+            maxes = [m for m in c.get("paper_max_test_return", []) if m is not None]
+            text = (f"**{fe['mean']:.1f} ± {fe['std']:.1f}** ({rank[a]}); max {_fmt(max(maxes) if maxes else None)}; "
+                    f"{c['wall_minutes']:.0f} min; {_device_short(c['device'])}")
+            budget = c.get("budget")
+            reached = min(c.get("env_steps") or [0])
+            if budget and reached < budget:
+                text += f"; {reached / 1e6:.2f}M of {budget / 1e6:.0f}M steps"
+            if len(fe.get("per_seed_mean", [])) != 5:
+                text += f"; {len(fe.get('per_seed_mean', []))} seeds"
+            row.append(text)
         lines.append(f"| {task} | " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
 
 
-def plot_curves(results, out_dir: Path, slug: str):
+def _device_short(name: str) -> str:
+    return "CPU" if name.startswith("cpu") else name.split(":")[-1].replace("NVIDIA ", "")
+
+
+def plot_curves(results: dict, out_dir: Path, stem: str) -> list[Path]:
+    """One PNG per task: each cell's curve (mean over seeds, ± std shaded) and its final fresh
+    evaluation as a point at the steps it reached."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    for task, cells in results["cells"].items():
+    paths = []
+    for task, cells in results.get("cells", {}).items():
         fig, ax = plt.subplots(figsize=(6, 4))
         for algo, cell in cells.items():
-            curves = [np.asarray([(x, y) for x, y in s["curve"] if y is not None], float) for s in cell["seeds"]]
-            curves = [c for c in curves if len(c)]
-            if not curves:
-                continue
-            lo, hi = max(c[0, 0] for c in curves), min(c[-1, 0] for c in curves)
-            grid = np.linspace(lo, hi, 100) if hi > lo else np.array([lo])
-            ys = np.stack([np.interp(grid, c[:, 0], c[:, 1]) for c in curves])
-            ax.plot(grid, ys.mean(0), label=algo)
-            ax.fill_between(grid, ys.mean(0) - ys.std(0), ys.mean(0) + ys.std(0), alpha=0.2)
-        ax.set_xlabel("env steps")
-        ax.set_ylabel("test return")
-        ax.set_title(f"{task} ({results['device']})")
+            pts = [np.asarray(p, float) for p in cell.get("curve", {}).get("points", {}).values() if len(p)]
+            pts = [p[np.isfinite(p[:, 1])] for p in pts]
+            pts = [p for p in pts if len(p)]
+            line = None
+            if pts:
+                lo, hi = max(p[0, 0] for p in pts), min(p[-1, 0] for p in pts)
+                grid = np.linspace(lo, hi, 100) if hi > lo else np.array([lo])
+                ys = np.stack([np.interp(grid, p[:, 0], p[:, 1]) for p in pts])
+                (line,) = ax.plot(grid, ys.mean(0), label=f"{algo} ({cell['curve']['kind']})", lw=1)
+                ax.fill_between(grid, ys.mean(0) - ys.std(0), ys.mean(0) + ys.std(0), alpha=0.15,
+                                color=line.get_color())
+            fe = cell["final_eval"]
+            x = float(np.mean(cell.get("env_steps") or [0]))
+            ax.errorbar([x], [fe["mean"]], yerr=[fe["std"]], fmt="o", ms=4, capsize=3,
+                        color=None if line is None else line.get_color(),
+                        label=None if line is not None else f"{algo} (fresh evaluation)")
+        ax.set_xlabel("env steps per seed")
+        ax.set_ylabel("return")
+        ax.set_title(f"{task}: curves; points = final fresh evaluation (100 episodes/seed)", fontsize=9)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=6)
         fig.tight_layout()
-        fig.savefig(out_dir / f"table1-{slug}-{task}.png", dpi=90)
+        path = out_dir / f"{stem}-{task}.png"
+        fig.savefig(path, dpi=90)
         plt.close(fig)
+        paths.append(path)
+    return paths
 
 
-def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m benchmarks.table1", description=__doc__.splitlines()[0])
     p.add_argument("--tasks", default=",".join(TASKS))
-    p.add_argument("--algos", default=",".join(ALGOS))
+    p.add_argument("--algos", default=",".join(ALGOS), help=f"comma-separated, of: {', '.join(ALGOS)}")
     p.add_argument("--seeds", type=int, default=5)
-    p.add_argument("--test-episodes", type=int, default=10)
-    p.add_argument("--budget-scale", type=float, default=1.0, help="multiply the paper's budgets")
-    p.add_argument("--preset", default=envs.DEFAULT_PRESET)
-    p.add_argument("--quick", action="store_true", help="2 tasks, small budgets, 2 seeds (CPU smoke run)")
-    p.add_argument("--out", default=str(Path(__file__).parent / "results"))
-    p.add_argument("--time-limit-min", type=float, default=1e9, help="start no new cell after this")
-    p.add_argument("--render-only", metavar="JSON", help="redraw the table and curves of a results file")
+    p.add_argument("--budget", type=float, default=None, help="env steps per seed (default: the paper's per task)")
+    p.add_argument("--time-limit", type=float, default=60.0, help="minutes for this call, all cells together")
+    p.add_argument("--runs", default=str(ROOT / "runs" / "table1"), help="parent of the cells' resumable state")
+    p.add_argument("--results", default=None, help="results file (default: results/table1-<device>.json)")
+    p.add_argument("--quick", action="store_true", help="2,000-step budgets, 50-step episodes, 2 seeds (smoke run)")
+    p.add_argument("--plan", action="store_true", help="print the cells not yet done, with projected times, exit")
+    p.add_argument("--table", action="store_true", help="print the markdown table, write the curves, exit")
+    p.add_argument("--readme", default=None, help="with --table: also write the table into this file's table1 markers")
     args = p.parse_args(argv)
-    if args.render_only:
-        path = Path(args.render_only)
-        results = json.loads(path.read_text())
-        slug = path.stem.removeprefix("table1-")
-        (path.parent / f"{path.stem}.md").write_text(markdown(results))
-        plot_curves(results, path.parent, slug)
-        print(markdown(results))
-        return results
     tasks = [t for t in args.tasks.split(",") if t]
-    algos = [a for a in args.algos.split(",") if a]
-    for a in algos:
-        if a not in ALGOS:
-            p.error(f"unknown algorithm {a!r}; valid: {', '.join(ALGOS)}")
-    if args.quick:
-        tasks = tasks if args.tasks != ",".join(TASKS) else ["reacher", "swimmer"]
-        args.seeds, args.test_episodes = 2, 2
+    algos = [a.strip() for a in args.algos.split(",") if a.strip()]
+    bad = [a for a in algos if a not in ALGOS] + [t for t in tasks if t not in TASKS]
+    if bad:
+        print(f"table1: error: unknown task or algorithm: {', '.join(bad)}", file=sys.stderr)
+        return 2
+    if args.seeds <= 0 or (args.budget is not None and args.budget <= 0) or args.time_limit <= 0:
+        print("table1: error: --seeds, --budget and --time-limit must be positive", file=sys.stderr)
+        return 2
+    from isl_jax.train import device_slug
 
-    device = device_name()
-    slug = device_slug(device) + ("-quick" if args.quick else "")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"table1-{slug}.json"
-    results = json.loads(path.read_text()) if path.exists() else {"device": device, "cells": {}}
-    t_start = time.time()
+    seeds = 2 if args.quick else args.seeds
+    budgets = {t: 2000 if args.quick else int(args.budget or budget_for(t)) for t in tasks}
+    default = RESULTS / f"table1-{device_slug()}{'-quick' if args.quick else ''}.json"
+    path = Path(args.results) if args.results else default
+    results = load(path)
+    if args.plan:
+        print("\n".join(plan(results, tasks, algos, seeds, budgets)) or "nothing left")
+        return 0
+    if args.table:
+        text = markdown(results, tasks, [a for a in ALGOS if a in algos])
+        print(text)
+        plot_curves(results, path.parent, path.stem)
+        if args.readme:
+            ablation.write_between_markers(Path(args.readme), "table1", text)
+        return 0
+    ablation_results = ablation.load_results(RESULTS / f"ablation-{device_slug()}.json")
+    runs = Path(args.runs)
+    t_end = time.time() + 60 * args.time_limit
     for task in tasks:
-        budget = int(envs.spec(task).max_env_steps * args.budget_scale)
-        if args.quick:
-            budget = 2000
         for algo in algos:
-            if (time.time() - t_start) / 60 > args.time_limit_min:
-                print(f"time limit: skipping {task}/{algo}", flush=True)
+            if algo in load(path).get("cells", {}).get(task, {}):
                 continue
+            minutes = (t_end - time.time()) / 60
+            if minutes < 0.5:
+                print("time limit reached", flush=True)
+                return 0
             t0 = time.time()
-            try:
-                cell = run_algo(algo, task, budget, args.seeds, args.test_episodes, args.quick, args.preset)
-            except NotImplementedError as err:
-                print(f"{task}/{algo}: {err}", flush=True)
-                continue
-            cell.update(budget=budget, preset=args.preset, device=device,
-                        episode_length=envs.spec(task).episode_length if not args.quick else 50)
-            results["cells"].setdefault(task, {})[algo] = cell
-            path.write_text(json.dumps(results, indent=1))
-            s = _stats(cell)
-            print(f"{task}/{algo}: max {s['max'] if s else None} in {time.time() - t0:.0f} s", flush=True)
-    (out / f"table1-{slug}.md").write_text(markdown(results))
-    plot_curves(results, out, slug)
-    print(markdown(results))
-    return results
+            cell = run_cell(task, algo, budgets[task], seeds, runs, minutes, args.quick, ablation_results)
+            if cell is None:
+                print(f"{task}/{algo}: cut by the time limit; resumes next call", flush=True)
+                return 0
+            cell["budget"] = budgets[task]
+            save_cell(path, task, algo, cell)
+            fe = cell["final_eval"]
+            print(f"{task}/{algo}: fresh eval {fe['mean']:.2f} +- {fe['std']:.2f} ({time.time() - t0:.0f} s)",
+                  flush=True)
+    results = load(path)
+    text = markdown(results, tasks, [a for a in ALGOS if a in algos])
+    print(text)
+    plot_curves(results, path.parent, path.stem)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

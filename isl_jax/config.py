@@ -11,6 +11,7 @@ import warnings
 
 SCHEDULES = ("cos_p2", "cos2")
 LEARNERS = ("own", "ranked")
+IMITATE_SCHEDULES = ("constant", "alpha")
 
 
 class ConfigError(ValueError):
@@ -52,6 +53,9 @@ class ISLConfig:
     # vector from generation to generation; "ranked", the n_learn fittest agents of the last
     # generation (by training fitness), whichever style produced them.
     learners: str = "own"
+    # The imitation range over the run: "constant", U(a, b) throughout (the paper); "alpha", U(a, b)
+    # scaled by alpha(t) / alpha_max, so imitation narrows with the learning step's schedule (Eq. 10).
+    imitate_schedule: str = "constant"
 
     def __post_init__(self):
         split = tuple(self.split)
@@ -106,6 +110,10 @@ class ISLConfig:
             raise ConfigError(f"init_scale must be > 0, got {self.init_scale}")
         if self.learners not in LEARNERS:
             raise ConfigError(f"learners must be one of {', '.join(LEARNERS)}, got {self.learners!r}")
+        if self.imitate_schedule not in IMITATE_SCHEDULES:
+            raise ConfigError(
+                f"imitate_schedule must be one of {', '.join(IMITATE_SCHEDULES)}, got {self.imitate_schedule!r}"
+            )
         for name in ("test_overlap", "retest"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")

@@ -117,14 +117,16 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     # falls back on the last generation's best by training fitness.
     best = jnp.where(jnp.isfinite(state.archive.best_test_fitness), state.archive.best, state.pending)
     n_learn, n_imitate, n_self = cfg.split
+    a = alpha(state, cfg)
+    width = a / cfg.alpha_max if cfg.imitate_schedule == "alpha" else 1.0
     imitate = partial(
-        styles.imitate, low=cfg.imitate_low, high=cfg.imitate_high, p_full=cfg.p_full
+        styles.imitate, low=width * cfg.imitate_low, high=width * cfg.imitate_high, p_full=cfg.p_full
     )
     if cfg.learners == "ranked":  # the last generation's n_learn fittest, fittest first
         learners = state.theta[jnp.argsort(-sanitize(state.fitness), stable=True)[:n_learn]]
     else:  # each learner's own vector
         learners = state.theta[:n_learn]
-    learned = styles.learn(k_learn, learners, best, alpha(state, cfg), cfg.beta)
+    learned = styles.learn(k_learn, learners, best, a, cfg.beta)
     # A learner equal to best gets a zero Levy step (Eq. 9) and would stay frozen forever:
     # re-seed it with the imitation rule instead.
     is_best = jnp.all(learners == best, axis=1, keepdims=True)

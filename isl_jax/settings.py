@@ -37,6 +37,7 @@ PRESETS = {
         "learners": "ranked",
         "imitate_low": -0.1,
         "imitate_high": 0.1,
+        "imitate_schedule": "constant",
     },
     "paper": {
         "param": "plain",
@@ -52,6 +53,7 @@ PRESETS = {
         "learners": "own",
         "imitate_low": -1.0,
         "imitate_high": 1.0,
+        "imitate_schedule": "constant",
     },
 }
 
@@ -125,6 +127,10 @@ class Settings:
     beta: float = _field(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
     imitate_low: float | None = _field(None, "imitation range a of U(a, b) (Eq. 11)", kind="float")
     imitate_high: float | None = _field(None, "imitation range b of U(a, b) (Eq. 11)", kind="float")
+    imitate_schedule: str | None = _field(
+        None, "imitation range over the run: constant (the paper) or alpha (U(a, b) scaled by alpha(t)/alpha_max)",
+        kind="str",
+    )
     learners: str | None = _field(
         None,
         "the agents the learning style moves: own (each its own vector) or ranked (the last generation's fittest)",
@@ -192,8 +198,12 @@ class Settings:
         for name, valid in (("param", PARAMS), ("noise", NOISES), ("activation", ACTIVATIONS)):
             if getattr(self, name) is not None and getattr(self, name) not in valid:
                 raise SettingsError(f"unknown {name} {getattr(self, name)!r}; valid: {', '.join(valid)}")
-        from isl_jax.config import LEARNERS
+        from isl_jax.config import IMITATE_SCHEDULES, LEARNERS
 
+        if self.imitate_schedule is not None and self.imitate_schedule not in IMITATE_SCHEDULES:
+            raise SettingsError(
+                f"unknown imitate_schedule {self.imitate_schedule!r}; valid: {', '.join(IMITATE_SCHEDULES)}"
+            )
         if self.learners is not None and self.learners not in LEARNERS:
             raise SettingsError(f"unknown learners {self.learners!r}; valid: {', '.join(LEARNERS)}")
 
@@ -219,6 +229,7 @@ class Settings:
             archive_size=s.archive_size,
             retest=s.retest,
             learners=s.learners,
+            imitate_schedule=s.imitate_schedule,
             pop_size=s.pop,
             split=s.split,
             alpha_max=s.alpha_max,
@@ -275,7 +286,7 @@ class Settings:
 
 
 # Settings added after run folders were first saved, with the value those runs used.
-RUN_FOLDER_DEFAULTS = {"learners": "own"}
+RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant"}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

@@ -6,21 +6,50 @@ import math
 from benchmarks import table1
 
 
-def test_table1_quick_mode_writes_results_table_and_curves(tmp_path):
-    results = table1.main(["--quick", "--tasks", "reacher", "--algos", "ISL,OpenES", "--out", str(tmp_path)])
-    (json_file,) = tmp_path.glob("table1-*-quick.json")
-    saved = json.loads(json_file.read_text())
-    assert saved == json.loads(json.dumps(results))
+def test_table1_quick_cells_hold_a_fresh_evaluation_and_are_not_run_twice(tmp_path, capsys):
+    out = tmp_path / "t1.json"
+    args = ["--quick", "--tasks", "reacher", "--algos", "ISL,OpenES", "--results", str(out),
+            "--runs", str(tmp_path / "runs")]
+    assert table1.main(args) == 0
+    saved = json.loads(out.read_text())
     for algo in ("ISL", "OpenES"):
         cell = saved["cells"]["reacher"][algo]
-        assert len(cell["seeds"]) == 2
-        for seed in cell["seeds"]:
-            assert seed["env_steps"] >= 2000
-            assert math.isfinite(seed["max_return"]) and seed["max_return"] >= seed["final_return"]
-            assert seed["max_return"] < 0  # reacher's reward is a negative distance
-    table = (tmp_path / json_file.name.replace(".json", ".md")).read_text()
-    assert "| reacher |" in table and "not run" in table and saved["device"] in table
-    assert (tmp_path / json_file.name.replace(".json", "-reacher.png")).read_bytes()[:4] == b"\x89PNG"
+        fe = cell["final_eval"]
+        assert fe["episodes"] == 100 and len(fe["per_seed_mean"]) == 2
+        assert fe["keys"].startswith("seed index i")
+        assert all(-100 < m < 0 for m in fe["per_seed_mean"])  # reacher's reward is a negative distance
+        assert min(cell["env_steps"]) >= 2000 == cell["budget"]
+        assert cell["curve"]["points"] and cell["device"]
+    # OpenES (and EA, the same code path) acts with ISL's default policy from its N(0, 1).
+    es = saved["cells"]["reacher"]["OpenES"]["settings"]
+    assert es["param"] == "fan_in" and es["normalize_obs"] is True and es["init"] == "theta ~ N(0, 1)"
+    # Done cells are kept: a second call runs nothing and the plan is empty.
+    before = out.read_text()
+    assert table1.main(args) == 0
+    assert out.read_text() == before
+    capsys.readouterr()
+    assert table1.main(args + ["--plan"]) == 0
+    assert capsys.readouterr().out.strip() == "nothing left"
+    readme = tmp_path / "README.md"
+    readme.write_text("x\n<!-- table1 -->\nold\n<!-- /table1 -->\ny\n")
+    assert table1.main(args + ["--table", "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert "| reacher |" in text and "not run" not in text.split("| reacher |")[1].split("\n")[0]
+    assert "old" not in text and text.startswith("x\n") and text.endswith("y\n")
+    assert (tmp_path / "t1-reacher.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_table1_plan_projects_from_measured_rates():
+    results = {"cells": {"reacher": {"ISL": {"env_steps": [1000, 1000], "wall_minutes": 1.0}}}}
+    lines = table1.plan(results, ["reacher", "swimmer"], ["ISL", "PPO"], 2, {"reacher": 600, "swimmer": 3000})
+    assert lines[0] == "reacher/PPO: 1,200 env steps; no rate measured yet"
+    # swimmer's ISL projected from reacher's rate: 6,000 steps at 2000/60 steps/s = 3 minutes.
+    assert lines[1].startswith("swimmer/ISL: 6,000 env steps; ~3 min") and "rate of reacher" in lines[1]
+
+
+def test_table1_refuses_unknown_names(capsys):
+    assert table1.main(["--algos", "ISL,A2C"]) == 2
+    assert "A2C" in capsys.readouterr().err
 
 
 def test_protocol_runs_the_tasks_and_projects_each_to_its_budget(tmp_path):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import isl_jax as isl
+from isl_jax.count import Count
 
 D = 1000
 TARGET = jax.random.uniform(jax.random.key(123), (D,), minval=-1.0, maxval=1.0)
@@ -270,3 +271,27 @@ def test_learners_own_keep_their_rows_ranked_take_the_fittest(learners, monkeypa
 def test_unknown_learners_is_refused():
     with pytest.raises(isl.ConfigError, match="learners"):
         isl.ISLConfig(learners="best")
+
+
+@pytest.mark.filterwarnings("ignore:split")
+@pytest.mark.parametrize("schedule", ["constant", "alpha"])
+def test_imitation_range_narrows_with_alpha_only_when_asked(schedule):
+    """The imitation group's relative change from best stays within U(a, b), scaled by
+    alpha(t) / alpha_max under the "alpha" schedule (here alpha is at its minimum, 0.1 x max)."""
+    cfg = _cfg(pop_size=3, split=(0, 3, 0), imitate_low=-0.5, imitate_high=0.5, p_full=1.0,
+               imitate_schedule=schedule, alpha_min=0.01, alpha_max=0.1, clip=100.0, max_env_steps=10)
+    state = isl.init(jax.random.key(0), D, cfg)
+    state, _ = isl.step(jax.random.key(1), state, sphere, cfg)
+    state = state.replace(env_steps=Count.of(10))  # the whole budget spent: alpha = alpha_min
+    np.testing.assert_allclose(float(isl.alpha(state, cfg)), 0.01, rtol=1e-5)
+    theta, _ = isl.ask(jax.random.key(2), state, cfg)
+    best = np.asarray(state.archive.best)
+    ratio = np.abs(np.asarray(theta) / best - 1)
+    width = 0.05 if schedule == "alpha" else 0.5
+    assert ratio.max() <= width * (1 + 1e-4)
+    assert ratio.max() > 0.8 * width  # D x 3 draws fill the range
+
+
+def test_unknown_imitate_schedule_is_refused():
+    with pytest.raises(isl.ConfigError, match="imitate_schedule"):
+        isl.ISLConfig(imitate_schedule="linear")
