@@ -20,6 +20,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
 
+from isl_jax import xla_flags  # noqa: E402, F401  (XLA's CPU emitter choice, before JAX starts)
+
 PAPER_TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
 PURE_JAX = ("point",)  # no MuJoCo model: no solver settings, nothing to render
 PRESETS = ("brax", "fast")
