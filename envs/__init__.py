@@ -1,7 +1,8 @@
 """Environment registry: ``make(name, **overrides)`` returns a brax ``Env`` on the MJX backend.
 
 Names: the paper's six tasks (``halfcheetah``, ``swimmer``, ``hopper``, ``ant``, ``walker2d``,
-``reacher``) plus ``ur3_pick_place`` and ``point`` (pure JAX, compiles in a second: for trying
+``reacher``) plus ``ur3_pick_place`` (and ``ur3_pick_place_kinematic``, its kinematic-grasp
+variant) and ``point`` (pure JAX, compiles in a second: for trying
 the command line and for plumbing tests); any other name brax registers passes through.
 Solver settings are a named preset (``"brax"``: as brax ships each env; ``"fast"``: Newton,
 1 iteration, 4 line-search iterations, Euler damping off, as brax's ant) and each setting can
@@ -44,6 +45,7 @@ SPECS = {
     "walker2d": EnvSpec(1000, 4_000_000),
     "reacher": EnvSpec(50, 2_000_000),  # Gym's Reacher ends after 50 steps
     "ur3_pick_place": EnvSpec(500, 4_000_000),
+    "ur3_pick_place_kinematic": EnvSpec(500, 4_000_000),  # UR3PickPlace(grasp="kinematic")
     "point": EnvSpec(100, 200_000),
 }
 _FALLBACK_SPEC = EnvSpec(1000, 1_000_000)
@@ -74,7 +76,10 @@ def _own():
     from envs.swimmer import Swimmer
     from envs.ur3_pick_place import UR3PickPlace
 
-    return {"swimmer": Swimmer, "ur3_pick_place": UR3PickPlace, "point": Point}
+    def kinematic(**kwargs):
+        return UR3PickPlace(grasp="kinematic", **kwargs)
+
+    return {"swimmer": Swimmer, "ur3_pick_place": UR3PickPlace, "ur3_pick_place_kinematic": kinematic, "point": Point}
 
 
 def is_mjx(env) -> bool:

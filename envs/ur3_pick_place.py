@@ -9,6 +9,13 @@ Reward R = r1 + r2: r1 = -||p_ee - p_target||, r2 = 1 inside the current box.
 Observation (9): p_target - p_ee and the six joint angles; ``obs="full"`` appends the cube
 positions (9), the gripper command and the stage (2). Action (6) in [-1, 1]: joint angle
 targets scaled to the joint ranges, rate-limited to the UR3 velocity limits.
+
+``grasp="kinematic"``: the same arm, gripper and stage machine without contacts (a model with
+the cubes as mocap bodies, ``ur3/ur3_pick_place_kinematic.xml``): a cube closed on inside
+``near1`` moves with the gripper (at the offset it had when grasped); opened inside ``near2``, it
+is set down on the dot or the cube below. The reward (Eqs. 13-15) is geometric, so the optimiser
+faces the same task; a cube cannot be dropped. About 4x the env steps per second of the contact
+version on a CPU (``benchmarks/ur3_speed.py``).
 """
 
 from __future__ import annotations
@@ -24,6 +31,8 @@ from brax.envs.base import PipelineEnv, State
 from brax.io import mjcf
 
 XML = Path(__file__).parent / "ur3" / "ur3_pick_place.xml"
+XML_KINEMATIC = Path(__file__).parent / "ur3" / "ur3_pick_place_kinematic.xml"
+GRASPS = ("contact", "kinematic")
 HOME = (math.pi, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
 N_CUBES = 3
 
@@ -45,15 +54,19 @@ class UR3PickPlace(PipelineEnv):
         place_clearance: float = 0.004,
         drop_distance: float = 0.04,
         backend: str = "mjx",
+        grasp: str = "contact",
         **kwargs,
     ):
         if backend != "mjx":
             raise ValueError(f"ur3_pick_place runs on the mjx backend only, got {backend!r}")
         if obs not in ("paper", "full"):
             raise ValueError(f"obs must be 'paper' or 'full', got {obs!r}")
+        if grasp not in GRASPS:
+            raise ValueError(f"grasp must be one of {', '.join(GRASPS)}, got {grasp!r}")
+        self._kinematic = grasp == "kinematic"
         # load_model, not mjcf.load: brax's loader fuses joint-less bodies (the base, the
         # flange) into their parents and so reorders the bodies and joints of the model.
-        sys = mjcf.load_model(mujoco.MjModel.from_xml_path(str(XML)))
+        sys = mjcf.load_model(mujoco.MjModel.from_xml_path(str(XML_KINEMATIC if self._kinematic else XML)))
         super().__init__(sys=sys, backend="mjx", n_frames=n_frames, **kwargs)
         model = sys.mj_model
         self._obs_kind = obs
@@ -67,10 +80,13 @@ class UR3PickPlace(PipelineEnv):
         self._cubes = np.array(
             [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"cube{k}") for k in range(N_CUBES)]
         )
-        self._cube_qpos = np.array(
-            [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"cube{k}")]
-             for k in range(N_CUBES)]
-        )
+        if self._kinematic:
+            self._mocap = np.asarray(model.body_mocapid[self._cubes])
+        else:
+            self._cube_qpos = np.array(
+                [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"cube{k}")]
+                 for k in range(N_CUBES)]
+            )
         numeric = {model.numeric(i).name: np.array(model.numeric(i).data) for i in range(model.nnumeric)}
         self._half = float(numeric["cube_half_size"][0])
         self._finger_open = float(numeric["finger_open"][0])
@@ -113,10 +129,12 @@ class UR3PickPlace(PipelineEnv):
         qpos = jnp.asarray(self.sys.qpos0, jnp.float32)
         qpos = qpos.at[:6].set(jnp.asarray(HOME, jnp.float32))
         qpos = qpos.at[6:8].set(self._finger_open)
-        for k in range(N_CUBES):
-            adr = int(self._cube_qpos[k])
-            qpos = qpos.at[adr : adr + 3].set(jnp.append(cube_xy[k], self._half))
-            qpos = qpos.at[adr + 3 : adr + 7].set(jnp.array([1.0, 0.0, 0.0, 0.0]))
+        cubes = jnp.concatenate([cube_xy, jnp.full((N_CUBES, 1), self._half)], axis=1)
+        if not self._kinematic:
+            for k in range(N_CUBES):
+                adr = int(self._cube_qpos[k])
+                qpos = qpos.at[adr : adr + 3].set(cubes[k])
+                qpos = qpos.at[adr + 3 : adr + 7].set(jnp.array([1.0, 0.0, 0.0, 0.0]))
         ctrl = jnp.concatenate([qpos[:6], jnp.array([self._finger_open])])
         pipeline_state = self.pipeline_init(qpos, jnp.zeros(self.sys.nv), ctrl=ctrl)
         info = {
@@ -125,6 +143,10 @@ class UR3PickPlace(PipelineEnv):
             "stage": jnp.ones((), jnp.int32),
             "closed": jnp.zeros(()),
         }
+        if self._kinematic:
+            # The cubes' positions, and the grasped cube's offset from the grip site.
+            info = {**info, "cubes": cubes, "offset": jnp.zeros(3)}
+            pipeline_state = self._place_mocap(pipeline_state, cubes)
         metrics = {
             "stage": jnp.ones(()),
             "cubes_placed": jnp.zeros(()),
@@ -135,10 +157,18 @@ class UR3PickPlace(PipelineEnv):
         obs = self._obs(pipeline_state, info)
         return State(pipeline_state, obs, jnp.zeros(()), jnp.zeros(()), metrics, info)
 
+    def _place_mocap(self, pipeline_state, cubes):
+        mocap_pos = pipeline_state.mocap_pos.at[self._mocap].set(cubes)
+        return pipeline_state.replace(mocap_pos=mocap_pos)
+
+    def cube_positions(self, pipeline_state, info) -> jax.Array:
+        """``[3, 3]``: where the cubes are (the env's own record in the kinematic variant)."""
+        return info["cubes"] if self._kinematic else pipeline_state.xpos[self._cubes]
+
     def target(self, pipeline_state, info) -> jax.Array:
         """The current target position: the cube in stage 1, its place position in stage 2."""
         k = jnp.minimum(info["cube"], N_CUBES - 1)
-        cube = pipeline_state.xpos[self._cubes][k]
+        cube = self.cube_positions(pipeline_state, info)[k]
         place = self.place_position(info["dot"], k)
         return jnp.where(info["stage"] == 1, cube, place)
 
@@ -150,7 +180,7 @@ class UR3PickPlace(PipelineEnv):
         parts = [rel, pipeline_state.qpos[:6]]
         if self._obs_kind == "full":
             parts += [
-                pipeline_state.xpos[self._cubes].reshape(-1),
+                self.cube_positions(pipeline_state, info).reshape(-1),
                 jnp.stack([info["closed"], info["stage"].astype(jnp.float32)]),
             ]
         return jnp.concatenate(parts)
@@ -173,15 +203,26 @@ class UR3PickPlace(PipelineEnv):
         reward = r1 + r2  # Eq. 15
 
         k = jnp.minimum(info["cube"], N_CUBES - 1)
-        cube_k = ps.xpos[self._cubes][k]
         working = info["cube"] < N_CUBES  # the stage machine stops once the stack is done
-        dropped = working & (~stage1) & (jnp.linalg.norm(cube_k - ee) > self._drop_distance)
+        if self._kinematic:
+            dropped = jnp.zeros((), bool)  # the grasped cube moves with the gripper
+        else:
+            cube_k = ps.xpos[self._cubes][k]
+            dropped = working & (~stage1) & (jnp.linalg.norm(cube_k - ee) > self._drop_distance)
         grasp = working & stage1 & inside
         place = working & (~stage1) & inside & ~dropped
         stage = jnp.where(grasp, 2, jnp.where(place | dropped, 1, info["stage"]))
         closed = jnp.where(grasp, 1.0, jnp.where(place | dropped, 0.0, info["closed"]))
         cube = info["cube"] + place.astype(jnp.int32)
         info = {**info, "stage": stage.astype(jnp.int32), "closed": closed, "cube": cube}
+        if self._kinematic:
+            cubes = info["cubes"]
+            offset = jnp.where(grasp, cubes[k] - ee, info["offset"])
+            held = jnp.where(stage == 2, ee + offset, cubes[k])
+            set_down = self.place_position(info["dot"], k).at[2].set(self._half * (2 * k + 1))
+            cubes = cubes.at[k].set(jnp.where(place, set_down, held))
+            info = {**info, "cubes": cubes, "offset": offset}
+            ps = self._place_mocap(ps, cubes)
         done = (cube >= N_CUBES).astype(jnp.float32)
         metrics = {
             "stage": stage.astype(jnp.float32),

@@ -112,17 +112,32 @@ def test_mjx_and_mujoco_c_agree_on_a_scripted_joint_trajectory():
     assert np.abs(np.asarray(expected)[-1] - home).max() > 0.1  # the arm really moved
 
 
-def test_scripted_controller_stacks_all_three_cubes_in_mjx(env):
+def _scripted_episode(env):
+    """The scripted stacker's episode: (env, final state, the stage machine's (cube, stage)
+    sequence, steps taken, return, r2 total)."""
     reset, step = jax.jit(env.reset), jax.jit(env.step)
     state = reset(jax.random.key(0))
     controller = ScriptedStacker(env)
-    ret, r2 = 0.0, 0.0
-    for _ in range(1200):
+    ret, r2, seq = 0.0, 0.0, [(0, 1)]
+    for t in range(1200):
         state = step(state, jnp.asarray(controller(state)))
         ret += float(state.reward)
         r2 += float(state.metrics["r2"])
+        key = (int(state.info["cube"]), int(state.info["stage"]))
+        if key != seq[-1]:
+            seq.append(key)
         if float(state.done):
             break
+    return {"env": env, "state": state, "step": step, "seq": seq, "steps": t + 1, "return": ret, "r2": r2}
+
+
+@pytest.fixture(scope="module")
+def scripted(env):
+    return _scripted_episode(env)
+
+
+def test_scripted_controller_stacks_all_three_cubes_in_mjx(scripted):
+    env, state, step, r2 = scripted["env"], scripted["state"], scripted["step"], scripted["r2"]
     assert float(state.done) == 1.0 and int(state.info["cube"]) == 3
     assert float(state.metrics["drops"]) == 0
     hold = jnp.asarray(state.pipeline_state.qpos[:6] / env._joint_range)
@@ -134,6 +149,28 @@ def test_scripted_controller_stacks_all_three_cubes_in_mjx(env):
     np.testing.assert_allclose(cubes[:, 2], [h, 3 * h, 5 * h], atol=4e-3)
     np.testing.assert_allclose(cubes[:, :2], np.tile(dot[:2], (3, 1)), atol=0.012)
     assert r2 >= 3  # it entered the executable boxes
+
+
+def test_kinematic_grasp_agrees_with_contact_on_the_stage_machine(scripted):
+    kin = _scripted_episode(envs.make("ur3_pick_place_kinematic"))
+    env, state = kin["env"], kin["state"]
+    assert env.sys.mj_model.nv == 8  # arm and fingers only: the cubes are mocap bodies
+    # The same grasp / place sequence, all three cubes, at about the same time.
+    assert kin["seq"] == scripted["seq"] == [(0, 1), (0, 2), (1, 1), (1, 2), (2, 1), (2, 2), (3, 1)]
+    assert abs(kin["steps"] - scripted["steps"]) <= 25
+    assert abs(kin["return"] - scripted["return"]) <= 0.1 * abs(scripted["return"])
+    # The cubes were set down stacked on the dot, and the model's mocap bodies show them there.
+    cubes = np.asarray(state.info["cubes"])
+    h = env.cube_half_size
+    np.testing.assert_allclose(cubes[:, 2], [h, 3 * h, 5 * h], atol=1e-6)
+    np.testing.assert_allclose(cubes[:, :2], np.tile(np.asarray(state.info["dot"])[:2], (3, 1)), atol=0.012)
+    np.testing.assert_allclose(np.asarray(state.pipeline_state.mocap_pos), cubes, atol=1e-6)
+
+
+def test_kinematic_xml_is_what_the_generator_writes():
+    from envs.ur3_pick_place import XML_KINEMATIC
+
+    assert XML_KINEMATIC.read_text() == build_xml.build(kinematic=True)
 
 
 def test_ur3_evaluates_a_population(evaluator):
