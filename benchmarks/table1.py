@@ -441,7 +441,7 @@ def plan(results: dict, tasks, algos, seeds: int, budgets: dict) -> list[str]:
             else:
                 note = "no rate measured yet"
             lines.append(f"{task}/{algo}: {steps:,} env steps; {note}")
-    if lines:
+    if lines and total:
         lines.append(f"projected: {total / 60:.1f} h for the cells with a rate")
     return lines
 
