@@ -196,9 +196,9 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick) -> dic
     import jax
     import jax.numpy as jnp
 
-    from isl_jax.train import device_name, evaluate_policies
+    from isl_jax.train import device_name, eval_keys, evaluate_policies
 
-    env, rcfg, policy, init, gen, returned, per_gen, pop = _pop_setup(task, algo, budget, seeds, quick)
+    env, rcfg, _, init, gen, returned, per_gen, pop = _pop_setup(task, algo, budget, seeds, quick)
     folder = runs / f"{task}--{slug(algo)}"
     folder.mkdir(parents=True, exist_ok=True)
     ckpt = folder / "carry.pkl"
@@ -225,8 +225,6 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick) -> dic
         saved["run_seconds"] += time.time() - t
         theta, stats = jax.vmap(returned)(carry)
         # Curve points on start states of the final evaluation's stream, folded apart from its own.
-        from isl_jax.train import eval_keys
-
         point_keys = jax.vmap(lambda k: jax.random.fold_in(k, len(saved["curve"]) + 1))(eval_keys(0, seeds))
         ys = np.asarray(test(theta, point_keys, stats)).mean(1)
         saved["curve"].append([np.asarray(carry["steps"]).tolist(), ys.tolist()])
@@ -235,8 +233,6 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick) -> dic
         tmp.write_bytes(pickle.dumps({**saved, "leaves": leaves}))
         tmp.replace(ckpt)
     theta, stats = jax.vmap(returned)(carry)
-    from isl_jax.train import eval_keys
-
     t = time.time()
     returns = np.asarray(jax.jit(lambda th, st: evaluate_policies(env, rcfg, th, eval_keys(0, seeds), 100, st)[0])(
         theta, stats))
@@ -399,19 +395,6 @@ def run_cell(task, algo, budget, seeds, runs: Path, minutes, quick, ablation_res
     return run_gradient(task, algo, budget, seeds, runs, minutes, quick, length)
 
 
-def load(path: Path) -> dict:
-    return json.loads(path.read_text()) if path.is_file() else {"cells": {}}
-
-
-def save_cell(path: Path, task: str, algo: str, cell: dict):
-    """Merge one cell into the results file (re-read first: another process may have written)."""
-    results = load(path)
-    results.setdefault("cells", {}).setdefault(task, {})[algo] = cell
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(results, indent=1))
-    tmp.replace(path)
-
-
 def rate(cell: dict) -> float | None:
     """Env steps per wall second of a finished cell, all its seeds together."""
     steps = sum(cell.get("env_steps") or [0])
@@ -554,7 +537,7 @@ def main(argv=None) -> int:
     budgets = {t: 2000 if args.quick else int(args.budget or budget_for(t)) for t in tasks}
     default = RESULTS / f"table1-{device_slug()}{'-quick' if args.quick else ''}.json"
     path = Path(args.results) if args.results else default
-    results = load(path)
+    results = ablation.load_results(path)
     if args.plan:
         print("\n".join(plan(results, tasks, algos, seeds, budgets)) or "nothing left")
         return 0
@@ -570,7 +553,7 @@ def main(argv=None) -> int:
     t_end = time.time() + 60 * args.time_limit
     for task in tasks:
         for algo in algos:
-            if algo in load(path).get("cells", {}).get(task, {}):
+            if algo in ablation.load_results(path).get("cells", {}).get(task, {}):
                 continue
             minutes = (t_end - time.time()) / 60
             if minutes < 0.5:
@@ -582,11 +565,11 @@ def main(argv=None) -> int:
                 print(f"{task}/{algo}: cut by the time limit; resumes next call", flush=True)
                 return 0
             cell["budget"] = budgets[task]
-            save_cell(path, task, algo, cell)
+            ablation.save_result(path, task, algo, cell)
             fe = cell["final_eval"]
             print(f"{task}/{algo}: fresh eval {fe['mean']:.2f} +- {fe['std']:.2f} ({time.time() - t0:.0f} s)",
                   flush=True)
-    results = load(path)
+    results = ablation.load_results(path)
     text = markdown(results, tasks, [a for a in ALGOS if a in algos])
     print(text)
     plot_curves(results, path.parent, path.stem)
