@@ -137,14 +137,13 @@ def _pop_setup(task, algo, budget, seeds, quick):
     import jax.numpy as jnp
     import optax
 
-    import envs
     from isl_jax import normalizer, rollout
     from isl_jax.settings import Settings
 
     settings = Settings(env=task, episode_length=50 if quick else None).resolved()
     # ISL's default policy and rollout, one training episode per agent.
     rcfg = settings.rollout_config().replace(episodes=1)
-    env = envs.make(task, solver_preset=settings.solver_preset)
+    env = settings.make_env()
     policy = rollout.policy_for(env, rcfg)
     fit = rollout.fitness_fn(env, rcfg)
     pop = 16 if quick else POP_LARGE

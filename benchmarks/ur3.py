@@ -12,6 +12,7 @@ drops, return, per seed and mean +- std over seeds; the run's env steps and wall
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -24,15 +25,13 @@ VARIANTS = ("ur3_pick_place_kinematic", "ur3_pick_place")
 
 def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
     import jax
-    import jax.numpy as jnp
 
-    import envs
-    from isl_jax import rollout, train
+    from isl_jax import replay, rollout, train
     from isl_jax.settings import Settings
 
     config = json.loads((run_dir / "config.json").read_text())
     settings = Settings.from_run(config["settings"]).resolved()
-    env = envs.make(settings.env, solver_preset=settings.solver_preset)
+    env = settings.make_env()
     trainer = train.make_trainer(env, settings.isl_config(), settings.rollout_config(), settings.chunk)
     manager = train._checkpoint_manager(run_dir)
     carry, _, _ = train.restore_checkpoint(manager, trainer.init(train.seed_keys(settings.seed, settings.seeds)))
@@ -44,35 +43,15 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
     rcfg = rollout.test_cfg(settings.rollout_config())
     out = {}
     for name in env_names:
-        target = envs.make(name, solver_preset=settings.solver_preset)
+        target = dataclasses.replace(settings, env=name).make_env()  # the run's env options too
         policy = rollout.policy_for(target, rcfg)
 
-        def one(theta, key, st, target=target, policy=policy):
-            params = policy.params(theta)
+        def seed_episodes(theta, key, st, target=target, policy=policy):
+            ret, _, last = replay.play_episodes(target, rcfg, policy, policy.params(theta),
+                                                jax.random.split(key, episodes), st)
+            return ret, last["cubes_placed"], last["drops"]
 
-            def episode(k):
-                k_reset, _ = jax.random.split(k)
-                state = target.reset(k_reset)
-
-                def body(c, _):
-                    state, ret, done, last = c
-                    action = policy.act(jax.random.key(0), params, state.obs, True, st)
-                    state = target.step(state, action)
-                    alive = ~done
-                    ret = ret + jnp.where(alive, state.reward, 0.0)
-                    last = jax.tree.map(lambda new, old: jnp.where(alive, new, old), state.metrics, last)
-                    return (state, ret, done | (state.done > 0), last), None
-
-                init = (state, jnp.zeros(()), jnp.zeros((), bool), state.metrics)
-                (_, ret, _, last), _ = jax.lax.scan(body, init, None, settings.episode_length)
-                return ret, last["cubes_placed"], last["drops"]
-
-            return jax.vmap(episode)(jax.random.split(key, episodes))
-
-        if stats is None:
-            ret, cubes, drops = jax.jit(jax.vmap(lambda t, k: one(t, k, None)))(thetas, keys)
-        else:
-            ret, cubes, drops = jax.jit(jax.vmap(one))(thetas, keys, stats)
+        ret, cubes, drops = jax.jit(jax.vmap(seed_episodes))(thetas, keys, stats)
         ret, cubes, drops = (np.asarray(x, float) for x in (ret, cubes, drops))
         per_seed_cubes = cubes.mean(1)
         out[name] = {

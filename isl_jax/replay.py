@@ -17,9 +17,7 @@ from isl_jax.params import flatten
 def load_run_policy(run_dir: Path, settings, stochastic: bool = False):
     """(env, rollout config, policy, flat best weights ``[D]``, observation statistics or None)
     of a finished run."""
-    import envs
-
-    env = envs.make(settings.env, solver_preset=settings.solver_preset)
+    env = settings.make_env()
     rcfg = settings.rollout_config(deterministic=not stochastic)
     policy = rollout.policy_for(env, rcfg)
     flat, _ = flatten(outputs.load_policy(run_dir, policy.template))
@@ -27,11 +25,10 @@ def load_run_policy(run_dir: Path, settings, stochastic: bool = False):
     return env, rcfg, policy, flat, stats
 
 
-def _stepper(env, rcfg, policy, flat, stats=None):
+def _stepper(env, rcfg, policy, params, stats=None):
     """``start(key) -> (state, action key)`` and ``advance(action key, state, t) -> (state, action)``
     with the key discipline of ``rollout.episode``, so a replay sees the training episodes' noise.
-    ``flat`` holds the network's weights as saved (already scaled)."""
-    params = policy.spec.unravel(flat)
+    ``params`` is the network's parameter tree (already scaled)."""
 
     def start(key):
         k_reset, k_act = jax.random.split(key)
@@ -44,17 +41,11 @@ def _stepper(env, rcfg, policy, flat, stats=None):
     return start, advance
 
 
-def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = False) -> dict:
-    """``episodes`` episodes of a run's saved best policy, batched: per-episode returns, lengths
-    and the env's metrics (``state.metrics``) at each episode's last step. The episodes' keys are
-    those of the saved policy's seed in the run's final evaluation (``train.eval_keys``), never
-    used in training."""
-    import json
-
-    from isl_jax.train import eval_keys
-
-    env, rcfg, policy, flat, stats = load_run_policy(run_dir, settings, stochastic)
-    start, advance = _stepper(env, rcfg, policy, flat, stats)
+def play_episodes(env, rcfg, policy, params, keys, stats=None):
+    """One episode per key (``keys [E]``) of one policy, batched: returns ``[E]``, lengths ``[E]``
+    and the env's metrics (``state.metrics``) at each episode's last step. Pure and traceable:
+    vmap it over ``params``/``stats`` to play several seeds' policies at once."""
+    start, advance = _stepper(env, rcfg, policy, params, stats)
 
     def one(key):
         state, k_act = start(key)
@@ -71,9 +62,24 @@ def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = F
         (_, ret, steps, _, last), _ = jax.lax.scan(body, init, jnp.arange(rcfg.episode_length))
         return ret, steps, last
 
+    return jax.vmap(one)(keys)
+
+
+def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = False) -> dict:
+    """``episodes`` episodes of a run's saved best policy, batched: per-episode returns, lengths
+    and the env's metrics (``state.metrics``) at each episode's last step. The episodes' keys are
+    those of the saved policy's seed in the run's final evaluation (``train.eval_keys``), never
+    used in training."""
+    import json
+
+    from isl_jax.train import eval_keys
+
+    env, rcfg, policy, flat, stats = load_run_policy(run_dir, settings, stochastic)
+    params = policy.spec.unravel(flat)
     seed_index = int(json.loads((run_dir / "policy.json").read_text()).get("seed", 0))
     keys = jax.random.split(eval_keys(settings.seed, seed_index + 1)[seed_index], episodes)
-    ret, steps, last = jax.device_get(jax.jit(jax.vmap(one))(keys))
+    play = jax.jit(lambda k: play_episodes(env, rcfg, policy, params, k, stats))
+    ret, steps, last = jax.device_get(play(keys))
     return {
         "episodes": episodes,
         "stochastic": stochastic,
@@ -87,7 +93,7 @@ def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = F
 def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = False) -> dict:
     """One episode of the run's best policy: qpos, actions, rewards, dones and gripper per step."""
     env, rcfg, policy, flat, stats = load_run_policy(run_dir, settings, stochastic)
-    start, advance = _stepper(env, rcfg, policy, flat, stats)
+    start, advance = _stepper(env, rcfg, policy, policy.spec.unravel(flat), stats)
 
     def run(key):
         state, k_act = start(key)

@@ -44,7 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     for f in dataclasses.fields(Settings):
         flag = "--" + f.name.replace("_", "-")
-        default = f.default if not isinstance(f.default, tuple) else ",".join(map(str, f.default))
+        default = f.default if not isinstance(f.default, tuple) else ",".join(map(str, f.default)) or "none"
         if f.name in PRESETS["default"]:
             parts = []
             for name, values in PRESETS.items():
@@ -141,6 +141,8 @@ def _main(argv) -> int:
         check_env(settings.env)
         settings = settings.resolved()
         cfg = settings.isl_config()
+        # Built here when options are given, so that one the task refuses is a one-line error.
+        env = settings.make_env() if settings.env_options else None
         from isl_jax import sharding
 
         sharding.initialize_distributed(settings.coordinator, settings.num_processes, settings.process_id)
@@ -157,7 +159,7 @@ def _main(argv) -> int:
         raise UsageError(str(err).splitlines()[0]) from None
     from isl_jax.train import train_run
 
-    return train_run(settings, cfg, run_dir)
+    return train_run(settings, cfg, run_dir, env)
 
 
 def load_run_settings(run_dir: Path) -> Settings:

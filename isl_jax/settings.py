@@ -85,6 +85,10 @@ def _field(default, help: str, **meta):
 @dataclasses.dataclass(frozen=True)
 class Settings:
     env: str = _field("reacher", "task name (see --list-envs)")
+    env_options: tuple = _field(
+        (), "options of the task's constructor, KEY=VALUE;KEY=VALUE (values: numbers, comma lists of numbers, "
+        "true/false or words), e.g. 'near1=0.02,0.02,0.02;obs=full' for ur3_pick_place", kind="options"
+    )
     pop: int = _field(10, "population size P")
     split: tuple = _field(
         (5, 3, 2), "learn,imitate,self-study: counts summing to --pop, or fractions summing to 1", kind="split"
@@ -164,6 +168,8 @@ class Settings:
     )
 
     def __post_init__(self):
+        # KEY=VALUE text or a mapping, as the library or a config file gives it: one canonical form.
+        object.__setattr__(self, "env_options", parse_options(self.env_options))
         for name in ("pop", "seeds", "test_episodes", "checkpoint_every", "unroll", "final_episodes"):
             _positive(name, getattr(self, name))
         if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
@@ -265,8 +271,24 @@ class Settings:
             unroll=self.unroll,
         )
 
+    def make_env(self):
+        """The task these settings name, built with their solver preset and ``env_options``;
+        SettingsError (one line) for an option the task does not take or a value it refuses."""
+        import envs
+
+        try:
+            return envs.make(self.env, solver_preset=self.solver_preset, **dict(self.env_options))
+        except envs.UnknownEnvError as err:
+            raise SettingsError(str(err)) from None
+        except (TypeError, ValueError) as err:
+            if not self.env_options:
+                raise
+            raise SettingsError(f"env_options {format_options(self.env_options)!r} for {self.env}: {err}") from None
+
     def to_json(self) -> dict:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+        out = {k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(self).items()}
+        out["env_options"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.env_options}
+        return out
 
     @classmethod
     def from_run(cls, data: dict) -> Settings:
@@ -286,7 +308,7 @@ class Settings:
 
 
 # Settings added after run folders were first saved, with the value those runs used.
-RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant"}
+RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "env_options": {}}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (
@@ -346,6 +368,57 @@ def parse_split(text) -> tuple:
     return parse_ints(parts)
 
 
+def _option_value(text: str):
+    word = text.strip()
+    if "," in word:
+        return tuple(parse_float(p) for p in word.split(",") if p.strip())
+    if word.lower() in ("true", "false"):
+        return word.lower() == "true"
+    try:
+        return int(word)
+    except ValueError:
+        pass
+    try:
+        return parse_float(word)
+    except SettingsError:
+        return word
+
+
+def parse_options(value) -> tuple:
+    """Env options as sorted ``((key, value), ...)``: from ``KEY=VALUE;KEY=VALUE`` text or a mapping
+    (a config file's or ``config.json``'s). Values: int, float, a tuple of floats (comma list),
+    bool (true/false) or a word."""
+    if isinstance(value, dict):
+        items = [(str(k), tuple(v) if isinstance(v, list) else v) for k, v in value.items()]
+    elif isinstance(value, (list, tuple)) and all(isinstance(i, (list, tuple)) and len(i) == 2 for i in value):
+        items = [(str(k), tuple(v) if isinstance(v, list) else v) for k, v in value]
+    elif isinstance(value, str):
+        items = []
+        for part in (p.strip() for p in value.split(";")):
+            if not part:
+                continue
+            key, eq, text = part.partition("=")
+            if not eq or not key.strip() or not text.strip():
+                raise SettingsError(f"expected KEY=VALUE;KEY=VALUE, got {value!r}")
+            items.append((key.strip(), _option_value(text)))
+    else:
+        raise SettingsError(f"expected KEY=VALUE;KEY=VALUE, got {value!r}")
+    keys = [k for k, _ in items]
+    if len(set(keys)) != len(keys):
+        raise SettingsError(f"an option given twice in {value!r}")
+    if not all(k.isidentifier() for k in keys):
+        raise SettingsError(f"option names must be identifiers, got {', '.join(keys)}")
+    return tuple(sorted(items))
+
+
+def format_options(options: tuple) -> str:
+    """``parse_options``'s inverse: ``KEY=VALUE;KEY=VALUE``."""
+    def text(v):
+        return ",".join(map(str, v)) if isinstance(v, tuple) else str(v).lower() if isinstance(v, bool) else str(v)
+
+    return ";".join(f"{k}={text(v)}" for k, v in options)
+
+
 def parse_bool(text) -> bool:
     """true/false, also written as on/off, yes/no or 1/0."""
     if isinstance(text, bool):
@@ -371,7 +444,7 @@ def parse_float(text) -> float:
 
 
 def kind(f: dataclasses.Field) -> str:
-    """The parser kind of a settings field: int, ints, float, str, bool or flag."""
+    """The parser kind of a settings field: int, ints, float, str, bool, flag, split or options."""
     if f.metadata.get("flag"):
         return "flag"
     if f.metadata.get("kind"):
@@ -401,6 +474,8 @@ def coerce(f: dataclasses.Field, value):
             return parse_ints(value)
         if k == "split":
             return parse_split(value)
+        if k == "options":
+            return parse_options(value)
         if k == "float":
             return parse_float(value)
         if k == "str":

@@ -179,12 +179,11 @@ def reevaluate_run(run_dir) -> dict:
     import json
     from pathlib import Path
 
-    import envs
     from isl_jax.settings import Settings
 
     run_dir = Path(run_dir)
     settings = Settings.from_run(json.loads((run_dir / "config.json").read_text())["settings"]).resolved()
-    env = envs.make(settings.env, solver_preset=settings.solver_preset)
+    env = settings.make_env()
     trainer = make_trainer(env, settings.isl_config(), settings.rollout_config(), settings.chunk)
     manager = _checkpoint_manager(run_dir)
     carry, _, _ = restore_checkpoint(manager, trainer.init(seed_keys(settings.seed, settings.seeds)))
@@ -377,8 +376,9 @@ def device_slug(name: str | None = None) -> str:
     return (name or device_name()).split(":")[-1].replace(" ", "-")
 
 
-def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
-    """Run (or resume, when ``run_dir`` is given) a training job; returns the exit code."""
+def train_run(settings, cfg: ISLConfig, run_dir=None, env=None) -> int:
+    """Run (or resume, when ``run_dir`` is given) a training job; returns the exit code. ``env``:
+    the task, if already built (default: ``settings.make_env()``)."""
     import json
     import signal
     import time
@@ -387,7 +387,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None) -> int:
     import envs
     from isl_jax import outputs
 
-    env = envs.make(settings.env, solver_preset=settings.solver_preset)
+    env = settings.make_env() if env is None else env
     rollout_cfg = settings.rollout_config()
     from isl_jax import sharding
 

@@ -57,7 +57,7 @@ def jobs():
 @given(flags=st.dictionaries(st.sampled_from(sorted(VALUES)), st.none(), max_size=8).flatmap(
     lambda picked: st.fixed_dictionaries({k: st.sampled_from(VALUES[k]) for k in picked})))
 def test_any_flags_reach_a_job_or_exit_2_with_one_line(flags, tmp_path, monkeypatch, capsys, jobs):
-    def job(settings, cfg, run_dir):
+    def job(settings, cfg, run_dir, env=None):
         trainer = train.make_trainer(toy.ToyEnv(), cfg, settings.rollout_config(), settings.chunk)
         carry = trainer.init(train.seed_keys(settings.seed, min(settings.seeds, 2)))
         assert carry.isl.theta.shape[-2:] == (cfg.pop_size, trainer.policy.dim)
@@ -87,7 +87,7 @@ def test_an_internal_value_error_is_not_reported_as_bad_input(monkeypatch, tmp_p
     """Only the settings' own validation becomes a one-line usage error; a ValueError from deeper
     down (JAX, flax, our own code) keeps its traceback."""
 
-    def job(settings, cfg, run_dir):
+    def job(settings, cfg, run_dir, env=None):
         raise ValueError("an internal error")
 
     monkeypatch.setattr(train, "train_run", job)
@@ -151,3 +151,48 @@ def test_on_resume_only_process_0_rewrites_the_metrics(monkeypatch, tmp_path, ca
     assert run.main(["--resume", str(folder), "--time-limit", "1e-6"]) == 0
     capsys.readouterr()
     assert lost not in metrics.read_text()  # process 0 drops it
+
+
+def test_env_options_parse_round_trip_and_resume_from_old_run_folders():
+    from isl_jax.settings import Settings, SettingsError, format_options, parse_options
+
+    options = parse_options("obs=full; near1=0.02,0.02,0.03;steps=3;flag=true")
+    assert options == (("flag", True), ("near1", (0.02, 0.02, 0.03)), ("obs", "full"), ("steps", 3))
+    assert parse_options(format_options(options)) == options
+    s = Settings(env="ur3_pick_place", env_options=options)
+    saved = s.to_json()
+    assert saved["env_options"] == {"flag": True, "near1": [0.02, 0.02, 0.03], "obs": "full", "steps": 3}
+    assert Settings.from_run(saved) == s
+    old = {k: v for k, v in saved.items() if k != "env_options"}  # a run folder from before the option
+    assert Settings.from_run(old).env_options == ()
+    for bad in ("near1", "=3", "a=1;a=2", "1x=2"):
+        with pytest.raises(SettingsError):
+            parse_options(bad)
+
+
+def test_env_options_reach_the_task_constructor_or_exit_2_with_one_line(monkeypatch, tmp_path, capsys):
+    import envs
+    from envs.point import Point
+
+    made = []
+
+    def make(name, solver_preset="fast", **kwargs):
+        if set(kwargs) - {"near1", "obs"}:
+            raise TypeError(f"__init__() got an unexpected keyword argument {sorted(kwargs)[0]!r}")
+        made.append((name, kwargs))
+        return Point()
+
+    jobs = []
+    monkeypatch.setattr(envs, "make", make)
+    monkeypatch.setattr(train, "train_run", lambda settings, cfg, run_dir, env=None: jobs.append((settings, env)) or 0)
+    base = ["--env", "point", "--out", str(tmp_path), "--quiet"]
+    assert run.main([*base, "--env-options", "near1=0.02,0.02,0.02;obs=full"]) == 0
+    assert made == [("point", {"near1": (0.02, 0.02, 0.02), "obs": "full"})]
+    settings, env = jobs[0]
+    assert isinstance(env, Point) and dict(settings.env_options)["obs"] == "full"
+    capsys.readouterr()
+    for bad, word in (("bogus=1", "bogus"), ("near1", "KEY=VALUE")):
+        assert run.main([*base, "--env-options", bad]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and err.startswith("isl_jax.run: error: ") and word in err, err
+    assert len(jobs) == 1

@@ -72,6 +72,17 @@ def test_spaces_match_the_paper(env):
         envs.make("ur3_pick_place", obs="pixels")
 
 
+def test_settings_env_options_build_the_task_or_refuse_in_one_line():
+    from isl_jax.settings import Settings, SettingsError
+
+    env = Settings(env="ur3_pick_place", env_options="near1=0.02,0.02,0.03;obs=full").make_env()
+    assert env.observation_size == 20 and np.allclose(env._near1, [0.02, 0.02, 0.03])
+    for bad in ("obs=pixels", "grip=1"):
+        with pytest.raises(SettingsError) as err:
+            Settings(env="ur3_pick_place", env_options=bad).make_env()
+        assert len(str(err.value).splitlines()) == 1 and bad.split("=")[0] in str(err.value)
+
+
 def test_reset_randomises_cubes_and_dot_inside_their_regions(env):
     states = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.key(0), 16))
     cubes = np.asarray(states.pipeline_state.xpos[:, env._cubes])
@@ -118,9 +129,10 @@ def _scripted_episode(env):
     reset, step = jax.jit(env.reset), jax.jit(env.step)
     state = reset(jax.random.key(0))
     controller = ScriptedStacker(env)
-    ret, r2, seq = 0.0, 0.0, [(0, 1)]
-    for t in range(1200):
+    ret, r2, seq, steps = 0.0, 0.0, [(0, 1)], 0
+    while steps < 1200:
         state = step(state, jnp.asarray(controller(state)))
+        steps += 1
         ret += float(state.reward)
         r2 += float(state.metrics["r2"])
         key = (int(state.info["cube"]), int(state.info["stage"]))
@@ -128,7 +140,7 @@ def _scripted_episode(env):
             seq.append(key)
         if float(state.done):
             break
-    return {"env": env, "state": state, "step": step, "seq": seq, "steps": t + 1, "return": ret, "r2": r2}
+    return {"env": env, "state": state, "step": step, "seq": seq, "steps": steps, "return": ret, "r2": r2}
 
 
 @pytest.fixture(scope="module")
