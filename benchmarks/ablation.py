@@ -166,6 +166,15 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
     return _record(folder, summary) if summary["stopped"] == "budget" else None
 
 
+# The settings a cell's record lists (what its variants change, and what Table 1 matches on).
+RECORDED_SETTINGS = (
+    "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
+    "common_keys", "episodes", "retest", "archive_size", "learners", "imitate_low", "imitate_high",
+    "imitate_schedule", "clip", "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "activation",
+    "test_overlap", "env_options",
+)
+
+
 def _record(folder: Path, summary: dict) -> dict:
     config = json.loads((folder / "config.json").read_text())
     curve = []
@@ -175,11 +184,7 @@ def _record(folder: Path, summary: dict) -> dict:
             curve.append([row["seed"], row["env_steps"], row["best_test_fitness"]])
     return {
         "algo": "ISL",
-        "settings": {k: config["settings"].get(k) for k in (
-            "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
-            "common_keys", "episodes", "retest", "archive_size", "learners", "imitate_low", "imitate_high",
-            "imitate_schedule", "clip",
-            "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "activation", "test_overlap")},
+        "settings": {k: config["settings"].get(k) for k in RECORDED_SETTINGS},
         "final_eval": summary["final_eval"],
         "archived_best_test_return": summary["best_test_return"],
         "env_steps": summary["env_steps"],

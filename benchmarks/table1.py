@@ -98,12 +98,51 @@ def final_record(returns) -> dict:
 # ISL: CLI runs.
 
 
+def _wanted_settings(task: str, algo: str) -> dict:
+    """The settings an ablation record lists (``ablation._record``), as this column runs them."""
+    import dataclasses
+
+    from isl_jax.settings import Settings
+
+    resolved = Settings.from_dict({"env": task, **ISL_COLUMNS[algo]}).resolved()
+    return {k: getattr(resolved, k) for k in ablation.RECORDED_SETTINGS
+            if k in {f.name for f in dataclasses.fields(resolved)}}
+
+
+def ablation_record(task, algo, budget, seeds, ablation_results: dict) -> tuple[str, dict] | None:
+    """An ablation cell on ``task`` that ran exactly this column's settings, budget and seeds
+    (whatever its variant's name), so that Table 1 reuses it instead of running it twice."""
+    from isl_jax.settings import Settings
+
+    wanted = _wanted_settings(task, algo)
+
+    def same(rec):
+        got = rec.get("settings", {})
+        # A setting an older record does not list: what a run folder of that time resumes with.
+        old = Settings.from_run({"env": task, "preset": got.get("preset", "default")}).resolved()
+        for k, v in wanted.items():
+            if k == "preset":  # a preset only fills the other settings: those are compared
+                continue
+            have = got.get(k)
+            have = getattr(old, k) if have is None else have
+            if (list(have) if isinstance(have, (list, tuple)) else have) != (list(v) if isinstance(v, tuple) else v):
+                if not (k == "env_options" and not have and not v):
+                    return False
+        return rec.get("budget") == budget and len(rec["final_eval"]["per_seed_mean"]) == seeds
+
+    cells = ablation_results.get("cells", {}).get(task, {})
+    first = [ABLATION_VARIANT[algo]] if algo in ABLATION_VARIANT else []
+    for variant in first + sorted(cells):
+        if variant in cells and variant != "OpenES" and same(cells[variant]):
+            return variant, cells[variant]
+    return None
+
+
 def run_isl(task, algo, budget, seeds, runs: Path, minutes, ablation_results: dict, quick: bool):
-    variant = ABLATION_VARIANT.get(algo)
-    if not quick and variant and variant in ablation_results.get("cells", {}).get(task, {}):
-        rec = ablation_results["cells"][task][variant]
-        if rec.get("budget") == budget and len(rec["final_eval"]["per_seed_mean"]) == seeds:
-            return {**rec, "source": f"benchmarks/results/ablation: {task}/{variant}"}
+    found = None if quick else ablation_record(task, algo, budget, seeds, ablation_results)
+    if found:
+        variant, rec = found
+        return {**rec, "source": f"benchmarks/results/ablation: {task}/{variant}"}
     extra = ["--episode-length", "50", "--test-episodes", "2"] if quick else []
     rec = ablation.run_isl_cell(task, slug(algo), budget, seeds, runs, minutes, extra, ISL_COLUMNS[algo])
     return rec
@@ -411,15 +450,22 @@ def plan(results: dict, tasks, algos, seeds: int, budgets: dict) -> list[str]:
                 continue
             steps = seeds * budgets[task]
             r = rates.get((task, algo))
-            source = task
-            if r is None:
+            source = None
+            population = ("ISL", "ISL (paper)", "ISL-large", "EA", "OpenES")
+            if not r and algo in population:  # the same rollout engine on the same task
+                known = [(a, v) for (t, a), v in rates.items() if t == task and a in population and v]
+                if known:
+                    (a, r) = min(known, key=lambda av: av[1])
+                    source = f"{task}/{a}"
+            if not r:
                 known = [(t, v) for (t, a), v in rates.items() if a == algo and v]
                 if known:
-                    source, r = min(known, key=lambda tv: tv[1])  # the slowest measured task
+                    (t, r) = min(known, key=lambda tv: tv[1])  # the slowest measured task
+                    source = f"{t}/{algo}"
             if r:
                 minutes = steps / r / 60
                 total += minutes
-                note = f"~{minutes:.0f} min at {r:,.0f} steps/s" + ("" if source == task else f" (rate of {source})")
+                note = f"~{minutes:.0f} min at {r:,.0f} steps/s" + (f" (rate of {source})" if source else "")
             else:
                 note = "no rate measured yet"
             lines.append(f"{task}/{algo}: {steps:,} env steps; {note}")

@@ -44,7 +44,29 @@ def test_table1_plan_projects_from_measured_rates():
     lines = table1.plan(results, ["reacher", "swimmer"], ["ISL", "PPO"], 2, {"reacher": 600, "swimmer": 3000})
     assert lines[0] == "reacher/PPO: 1,200 env steps; no rate measured yet"
     # swimmer's ISL projected from reacher's rate: 6,000 steps at 2000/60 steps/s = 3 minutes.
-    assert lines[1].startswith("swimmer/ISL: 6,000 env steps; ~3 min") and "rate of reacher" in lines[1]
+    assert lines[1].startswith("swimmer/ISL: 6,000 env steps; ~3 min") and "rate of reacher/ISL" in lines[1]
+    # A population method without a rate: the same task's ISL rate (the same rollout engine).
+    lines = table1.plan(results, ["reacher"], ["EA"], 2, {"reacher": 600})
+    assert lines[0].startswith("reacher/EA: 1,200 env steps; ~1 min") and "rate of reacher/ISL" in lines[0]
+
+
+def test_table1_reuses_an_ablation_cell_only_when_it_ran_the_same_settings():
+    from benchmarks import ablation
+
+    wanted = {k: list(v) if isinstance(v, tuple) else v for k, v in table1._wanted_settings("hopper", "ISL").items()}
+    record = {"settings": {**wanted, "env_options": None}, "budget": 4_000_000,
+              "final_eval": {"per_seed_mean": [1.0] * 5}}
+    results = {"cells": {"hopper": {"some-variant": record}}}
+    assert table1.ablation_record("hopper", "ISL", 4_000_000, 5, results)[0] == "some-variant"
+    assert table1.ablation_record("hopper", "ISL", 4_000_000, 3, results) is None  # other seeds
+    assert table1.ablation_record("hopper", "ISL", 1_000_000, 5, results) is None  # other budget
+    other = {**record, "settings": {**wanted, "imitate_high": 0.2}}
+    assert table1.ablation_record("hopper", "ISL", 4_000_000, 5, {"cells": {"hopper": {"v": other}}}) is None
+    assert table1.ablation_record("hopper", "ISL (paper)", 4_000_000, 5, results) is None
+    # An older record lists fewer settings: the missing ones are its preset's.
+    old = {**record, "settings": {k: v for k, v in wanted.items() if k not in ("archive_size", "p_full")}}
+    assert table1.ablation_record("hopper", "ISL", 4_000_000, 5, {"cells": {"hopper": {"v": old}}})
+    assert set(wanted) <= set(ablation.RECORDED_SETTINGS)
 
 
 def test_table1_refuses_unknown_names(capsys):
