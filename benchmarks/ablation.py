@@ -101,6 +101,12 @@ VARIANTS = {
     "imitate-anneal": {"imitate_schedule": "alpha"},
     "imitate-0.2-anneal": {"imitate_low": -0.2, "imitate_high": 0.2, "imitate_schedule": "alpha"},
     "imitate-0.3-anneal": {"imitate_low": -0.3, "imitate_high": 0.3, "imitate_schedule": "alpha"},
+    # More imitators, fewer learners (the paper's split is 5/3/2).
+    "split-352": {"split": "3,5,2"},
+    "split-262": {"split": "2,6,2"},
+    "split-361": {"split": "3,6,1"},
+    # A second set of seeds (5..9) for a variant that looked better than the default.
+    "imitate-anneal-seed-5": {"imitate_schedule": "alpha", "seed": 5},
     "OpenES": {"algo": "OpenES"},
 }
 BUDGETS = {"reacher": 2_000_000, "swimmer": 2_000_000, "hopper": 4_000_000, "halfcheetah": 4_000_000,

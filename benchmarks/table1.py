@@ -569,7 +569,10 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     tasks = [t for t in args.tasks.split(",") if t]
     algos = [a.strip() for a in args.algos.split(",") if a.strip()]
-    bad = [a for a in algos if a not in ALGOS] + [t for t in tasks if t not in TASKS]
+    import envs
+
+    # The table's tasks; any other task of envs.names() runs too (e.g. point, the harness's smoke test).
+    bad = [a for a in algos if a not in ALGOS] + [t for t in tasks if t not in TASKS and t not in envs.names()]
     if bad:
         print(f"table1: error: unknown task or algorithm: {', '.join(bad)}", file=sys.stderr)
         return 2

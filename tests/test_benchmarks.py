@@ -7,21 +7,22 @@ from benchmarks import table1
 
 
 def test_table1_quick_cells_hold_a_fresh_evaluation_and_are_not_run_twice(tmp_path, capsys):
+    """The harness's plumbing on point, the pure-JAX task (its compiles take seconds, not minutes)."""
     out = tmp_path / "t1.json"
-    args = ["--quick", "--tasks", "reacher", "--algos", "ISL,OpenES", "--results", str(out),
+    args = ["--quick", "--tasks", "point", "--algos", "ISL,OpenES", "--results", str(out),
             "--runs", str(tmp_path / "runs")]
     assert table1.main(args) == 0
     saved = json.loads(out.read_text())
     for algo in ("ISL", "OpenES"):
-        cell = saved["cells"]["reacher"][algo]
+        cell = saved["cells"]["point"][algo]
         fe = cell["final_eval"]
         assert fe["episodes"] == 100 and len(fe["per_seed_mean"]) == 2
         assert fe["keys"].startswith("seed index i")
-        assert all(-100 < m < 0 for m in fe["per_seed_mean"])  # reacher's reward is a negative distance
+        assert all(-100 < m < 0 for m in fe["per_seed_mean"])  # point's reward is a negative distance
         assert min(cell["env_steps"]) >= 2000 == cell["budget"]
         assert cell["curve"]["points"] and cell["device"]
     # OpenES (and EA, the same code path) acts with ISL's default policy from its N(0, 1).
-    es = saved["cells"]["reacher"]["OpenES"]["settings"]
+    es = saved["cells"]["point"]["OpenES"]["settings"]
     assert es["param"] == "fan_in" and es["normalize_obs"] is True and es["init"] == "theta ~ N(0, 1)"
     # Done cells are kept: a second call runs nothing and the plan is empty.
     before = out.read_text()
@@ -34,9 +35,9 @@ def test_table1_quick_cells_hold_a_fresh_evaluation_and_are_not_run_twice(tmp_pa
     readme.write_text("x\n<!-- table1 -->\nold\n<!-- /table1 -->\ny\n")
     assert table1.main(args + ["--table", "--readme", str(readme)]) == 0
     text = readme.read_text()
-    assert "| reacher |" in text and "not run" not in text.split("| reacher |")[1].split("\n")[0]
+    assert "| point |" in text and "not run" not in text.split("| point |")[1].split("\n")[0]
     assert "old" not in text and text.startswith("x\n") and text.endswith("y\n")
-    assert (tmp_path / "t1-reacher.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "t1-point.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_table1_plan_projects_from_measured_rates():
@@ -75,24 +76,25 @@ def test_table1_refuses_unknown_names(capsys):
 
 
 def test_protocol_runs_the_tasks_and_projects_each_to_its_budget(tmp_path):
+    """The protocol's plumbing on point (the pure-JAX task: seconds to compile)."""
+    import envs
     from benchmarks import protocol
 
     result = protocol.main(
-        ["--tasks", "reacher", "--minutes", "0.01", "--seeds", "1", "--mps", "--out", str(tmp_path)]
+        ["--tasks", "point", "--minutes", "0.01", "--seeds", "1", "--mps", "--out", str(tmp_path),
+         "--extra=--test-overlap --episodes 2"]
     )
     (saved,) = [json.loads(p.read_text()) for p in tmp_path.glob("protocol-*.json")]
     assert saved == json.loads(json.dumps(result))
     (row,) = saved["concurrent"]
-    assert row["task"] == "reacher" and row["seeds"] == 1 and row["concurrent_tasks"] == 1
-    assert row["budget"] == 2_000_000 and row["env_steps_min_seed"] > 0
+    spec = envs.spec("point")
+    assert row["task"] == "point" and row["seeds"] == 1 and row["concurrent_tasks"] == 1
+    assert row["budget"] == spec.max_env_steps and row["env_steps_min_seed"] > 0
     assert math.isclose(row["projected_min_to_budget"], row["budget"] / row["real_steps_per_s_per_seed"] / 60)
     assert saved["projected_protocol_min"] == row["projected_min_to_budget"]
-    # The floor if every episode ran to its limit: 2M steps / ((10 agents x their episodes + 5
-    # tests of the generation's best + 5 re-tests of the archived best) x 50 steps).
-    from isl_jax.settings import preset_values
-
-    episodes = preset_values("default", "reacher")["episodes"]
-    assert math.isclose(row["generations_full_length"], 2_000_000 / ((10 * episodes + 10) * 50))
+    # The floor if every episode ran to its limit: budget / ((10 agents x 2 episodes + 5 tests of
+    # the generation's best + 5 re-tests of the archived best) x the episode length).
+    assert math.isclose(row["generations_full_length"], spec.max_env_steps / ((10 * 2 + 10) * spec.episode_length))
     assert math.isclose(row["projected_min_full_length"],
                         row["generations_full_length"] / row["generations_per_s"] / 60)
     assert row["exit_check"] == 50
