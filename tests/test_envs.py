@@ -79,11 +79,15 @@ def test_done_agents_add_no_reward_and_no_steps(evaluator):
     ids=["chunked", "early_exit", "unrolled"],
 )
 def test_chunked_early_exit_and_unrolled_evaluation_equal_the_plain_one(evaluator, variant, rtol):
-    whole, policy, _ = evaluator("hopper")
-    other, _, _ = evaluator("hopper", **variant)
-    theta = jax.random.normal(jax.random.key(4), (4, policy.dim))
+    """The rollout engine's plumbing on point (pure JAX, whose episodes end when the point leaves
+    its square): agent blocks, early exit and unrolled time loops change nothing."""
+    whole, policy, _ = evaluator("point")
+    other, _, _ = evaluator("point", **variant)
+    theta = jax.random.normal(jax.random.key(4), (6, policy.dim))
     r1, s1 = whole(jax.random.key(5), theta)
     r2, s2 = other(jax.random.key(5), theta)
+    s1 = np.asarray(s1)
+    assert (s1 < 50).any() and (s1 == 50).any(), s1  # episodes of different lengths
     np.testing.assert_array_equal(s1, s2)
     np.testing.assert_allclose(r1, r2, rtol=rtol, atol=rtol)
 
@@ -109,8 +113,8 @@ def test_early_exit_blocks_the_time_loop_only_when_a_block_is_shorter_than_the_e
 def test_test_mask_rows_act_like_test_episodes_and_the_rest_like_training(evaluator):
     """Batched test episodes (``test_mask``, ISLConfig.test_overlap): masked rows equal the
     deterministic evaluator's, the others the stochastic one's, for the same keys."""
-    stochastic, policy, env = evaluator("reacher")
-    deterministic, _, _ = evaluator("reacher", deterministic=True)
+    stochastic, policy, env = evaluator("point")
+    deterministic, _, _ = evaluator("point", deterministic=True)
     mixed = jax.jit(rollout.fitness_fn(env, rollout.RolloutConfig(episode_length=50)))
     theta = 0.3 * jax.random.normal(jax.random.key(8), (6, policy.dim))
     mask = jnp.array([False, True, False, False, True, True])
