@@ -485,8 +485,8 @@ def markdown(results: dict, tasks=TASKS, algos=ALGOS) -> str:
     for task in tasks:
         cells = results.get("cells", {}).get(task, {})
         done = [a for a in algos if a in cells]
-        order = sorted(done, key=lambda a: -cells[a]["final_eval"]["mean"])
-        rank = {a: i + 1 for i, a in enumerate(order)}
+        means = {a: cells[a]["final_eval"]["mean"] for a in done}
+        rank = {a: 1 + sum(m > means[a] for m in means.values()) for a in done}  # the same run: a tie
         row = []
         for a in algos:
             c = cells.get(a)
