@@ -4,7 +4,8 @@ it trained on and on the other one (kinematic grasp <-> contact), side by side.
 Per seed: 100 episodes (``--episodes``) on the start states of the run's final evaluation
 (``train.eval_keys``, never used in training), mean action, with the observation statistics the
 policy was archived with. Reported: cubes placed (mean, and the share of episodes with 0, 1, 2, 3),
-drops, return, per seed and mean +- std over seeds; the run's env steps and wall time.
+drops, grasps, the closest the gripper came to its target, return, per seed and mean +- std over
+seeds; the run's env steps and wall time.
 
     python -m benchmarks.ur3 --run runs/ur3/ur3_pick_place_kinematic-2026...   # -> results/ur3-<device>.json
 """
@@ -49,16 +50,21 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
         def seed_episodes(theta, key, st, target=target, policy=policy):
             ret, _, last = replay.play_episodes(target, rcfg, policy, policy.params(theta),
                                                 jax.random.split(key, episodes), st)
-            return ret, last["cubes_placed"], last["drops"]
+            return ret, last["cubes_placed"], last["drops"], last["grasps"], last["closest"]
 
-        ret, cubes, drops = jax.jit(jax.vmap(seed_episodes))(thetas, keys, stats)
-        ret, cubes, drops = (np.asarray(x, float) for x in (ret, cubes, drops))
+        got = jax.jit(jax.vmap(seed_episodes))(thetas, keys, stats)
+        ret, cubes, drops, grasps, closest = (np.asarray(x, float) for x in got)
         per_seed_cubes = cubes.mean(1)
         out[name] = {
             "cubes_placed": {"per_seed_mean": per_seed_cubes.tolist(), "mean": float(per_seed_cubes.mean()),
                              "std": float(per_seed_cubes.std())},
             "share_of_episodes": {str(n): float((cubes == n).mean()) for n in range(4)},
             "drops_per_episode": float(drops.mean()),
+            "grasps_per_episode": float(grasps.mean()),
+            "share_of_episodes_with_a_grasp": float((grasps > 0).mean()),
+            # How far it gets: the closest the gripper came to its current target (the first cube,
+            # while nothing is grasped), per seed, in m.
+            "closest_distance_m": {"per_seed_mean": closest.mean(1).tolist(), "mean": float(closest.mean())},
             "return": {"per_seed_mean": ret.mean(1).tolist(), "mean": float(ret.mean(1).mean()),
                        "std": float(ret.mean(1).std())},
             "episodes_per_seed": episodes,
@@ -95,7 +101,8 @@ def main(argv=None) -> int:
     path.write_text(json.dumps(result, indent=1))
     for name, r in result["fresh_evaluation"].items():
         print(f"{name}: cubes placed {r['cubes_placed']['mean']:.2f} +- {r['cubes_placed']['std']:.2f}; "
-              f"return {r['return']['mean']:.1f} +- {r['return']['std']:.1f}; shares {r['share_of_episodes']}")
+              f"return {r['return']['mean']:.1f} +- {r['return']['std']:.1f}; shares {r['share_of_episodes']}; "
+              f"grasps {r['grasps_per_episode']:.2f}/episode; closest {100 * r['closest_distance_m']['mean']:.1f} cm")
     print(f"wrote {path}")
     return 0
 

@@ -41,7 +41,7 @@ class UR3PickPlace(PipelineEnv):
     """Grasp three cubes in turn and stack them on a randomly placed dot."""
 
     # What ``python -m isl_jax.run --eval`` prints besides the return (each episode's last step).
-    report_metrics = ("cubes_placed", "drops", "stage")
+    report_metrics = ("cubes_placed", "drops", "stage", "grasps", "closest")
 
     def __init__(
         self,
@@ -153,6 +153,10 @@ class UR3PickPlace(PipelineEnv):
             "drops": jnp.zeros(()),
             "r1": jnp.zeros(()),
             "r2": jnp.zeros(()),
+            # Diagnostics (no effect on the task): the closest the gripper came to its target over
+            # the episode, and how many times it grasped.
+            "closest": jnp.linalg.norm(self.target(pipeline_state, info) - self.ee(pipeline_state)),
+            "grasps": jnp.zeros(()),
         }
         obs = self._obs(pipeline_state, info)
         return State(pipeline_state, obs, jnp.zeros(()), jnp.zeros(()), metrics, info)
@@ -230,6 +234,8 @@ class UR3PickPlace(PipelineEnv):
             "drops": state.metrics["drops"] + dropped.astype(jnp.float32),
             "r1": r1,
             "r2": r2,
+            "closest": jnp.minimum(state.metrics["closest"], -r1),
+            "grasps": state.metrics["grasps"] + grasp.astype(jnp.float32),
         }
         obs = self._obs(ps, info)
         return state.replace(pipeline_state=ps, obs=obs, reward=reward, done=done, metrics=metrics, info=info)

@@ -152,6 +152,9 @@ def test_scripted_controller_stacks_all_three_cubes_in_mjx(scripted):
     env, state, step, r2 = scripted["env"], scripted["state"], scripted["step"], scripted["r2"]
     assert float(state.done) == 1.0 and int(state.info["cube"]) == 3
     assert float(state.metrics["drops"]) == 0
+    # The diagnostics: three grasps, and the gripper came within the place box of the last target.
+    assert float(state.metrics["grasps"]) == 3
+    assert float(state.metrics["closest"]) <= float(np.linalg.norm(env._near2))
     hold = jnp.asarray(state.pipeline_state.qpos[:6] / env._joint_range)
     for _ in range(40):  # let the stack settle with the gripper open
         state = step(state, hold)
