@@ -177,7 +177,7 @@ RECORDED_SETTINGS = (
     "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
     "common_keys", "episodes", "retest", "archive_size", "learners", "imitate_low", "imitate_high",
     "imitate_schedule", "clip", "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "activation",
-    "test_overlap", "env_options",
+    "test_overlap", "env_options", "seed",
 )
 
 
@@ -341,6 +341,10 @@ def _other(st: dict) -> str:
         out.append(f"clip {st['clip']:g}")
     if st.get("imitate_schedule") not in (None, "constant"):
         out.append("a, b × α(t)/α_max")
+    if st.get("env_options"):
+        out.append("env " + ";".join(f"{k}={v}" for k, v in st["env_options"].items()))
+    if st.get("seed"):
+        out.append(f"seeds {st['seed']}..")
     return ", ".join(out) or "—"
 
 
