@@ -344,7 +344,7 @@ def _other(st: dict) -> str:
     if st.get("env_options"):
         out.append("env " + ";".join(f"{k}={v}" for k, v in st["env_options"].items()))
     if st.get("seed"):
-        out.append(f"seeds {st['seed']}..")
+        out.append(f"base seed {st['seed']}")
     return ", ".join(out) or "—"
 
 
