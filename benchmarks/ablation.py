@@ -105,6 +105,10 @@ VARIANTS = {
     "split-352": {"split": "3,5,2"},
     "split-262": {"split": "2,6,2"},
     "split-361": {"split": "3,6,1"},
+    # Width and population again, over today's default (hidden-32, hidden-16, pop-20 ran over the
+    # preset of that time: the paper's learners and imitation range, one episode).
+    "default-hidden-32": {"hidden": "32,32"},
+    "default-pop-20": {"pop": 20, "split": "10,6,4"},
     # A second set of seeds (5..9) for a variant that looked better than the default.
     "imitate-anneal-seed-5": {"imitate_schedule": "alpha", "seed": 5},
     "OpenES": {"algo": "OpenES"},
