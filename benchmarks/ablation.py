@@ -111,10 +111,18 @@ VARIANTS = {
     "default-pop-20": {"pop": 20, "split": "10,6,4"},
     # A second set of seeds (5..9) for a variant that looked better than the default.
     "imitate-anneal-seed-5": {"imitate_schedule": "alpha", "seed": 5},
+    # UR3 (issue N): the grasp and place boxes' half sizes (the paper leaves them open; 1 cm is
+    # the env's default), e.g. --tasks ur3_pick_place_kinematic --budget 1e6; cubes placed by
+    # benchmarks/ur3.py --run on each cell's run folder.
+    "near-1cm": {},
+    "near-2cm": {"env_options": "near1=0.02,0.02,0.02;near2=0.02,0.02,0.02"},
+    "near-3cm": {"env_options": "near1=0.03,0.03,0.03;near2=0.03,0.03,0.03"},
+    "obs-full": {"env_options": "obs=full"},
     "OpenES": {"algo": "OpenES"},
 }
 BUDGETS = {"reacher": 2_000_000, "swimmer": 2_000_000, "hopper": 4_000_000, "halfcheetah": 4_000_000,
-           "ant": 6_000_000, "walker2d": 6_000_000}
+           "ant": 6_000_000, "walker2d": 6_000_000, "ur3_pick_place_kinematic": 4_000_000,
+           "ur3_pick_place": 4_000_000}
 OPENES_POP = 256
 
 
