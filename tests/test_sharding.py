@@ -36,8 +36,9 @@ def _run_together(arg_lists, devices, timeout):
 
 
 def test_same_seed_gives_the_same_result_on_1_and_4_devices_with_padding():
-    # P = 10 on 4 devices is padded to 12; the padding agents are evaluated and dropped.
-    one, four = _run_together([["reacher", "1"], ["reacher", "4"]], 4, 900)  # side by side: both compile cold
+    # P = 10 on 4 devices is padded to 12; the padding agents are evaluated and dropped. On point
+    # (pure JAX: the sharding's plumbing; the CLI's 4-device test runs it end to end too).
+    one, four = _run_together([["env", "point", "1"], ["env", "point", "4"]], 4, 900)  # side by side
     assert (one["devices"], four["devices"]) == (1, 4)
     # Every agent is rolled out by the same per-agent program with the same key, so the only
     # possible difference is float reassociation in XLA's partitioned code: tolerance 1e-5.

@@ -1,6 +1,6 @@
 """Helper for test_sharding: ISL through the sharded engine, printed as JSON.
 
-    sharded_isl.py reacher DEVICES          one process, DEVICES of the forced host devices
+    sharded_isl.py env ENV DEVICES          one process on an env, DEVICES of the forced host devices
     sharded_isl.py sphere  PROCESS_ID PORT  one of two jax.distributed processes (gloo)
     sharded_isl.py mask    DEVICES          a masked fitness call, sharded vs not
     sharded_isl.py obsnorm DEVICES          observation statistics of a sharded call vs NumPy
@@ -73,14 +73,14 @@ def main():
     if task == "obsnorm":
         return obs_stats_call(int(sys.argv[2]))
     cfg = isl.ISLConfig(pop_size=10, max_env_steps=10**6)
-    if task == "reacher":
+    if task == "env":
         import envs
         from isl_jax import rollout
 
-        env = envs.make("reacher")
+        env = envs.make(sys.argv[2])
         rcfg = rollout.RolloutConfig(episode_length=20)
         template = rollout.policy_for(env, rcfg).template
-        mesh = sharding.make_mesh(int(sys.argv[2]))
+        mesh = sharding.make_mesh(int(sys.argv[3]))
         fit, test = sharding.sharded_fitness_fns(env, rcfg, mesh)
         generations = 3
     else:
