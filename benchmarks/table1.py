@@ -98,15 +98,16 @@ def final_record(returns) -> dict:
 # ISL: CLI runs.
 
 
-def _wanted_settings(task: str, algo: str) -> dict:
-    """The settings an ablation record lists (``ablation._record``), as this column runs them."""
-    import dataclasses
-
+def _column_settings(task: str, algo: str):
     from isl_jax.settings import Settings
 
-    resolved = Settings.from_dict({"env": task, **ISL_COLUMNS[algo]}).resolved()
-    return {k: getattr(resolved, k) for k in ablation.RECORDED_SETTINGS
-            if k in {f.name for f in dataclasses.fields(resolved)}}
+    return Settings.from_dict({"env": task, **ISL_COLUMNS[algo]}).resolved()
+
+
+def _wanted_settings(task: str, algo: str) -> dict:
+    """The settings an ablation record lists (``ablation._record``), as this column runs them."""
+    resolved = _column_settings(task, algo)
+    return {k: getattr(resolved, k) for k in ablation.RECORDED_SETTINGS}
 
 
 def ablation_record(task, algo, budget, seeds, ablation_results: dict) -> tuple[str, dict] | None:
@@ -114,20 +115,16 @@ def ablation_record(task, algo, budget, seeds, ablation_results: dict) -> tuple[
     (whatever its variant's name), so that Table 1 reuses it instead of running it twice."""
     from isl_jax.settings import Settings
 
-    wanted = _wanted_settings(task, algo)
+    wanted = _column_settings(task, algo)
 
     def same(rec):
-        got = rec.get("settings", {})
-        # A setting an older record does not list: what a run folder of that time resumes with.
-        old = Settings.from_run({"env": task, "preset": got.get("preset", "default")}).resolved()
-        for k, v in wanted.items():
-            if k == "preset":  # a preset only fills the other settings: those are compared
-                continue
-            have = got.get(k)
-            have = getattr(old, k) if have is None else have
-            if (list(have) if isinstance(have, (list, tuple)) else have) != (list(v) if isinstance(v, tuple) else v):
-                if not (k == "env_options" and not have and not v):
-                    return False
+        # The record's settings read as a run folder's: a setting an older record does not list
+        # is what a run folder of that time resumes with, the rest of its preset filled in.
+        listed = {k: v for k, v in rec.get("settings", {}).items() if v is not None}
+        ran = Settings.from_run({**listed, "env": task}).resolved()
+        # A preset only fills the other settings: those are compared.
+        if any(getattr(ran, k) != getattr(wanted, k) for k in ablation.RECORDED_SETTINGS if k != "preset"):
+            return False
         return rec.get("budget") == budget and len(rec["final_eval"]["per_seed_mean"]) == seeds
 
     cells = ablation_results.get("cells", {}).get(task, {})
