@@ -155,6 +155,7 @@ def isl_summary(rec: dict) -> dict:
         "paper_max_note": "the archive's best test return over training (5 test episodes per generation)",
         "env_steps": rec["env_steps"],
         "train_steps": rec["train_steps"],
+        "generations": rec["generations"],
         "wall_minutes": (rec["run_seconds"] + rec["jit_seconds"]) / 60,
         "device": rec["device"],
         "settings": rec["settings"],
