@@ -489,6 +489,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None, env=None) -> int:
         return {"chunk": chunk_index, "elapsed": elapsed}
 
     stopped = "budget"
+    call_seconds = 0.0  # this call's run time: --time-limit counts it afresh on every resume
     try:
         while not finished(carry, cfg):
             before = host(carry.isl.env_steps)
@@ -497,6 +498,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None, env=None) -> int:
             jax.block_until_ready(carry)
             dt_chunk = time.time() - t
             elapsed += dt_chunk
+            call_seconds += dt_chunk
             chunk_index += 1
             if main:
                 rows = outputs.metric_rows(jax.tree.map(host, metrics), elapsed)
@@ -516,7 +518,7 @@ def train_run(settings, cfg: ISLConfig, run_dir=None, env=None) -> int:
                 )
             if chunk_index % settings.checkpoint_every == 0:
                 save_checkpoint(manager, chunk_index, carry, meta())
-            if settings.time_limit is not None and elapsed >= 60 * settings.time_limit:
+            if settings.time_limit is not None and call_seconds >= 60 * settings.time_limit:
                 stopped = "time_limit"
                 break
             if interrupted:

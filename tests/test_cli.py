@@ -181,9 +181,14 @@ def test_time_limit_stops_with_every_output_and_resume_continues(straight, tmp_p
     summary = json.loads((run / "summary.json").read_text())
     assert summary["stopped"] == "time_limit" and summary["generations"] == [1]
     assert (run / "best_policy.msgpack").is_file()
+    # --time-limit counts this call's run time, not the run's total: a run that has already
+    # spent far more than the limit still goes on when resumed.
+    (meta,) = (run / "checkpoints").glob("*/meta/metadata")
+    meta.write_text(json.dumps({**json.loads(meta.read_text()), "elapsed": 1e6}))
     resumed = cli("--resume", str(run), "--time-limit", "100")
     assert "done" in resumed.stdout
-    assert json.loads((run / "summary.json").read_text())["stopped"] == "budget"
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["stopped"] == "budget" and summary["run_seconds"] > 1e6
     assert comparable(run) == comparable(straight)
 
 
