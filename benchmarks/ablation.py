@@ -111,6 +111,9 @@ VARIANTS = {
     "default-pop-20": {"pop": 20, "split": "10,6,4"},
     # A second set of seeds (5..9) for a variant that looked better than the default.
     "imitate-anneal-seed-5": {"imitate_schedule": "alpha", "seed": 5},
+    # The generation's best and the archived best tested on the same start states (paired).
+    "paired": {"paired_tests": "true"},
+    "paired-seed-5": {"paired_tests": "true", "seed": 5},
     # UR3 (issue N): the grasp and place boxes' half sizes (the paper leaves them open; 1 cm is
     # the env's default), e.g. --tasks ur3_pick_place_kinematic --budget 1e6; cubes placed by
     # benchmarks/ur3.py --run on each cell's run folder.
@@ -187,7 +190,7 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
 # The settings a cell's record lists (what its variants change, and what Table 1 matches on).
 RECORDED_SETTINGS = (
     "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
-    "common_keys", "episodes", "retest", "archive_size", "learners", "imitate_low", "imitate_high",
+    "common_keys", "episodes", "retest", "paired_tests", "archive_size", "learners", "imitate_low", "imitate_high",
     "imitate_schedule", "clip", "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "activation",
     "test_overlap", "env_options", "seed",
 )
@@ -381,7 +384,8 @@ def table(results) -> str:
                 param = st["param"] + (f" ({st['hidden_gain']:g}, {st['output_gain']:g})" if st["param"] == "fan_in"
                                        else f" (init {st['init_scale']:g})")
                 yes = {True: "yes", False: "no"}
-                retest = f"{yes[st['retest']]}, {st.get('archive_size') or 1}"
+                paired = " (paired)" if st.get("paired_tests") else ""
+                retest = f"{yes[st['retest']]}{paired}, {st.get('archive_size') or 1}"
                 cols = (f"{param} | {st['noise']} | {yes[st['normalize_obs']]} | {yes[st['common_keys']]} | {retest} "
                         f"| {st.get('learners') or 'own'} | {st['imitate_low']:g}, {st['imitate_high']:g} "
                         f"| {_other(st)}")

@@ -49,6 +49,13 @@ class ISLConfig:
     # same call as the generation's best) and score it by the mean of all its test episodes, so
     # the archive does not keep a lucky draw (the maximum of noisy means).
     retest: bool = False
+    # With ``retest``: the generation's best and the archive's best play their test episodes on the
+    # same start states (episode i of both from one key), and the newcomer enters the archive at the
+    # best's score plus their paired mean difference; a re-test moves every entry's score with the
+    # best's, so the archive's order changes only through paired comparisons. (Most of a test
+    # return's variance is the start state: on reacher the paired difference of two archived
+    # policies has about 1/8 of one return's standard deviation.)
+    paired_tests: bool = False
     # Which agents the learning style moves (Eq. 8's theta_i(t)): "own", each learner its own
     # vector from generation to generation; "ranked", the n_learn fittest agents of the last
     # generation (by training fitness), whichever style produced them.
@@ -114,9 +121,13 @@ class ISLConfig:
             raise ConfigError(
                 f"imitate_schedule must be one of {', '.join(IMITATE_SCHEDULES)}, got {self.imitate_schedule!r}"
             )
-        for name in ("test_overlap", "retest"):
+        for name in ("test_overlap", "retest", "paired_tests"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")
+        if self.paired_tests and not self.retest:
+            raise ConfigError("paired_tests compares the generation's best with the re-tested best: it needs retest")
+        if self.paired_tests and self.test_overlap:
+            raise ConfigError("paired_tests needs the tests in a call of their own: it does not work with test_overlap")
         for name in ("test_episodes", "init_generations", "max_env_steps", "archive_size"):
             value = getattr(self, name)
             if not _is_int(value) or value <= 0:

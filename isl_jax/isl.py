@@ -182,15 +182,20 @@ def _push(archive: Archive, theta: jax.Array, test_fitness: jax.Array, count, co
     return _sorted(both, jnp.argsort(-both.test_fitness, stable=True)[:k])
 
 
-def _retest(archive: Archive, retest_fitness: jax.Array, context) -> Archive:
+def _retest(archive: Archive, retest_fitness: jax.Array, context, paired: bool = False) -> Archive:
     """Fold fresh test episodes of the best entry into its score (the mean of all its test
-    episodes), give it the context they ran with, and re-sort."""
+    episodes), give it the context they ran with, and re-sort. ``paired``: every other entry's
+    score moves with the best's (their order relative to it was set by paired comparisons)."""
     n = retest_fitness.shape[0]
     count = archive.test_count[0]
     score = (archive.test_fitness[0] * count + jnp.sum(sanitize(retest_fitness))) / (count + n)
     score = jnp.where(jnp.isfinite(score), score, -jnp.inf)
+    scores = archive.test_fitness.at[0].set(score)
+    if paired:
+        shift = score - archive.test_fitness[0]
+        scores = jnp.where(jnp.isfinite(score), archive.test_fitness + shift, scores)
     updated = archive.replace(
-        test_fitness=archive.test_fitness.at[0].set(score),
+        test_fitness=scores,
         test_count=archive.test_count.at[0].add(n),
         context=jax.tree.map(lambda a, c: a.at[0].set(c), archive.context, context),
     )
@@ -229,11 +234,16 @@ def tell(
     tests = jnp.where(valid, jnp.sum(test_steps), 0).astype(jnp.int32)
     if cfg.retest:
         has_best = jnp.isfinite(archive.best_test_fitness)
-        archive = jax.tree.map(
-            lambda new, old: jnp.where(has_best, new, old), _retest(archive, retest_fitness, context), archive
-        )
+        retested = _retest(archive, retest_fitness, context, cfg.paired_tests)
+        archive = jax.tree.map(lambda new, old: jnp.where(has_best, new, old), retested, archive)
         tests = tests + jnp.where(has_best, jnp.sum(retest_steps), 0).astype(jnp.int32)
     mean_test = jnp.where(valid, jnp.mean(test_fitness), -jnp.inf)
+    if cfg.paired_tests:
+        # The newcomer's score: the (re-tested) best's plus their mean difference on the same
+        # start states; its own mean where there is nothing finite to pair with.
+        paired = archive.best_test_fitness + jnp.mean(sanitize(test_fitness) - sanitize(retest_fitness))
+        pairable = has_best & jnp.all(jnp.isfinite(sanitize(retest_fitness))) & jnp.isfinite(archive.best_test_fitness)
+        mean_test = jnp.where(valid & pairable, paired, mean_test)
     archive = _push(archive, tested, mean_test, test_fitness.shape[0], context)
     train = jnp.sum(steps).astype(jnp.int32)
     metrics = {
@@ -299,9 +309,16 @@ def step(
         fitness, steps = out[0], out[1]
         best = theta[jnp.argmax(sanitize(fitness))]
         test_fn = fitness_fn if test_fn is None else test_fn
-        batch = jnp.concatenate([jnp.broadcast_to(best, (tests, dim)), *retest_rows])
-        test_out = test_fn(k_test, batch)
-        test_fitness, test_steps = test_out[0], test_out[1]
+        if cfg.paired_tests:
+            # Two calls with one key: episode i of the newcomer and of the archive's best meet the
+            # same start state.
+            outs = [test_fn(k_test, jnp.broadcast_to(best, (tests, dim))), test_fn(k_test, retest_rows[0])]
+            test_fitness = jnp.concatenate([o[0] for o in outs])
+            test_steps = jnp.concatenate([o[1] for o in outs])
+        else:
+            batch = jnp.concatenate([jnp.broadcast_to(best, (tests, dim)), *retest_rows])
+            test_out = test_fn(k_test, batch)
+            test_fitness, test_steps = test_out[0], test_out[1]
     retest = {}
     if cfg.retest:
         retest = {"retest_fitness": test_fitness[tests:], "retest_steps": test_steps[tests:]}

@@ -33,6 +33,7 @@ PRESETS = {
         "common_keys": True,
         "episodes": 1,
         "retest": True,
+        "paired_tests": False,
         "archive_size": 5,
         "learners": "ranked",
         "imitate_low": -0.1,
@@ -49,6 +50,7 @@ PRESETS = {
         "common_keys": False,
         "episodes": 1,
         "retest": False,
+        "paired_tests": False,
         "archive_size": 1,
         "learners": "own",
         "imitate_low": -1.0,
@@ -127,6 +129,10 @@ class Settings:
     episodes: int | None = _field(None, "training episodes per agent; its fitness is their mean", kind="int")
     retest: bool | None = _field(
         None, "re-test the archived best every generation; score it by all its tests (true/false)", kind="bool"
+    )
+    paired_tests: bool | None = _field(
+        None, "with --retest: the generation's best and the archived best are tested on the same start states, "
+        "the newcomer scored by the best's score plus their paired difference (true/false)", kind="bool"
     )
     beta: float = _field(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
     imitate_low: float | None = _field(None, "imitation range a of U(a, b) (Eq. 11)", kind="float")
@@ -234,6 +240,7 @@ class Settings:
             imitate_high=s.imitate_high,
             archive_size=s.archive_size,
             retest=s.retest,
+            paired_tests=s.paired_tests,
             learners=s.learners,
             imitate_schedule=s.imitate_schedule,
             pop_size=s.pop,
@@ -308,7 +315,7 @@ class Settings:
 
 
 # Settings added after run folders were first saved, with the value those runs used.
-RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "env_options": {}}
+RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "env_options": {}, "paired_tests": False}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

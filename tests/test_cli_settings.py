@@ -36,6 +36,7 @@ VALUES = {
     "--common-keys": ["on", "off", "2"],
     "--episodes": ["1", "3", "0"],
     "--retest": ["yes", "no"],
+    "--paired-tests": ["true", "false"],
     "--beta": ["1.5", "2.5", "0"],
     "--imitate-low": ["-1", "-0.2", "1"],
     "--imitate-high": ["1", "0.2", "-2"],

@@ -4,6 +4,7 @@ and chunked runs that equal straight ones."""
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 import toy
 
 import isl_jax as isl
@@ -86,6 +87,50 @@ def test_retest_scores_the_archived_best_by_all_its_test_episodes():
                         cfg, retest_fitness=jnp.full(3, -10.0), retest_steps=jnp.ones(3, jnp.int32))
     assert float(state.archive.test_fitness[0]) == 2.0 and float(state.archive.test_count[0]) == 3
     np.testing.assert_array_equal(state.archive.best, theta1[3])
+
+
+def test_paired_tests_score_a_newcomer_by_its_difference_from_the_retested_best():
+    cfg = isl.ISLConfig(pop_size=4, split=(2, 1, 1), test_episodes=3, retest=True, paired_tests=True,
+                         archive_size=5)
+    ones, three = jnp.ones(4, jnp.int32), jnp.ones(3, jnp.int32)
+    state = isl.init(jax.random.key(0), 8, cfg)
+    theta0 = jax.random.normal(jax.random.key(1), (4, 8))
+    state, _ = isl.tell(state, theta0, jnp.arange(4.0), ones, jnp.array([3.0, 4.0, 5.0]), three,
+                        cfg, retest_fitness=jnp.zeros(3), retest_steps=three)
+    assert float(state.archive.test_fitness[0]) == 4.0  # nothing to pair with: its own mean
+    # The best re-tests at 1, 1, 1 (score (12 + 3) / 6 = 2.5); a challenger at 2, 2, 2 on the same
+    # start states beats it by 1: it enters at 3.5 and leads (unpaired, its 2.0 stayed behind).
+    theta1 = theta0 + 1.0
+    state, _ = isl.tell(state, theta1, jnp.arange(4.0), ones, jnp.full(3, 2.0), three,
+                        cfg, retest_fitness=jnp.ones(3), retest_steps=three)
+    np.testing.assert_allclose(state.archive.test_fitness[:2], [3.5, 2.5])
+    np.testing.assert_array_equal(state.archive.best, theta1[3])
+    # Its re-test at 0, 0, 0 lowers it to (10.5 + 0) / 6 = 1.75, and the entry behind it moves by the
+    # same -1.75 (to 0.75): the order stays; a challenger 2 worse than the best enters at -0.25.
+    theta2 = theta0 - 1.0
+    state, _ = isl.tell(state, theta2, jnp.arange(4.0), ones, jnp.full(3, -2.0), three,
+                        cfg, retest_fitness=jnp.zeros(3), retest_steps=three)
+    np.testing.assert_allclose(state.archive.test_fitness[:3], [1.75, 0.75, -0.25])
+    np.testing.assert_array_equal(state.archive.theta[:3], jnp.stack([theta1[3], theta0[3], theta2[3]]))
+
+
+def test_paired_tests_meet_the_same_start_states():
+    # A test return of start-state noise (from the episode's key) plus the agent's first weight:
+    # paired, the noise cancels and the archive's two entries differ by their weights exactly.
+    cfg = isl.ISLConfig(pop_size=4, split=(2, 1, 1), test_episodes=3, retest=True, paired_tests=True,
+                         archive_size=5)
+
+    def fitness(key, theta):
+        noise = 10.0 * jax.vmap(lambda k: jax.random.normal(k))(jax.random.split(key, theta.shape[0]))
+        return noise + theta[:, 0], jnp.ones(theta.shape[0], jnp.int32)
+
+    state = isl.init(jax.random.key(0), 8, cfg)
+    for i in range(6):
+        state, _ = isl.step(jax.random.key(10 + i), state, fitness, cfg)
+    a = state.archive
+    np.testing.assert_allclose(a.test_fitness[0] - a.test_fitness[1], a.theta[0, 0] - a.theta[1, 0], atol=1e-4)
+    with pytest.raises(isl.ConfigError, match="needs retest"):
+        isl.ISLConfig(paired_tests=True)
 
 
 def test_paper_preset_is_the_plain_reading():
