@@ -310,11 +310,12 @@ def step(
         best = theta[jnp.argmax(sanitize(fitness))]
         test_fn = fitness_fn if test_fn is None else test_fn
         if cfg.paired_tests:
-            # Two calls with one key: episode i of the newcomer and of the archive's best meet the
-            # same start state.
-            outs = [test_fn(k_test, jnp.broadcast_to(best, (tests, dim))), test_fn(k_test, retest_rows[0])]
-            test_fitness = jnp.concatenate([o[0] for o in outs])
-            test_steps = jnp.concatenate([o[1] for o in outs])
+            # One batched call, the key shared by both halves: episode i of the newcomer and of the
+            # archive's best meet the same start state.
+            pair = jnp.stack([jnp.broadcast_to(best, (tests, dim)), retest_rows[0]])
+            test_fitness, test_steps = (
+                x.reshape(-1) for x in jax.vmap(lambda rows: test_fn(k_test, rows)[:2])(pair)
+            )
         else:
             batch = jnp.concatenate([jnp.broadcast_to(best, (tests, dim)), *retest_rows])
             test_out = test_fn(k_test, batch)
