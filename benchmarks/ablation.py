@@ -111,9 +111,10 @@ VARIANTS = {
     "default-pop-20": {"pop": 20, "split": "10,6,4"},
     # A second set of seeds (5..9) for a variant that looked better than the default.
     "imitate-anneal-seed-5": {"imitate_schedule": "alpha", "seed": 5},
-    # The generation's best and the archived best tested on the same start states (paired).
-    "paired": {"paired_tests": "true"},
-    "paired-seed-5": {"paired_tests": "true", "seed": 5},
+    # The generation's best and the archived best tested on the same start states (paired, the
+    # default since it was measured), and the default before it (independent test episodes).
+    "unpaired": {"paired_tests": "false"},
+    "default-seed-5": {"seed": 5},
     # UR3 (issue N): the grasp and place boxes' half sizes (the paper leaves them open; 1 cm is
     # the env's default), e.g. --tasks ur3_pick_place_kinematic --budget 1e6; cubes placed by
     # benchmarks/ur3.py --run on each cell's run folder.

@@ -33,7 +33,7 @@ PRESETS = {
         "common_keys": True,
         "episodes": 1,
         "retest": True,
-        "paired_tests": False,
+        "paired_tests": True,
         "archive_size": 5,
         "learners": "ranked",
         "imitate_low": -0.1,
@@ -225,6 +225,8 @@ class Settings:
 
         spec = envs.spec(self.env)
         preset = {k: v for k, v in preset_values(self.preset, self.env).items() if getattr(self, k) is None}
+        if self.paired_tests is None and (self.test_overlap or preset.get("retest") is False or self.retest is False):
+            preset["paired_tests"] = False  # paired tests need re-testing and a test call of their own
         return dataclasses.replace(
             self,
             max_steps=self.max_steps or spec.max_env_steps,

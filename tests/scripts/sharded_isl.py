@@ -83,6 +83,8 @@ def main():
         mesh = sharding.make_mesh(int(sys.argv[3]))
         fit, test = sharding.sharded_fitness_fns(env, rcfg, mesh)
         generations = 3
+        # The default's paired tests: the sharded test call vmapped over the (newcomer, best) pair.
+        cfg = cfg.replace(retest=True, paired_tests=True, archive_size=3)
     else:
         sharding.initialize_distributed(f"localhost:{sys.argv[3]}", 2, int(sys.argv[2]))
         mesh = sharding.make_mesh()
