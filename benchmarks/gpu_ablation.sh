@@ -4,7 +4,8 @@
 # Each cell runs `python -m benchmarks.ablation` with its own results file and run folder under
 # runs/gpu (git-ignored). The folder travels between calls as runs/gpu/state.tgz: the next call
 # unpacks it and resumes every unfinished cell. OUT gets the logs and the tgz (results files inside).
-# GPU cells run with --test-overlap: one sequential rollout per generation (README, "Test overlap").
+# Cells run the default's paired tests (their own batched test call: two sequential rollouts per
+# generation; --test-overlap, one, would turn pairing off).
 set -u
 MIN=$1; shift
 OUT=${OUT:-runs/gpu/out}
@@ -19,7 +20,7 @@ pids=()
 for cell in "$@"; do
   task=${cell%%/*}; variant=${cell#*/}
   timeout $(python3 -c "print(int(60 * $MIN + 100))") python3 -m benchmarks.ablation --tasks "$task" \
-    --variants "$variant" --time-limit "$MIN" --extra=--test-overlap \
+    --variants "$variant" --time-limit "$MIN" \
     --runs runs/gpu/cells --results "runs/gpu/ablation-$task-$variant.json" > "$OUT/$task-$variant.log" 2>&1 &
   pids+=($!)
 done
