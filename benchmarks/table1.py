@@ -110,22 +110,37 @@ def _wanted_settings(task: str, algo: str) -> dict:
     return {k: getattr(resolved, k) for k in ablation.RECORDED_SETTINGS}
 
 
+def ran_column_settings(task: str, algo: str, rec: dict) -> bool:
+    """Whether an ISL run record (an ablation cell or an ISL column's) ran this column's settings
+    as they stand today."""
+    from isl_jax.settings import Settings
+
+    # The record's settings read as a run folder's: a setting an older record does not list is
+    # what a run folder of that time resumes with, the rest of its preset filled in.
+    listed = {k: v for k, v in rec.get("settings", {}).items() if v is not None}
+    ran = Settings.from_run({**listed, "env": task}).resolved()
+    wanted = _column_settings(task, algo)
+    # A preset only fills the other settings: those are compared.
+    return all(getattr(ran, k) == getattr(wanted, k) for k in ablation.RECORDED_SETTINGS if k != "preset")
+
+
+def current_cell(results: dict, task: str, algo: str) -> dict | None:
+    """The results file's cell, unless it is an ISL column's that ran other settings than the
+    column has today (its defaults changed since): such a cell is run (or reused) again. A cell
+    that lists no settings cannot be checked and stands."""
+    cell = results.get("cells", {}).get(task, {}).get(algo)
+    if cell is not None and algo in ISL_COLUMNS and "settings" in cell and not ran_column_settings(task, algo, cell):
+        return None
+    return cell
+
+
 def ablation_record(task, algo, budget, seeds, ablation_results: dict) -> tuple[str, dict] | None:
     """An ablation cell on ``task`` that ran exactly this column's settings, budget and seeds
     (whatever its variant's name), so that Table 1 reuses it instead of running it twice."""
-    from isl_jax.settings import Settings
-
-    wanted = _column_settings(task, algo)
 
     def same(rec):
-        # The record's settings read as a run folder's: a setting an older record does not list
-        # is what a run folder of that time resumes with, the rest of its preset filled in.
-        listed = {k: v for k, v in rec.get("settings", {}).items() if v is not None}
-        ran = Settings.from_run({**listed, "env": task}).resolved()
-        # A preset only fills the other settings: those are compared.
-        if any(getattr(ran, k) != getattr(wanted, k) for k in ablation.RECORDED_SETTINGS if k != "preset"):
-            return False
-        return rec.get("budget") == budget and len(rec["final_eval"]["per_seed_mean"]) == seeds
+        return (ran_column_settings(task, algo, rec) and rec.get("budget") == budget
+                and len(rec["final_eval"]["per_seed_mean"]) == seeds)
 
     cells = ablation_results.get("cells", {}).get(task, {})
     first = [ABLATION_VARIANT[algo]] if algo in ABLATION_VARIANT else []
@@ -444,7 +459,7 @@ def plan(results: dict, tasks, algos, seeds: int, budgets: dict) -> list[str]:
     lines, total = [], 0.0
     for task in tasks:
         for algo in algos:
-            if algo in results.get("cells", {}).get(task, {}):
+            if current_cell(results, task, algo) is not None:
                 continue
             steps = seeds * budgets[task]
             r = rates.get((task, algo))
@@ -481,7 +496,8 @@ def markdown(results: dict, tasks=TASKS, algos=ALGOS) -> str:
     return, wall minutes, device; cells short of their budget say how far they got."""
     lines = ["| task | " + " | ".join(algos) + " |", "|---|" + "---|" * len(algos)]
     for task in tasks:
-        cells = results.get("cells", {}).get(task, {})
+        # An ISL column's cell from settings it no longer has is left out (it runs again).
+        cells = {a: c for a in algos if (c := current_cell(results, task, a)) is not None}
         done = [a for a in algos if a in cells]
         means = {a: cells[a]["final_eval"]["mean"] for a in done}
         rank = {a: 1 + sum(m > means[a] for m in means.values()) for a in done}  # the same run: a tie
@@ -599,7 +615,7 @@ def main(argv=None) -> int:
     t_end = time.time() + 60 * args.time_limit
     for task in tasks:
         for algo in algos:
-            if algo in ablation.load_results(path).get("cells", {}).get(task, {}):
+            if current_cell(ablation.load_results(path), task, algo) is not None:
                 continue
             minutes = (t_end - time.time()) / 60
             if minutes < 0.5:

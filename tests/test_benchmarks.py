@@ -70,6 +70,21 @@ def test_table1_reuses_an_ablation_cell_only_when_it_ran_the_same_settings():
     assert set(wanted) <= set(ablation.RECORDED_SETTINGS)
 
 
+def test_table1_runs_an_isl_cell_again_once_its_column_settings_changed():
+    wanted = {k: list(v) if isinstance(v, tuple) else v for k, v in table1._wanted_settings("hopper", "ISL").items()}
+    cell = {"settings": wanted, "final_eval": {"mean": 1.0, "std": 0.0, "per_seed_mean": [1.0] * 5}}
+    # Before paired tests a cell's settings did not list them: such a cell ran without them.
+    before = {"settings": {k: v for k, v in wanted.items() if k != "paired_tests"}, "final_eval": cell["final_eval"]}
+    ea = {"final_eval": cell["final_eval"]}
+    results = {"cells": {"hopper": {"ISL": cell, "ISL (paper)": before, "EA": ea}}}
+    assert table1.current_cell(results, "hopper", "ISL") is cell
+    assert table1.current_cell({"cells": {"hopper": {"ISL": before}}}, "hopper", "ISL") is None
+    assert table1.current_cell(results, "hopper", "ISL (paper)") is None  # the paper's settings differ
+    assert table1.current_cell(results, "hopper", "EA") is ea  # other columns have no ISL settings
+    assert "hopper/ISL:" not in "\n".join(table1.plan(results, ["hopper"], ["ISL"], 5, {"hopper": 10}))
+    assert "| hopper | not run |" in table1.markdown({"cells": {"hopper": {"ISL": before}}}, ["hopper"], ["ISL"])
+
+
 def test_table1_refuses_unknown_names(capsys):
     assert table1.main(["--algos", "ISL,A2C"]) == 2
     assert "A2C" in capsys.readouterr().err
