@@ -132,7 +132,8 @@ class Settings:
     )
     paired_tests: bool | None = _field(
         None, "with --retest: the generation's best and the archived best are tested on the same start states, "
-        "the newcomer scored by the best's score plus their paired difference (true/false)", kind="bool"
+        "the newcomer scored by the best's score plus their paired difference (true/false; unset, false with "
+        "--test-overlap or --retest false)", kind="bool"
     )
     beta: float = _field(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
     imitate_low: float | None = _field(None, "imitation range a of U(a, b) (Eq. 11)", kind="float")
