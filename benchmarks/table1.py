@@ -98,10 +98,14 @@ def final_record(returns) -> dict:
 # ISL: CLI runs.
 
 
-def _column_settings(task: str, algo: str):
+# What --quick changes in an ISL column's runs.
+QUICK_ISL = {"episode_length": 50, "test_episodes": 2}
+
+
+def _column_settings(task: str, algo: str, quick: bool = False):
     from isl_jax.settings import Settings
 
-    return Settings.from_dict({"env": task, **ISL_COLUMNS[algo]}).resolved()
+    return Settings.from_dict({"env": task, **ISL_COLUMNS[algo], **(QUICK_ISL if quick else {})}).resolved()
 
 
 def _wanted_settings(task: str, algo: str) -> dict:
@@ -110,7 +114,7 @@ def _wanted_settings(task: str, algo: str) -> dict:
     return {k: getattr(resolved, k) for k in ablation.RECORDED_SETTINGS}
 
 
-def ran_column_settings(task: str, algo: str, rec: dict) -> bool:
+def ran_column_settings(task: str, algo: str, rec: dict, quick: bool = False) -> bool:
     """Whether an ISL run record (an ablation cell or an ISL column's) ran this column's settings
     as they stand today."""
     from isl_jax.settings import Settings
@@ -119,17 +123,17 @@ def ran_column_settings(task: str, algo: str, rec: dict) -> bool:
     # what a run folder of that time resumes with, the rest of its preset filled in.
     listed = {k: v for k, v in rec.get("settings", {}).items() if v is not None}
     ran = Settings.from_run({**listed, "env": task}).resolved()
-    wanted = _column_settings(task, algo)
+    wanted = _column_settings(task, algo, quick)
     # A preset only fills the other settings: those are compared.
     return all(getattr(ran, k) == getattr(wanted, k) for k in ablation.RECORDED_SETTINGS if k != "preset")
 
 
-def current_cell(results: dict, task: str, algo: str) -> dict | None:
+def current_cell(results: dict, task: str, algo: str, quick: bool = False) -> dict | None:
     """The results file's cell, unless it is an ISL column's that ran other settings than the
     column has today (its defaults changed since): such a cell is run (or reused) again. A cell
     that lists no settings cannot be checked and stands."""
     cell = results.get("cells", {}).get(task, {}).get(algo)
-    if cell is not None and algo in ISL_COLUMNS and "settings" in cell and not ran_column_settings(task, algo, cell):
+    if cell is not None and algo in ISL_COLUMNS and "settings" in cell and not ran_column_settings(task, algo, cell, quick):
         return None
     return cell
 
@@ -155,7 +159,7 @@ def run_isl(task, algo, budget, seeds, runs: Path, minutes, ablation_results: di
     if found:
         variant, rec = found
         return {**rec, "source": f"benchmarks/results/ablation: {task}/{variant}"}
-    extra = ["--episode-length", "50", "--test-episodes", "2"] if quick else []
+    extra = [x for k, v in QUICK_ISL.items() for x in (f"--{k.replace('_', '-')}", str(v))] if quick else []
     rec = ablation.run_isl_cell(task, slug(algo), budget, seeds, runs, minutes, extra, ISL_COLUMNS[algo])
     return rec
 
@@ -452,14 +456,14 @@ def rate(cell: dict) -> float | None:
     return steps / (60 * cell["wall_minutes"]) if cell.get("wall_minutes") else None
 
 
-def plan(results: dict, tasks, algos, seeds: int, budgets: dict) -> list[str]:
+def plan(results: dict, tasks, algos, seeds: int, budgets: dict, quick: bool = False) -> list[str]:
     """The cells not yet in the results file, each with a projection from the measured rate of
     the same algorithm on the same task, or on the nearest task measured (said so)."""
     rates = {(t, a): rate(c) for t, cs in results.get("cells", {}).items() for a, c in cs.items()}
     lines, total = [], 0.0
     for task in tasks:
         for algo in algos:
-            if current_cell(results, task, algo) is not None:
+            if current_cell(results, task, algo, quick) is not None:
                 continue
             steps = seeds * budgets[task]
             r = rates.get((task, algo))
@@ -491,13 +495,13 @@ def _fmt(x, digits=1):
     return "—" if x is None else f"{x:.{digits}f}"
 
 
-def markdown(results: dict, tasks=TASKS, algos=ALGOS) -> str:
+def markdown(results: dict, tasks=TASKS, algos=ALGOS, quick: bool = False) -> str:
     """Per cell: fresh-evaluation mean ± std over seeds (rank per row), the paper's max test
     return, wall minutes, device; cells short of their budget say how far they got."""
     lines = ["| task | " + " | ".join(algos) + " |", "|---|" + "---|" * len(algos)]
     for task in tasks:
         # An ISL column's cell from settings it no longer has is left out (it runs again).
-        cells = {a: c for a in algos if (c := current_cell(results, task, a)) is not None}
+        cells = {a: c for a in algos if (c := current_cell(results, task, a, quick)) is not None}
         done = [a for a in algos if a in cells]
         means = {a: cells[a]["final_eval"]["mean"] for a in done}
         rank = {a: 1 + sum(m > means[a] for m in means.values()) for a in done}  # the same run: a tie
@@ -601,10 +605,10 @@ def main(argv=None) -> int:
     path = Path(args.results) if args.results else default
     results = ablation.load_results(path)
     if args.plan:
-        print("\n".join(plan(results, tasks, algos, seeds, budgets)) or "nothing left")
+        print("\n".join(plan(results, tasks, algos, seeds, budgets, args.quick)) or "nothing left")
         return 0
     if args.table:
-        text = markdown(results, tasks, [a for a in ALGOS if a in algos])
+        text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)
         print(text)
         plot_curves(results, path.parent, path.stem)
         if args.readme:
@@ -615,7 +619,7 @@ def main(argv=None) -> int:
     t_end = time.time() + 60 * args.time_limit
     for task in tasks:
         for algo in algos:
-            if current_cell(ablation.load_results(path), task, algo) is not None:
+            if current_cell(ablation.load_results(path), task, algo, args.quick) is not None:
                 continue
             minutes = (t_end - time.time()) / 60
             if minutes < 0.5:
@@ -632,7 +636,7 @@ def main(argv=None) -> int:
             print(f"{task}/{algo}: fresh eval {fe['mean']:.2f} +- {fe['std']:.2f} ({time.time() - t0:.0f} s)",
                   flush=True)
     results = ablation.load_results(path)
-    text = markdown(results, tasks, [a for a in ALGOS if a in algos])
+    text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)
     print(text)
     plot_curves(results, path.parent, path.stem)
     return 0
