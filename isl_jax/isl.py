@@ -241,8 +241,8 @@ def tell(
     if cfg.paired_tests:
         # The newcomer's score: the (re-tested) best's plus their mean difference on the same
         # start states; its own mean where there is nothing finite to pair with.
-        paired = archive.best_test_fitness + jnp.mean(sanitize(test_fitness) - sanitize(retest_fitness))
-        pairable = has_best & jnp.all(jnp.isfinite(sanitize(retest_fitness))) & jnp.isfinite(archive.best_test_fitness)
+        paired = archive.best_test_fitness + jnp.mean(sanitize(test_fitness) - retest_fitness)
+        pairable = has_best & jnp.all(jnp.isfinite(retest_fitness))  # then the re-tested score is finite too
         mean_test = jnp.where(valid & pairable, paired, mean_test)
     archive = _push(archive, tested, mean_test, test_fitness.shape[0], context)
     train = jnp.sum(steps).astype(jnp.int32)

@@ -226,7 +226,7 @@ class Settings:
 
         spec = envs.spec(self.env)
         preset = {k: v for k, v in preset_values(self.preset, self.env).items() if getattr(self, k) is None}
-        if self.paired_tests is None and (self.test_overlap or preset.get("retest") is False or self.retest is False):
+        if self.paired_tests is None and (self.test_overlap or not preset.get("retest", self.retest)):
             preset["paired_tests"] = False  # paired tests need re-testing and a test call of their own
         return dataclasses.replace(
             self,
