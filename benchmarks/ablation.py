@@ -153,13 +153,15 @@ def _run_folder(parent: Path) -> Path | None:
     return folders[-1] if folders else None
 
 
-def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), overrides=None) -> dict | None:
-    """One CLI run (resumed if its folder exists); the record, or None if cut by the time limit.
+def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), overrides=None,
+                 record_cut: bool = False) -> dict | None:
+    """One CLI run (resumed if its folder exists); the record, or None if cut by the time limit
+    (with ``record_cut``, the record of where it got: the CLI evaluates a cut run's policy too).
     ``overrides``: the CLI settings of the cell (default ``VARIANTS[variant]``)."""
     parent = cell_dir(runs, task, variant)
     parent.mkdir(parents=True, exist_ok=True)
     folder = _run_folder(parent)
-    base = [sys.executable, "-m", "isl_jax.run", "--quiet", "--time-limit", f"{minutes:.2f}"]
+    base = [sys.executable, "-m", "isl_jax.run", "--quiet", "--time-limit", f"{minutes:.4g}"]
     if folder is not None and (folder / "summary.json").is_file():
         summary = json.loads((folder / "summary.json").read_text())
         if summary["stopped"] == "budget":
@@ -185,7 +187,7 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
         raise RuntimeError(f"{task}/{variant}: exit {proc.returncode}: {lines[-1] if lines else ''}")
     folder = _run_folder(parent)
     summary = json.loads((folder / "summary.json").read_text())
-    return _record(folder, summary) if summary["stopped"] == "budget" else None
+    return _record(folder, summary) if summary["stopped"] == "budget" or record_cut else None
 
 
 # The settings a cell's record lists (what its variants change, and what Table 1 matches on).
@@ -216,6 +218,7 @@ def _record(folder: Path, summary: dict) -> dict:
         "jit_seconds": summary["jit_seconds"],
         "device": summary["device"],
         "run_folder": folder.name,
+        "complete": summary["stopped"] == "budget",
         "archived_curve": _thin(curve),
     }
 

@@ -35,8 +35,8 @@ def main(argv=None) -> int:
     seeds, k = archive.test_fitness.shape
     keys = train.eval_keys(settings.seed, seeds)
     evaluate = jax.jit(lambda th, st: train.evaluate_policies(env, trainer.rollout_cfg, th, keys, args.episodes, st)[0])
-    returns = np.stack([np.asarray(evaluate(archive.theta[:, j], jax.tree.map(lambda x: x[:, j], archive.context)))
-                        for j in range(k)], 1)  # [S, K, N]
+    entry = [(archive.theta[:, j], jax.tree.map(lambda x, j=j: x[:, j], archive.context)) for j in range(k)]
+    returns = np.stack([np.asarray(evaluate(th, st)) for th, st in entry], 1)  # [S, K, N]
     per_seed = []
     for s in range(seeds):
         diff = returns[s, 0] - returns[s, 1]

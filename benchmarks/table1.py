@@ -10,10 +10,14 @@ Cells are resumable jobs. ISL cells are CLI runs (``python -m isl_jax.run``, run
 ``--runs``, cut by ``--time-limit`` and resumed from their last checkpoint); EA and OpenES run in
 jitted chunks and checkpoint their carry after each; PPO, SAC and DDPG keep each finished seed and
 restart an unfinished one. Results merge into ``benchmarks/results/table1-<device>.json`` as each
-cell finishes; ``--plan`` prints what is left with its projected time from measured rates.
+cell finishes; ``--plan`` prints what is left with its projected time from measured rates. With
+``--reached``, a cell cut by the time limit is recorded as far as it got (the policy it has,
+evaluated like a finished one; ``complete`` false, the steps or seeds reached stated in the table)
+and resumed by the next call; ``--budget`` below the paper's is stated the same way.
 
     python -m benchmarks.table1 --tasks reacher --algos ISL,EA,OpenES --time-limit 60
     python -m benchmarks.table1 --plan
+    python -m benchmarks.table1 --tasks reacher --algos SAC --budget 5e5 --reached   # where the full one won't fit
     python -m benchmarks.table1 --table --readme README.md   # README table and curves from the file
     python -m benchmarks.table1 --quick --tasks reacher       # small budgets, 2 seeds (CPU smoke)
 
@@ -133,7 +137,9 @@ def current_cell(results: dict, task: str, algo: str, quick: bool = False) -> di
     column has today (its defaults changed since): such a cell is run (or reused) again. A cell
     that lists no settings cannot be checked and stands."""
     cell = results.get("cells", {}).get(task, {}).get(algo)
-    if cell is not None and algo in ISL_COLUMNS and "settings" in cell and not ran_column_settings(task, algo, cell, quick):
+    if cell is None or algo not in ISL_COLUMNS or "settings" not in cell:
+        return cell
+    if not ran_column_settings(task, algo, cell, quick):
         return None
     return cell
 
@@ -144,7 +150,7 @@ def ablation_record(task, algo, budget, seeds, ablation_results: dict) -> tuple[
 
     def same(rec):
         return (ran_column_settings(task, algo, rec) and rec.get("budget") == budget
-                and len(rec["final_eval"]["per_seed_mean"]) == seeds)
+                and rec.get("complete", True) and len(rec["final_eval"]["per_seed_mean"]) == seeds)
 
     cells = ablation_results.get("cells", {}).get(task, {})
     first = [ABLATION_VARIANT[algo]] if algo in ABLATION_VARIANT else []
@@ -154,14 +160,15 @@ def ablation_record(task, algo, budget, seeds, ablation_results: dict) -> tuple[
     return None
 
 
-def run_isl(task, algo, budget, seeds, runs: Path, minutes, ablation_results: dict, quick: bool):
+def run_isl(task, algo, budget, seeds, runs: Path, minutes, ablation_results: dict, quick: bool,
+            record_cut=False):
     found = None if quick else ablation_record(task, algo, budget, seeds, ablation_results)
     if found:
         variant, rec = found
         return {**rec, "source": f"benchmarks/results/ablation: {task}/{variant}"}
     extra = [x for k, v in QUICK_ISL.items() for x in (f"--{k.replace('_', '-')}", str(v))] if quick else []
-    rec = ablation.run_isl_cell(task, slug(algo), budget, seeds, runs, minutes, extra, ISL_COLUMNS[algo])
-    return rec
+    return ablation.run_isl_cell(task, slug(algo), budget, seeds, runs, minutes, extra, ISL_COLUMNS[algo],
+                                 record_cut)
 
 
 def isl_summary(rec: dict) -> dict:
@@ -178,6 +185,7 @@ def isl_summary(rec: dict) -> dict:
         "wall_minutes": (rec["run_seconds"] + rec["jit_seconds"]) / 60,
         "device": rec["device"],
         "settings": rec["settings"],
+        "complete": rec.get("complete", True),
         "curve": {"kind": "archived best test return", "points": curve},
         **({"source": rec["source"]} if "source" in rec else {}),
     }
@@ -247,7 +255,7 @@ def _pop_setup(task, algo, budget, seeds, quick):
     return env, rcfg, policy, init, gen, returned, per_gen, pop
 
 
-def run_population(task, algo, budget, seeds, runs: Path, minutes, quick) -> dict | None:
+def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record_cut=False) -> dict | None:
     import jax
     import jax.numpy as jnp
 
@@ -273,6 +281,8 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick) -> dic
     t_end = time.time() + 60 * minutes
     while not bool(np.all(np.asarray(carry["steps"]) >= budget)):
         if time.time() > t_end:
+            if record_cut and saved["curve"]:
+                break  # evaluated where it got
             return None
         t = time.time()
         carry = compiled(carry)
@@ -297,7 +307,7 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick) -> dic
         "final_eval": {**final_record(returns), "seconds": time.time() - t},
         "paper_max_test_return": [max(y for _, y in pts) for pts in curve.values()],
         "paper_max_note": f"the best curve point ({CURVE_EPISODES} fresh episodes each, after every chunk)",
-        "env_steps": steps, "train_steps": steps,
+        "env_steps": steps, "train_steps": steps, "complete": min(steps) >= budget,
         "wall_minutes": (saved["run_seconds"] + saved["jit_seconds"]) / 60,
         "device": device_name(),
         "settings": {"library": "evosax", "strategy": "Open_ES" if algo == "OpenES" else "SimpleGA", "pop": pop,
@@ -370,10 +380,12 @@ def _gradient_seed(env, task, algo, budget, length, seed, quick):
     return (lambda obs: policy(obs, jax.random.key(0))[0]), curve, hp
 
 
-def run_gradient(task, algo, budget, seeds, runs: Path, minutes, quick, length) -> dict | None:
+def run_gradient(task, algo, budget, seeds, runs: Path, minutes, quick, length,
+                 record_cut=False) -> dict | None:
     """Seeds one after another; each finished seed (its fresh evaluation included) is kept in the
     cell's folder, so a cut cell resumes at its first unfinished seed. A seed is started only if
-    the time left covers the last seed's measured time."""
+    the time left covers the last seed's measured time. With ``record_cut``, a cut cell with a
+    finished seed is recorded with the seeds it has."""
     import jax
 
     import envs
@@ -388,6 +400,8 @@ def run_gradient(task, algo, budget, seeds, runs: Path, minutes, quick, length) 
     for seed in range(len(done), seeds):
         last = done[-1]["seconds"] if done else 0.0
         if time.time() + last > t_end:
+            if record_cut and done:
+                break
             return None
         t0 = time.time()
         act, curve, hp = _gradient_seed(env, task, algo, budget, length, seed, quick)
@@ -406,6 +420,7 @@ def run_gradient(task, algo, budget, seeds, runs: Path, minutes, quick, length) 
         "paper_max_test_return": [max((y for _, y in d["curve"] if math.isfinite(y)), default=None) for d in done],
         "paper_max_note": f"the best of the trainer's evaluations ({CURVE_EPISODES} episodes each, deterministic)",
         "env_steps": [d["env_steps"] for d in done], "train_steps": [d["env_steps"] for d in done],
+        "complete": len(done) == seeds,
         "wall_minutes": sum(d["seconds"] for d in done) / 60,
         "device": device_name(),
         "settings": {"library": "benchmarks/baselines/ddpg.py" if algo == "DDPG" else "brax.training",
@@ -437,17 +452,33 @@ def _episode(env, act, key, *, length):
 # Cells, plan, table.
 
 
-def run_cell(task, algo, budget, seeds, runs: Path, minutes, quick, ablation_results) -> dict | None:
-    """One cell (all its seeds), resumed where an earlier call left it; None if cut by the time."""
+def run_cell(task, algo, budget, seeds, runs: Path, minutes, quick, ablation_results,
+             record_cut=False) -> dict | None:
+    """One cell (all its seeds), resumed where an earlier call left it; None if cut by the time
+    (with ``record_cut``, the cell as far as it got: ``complete`` false)."""
     import envs
 
     length = 50 if quick else envs.spec(task).episode_length
     if algo in ISL_COLUMNS:
-        rec = run_isl(task, algo, budget, seeds, runs, minutes, ablation_results, quick)
+        rec = run_isl(task, algo, budget, seeds, runs, minutes, ablation_results, quick, record_cut)
         return None if rec is None else isl_summary(rec)
     if algo in ("EA", "OpenES"):
-        return run_population(task, algo, budget, seeds, runs, minutes, quick)
-    return run_gradient(task, algo, budget, seeds, runs, minutes, quick, length)
+        return run_population(task, algo, budget, seeds, runs, minutes, quick, record_cut)
+    return run_gradient(task, algo, budget, seeds, runs, minutes, quick, length, record_cut)
+
+
+def finished(cell: dict | None, budget: int, seeds: int) -> bool:
+    """Whether a recorded cell is done for a call asking ``budget`` steps per seed and ``seeds``
+    seeds: complete (not cut by a time limit), run at that budget or more, with as many seeds.
+    Any other cell runs (resumes) again."""
+    if cell is None or not cell.get("complete", True):
+        return False
+    return cell.get("run_budget", cell.get("budget", 0)) >= budget and len(cell["final_eval"]["per_seed_mean"]) >= seeds
+
+
+def reached(cell: dict) -> float:
+    """Env steps a cell's seeds reached, all together (what a partial cell is compared by)."""
+    return float(sum(cell.get("env_steps") or [0]))
 
 
 def rate(cell: dict) -> float | None:
@@ -463,7 +494,8 @@ def plan(results: dict, tasks, algos, seeds: int, budgets: dict, quick: bool = F
     lines, total = [], 0.0
     for task in tasks:
         for algo in algos:
-            if current_cell(results, task, algo, quick) is not None:
+            old = current_cell(results, task, algo, quick)
+            if finished(old, budgets[task], seeds):
                 continue
             steps = seeds * budgets[task]
             r = rates.get((task, algo))
@@ -485,6 +517,8 @@ def plan(results: dict, tasks, algos, seeds: int, budgets: dict, quick: bool = F
                 note = f"~{minutes:.0f} min at {r:,.0f} steps/s" + (f" (rate of {source})" if source else "")
             else:
                 note = "no rate measured yet"
+            if old is not None:
+                note += f"; recorded so far: {reached(old):,.0f} steps"
             lines.append(f"{task}/{algo}: {steps:,} env steps; {note}")
     if lines and total:
         lines.append(f"projected: {total / 60:.1f} h for the cells with a rate")
@@ -516,9 +550,8 @@ def markdown(results: dict, tasks=TASKS, algos=ALGOS, quick: bool = False) -> st
             text = (f"**{fe['mean']:.1f} ± {fe['std']:.1f}** ({rank[a]}); max {_fmt(max(maxes) if maxes else None)}; "
                     f"{c['wall_minutes']:.0f} min; {_device_short(c['device'])}")
             budget = c.get("budget")
-            reached = min(c.get("env_steps") or [0])
-            if budget and reached < budget:
-                text += f"; {reached / 1e6:.2f}M of {budget / 1e6:.0f}M steps"
+            if budget and (not c.get("complete", True) or c.get("run_budget", budget) < budget):
+                text += f"; {min(c.get('env_steps') or [0]) / 1e6:.2f}M of {budget / 1e6:g}M steps"
             if len(fe.get("per_seed_mean", [])) != 5:
                 text += f"; {len(fe.get('per_seed_mean', []))} seeds"
             row.append(text)
@@ -581,6 +614,9 @@ def main(argv=None) -> int:
     p.add_argument("--runs", default=str(ROOT / "runs" / "table1"), help="parent of the cells' resumable state")
     p.add_argument("--results", default=None, help="results file (default: results/table1-<device>.json)")
     p.add_argument("--quick", action="store_true", help="2,000-step budgets, 50-step episodes, 2 seeds (smoke run)")
+    p.add_argument("--reached", action="store_true",
+                   help="record a cell cut by the time limit as far as it got (its policy evaluated, the steps "
+                        "or seeds it reached stated); a later call resumes it and records it again")
     p.add_argument("--plan", action="store_true", help="print the cells not yet done, with projected times, exit")
     p.add_argument("--table", action="store_true", help="print the markdown table, write the curves, exit")
     p.add_argument("--readme", default=None, help="with --table: also write the table into this file's table1 markers")
@@ -619,22 +655,32 @@ def main(argv=None) -> int:
     t_end = time.time() + 60 * args.time_limit
     for task in tasks:
         for algo in algos:
-            if current_cell(ablation.load_results(path), task, algo, args.quick) is not None:
+            old = current_cell(ablation.load_results(path), task, algo, args.quick)
+            if finished(old, budgets[task], seeds):
                 continue
             minutes = (t_end - time.time()) / 60
-            if minutes < 0.5:
+            if minutes < min(0.5, args.time_limit / 2):
                 print("time limit reached", flush=True)
                 return 0
             t0 = time.time()
-            cell = run_cell(task, algo, budgets[task], seeds, runs, minutes, args.quick, ablation_results)
+            cell = run_cell(task, algo, budgets[task], seeds, runs, minutes, args.quick, ablation_results,
+                            args.reached)
             if cell is None:
                 print(f"{task}/{algo}: cut by the time limit; resumes next call", flush=True)
                 return 0
-            cell["budget"] = budgets[task]
-            ablation.save_result(path, task, algo, cell)
+            cell["budget"] = 2000 if args.quick else budget_for(task)  # the paper's
+            cell["run_budget"] = budgets[task]
             fe = cell["final_eval"]
-            print(f"{task}/{algo}: fresh eval {fe['mean']:.2f} +- {fe['std']:.2f} ({time.time() - t0:.0f} s)",
+            if not cell["complete"] and old is not None and reached(old) >= reached(cell):
+                print(f"{task}/{algo}: cut at {reached(cell):,.0f} env steps; the file's cell, with "
+                      f"{reached(old):,.0f}, stays", flush=True)
+                return 0
+            ablation.save_result(path, task, algo, cell)
+            print(f"{task}/{algo}: fresh eval {fe['mean']:.2f} +- {fe['std']:.2f} ({time.time() - t0:.0f} s)"
+                  + ("" if cell["complete"] else f"; cut at {min(cell['env_steps']):,} steps per seed, recorded"),
                   flush=True)
+            if not cell["complete"]:
+                return 0
     results = ablation.load_results(path)
     text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)
     print(text)

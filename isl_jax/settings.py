@@ -160,7 +160,8 @@ class Settings:
         False, "test each best in the next generation's rollout (one rollout per generation)", flag=True
     )
     time_limit: float | None = _field(
-        None, "stop after the chunk that passes this many minutes of this call's run time (a resume counts afresh)", kind="float"
+        None, "stop after the chunk that passes this many minutes of this call's run time (a resume counts afresh)",
+        kind="float",
     )
     checkpoint_every: int = _field(10, "checkpoint every N chunks (and always at the end)")
     devices: int | None = _field(None, "devices to shard the population over (default: all local ones)")

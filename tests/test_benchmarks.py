@@ -41,7 +41,8 @@ def test_table1_quick_cells_hold_a_fresh_evaluation_and_are_not_run_twice(tmp_pa
 
 
 def test_table1_plan_projects_from_measured_rates():
-    results = {"cells": {"reacher": {"ISL": {"env_steps": [1000, 1000], "wall_minutes": 1.0}}}}
+    done = {"env_steps": [1000, 1000], "wall_minutes": 1.0, "budget": 600, "final_eval": {"per_seed_mean": [0, 0]}}
+    results = {"cells": {"reacher": {"ISL": done}}}
     lines = table1.plan(results, ["reacher", "swimmer"], ["ISL", "PPO"], 2, {"reacher": 600, "swimmer": 3000})
     assert lines[0] == "reacher/PPO: 1,200 env steps; no rate measured yet"
     # swimmer's ISL projected from reacher's rate: 6,000 steps at 2000/60 steps/s = 3 minutes.
@@ -72,7 +73,7 @@ def test_table1_reuses_an_ablation_cell_only_when_it_ran_the_same_settings():
 
 def test_table1_runs_an_isl_cell_again_once_its_column_settings_changed():
     wanted = {k: list(v) if isinstance(v, tuple) else v for k, v in table1._wanted_settings("hopper", "ISL").items()}
-    cell = {"settings": wanted, "final_eval": {"mean": 1.0, "std": 0.0, "per_seed_mean": [1.0] * 5}}
+    cell = {"settings": wanted, "final_eval": {"mean": 1.0, "std": 0.0, "per_seed_mean": [1.0] * 5}, "budget": 10}
     # Before paired tests a cell's settings did not list them: such a cell ran without them.
     before = {"settings": {k: v for k, v in wanted.items() if k != "paired_tests"}, "final_eval": cell["final_eval"]}
     ea = {"final_eval": cell["final_eval"]}
@@ -170,3 +171,73 @@ def test_ablation_table_lists_each_cells_settings_and_goes_into_the_readme(tmp_p
     readme.write_text("before\n<!-- ablation-table -->\nold\n<!-- /ablation-table -->\nafter\n")
     ablation.write_between_markers(readme, "ablation-table", text)
     assert readme.read_text() == f"before\n<!-- ablation-table -->\n{text}\n<!-- /ablation-table -->\nafter\n"
+
+
+def test_table1_records_a_cut_cell_as_far_as_it_got_and_resumes_it(tmp_path, capsys):
+    """--reached: an ISL cell cut by the time limit (after its first chunk) is recorded with its
+    fresh evaluation and the steps it reached, shown short of its budget; a later call resumes it."""
+    out = tmp_path / "t1.json"
+    args = ["--quick", "--tasks", "point", "--algos", "ISL", "--results", str(out), "--runs", str(tmp_path / "runs")]
+    assert table1.main(args + ["--time-limit", "0.0001", "--reached"]) == 0
+    cell = json.loads(out.read_text())["cells"]["point"]["ISL"]
+    assert cell["complete"] is False and cell["budget"] == cell["run_budget"] == 2000
+    assert 0 < min(cell["env_steps"]) < 2000 and cell["final_eval"]["episodes"] == 100
+    results = json.loads(out.read_text())
+    assert not table1.finished(cell, 2000, 2)
+    assert "M of 0.002M steps" in table1.markdown(results, ["point"], ["ISL"], quick=True)
+    assert "recorded so far" in "\n".join(table1.plan(results, ["point"], ["ISL"], 2, {"point": 2000}, quick=True))
+    assert table1.main(args) == 0  # resumed from the cut run's checkpoint, to the budget
+    done = json.loads(out.read_text())["cells"]["point"]["ISL"]
+    assert done["complete"] is True and min(done["env_steps"]) >= 2000
+    assert done["generations"][0] > cell["generations"][0]
+    assert "M of" not in table1.markdown(json.loads(out.read_text()), ["point"], ["ISL"], quick=True)
+
+
+def test_table1_a_cell_run_at_a_smaller_budget_says_so_and_is_not_done_for_the_full_one():
+    fe = {"mean": -5.0, "std": 0.1, "per_seed_mean": [-5.0] * 5}
+    cell = {"final_eval": fe, "env_steps": [500_000] * 5, "budget": 2_000_000, "run_budget": 500_000,
+            "complete": True, "wall_minutes": 3.0, "device": "cpu:cpu"}
+    assert table1.finished(cell, 500_000, 5) and not table1.finished(cell, 2_000_000, 5)
+    assert not table1.finished(cell, 500_000, 6)  # fewer seeds than asked
+    assert "0.50M of 2M steps" in table1.markdown({"cells": {"reacher": {"SAC": cell}}}, ["reacher"], ["SAC"])
+    old = {k: v for k, v in cell.items() if k not in ("run_budget", "complete")}  # a record before these fields
+    assert table1.finished({**old, "budget": 2_000_000}, 2_000_000, 5)
+
+
+def test_state_carries_only_what_unfinished_cells_resume_from(tmp_path):
+    from benchmarks import state
+
+    runs = tmp_path / "runs"
+
+    def run_folder(name, stopped=None):
+        f = runs / "abl" / name / "run-1"
+        for step in ("10", "20"):
+            (f / "checkpoints" / step / "state").mkdir(parents=True)
+            (f / "checkpoints" / step / "state" / "data").write_text(step)
+        (f / "config.json").write_text("{}")
+        (f / "metrics.jsonl").write_text("{}\n")
+        (f / "tensorboard").mkdir()
+        (f / "tensorboard" / "events").write_text("x")
+        if stopped:
+            (f / "summary.json").write_text(json.dumps({"stopped": stopped}))
+        return f
+
+    cut, timed = run_folder("cut"), run_folder("timed", "time_limit")
+    run_folder("done", "budget")
+    (runs / "table1" / "reacher--EA").mkdir(parents=True)
+    (runs / "table1" / "reacher--EA" / "carry.pkl").write_bytes(b"carry")
+    archive = tmp_path / "state" / "runs.tgz"
+    assert state.main(["save", "--runs", str(runs), "--archive", str(archive)]) == 0
+    other = tmp_path / "checkout" / "runs"
+    assert state.main(["restore", "--runs", str(other), "--archive", str(archive)]) == 0
+    got = sorted(str(p.relative_to(other)) for p in other.rglob("*") if p.is_file())
+    for f in (cut, timed):
+        rel = f.relative_to(runs)
+        assert {f"{rel}/config.json", f"{rel}/metrics.jsonl", f"{rel}/checkpoints/20/state/data"} <= set(got)
+    assert "table1/reacher--EA/carry.pkl" in got
+    assert not any("done" in g or "tensorboard" in g or "/10/" in g for g in got)
+    assert (other / cut.relative_to(runs) / "checkpoints" / "20" / "state" / "data").read_text() == "20"
+    # What a checkout has already is newer than the archive: kept.
+    (other / "table1" / "reacher--EA" / "carry.pkl").write_bytes(b"newer")
+    state.restore(other, archive)
+    assert (other / "table1" / "reacher--EA" / "carry.pkl").read_bytes() == b"newer"
