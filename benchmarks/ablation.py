@@ -161,6 +161,10 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
     parent = cell_dir(runs, task, variant)
     parent.mkdir(parents=True, exist_ok=True)
     folder = _run_folder(parent)
+    if folder is not None:
+        ran = json.loads((folder / "config.json").read_text())["settings"]
+        if ran.get("max_steps") != budget or ran.get("seeds") != seeds:
+            folder = None  # another budget or seed count: a new run folder beside it
     base = [sys.executable, "-m", "isl_jax.run", "--quiet", "--time-limit", f"{minutes:.4g}"]
     if folder is not None and (folder / "summary.json").is_file():
         summary = json.loads((folder / "summary.json").read_text())

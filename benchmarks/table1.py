@@ -269,8 +269,8 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
     chunk = max(1, gens_total // 20)
     keys = jax.vmap(lambda i: jax.random.fold_in(jax.random.key(0), i))(jnp.arange(seeds))
     carry = jax.vmap(init)(keys)
-    saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0}
-    if ckpt.is_file():
+    saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0, "budget": budget}
+    if ckpt.is_file() and pickle.loads(ckpt.read_bytes()).get("budget") == budget:  # else: start again
         saved = pickle.loads(ckpt.read_bytes())
         carry = jax.tree.unflatten(jax.tree.structure(carry), [jnp.asarray(x) for x in saved.pop("leaves")])
     t0 = time.time()
@@ -396,6 +396,7 @@ def run_gradient(task, algo, budget, seeds, runs: Path, minutes, quick, length,
     folder.mkdir(parents=True, exist_ok=True)
     done_file = folder / "seeds.json"
     done = json.loads(done_file.read_text()) if done_file.is_file() else []
+    done = [d for d in done if d.get("budget") == budget]  # seeds of another budget start again
     t_end = time.time() + 60 * minutes
     for seed in range(len(done), seeds):
         last = done[-1]["seconds"] if done else 0.0
@@ -410,7 +411,7 @@ def run_gradient(task, algo, budget, seeds, runs: Path, minutes, quick, length,
         returns = np.asarray(jax.jit(jax.vmap(partial(_episode, env, act, length=length)))(
             jax.random.split(key, 100)))
         done.append({"seed": seed, "returns": returns.tolist(), "curve": curve, "seconds": train_s,
-                     "hyperparameters": hp, "env_steps": curve[-1][0] if curve else 0})
+                     "hyperparameters": hp, "env_steps": curve[-1][0] if curve else 0, "budget": budget})
         tmp = done_file.with_suffix(".tmp")
         tmp.write_text(json.dumps(done))
         tmp.replace(done_file)

@@ -191,6 +191,13 @@ def test_table1_records_a_cut_cell_as_far_as_it_got_and_resumes_it(tmp_path, cap
     assert done["complete"] is True and min(done["env_steps"]) >= 2000
     assert done["generations"][0] > cell["generations"][0]
     assert "M of" not in table1.markdown(json.loads(out.read_text()), ["point"], ["ISL"], quick=True)
+    # The same cell at another budget is a new run beside the first, not the first one's record.
+    from benchmarks import ablation
+
+    rec = ablation.run_isl_cell("point", "ISL", 1000, 2, tmp_path / "runs", 5, ["--episode-length", "50",
+                                "--test-episodes", "2"], {})
+    assert 1000 <= min(rec["env_steps"]) < min(done["env_steps"])
+    assert len(list((tmp_path / "runs").glob("point--ISL/*/config.json"))) == 2
 
 
 def test_table1_a_cell_run_at_a_smaller_budget_says_so_and_is_not_done_for_the_full_one():
