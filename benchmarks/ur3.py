@@ -8,6 +8,14 @@ drops, grasps, the closest the gripper came to its target, return, per seed and 
 seeds; the run's env steps and wall time.
 
     python -m benchmarks.ur3 --run runs/ur3/ur3_pick_place_kinematic-2026...   # -> results/ur3-<device>.json
+
+A learning curve of cubes placed against env steps: while a run trains, ``--watch`` copies each of
+its checkpoints as it is written (the run keeps only its last two) into a folder of one-checkpoint
+run folders; ``--curve`` then evaluates each of them on fresh episodes (the trained-on variant) and
+writes the points and a PNG.
+
+    python -m benchmarks.ur3 --watch runs/abl/ur3_pick_place_kinematic--default --into runs/ur3-snapshots
+    python -m benchmarks.ur3 --curve runs/ur3-snapshots --episodes 20 --out benchmarks/results/ur3-curve-cpu.json
 """
 
 from __future__ import annotations
@@ -25,6 +33,8 @@ VARIANTS = ("ur3_pick_place_kinematic", "ur3_pick_place")
 
 
 def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
+    """Every seed's returned policy (the newest checkpoint's archive) on ``episodes`` fresh
+    episodes of each of ``env_names``."""
     import jax
 
     from isl_jax import replay, rollout, train
@@ -74,7 +84,7 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
         "run": str(run_dir.relative_to(ROOT)) if run_dir.is_relative_to(ROOT) else str(run_dir),
         "trained_on": settings.env,
         "settings": {k: config["settings"].get(k) for k in ("pop", "split", "seeds", "preset", "test_overlap")},
-        "env_steps": summary.get("env_steps"),
+        "env_steps": [int(x) for x in np.asarray(carry.isl.env_steps)],
         "budget": settings.max_steps,
         "stopped": summary.get("stopped"),
         "run_seconds": summary.get("run_seconds"),
@@ -84,12 +94,125 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
     }
 
 
+def snapshot(run_dir: Path, into: Path) -> list[int]:
+    """Copy each finished checkpoint of ``run_dir`` not yet in ``into`` as a run folder of its
+    own (``config.json`` and that one checkpoint); the steps copied."""
+    import shutil
+
+    copied = []
+    for ck in sorted((run_dir / "checkpoints").glob("*")):
+        dest = into / f"step-{ck.name.zfill(6)}"
+        if not ck.name.isdigit() or not (ck / "commit_success.txt").is_file() or dest.exists():
+            continue
+        tmp = into / f".tmp-{ck.name}"
+        shutil.rmtree(tmp, ignore_errors=True)
+        try:
+            shutil.copytree(ck, tmp / "checkpoints" / ck.name)
+        except (FileNotFoundError, shutil.Error):  # removed by the run meanwhile (it keeps two)
+            shutil.rmtree(tmp, ignore_errors=True)
+            continue
+        shutil.copy2(run_dir / "config.json", tmp / "config.json")
+        tmp.rename(dest)
+        copied.append(int(ck.name))
+    return copied
+
+
+def watch(parent: Path, into: Path, every_s: float) -> None:
+    """Snapshot the newest run folder under ``parent`` (or ``parent`` itself, if it is one) every
+    ``every_s`` seconds until its run has stopped at its budget."""
+    import time
+
+    while True:
+        runs = [parent] if (parent / "config.json").is_file() else sorted(
+            f.parent for f in parent.glob("*/config.json"))
+        if runs:
+            run = runs[-1]
+            for step in snapshot(run, into):
+                print(f"copied checkpoint {step} of {run.name}", flush=True)
+            summary = run / "summary.json"
+            if summary.is_file() and json.loads(summary.read_text()).get("stopped") == "budget":
+                snapshot(run, into)
+                return
+        time.sleep(every_s)
+
+
+def learning_curve(snapshots: Path, episodes: int) -> dict:
+    """Cubes placed, grasps, closest approach and return of every snapshot's policies on fresh
+    episodes of the variant they trained on, by env steps."""
+    points = []
+    for folder in sorted(f.parent for f in snapshots.glob("*/config.json")):
+        config = json.loads((folder / "config.json").read_text())
+        r = evaluate_run(folder, episodes, (config["settings"]["env"],))
+        ev = next(iter(r["fresh_evaluation"].values()))
+        points.append({"env_steps_mean": float(np.mean(r["env_steps"])), "env_steps": r["env_steps"],
+                       "cubes_placed": ev["cubes_placed"], "share_of_episodes_with_a_grasp":
+                       ev["share_of_episodes_with_a_grasp"], "closest_distance_m": ev["closest_distance_m"],
+                       "return": ev["return"], "snapshot": folder.name})
+        print(f"{points[-1]['env_steps_mean']:,.0f} steps: cubes {ev['cubes_placed']['mean']:.2f}, grasp share "
+              f"{ev['share_of_episodes_with_a_grasp']:.2f}, closest {100 * ev['closest_distance_m']['mean']:.1f} cm, "
+              f"return {ev['return']['mean']:.1f}", flush=True)
+    from isl_jax.train import device_name, eval_keys_note
+
+    return {"snapshots": str(snapshots), "episodes_per_seed": episodes, "device": device_name(),
+            "keys": eval_keys_note(0), "points": points}
+
+
+def plot_curve(curve: dict, path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pts = curve["points"]
+    x = [p["env_steps_mean"] / 1e6 for p in pts]
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.2))
+    for ax, key, label, scale in ((axes[0], "cubes_placed", "cubes placed per episode", 1),
+                                  (axes[1], "closest_distance_m", "closest approach (cm)", 100),
+                                  (axes[2], "return", "return", 1)):
+        per_seed = np.array([p[key]["per_seed_mean"] for p in pts]) * scale
+        m, sd = per_seed.mean(1), per_seed.std(1)
+        ax.plot(x, m, marker="o", ms=3)
+        ax.fill_between(x, m - sd, m + sd, alpha=0.2)
+        ax.set_xlabel("env steps per seed (M)")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m benchmarks.ur3", description=__doc__.splitlines()[0])
-    p.add_argument("--run", required=True, help="the training run's folder")
+    p.add_argument("--run", help="the training run's folder")
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--out", default=None, help="results file (default: results/ur3-<device>.json)")
+    p.add_argument("--watch", default=None, help="a run folder (or its parent) to copy checkpoints from as it trains")
+    p.add_argument("--into", default=None, help="with --watch: the snapshots' folder")
+    p.add_argument("--every", type=float, default=2.0, help="with --watch: minutes between looks")
+    p.add_argument("--curve", default=None, help="a snapshots' folder (--watch's --into) to evaluate as a curve")
     args = p.parse_args(argv)
+    if args.watch:
+        if not args.into or args.every <= 0:
+            print("ur3: error: --watch needs --into and a positive --every", file=sys.stderr)
+            return 2
+        watch(Path(args.watch), Path(args.into), 60 * args.every)
+        return 0
+    if args.curve:
+        snaps = Path(args.curve)
+        if not any(snaps.glob("*/config.json")) or args.episodes <= 0 or not args.out:
+            print(f"ur3: error: {args.curve} holds no snapshots, or --episodes <= 0, or no --out", file=sys.stderr)
+            return 2
+        curve = learning_curve(snaps, args.episodes)
+        out = Path(args.out)
+        out.write_text(json.dumps(curve, indent=1))
+        plot_curve(curve, out.with_suffix(".png"), f"UR3 ({snaps.name}): {args.episodes} fresh episodes per seed "
+                   "and point, mean ± std over seeds")
+        print(f"wrote {out} and {out.with_suffix('.png')}")
+        return 0
+    if not args.run:
+        print("ur3: error: give --run, --watch or --curve", file=sys.stderr)
+        return 2
     run_dir = Path(args.run).resolve()
     if not (run_dir / "config.json").is_file() or args.episodes <= 0:
         print(f"ur3: error: {args.run} is not a run folder (no config.json), or --episodes <= 0", file=sys.stderr)
