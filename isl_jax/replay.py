@@ -91,7 +91,8 @@ def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = F
 
 
 def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = False) -> dict:
-    """One episode of the run's best policy: qpos, actions, rewards, dones and gripper per step."""
+    """One episode of the run's best policy: qpos (and the mocap bodies' positions: the kinematic
+    UR3's cubes), actions, rewards, dones and gripper per step."""
     env, rcfg, policy, flat, stats = load_run_policy(run_dir, settings, stochastic)
     start, advance = _stepper(env, rcfg, policy, policy.spec.unravel(flat), stats)
 
@@ -101,24 +102,31 @@ def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = Fa
         def body(state, t):
             state, action = advance(k_act, state, t)
             closed = state.info.get("closed", jnp.zeros(()))  # the UR3 gripper; 0 elsewhere
-            return state, (state.pipeline_state.qpos, action, state.reward, state.done, closed)
+            return state, (_pose(state.pipeline_state), action, state.reward, state.done, closed)
 
-        first = state.pipeline_state.qpos
-        _, (qpos, actions, rewards, dones, closed) = jax.lax.scan(body, state, jnp.arange(rcfg.episode_length))
-        return first, qpos, actions, rewards, dones, closed
+        first = _pose(state.pipeline_state)
+        _, (pose, actions, rewards, dones, closed) = jax.lax.scan(body, state, jnp.arange(rcfg.episode_length))
+        return first, pose, actions, rewards, dones, closed
 
-    first, qpos, actions, rewards, dones, closed = jax.device_get(jax.jit(run)(jax.random.key(seed)))
+    first, (qpos, mocap), actions, rewards, dones, closed = jax.device_get(jax.jit(run)(jax.random.key(seed)))
     dones = np.asarray(dones) > 0
     length = int(np.argmax(dones)) + 1 if dones.any() else len(dones)
     return {
         "env": env,
         "dt": float(env.dt),
-        "qpos": np.concatenate([np.asarray(first)[None], np.asarray(qpos)[:length]]),
+        "qpos": np.concatenate([np.asarray(first[0])[None], np.asarray(qpos)[:length]]),
+        "mocap_pos": np.concatenate([np.asarray(first[1])[None], np.asarray(mocap)[:length]]),
         "actions": np.asarray(actions)[:length],
         "rewards": np.asarray(rewards)[:length],
         "gripper_closed": np.asarray(closed)[:length],
         "return": float(np.sum(np.asarray(rewards)[:length])),
     }
+
+
+def _pose(pipeline_state):
+    """qpos and mocap positions ([0, 3] for a pipeline without mocap bodies)."""
+    mocap = getattr(pipeline_state, "mocap_pos", None)
+    return pipeline_state.qpos, jnp.zeros((0, 3)) if mocap is None else mocap
 
 
 def render_strip(episode: dict, path: Path, frames: int = 8, width: int = 320, height: int = 240):
@@ -138,6 +146,8 @@ def render_strip(episode: dict, path: Path, frames: int = 8, width: int = 320, h
     images = []
     for i in picks:
         data.qpos[:] = episode["qpos"][i]
+        if model.nmocap and len(episode.get("mocap_pos", ())):
+            data.mocap_pos[:] = episode["mocap_pos"][i]
         mujoco.mj_forward(model, data)
         renderer.update_scene(data, camera=camera)
         images.append(renderer.render().copy())

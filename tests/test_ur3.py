@@ -166,8 +166,13 @@ def test_scripted_controller_stacks_all_three_cubes_in_mjx(scripted):
     assert r2 >= 3  # it entered the executable boxes
 
 
-def test_kinematic_grasp_agrees_with_contact_on_the_stage_machine(scripted):
-    kin = _scripted_episode(envs.make("ur3_pick_place_kinematic"))
+@pytest.fixture(scope="module")
+def kin_scripted():
+    return _scripted_episode(envs.make("ur3_pick_place_kinematic"))
+
+
+def test_kinematic_grasp_agrees_with_contact_on_the_stage_machine(scripted, kin_scripted):
+    kin = kin_scripted
     env, state = kin["env"], kin["state"]
     assert env.sys.mj_model.nv == 8  # arm and fingers only: the cubes are mocap bodies
     # The same grasp / place sequence, all three cubes, at about the same time.
@@ -194,3 +199,18 @@ def test_ur3_evaluates_a_population(evaluator):
     returns, steps = evaluate(jax.random.key(1), theta)
     assert np.all(np.isfinite(np.asarray(returns))) and np.all(np.asarray(steps) == 50)
     assert np.all(np.asarray(returns) < 0)  # far from the cube: r1 dominates
+
+
+def test_a_frame_strip_shows_the_kinematic_cubes_where_the_env_holds_them(kin_scripted, tmp_path):
+    """The kinematic variant's cubes are mocap bodies, outside qpos: a recorded episode keeps their
+    positions and the strip draws them there."""
+    from isl_jax import replay
+
+    env, state = kin_scripted["env"], kin_scripted["state"]
+    qpos, mocap = replay._pose(state.pipeline_state)
+    np.testing.assert_allclose(np.asarray(mocap), np.asarray(state.info["cubes"]), atol=1e-6)
+    base = {"env": env, "dt": float(env.dt), "qpos": np.asarray(qpos)[None]}
+    stacked, moved = tmp_path / "stacked.png", tmp_path / "moved.png"
+    replay.render_strip({**base, "mocap_pos": np.asarray(mocap)[None]}, stacked, frames=1)
+    replay.render_strip({**base, "mocap_pos": np.asarray(mocap)[None] + np.array([0.0, 0.0, 0.1])}, moved, frames=1)
+    assert stacked.read_bytes()[:4] == b"\x89PNG" and stacked.read_bytes() != moved.read_bytes()
