@@ -165,16 +165,19 @@ def plot_curve(curve: dict, path: Path, title: str) -> None:
 
     pts = curve["points"]
     x = [p["env_steps_mean"] / 1e6 for p in pts]
-    fig, axes = plt.subplots(1, 3, figsize=(11, 3.2))
+    fig, axes = plt.subplots(1, 4, figsize=(14, 3.2))
+    axes[1].plot(x, [100 * p["share_of_episodes_with_a_grasp"] for p in pts], marker="o", ms=3)
+    axes[1].set_ylabel("episodes with a grasp (%, all seeds)")
     for ax, key, label, scale in ((axes[0], "cubes_placed", "cubes placed per episode", 1),
-                                  (axes[1], "closest_distance_m", "closest approach (cm)", 100),
-                                  (axes[2], "return", "return", 1)):
+                                  (axes[2], "closest_distance_m", "closest approach (cm)", 100),
+                                  (axes[3], "return", "return", 1)):
         per_seed = np.array([p[key]["per_seed_mean"] for p in pts]) * scale
         m, sd = per_seed.mean(1), per_seed.std(1)
         ax.plot(x, m, marker="o", ms=3)
         ax.fill_between(x, m - sd, m + sd, alpha=0.2)
-        ax.set_xlabel("env steps per seed (M)")
         ax.set_ylabel(label)
+    for ax in axes:
+        ax.set_xlabel("env steps per seed (M)")
         ax.grid(alpha=0.3)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
@@ -191,6 +194,7 @@ def main(argv=None) -> int:
     p.add_argument("--into", default=None, help="with --watch: the snapshots' folder")
     p.add_argument("--every", type=float, default=2.0, help="with --watch: minutes between looks")
     p.add_argument("--curve", default=None, help="a snapshots' folder (--watch's --into) to evaluate as a curve")
+    p.add_argument("--title", default=None, help="with --curve: the plot's title")
     args = p.parse_args(argv)
     if args.watch:
         if not args.into or args.every <= 0:
@@ -206,8 +210,9 @@ def main(argv=None) -> int:
         curve = learning_curve(snaps, args.episodes)
         out = Path(args.out)
         out.write_text(json.dumps(curve, indent=1))
-        plot_curve(curve, out.with_suffix(".png"), f"UR3 ({snaps.name}): {args.episodes} fresh episodes per seed "
-                   "and point, mean ± std over seeds")
+        title = args.title or f"UR3 ({snaps.name})"
+        plot_curve(curve, out.with_suffix(".png"), f"{title}: {args.episodes} fresh episodes per seed and point, "
+                   "mean ± std over seeds")
         print(f"wrote {out} and {out.with_suffix('.png')}")
         return 0
     if not args.run:
