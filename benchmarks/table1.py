@@ -338,6 +338,20 @@ def _patch_jax_for_brax():
         jax.device_put_replicated = device_put_replicated
 
 
+def ppo_schedule(budget: int, hp: dict, max_evals: int = 20) -> tuple[int, int]:
+    """``(num_timesteps, num_evals)`` for brax's PPO that keep it within ``budget`` env steps.
+
+    brax runs ``num_evals - 1`` epochs of ``ceil(num_timesteps / ((num_evals - 1) * S))`` training
+    steps of ``S = batch_size * unroll_length * num_minibatches`` env steps each, so with 20
+    evaluations it takes at least 19 S (7.8M steps with reacher's settings, against a 2M budget).
+    Here: the most whole training steps K = budget // S (at least one), split into the epoch count
+    E <= max_evals - 1 that uses most of them (E * (K // E), the larger E on a tie)."""
+    s = hp["batch_size"] * hp["unroll_length"] * hp["num_minibatches"]
+    k = max(1, budget // s)
+    e = max(range(1, min(max_evals - 1, k) + 1), key=lambda e: (e * (k // e), e))
+    return e * (k // e) * s, e + 1
+
+
 def _gradient_seed(env, task, algo, budget, length, seed, quick):
     """Train one seed; returns (act(obs) -> mean action, curve [(steps, return)], hyperparameters)."""
     curve = []
@@ -370,8 +384,11 @@ def _gradient_seed(env, task, algo, budget, length, seed, quick):
             hp.update(num_minibatches=4, unroll_length=5, num_updates_per_batch=1)
         else:
             hp.update(min_replay_size=64, max_replay_size=4096, grad_updates_per_step=1)
+    num_timesteps, num_evals = budget, 6 if quick else 20
+    if algo == "PPO":
+        num_timesteps, num_evals = ppo_schedule(budget, hp, num_evals)
     make_policy, params, _ = trainer.train(
-        environment=env, num_timesteps=budget, episode_length=length, num_evals=6 if quick else 20,
+        environment=env, num_timesteps=num_timesteps, episode_length=length, num_evals=num_evals,
         num_eval_envs=CURVE_EPISODES, normalize_observations=True, action_repeat=1, seed=seed,
         deterministic_eval=True, progress_fn=progress, **hp)
     policy = make_policy(params, deterministic=True)

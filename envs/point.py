@@ -49,8 +49,9 @@ class Point:
             obs=self._obs(pos, vel, goal),
             reward=reward,
             done=done,
-            metrics={"distance": distance},
-            info={"pos": pos, "vel": vel, "goal": goal},
+            # Other keys (what brax's training wrappers add) are carried through, as brax's envs do.
+            metrics={**state.metrics, "distance": distance},
+            info={**state.info, "pos": pos, "vel": vel, "goal": goal},
         )
 
     @staticmethod

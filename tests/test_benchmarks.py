@@ -286,3 +286,25 @@ def test_ur3_snapshots_each_finished_checkpoint_once_and_curves_them_in_step_ord
     assert curve["episodes_per_seed"] == 3 and out.with_suffix(".png").read_bytes()[:4] == b"\x89PNG"
     assert ur3.main(["--curve", str(tmp_path / "empty"), "--out", str(out)]) == 2
     assert ur3.main(["--watch", str(run)]) == 2
+
+
+def test_ppo_schedule_keeps_brax_ppo_within_the_budget():
+    """brax's PPO runs at least (num_evals - 1) training steps: the schedule fits them in."""
+    hp = table1.PPO_HPARAMS["reacher"]
+    s = hp["batch_size"] * hp["unroll_length"] * hp["num_minibatches"]  # 409,600
+    assert table1.ppo_schedule(2_000_000, hp) == (4 * s, 5)  # 4 training steps, one per epoch
+    for budget in (s, 2 * s + 1, 2_000_000, 6_000_000, 50 * s + 5, 10**9):
+        steps, evals = table1.ppo_schedule(budget, hp)
+        epochs = evals - 1
+        assert 2 <= evals <= 20 and steps % (epochs * s) == 0  # brax's ceil() adds nothing
+        assert budget - s < steps <= budget or budget < 20 * s and steps > budget - epochs * s
+    assert table1.ppo_schedule(100, hp) == (s, 2)  # below one training step: one
+
+
+def test_table1_gradient_cell_runs_within_its_budget(tmp_path):
+    out = tmp_path / "t1.json"
+    args = ["--quick", "--tasks", "point", "--algos", "PPO", "--results", str(out), "--runs", str(tmp_path / "runs")]
+    assert table1.main(args) == 0
+    cell = json.loads(out.read_text())["cells"]["point"]["PPO"]
+    assert cell["complete"] and len(cell["final_eval"]["per_seed_mean"]) == 2 and cell["final_eval"]["episodes"] == 100
+    assert all(0 < n <= 2000 for n in cell["env_steps"]) and cell["settings"]["library"] == "brax.training"
