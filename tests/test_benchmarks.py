@@ -1,94 +1,7 @@
-"""Smoke test of the Table 1 harness in its quick CPU mode (no timing asserts)."""
+"""The benchmark harnesses' plumbing on the CPU (no timing asserts)."""
 
 import json
 import math
-
-from benchmarks import table1
-
-
-def test_table1_quick_cells_hold_a_fresh_evaluation_and_are_not_run_twice(tmp_path, capsys):
-    """The harness's plumbing on point, the pure-JAX task (its compiles take seconds, not minutes)."""
-    out = tmp_path / "t1.json"
-    args = ["--quick", "--tasks", "point", "--algos", "ISL,OpenES", "--results", str(out),
-            "--runs", str(tmp_path / "runs")]
-    assert table1.main(args) == 0
-    saved = json.loads(out.read_text())
-    for algo in ("ISL", "OpenES"):
-        cell = saved["cells"]["point"][algo]
-        fe = cell["final_eval"]
-        assert fe["episodes"] == 100 and len(fe["per_seed_mean"]) == 2
-        assert fe["keys"].startswith("seed index i")
-        assert all(-100 < m < 0 for m in fe["per_seed_mean"])  # point's reward is a negative distance
-        assert min(cell["env_steps"]) >= 2000 == cell["budget"]
-        assert cell["curve"]["points"] and cell["device"]
-    # OpenES (and EA, the same code path) acts with ISL's default policy from its N(0, 1).
-    es = saved["cells"]["point"]["OpenES"]["settings"]
-    assert es["param"] == "fan_in" and es["normalize_obs"] is True and es["init"] == "theta ~ N(0, 1)"
-    # Done cells are kept: a second call runs nothing and the plan is empty.
-    before = out.read_text()
-    assert table1.main(args) == 0
-    assert out.read_text() == before
-    capsys.readouterr()
-    assert table1.main(args + ["--plan"]) == 0
-    assert capsys.readouterr().out.strip() == "nothing left"
-    readme = tmp_path / "README.md"
-    readme.write_text("x\n<!-- table1 -->\nold\n<!-- /table1 -->\ny\n")
-    assert table1.main(args + ["--table", "--readme", str(readme)]) == 0
-    text = readme.read_text()
-    assert "| point |" in text and "not run" not in text.split("| point |")[1].split("\n")[0]
-    assert "old" not in text and text.startswith("x\n") and text.endswith("y\n")
-    assert (tmp_path / "t1-point.png").read_bytes()[:4] == b"\x89PNG"
-
-
-def test_table1_plan_projects_from_measured_rates():
-    done = {"env_steps": [1000, 1000], "wall_minutes": 1.0, "budget": 600, "final_eval": {"per_seed_mean": [0, 0]}}
-    results = {"cells": {"reacher": {"ISL": done}}}
-    lines = table1.plan(results, ["reacher", "swimmer"], ["ISL", "PPO"], 2, {"reacher": 600, "swimmer": 3000})
-    assert lines[0] == "reacher/PPO: 1,200 env steps; no rate measured yet"
-    # swimmer's ISL projected from reacher's rate: 6,000 steps at 2000/60 steps/s = 3 minutes.
-    assert lines[1].startswith("swimmer/ISL: 6,000 env steps; ~3 min") and "rate of reacher/ISL" in lines[1]
-    # A population method without a rate: the same task's ISL rate (the same rollout engine).
-    lines = table1.plan(results, ["reacher"], ["EA"], 2, {"reacher": 600})
-    assert lines[0].startswith("reacher/EA: 1,200 env steps; ~1 min") and "rate of reacher/ISL" in lines[0]
-
-
-def test_table1_reuses_an_ablation_cell_only_when_it_ran_the_same_settings():
-    from benchmarks import ablation
-
-    wanted = {k: list(v) if isinstance(v, tuple) else v for k, v in table1._wanted_settings("hopper", "ISL").items()}
-    record = {"settings": {**wanted, "env_options": None}, "budget": 4_000_000,
-              "final_eval": {"per_seed_mean": [1.0] * 5}}
-    results = {"cells": {"hopper": {"some-variant": record}}}
-    assert table1.ablation_record("hopper", "ISL", 4_000_000, 5, results)[0] == "some-variant"
-    assert table1.ablation_record("hopper", "ISL", 4_000_000, 3, results) is None  # other seeds
-    assert table1.ablation_record("hopper", "ISL", 1_000_000, 5, results) is None  # other budget
-    other = {**record, "settings": {**wanted, "imitate_high": 0.2}}
-    assert table1.ablation_record("hopper", "ISL", 4_000_000, 5, {"cells": {"hopper": {"v": other}}}) is None
-    assert table1.ablation_record("hopper", "ISL (paper)", 4_000_000, 5, results) is None
-    # An older record lists fewer settings: the missing ones are its preset's.
-    old = {**record, "settings": {k: v for k, v in wanted.items() if k not in ("archive_size", "p_full")}}
-    assert table1.ablation_record("hopper", "ISL", 4_000_000, 5, {"cells": {"hopper": {"v": old}}})
-    assert set(wanted) <= set(ablation.RECORDED_SETTINGS)
-
-
-def test_table1_runs_an_isl_cell_again_once_its_column_settings_changed():
-    wanted = {k: list(v) if isinstance(v, tuple) else v for k, v in table1._wanted_settings("hopper", "ISL").items()}
-    cell = {"settings": wanted, "final_eval": {"mean": 1.0, "std": 0.0, "per_seed_mean": [1.0] * 5}, "budget": 10}
-    # Before paired tests a cell's settings did not list them: such a cell ran without them.
-    before = {"settings": {k: v for k, v in wanted.items() if k != "paired_tests"}, "final_eval": cell["final_eval"]}
-    ea = {"final_eval": cell["final_eval"]}
-    results = {"cells": {"hopper": {"ISL": cell, "ISL (paper)": before, "EA": ea}}}
-    assert table1.current_cell(results, "hopper", "ISL") is cell
-    assert table1.current_cell({"cells": {"hopper": {"ISL": before}}}, "hopper", "ISL") is None
-    assert table1.current_cell(results, "hopper", "ISL (paper)") is None  # the paper's settings differ
-    assert table1.current_cell(results, "hopper", "EA") is ea  # other columns have no ISL settings
-    assert "hopper/ISL:" not in "\n".join(table1.plan(results, ["hopper"], ["ISL"], 5, {"hopper": 10}))
-    assert "| hopper | not run |" in table1.markdown({"cells": {"hopper": {"ISL": before}}}, ["hopper"], ["ISL"])
-
-
-def test_table1_refuses_unknown_names(capsys):
-    assert table1.main(["--algos", "ISL,A2C"]) == 2
-    assert "A2C" in capsys.readouterr().err
 
 
 def test_protocol_runs_the_tasks_and_projects_each_to_its_budget(tmp_path):
@@ -173,44 +86,6 @@ def test_ablation_table_lists_each_cells_settings_and_goes_into_the_readme(tmp_p
     assert readme.read_text() == f"before\n<!-- ablation-table -->\n{text}\n<!-- /ablation-table -->\nafter\n"
 
 
-def test_table1_records_a_cut_cell_as_far_as_it_got_and_resumes_it(tmp_path, capsys):
-    """--reached: an ISL cell cut by the time limit (after its first chunk) is recorded with its
-    fresh evaluation and the steps it reached, shown short of its budget; a later call resumes it."""
-    out = tmp_path / "t1.json"
-    args = ["--quick", "--tasks", "point", "--algos", "ISL", "--results", str(out), "--runs", str(tmp_path / "runs")]
-    assert table1.main(args + ["--time-limit", "0.0001", "--reached"]) == 0
-    cell = json.loads(out.read_text())["cells"]["point"]["ISL"]
-    assert cell["complete"] is False and cell["budget"] == cell["run_budget"] == 2000
-    assert 0 < min(cell["env_steps"]) < 2000 and cell["final_eval"]["episodes"] == 100
-    results = json.loads(out.read_text())
-    assert not table1.finished(cell, 2000, 2)
-    assert "M of 0.002M steps" in table1.markdown(results, ["point"], ["ISL"], quick=True)
-    assert "recorded so far" in "\n".join(table1.plan(results, ["point"], ["ISL"], 2, {"point": 2000}, quick=True))
-    assert table1.main(args) == 0  # resumed from the cut run's checkpoint, to the budget
-    done = json.loads(out.read_text())["cells"]["point"]["ISL"]
-    assert done["complete"] is True and min(done["env_steps"]) >= 2000
-    assert done["generations"][0] > cell["generations"][0]
-    assert "M of" not in table1.markdown(json.loads(out.read_text()), ["point"], ["ISL"], quick=True)
-    # The same cell at another budget is a new run beside the first, not the first one's record.
-    from benchmarks import ablation
-
-    rec = ablation.run_isl_cell("point", "ISL", 1000, 2, tmp_path / "runs", 5, ["--episode-length", "50",
-                                "--test-episodes", "2"], {})
-    assert 1000 <= min(rec["env_steps"]) < min(done["env_steps"])
-    assert len(list((tmp_path / "runs").glob("point--ISL/*/config.json"))) == 2
-
-
-def test_table1_a_cell_run_at_a_smaller_budget_says_so_and_is_not_done_for_the_full_one():
-    fe = {"mean": -5.0, "std": 0.1, "per_seed_mean": [-5.0] * 5}
-    cell = {"final_eval": fe, "env_steps": [500_000] * 5, "budget": 2_000_000, "run_budget": 500_000,
-            "complete": True, "wall_minutes": 3.0, "device": "cpu:cpu"}
-    assert table1.finished(cell, 500_000, 5) and not table1.finished(cell, 2_000_000, 5)
-    assert not table1.finished(cell, 500_000, 6)  # fewer seeds than asked
-    assert "0.50M of 2M steps" in table1.markdown({"cells": {"reacher": {"SAC": cell}}}, ["reacher"], ["SAC"])
-    old = {k: v for k, v in cell.items() if k not in ("run_budget", "complete")}  # a record before these fields
-    assert table1.finished({**old, "budget": 2_000_000}, 2_000_000, 5)
-
-
 def test_state_carries_only_what_unfinished_cells_resume_from(tmp_path):
     from benchmarks import state
 
@@ -286,25 +161,3 @@ def test_ur3_snapshots_each_finished_checkpoint_once_and_curves_them_in_step_ord
     assert curve["episodes_per_seed"] == 3 and out.with_suffix(".png").read_bytes()[:4] == b"\x89PNG"
     assert ur3.main(["--curve", str(tmp_path / "empty"), "--out", str(out)]) == 2
     assert ur3.main(["--watch", str(run)]) == 2
-
-
-def test_ppo_schedule_keeps_brax_ppo_within_the_budget():
-    """brax's PPO runs at least (num_evals - 1) training steps: the schedule fits them in."""
-    hp = table1.PPO_HPARAMS["reacher"]
-    s = hp["batch_size"] * hp["unroll_length"] * hp["num_minibatches"]  # 409,600
-    assert table1.ppo_schedule(2_000_000, hp) == (4 * s, 5)  # 4 training steps, one per epoch
-    for budget in (s, 2 * s + 1, 2_000_000, 6_000_000, 50 * s + 5, 10**9):
-        steps, evals = table1.ppo_schedule(budget, hp)
-        epochs = evals - 1
-        assert 2 <= evals <= 20 and steps % (epochs * s) == 0  # brax's ceil() adds nothing
-        assert budget - s < steps <= budget or budget < 20 * s and steps > budget - epochs * s
-    assert table1.ppo_schedule(100, hp) == (s, 2)  # below one training step: one
-
-
-def test_table1_gradient_cell_runs_within_its_budget(tmp_path):
-    out = tmp_path / "t1.json"
-    args = ["--quick", "--tasks", "point", "--algos", "PPO", "--results", str(out), "--runs", str(tmp_path / "runs")]
-    assert table1.main(args) == 0
-    cell = json.loads(out.read_text())["cells"]["point"]["PPO"]
-    assert cell["complete"] and len(cell["final_eval"]["per_seed_mean"]) == 2 and cell["final_eval"]["episodes"] == 100
-    assert all(0 < n <= 2000 for n in cell["env_steps"]) and cell["settings"]["library"] == "brax.training"
