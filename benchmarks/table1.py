@@ -581,16 +581,19 @@ def _device_short(name: str) -> str:
     return "CPU" if name.startswith("cpu") else name.split(":")[-1].replace("NVIDIA ", "")
 
 
-def plot_curves(results: dict, out_dir: Path, stem: str) -> list[Path]:
-    """One PNG per task: each cell's curve (mean over seeds, ± std shaded) and its final fresh
-    evaluation as a point at the steps it reached."""
+def plot_curves(results: dict, out_dir: Path, stem: str, quick: bool = False) -> list[Path]:
+    """One PNG per task: each current cell's curve (mean over seeds, ± std shaded) and its final
+    fresh evaluation as a point at the steps it reached (cells the table leaves out are left out)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     paths = []
-    for task, cells in results.get("cells", {}).items():
+    for task in results.get("cells", {}):
+        cells = {a: c for a in ALGOS if (c := current_cell(results, task, a, quick)) is not None}
+        if not cells:
+            continue
         fig, ax = plt.subplots(figsize=(6, 4))
         for algo, cell in cells.items():
             pts = [np.asarray(p, float) for p in cell.get("curve", {}).get("points", {}).values() if len(p)]
@@ -664,7 +667,7 @@ def main(argv=None) -> int:
     if args.table:
         text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)
         print(text)
-        plot_curves(results, path.parent, path.stem)
+        plot_curves(results, path.parent, path.stem, args.quick)
         if args.readme:
             ablation.write_between_markers(Path(args.readme), "table1", text)
         return 0
@@ -702,7 +705,7 @@ def main(argv=None) -> int:
     results = ablation.load_results(path)
     text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)
     print(text)
-    plot_curves(results, path.parent, path.stem)
+    plot_curves(results, path.parent, path.stem, args.quick)
     return 0
 
 

@@ -1,6 +1,7 @@
 """The Table 1 harness (benchmarks/table1.py) in its quick CPU mode and its bookkeeping (no timing asserts)."""
 
 import json
+from pathlib import Path
 
 from benchmarks import table1
 
@@ -83,6 +84,7 @@ def test_table1_runs_an_isl_cell_again_once_its_column_settings_changed():
     assert table1.current_cell(results, "hopper", "EA") is ea  # other columns have no ISL settings
     assert "hopper/ISL:" not in "\n".join(table1.plan(results, ["hopper"], ["ISL"], 5, {"hopper": 10}))
     assert "| hopper | not run |" in table1.markdown({"cells": {"hopper": {"ISL": before}}}, ["hopper"], ["ISL"])
+    assert table1.plot_curves({"cells": {"hopper": {"ISL": before}}}, Path("."), "unused") == []  # no curve either
 
 
 def test_table1_refuses_unknown_names(capsys):
