@@ -232,12 +232,14 @@ def _pop_setup(task, algo, budget, seeds, quick):
     def gen(c, _):
         key, k_ask, k_eval, k_tell = jax.random.split(jax.random.wrap_key_data(c["key"]), 4)
         x, es = strategy.ask(k_ask, c["es"], params)
-        returns, used, seen = fit(k_eval, x, obs_stats=c["stats"])
+        out = fit(k_eval, x, obs_stats=c["stats"] if rcfg.normalize_obs else None)
+        returns, used = out[0], out[1]
+        stats = normalizer.merge(c["stats"], out[2]) if rcfg.normalize_obs else c["stats"]  # (unused then)
         returns = jnp.where(jnp.isfinite(returns), returns, -jnp.inf)
         es, _ = strategy.tell(k_tell, x, -returns, es, params)  # evosax minimises
         i = jnp.argmax(returns)
         better = returns[i] > c["best_fit"]
-        new = {"es": es, "stats": normalizer.merge(c["stats"], seen), "steps": c["steps"] + jnp.sum(used),
+        new = {"es": es, "stats": stats, "steps": c["steps"] + jnp.sum(used),
                "best": jnp.where(better, x[i], c["best"]), "best_fit": jnp.maximum(returns[i], c["best_fit"]),
                "best_stats": jax.tree.map(lambda n, o: jnp.where(better, n, o), c["stats"], c["best_stats"]),
                "key": jax.random.key_data(key)}
@@ -246,10 +248,10 @@ def _pop_setup(task, algo, budget, seeds, quick):
 
     def returned(c):
         """OpenES returns its search mean (with the latest statistics); EA its fittest agent
-        (with the statistics it was evaluated with). Neither needs extra episodes to choose it."""
-        if algo == "OpenES":
-            return c["es"].mean, c["stats"]
-        return c["best"], c["best_stats"]
+        (with the statistics it was evaluated with). Neither needs extra episodes to choose it.
+        Without observation normalisation (swimmer's default), no statistics."""
+        theta, stats = (c["es"].mean, c["stats"]) if algo == "OpenES" else (c["best"], c["best_stats"])
+        return theta, stats if rcfg.normalize_obs else None
 
     per_gen = pop * rcfg.episode_length
     return env, rcfg, policy, init, gen, returned, per_gen, pop

@@ -150,3 +150,17 @@ def test_table1_gradient_cell_runs_within_its_budget(tmp_path):
     cell = json.loads(out.read_text())["cells"]["point"]["PPO"]
     assert cell["complete"] and len(cell["final_eval"]["per_seed_mean"]) == 2 and cell["final_eval"]["episodes"] == 100
     assert all(0 < n <= 2000 for n in cell["env_steps"]) and cell["settings"]["library"] == "brax.training"
+
+
+def test_table1_population_cells_act_without_normalisation_where_the_default_has_none(tmp_path, monkeypatch):
+    """Swimmer's default preset is the paper's reading (no observation normalisation): EA and
+    OpenES act with that policy definition too (on point here, its preset changed to match)."""
+    from isl_jax import settings
+
+    monkeypatch.setitem(settings.ENV_PRESETS["default"], "point", {"normalize_obs": False})
+    out = tmp_path / "t1.json"
+    assert table1.main(["--quick", "--tasks", "point", "--algos", "EA", "--results", str(out),
+                        "--runs", str(tmp_path / "runs")]) == 0
+    cell = json.loads(out.read_text())["cells"]["point"]["EA"]
+    assert cell["settings"]["normalize_obs"] is False and cell["complete"]
+    assert cell["final_eval"]["episodes"] == 100 and all(-100 < m < 0 for m in cell["final_eval"]["per_seed_mean"])
