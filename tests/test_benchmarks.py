@@ -108,15 +108,17 @@ def test_state_carries_only_what_unfinished_cells_resume_from(tmp_path):
     run_folder("done", "budget")
     (runs / "table1" / "reacher--EA").mkdir(parents=True)
     (runs / "table1" / "reacher--EA" / "carry.pkl").write_bytes(b"carry")
+    (runs / "table1" / "swimmer--EA").mkdir(parents=True)
+    (runs / "table1" / "swimmer--EA" / "carry.pkl").write_bytes(b"x" * 2_000_000)  # over --max-mb 1
     archive = tmp_path / "state" / "runs.tgz"
-    assert state.main(["save", "--runs", str(runs), "--archive", str(archive)]) == 0
+    assert state.main(["save", "--runs", str(runs), "--archive", str(archive), "--max-mb", "1"]) == 0
     other = tmp_path / "checkout" / "runs"
     assert state.main(["restore", "--runs", str(other), "--archive", str(archive)]) == 0
     got = sorted(str(p.relative_to(other)) for p in other.rglob("*") if p.is_file())
     for f in (cut, timed):
         rel = f.relative_to(runs)
         assert {f"{rel}/config.json", f"{rel}/metrics.jsonl", f"{rel}/checkpoints/20/state/data"} <= set(got)
-    assert "table1/reacher--EA/carry.pkl" in got
+    assert "table1/reacher--EA/carry.pkl" in got and "table1/swimmer--EA/carry.pkl" not in got
     assert not any("done" in g or "tensorboard" in g or "/10/" in g for g in got)
     assert (other / cut.relative_to(runs) / "checkpoints" / "20" / "state" / "data").read_text() == "20"
     # What a checkout has already is newer than the archive: kept.
