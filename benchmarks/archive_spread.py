@@ -15,7 +15,6 @@ import jax
 import numpy as np
 
 from isl_jax import train
-from isl_jax.settings import Settings
 
 
 def main(argv=None) -> int:
@@ -25,12 +24,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     run = Path(args.run)
-    settings = Settings.from_run(json.loads((run / "config.json").read_text())["settings"]).resolved()
-    env = settings.make_env()
-    trainer = train.make_trainer(env, settings.isl_config(), settings.rollout_config(), settings.chunk)
-    manager = train._checkpoint_manager(run)
-    carry, _, _ = train.restore_checkpoint(manager, trainer.init(train.seed_keys(settings.seed, settings.seeds)))
-    manager.close()
+    settings, env, trainer, carry = train.load_run(run)
     archive = carry.isl.archive
     seeds, k = archive.test_fitness.shape
     keys = train.eval_keys(settings.seed, seeds)

@@ -38,15 +38,9 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
     import jax
 
     from isl_jax import replay, rollout, train
-    from isl_jax.settings import Settings
 
     config = json.loads((run_dir / "config.json").read_text())
-    settings = Settings.from_run(config["settings"]).resolved()
-    env = settings.make_env()
-    trainer = train.make_trainer(env, settings.isl_config(), settings.rollout_config(), settings.chunk)
-    manager = train._checkpoint_manager(run_dir)
-    carry, _, _ = train.restore_checkpoint(manager, trainer.init(train.seed_keys(settings.seed, settings.seeds)))
-    manager.close()
+    settings, _, _, carry = train.load_run(run_dir)
     archive = carry.isl.archive
     thetas = archive.theta[:, 0]
     stats = jax.tree.map(lambda x: x[:, 0], archive.context) if settings.normalize_obs else None

@@ -173,9 +173,8 @@ def run_final_evaluation(trainer: Trainer, carry: TrainState, settings) -> dict:
     return final
 
 
-def reevaluate_run(run_dir) -> dict:
-    """The final evaluation again, from a run folder's last checkpoint (e.g. after the protocol
-    changed): rewrites ``summary.json``'s ``final_eval`` and returns it."""
+def load_run(run_dir):
+    """A run folder's resolved settings, env, trainer and newest readable checkpoint's carry."""
     import json
     from pathlib import Path
 
@@ -188,6 +187,17 @@ def reevaluate_run(run_dir) -> dict:
     manager = _checkpoint_manager(run_dir)
     carry, _, _ = restore_checkpoint(manager, trainer.init(seed_keys(settings.seed, settings.seeds)))
     manager.close()
+    return settings, env, trainer, carry
+
+
+def reevaluate_run(run_dir) -> dict:
+    """The final evaluation again, from a run folder's last checkpoint (e.g. after the protocol
+    changed): rewrites ``summary.json``'s ``final_eval`` and returns it."""
+    import json
+    from pathlib import Path
+
+    run_dir = Path(run_dir)
+    settings, _, trainer, carry = load_run(run_dir)
     final = run_final_evaluation(trainer, carry, settings)
     summary_path = run_dir / "summary.json"
     summary = json.loads(summary_path.read_text())
