@@ -20,11 +20,16 @@ def straight(tmp_path_factory):
     return only_run(out)
 
 
-# Generation by generation (gen best, mean fitness, test return) of the same command, with the
-# same numbers, before the paper's choices became options: ``--preset paper`` reproduces them.
+# Generation by generation (gen best, mean fitness, test return) of the same command at commit
+# 29dd274, before the paper's choices became options: ``--preset paper`` reproduces them. XLA's
+# CPU code (vector width, fused multiply-adds) follows the host's instruction set, and a reacher
+# episode is chaotic enough that one return of generation 1 differs between an AVX-512 and an
+# AVX2 host (-95.70 vs -96.60), so both the reference and the test pin XLA to AVX2, which every
+# x86-64 CI host has.
+PINNED_ISA = "--xla_cpu_max_isa=AVX2"
 PAPER_REFERENCE = [
     (-95.58879089355469, -101.79166412353516, -94.56073760986328),
-    (-95.69600677490234, -101.3502426147461, -100.7707748413086),
+    (-96.60218811035156, -101.44086456298828, -100.7707748413086),
     (-95.07633972167969, -103.7284927368164, -96.83153533935547),
     (-100.00501251220703, -103.32475280761719, -104.537353515625),
     (-100.67359161376953, -104.3339614868164, -100.10384368896484),
@@ -33,11 +38,14 @@ PAPER_REFERENCE = [
     (-98.29110717773438, -103.28629302978516, -102.52178955078125),
 ]
 
+
 def test_paper_preset_reproduces_the_literal_reading(tmp_path):
-    cli(*REACHER, "--max-steps", "6000", "--preset", "paper", "--out", str(tmp_path))
+    env = {**os.environ, "XLA_FLAGS": f"{os.environ.get('XLA_FLAGS', '')} {PINNED_ISA}".strip()}
+    cli(*REACHER, "--max-steps", "6000", "--preset", "paper", "--out", str(tmp_path), env=env)
     rows = comparable(only_run(tmp_path))
     got = [(r["gen_best"], r["mean_fitness"], r["test_fitness"]) for r in rows]
     np.testing.assert_allclose(got, PAPER_REFERENCE, rtol=1e-5)
+
 
 def test_four_devices_for_several_chunks_and_a_resume_equal_one_device(straight, tmp_path):
     env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4"}
