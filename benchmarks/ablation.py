@@ -139,13 +139,18 @@ def load_results(path: Path) -> dict:
 
 
 def save_result(path: Path, task: str, variant: str, record: dict):
-    """Merge one cell into the results file (re-read first: other processes may have written)."""
-    results = load_results(path)
-    results.setdefault("cells", {}).setdefault(task, {})[variant] = record
+    """Merge one cell into the results file: re-read and replaced under a lock, so processes that
+    fill other cells of the same file at the same time lose nothing."""
+    import fcntl
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(results, indent=1))
-    tmp.replace(path)
+    with open(path.with_name(path.name + ".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        results = load_results(path)
+        results.setdefault("cells", {}).setdefault(task, {})[variant] = record
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(results, indent=1))
+        tmp.replace(path)
 
 
 def _run_folder(parent: Path) -> Path | None:

@@ -18,6 +18,7 @@ and resumed by the next call; ``--budget`` below the paper's is stated the same 
     python -m benchmarks.table1 --tasks reacher --algos ISL,EA,OpenES --time-limit 60
     python -m benchmarks.table1 --plan
     python -m benchmarks.table1 --tasks reacher --algos SAC --budget 5e5 --reached   # where the full one won't fit
+    python -m benchmarks.table1 --reached --time-limit 120 --cell-time-limit 8  # every cell some way, resumed later
     python -m benchmarks.table1 --table --readme README.md   # README table and curves from the file
     python -m benchmarks.table1 --quick --tasks reacher       # small budgets, 2 seeds (CPU smoke)
 
@@ -634,6 +635,9 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=5)
     p.add_argument("--budget", type=float, default=None, help="env steps per seed (default: the paper's per task)")
     p.add_argument("--time-limit", type=float, default=60.0, help="minutes for this call, all cells together")
+    p.add_argument("--cell-time-limit", type=float, default=None,
+                   help="minutes for each cell at most; a cell it cuts resumes next call, and the call goes on "
+                        "to the next cell (with --reached: once the cut cell is recorded)")
     p.add_argument("--runs", default=str(ROOT / "runs" / "table1"), help="parent of the cells' resumable state")
     p.add_argument("--results", default=None, help="results file (default: results/table1-<device>.json)")
     p.add_argument("--quick", action="store_true", help="2,000-step budgets, 50-step episodes, 2 seeds (smoke run)")
@@ -653,8 +657,10 @@ def main(argv=None) -> int:
     if bad:
         print(f"table1: error: unknown task or algorithm: {', '.join(bad)}", file=sys.stderr)
         return 2
-    if args.seeds <= 0 or (args.budget is not None and args.budget <= 0) or args.time_limit <= 0:
-        print("table1: error: --seeds, --budget and --time-limit must be positive", file=sys.stderr)
+    if (args.seeds <= 0 or (args.budget is not None and args.budget <= 0) or args.time_limit <= 0
+            or (args.cell_time_limit is not None and args.cell_time_limit <= 0)):
+        print("table1: error: --seeds, --budget, --time-limit and --cell-time-limit must be positive",
+              file=sys.stderr)
         return 2
     from isl_jax.train import device_slug
 
@@ -676,6 +682,7 @@ def main(argv=None) -> int:
     ablation_results = ablation.load_results(RESULTS / f"ablation-{device_slug()}.json")
     runs = Path(args.runs)
     t_end = time.time() + 60 * args.time_limit
+    per_cell = args.cell_time_limit is not None
     for task in tasks:
         for algo in algos:
             old = current_cell(ablation.load_results(path), task, algo, args.quick)
@@ -685,11 +692,15 @@ def main(argv=None) -> int:
             if minutes < min(0.5, args.time_limit / 2):
                 print("time limit reached", flush=True)
                 return 0
+            if per_cell:
+                minutes = min(minutes, args.cell_time_limit)
             t0 = time.time()
             cell = run_cell(task, algo, budgets[task], seeds, runs, minutes, args.quick, ablation_results,
                             args.reached)
             if cell is None:
                 print(f"{task}/{algo}: cut by the time limit; resumes next call", flush=True)
+                if per_cell:
+                    continue
                 return 0
             cell["budget"] = 2000 if args.quick else budget_for(task)  # the paper's
             cell["run_budget"] = budgets[task]
@@ -697,12 +708,14 @@ def main(argv=None) -> int:
             if not cell["complete"] and old is not None and reached(old) >= reached(cell):
                 print(f"{task}/{algo}: cut at {reached(cell):,.0f} env steps; the file's cell, with "
                       f"{reached(old):,.0f}, stays", flush=True)
+                if per_cell:
+                    continue
                 return 0
             ablation.save_result(path, task, algo, cell)
             print(f"{task}/{algo}: fresh eval {fe['mean']:.2f} +- {fe['std']:.2f} ({time.time() - t0:.0f} s)"
                   + ("" if cell["complete"] else f"; cut at {min(cell['env_steps']):,} steps per seed, recorded"),
                   flush=True)
-            if not cell["complete"]:
+            if not cell["complete"] and not per_cell:
                 return 0
     results = ablation.load_results(path)
     text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)

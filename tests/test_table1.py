@@ -119,6 +119,23 @@ def test_table1_records_a_cut_cell_as_far_as_it_got_and_resumes_it(tmp_path, cap
     assert len(list((tmp_path / "runs").glob("point--ISL/*/config.json"))) == 2
 
 
+def test_table1_cell_time_limit_records_each_cut_cell_and_goes_on_to_the_next(tmp_path, capsys):
+    """--cell-time-limit with --reached: every cell gets its share, is recorded as far as it got
+    and the call goes on; without --reached a cut cell is left for the next call, also going on."""
+    out = tmp_path / "t1.json"
+    args = ["--quick", "--tasks", "point", "--algos", "ISL,OpenES", "--results", str(out),
+            "--runs", str(tmp_path / "runs"), "--cell-time-limit", "0.0001"]
+    assert table1.main(args + ["--reached"]) == 0
+    cells = json.loads(out.read_text())["cells"]["point"]
+    for algo in ("ISL", "OpenES"):
+        assert cells[algo]["complete"] is False and 0 < min(cells[algo]["env_steps"]) < 2000
+    capsys.readouterr()
+    assert table1.main(args) == 0  # not recorded again, but both cells were tried
+    printed = capsys.readouterr().out
+    assert printed.count("cut by the time limit; resumes next call") == 2
+    assert table1.main(["--cell-time-limit", "0"]) == 2
+
+
 def test_table1_a_cell_run_at_a_smaller_budget_says_so_and_is_not_done_for_the_full_one():
     fe = {"mean": -5.0, "std": 0.1, "per_seed_mean": [-5.0] * 5}
     cell = {"final_eval": fe, "env_steps": [500_000] * 5, "budget": 2_000_000, "run_budget": 500_000,
