@@ -79,6 +79,18 @@ SAC_HPARAMS = {
 }
 
 
+# The paper's Table 1 as published ("Maximum": the best test return seen in training, Gym's
+# MuJoCo tasks), quoted for the comparison under our table; our cells never come from it.
+PAPER_MAXIMUM = {
+    "halfcheetah": {"DDPG": 10800.67, "SAC": 10012.22, "PPO": 4636.03, "EA": 1948.76, "ISL": 3908.96},
+    "swimmer": {"DDPG": 146.74, "SAC": 65.47, "PPO": 109.63, "EA": 350.85, "ISL": 354.49},
+    "hopper": {"DDPG": 2296.12, "SAC": 1304.93, "PPO": 3012.16, "EA": 1235.58, "ISL": 2901.73},
+    "ant": {"DDPG": 2229.42, "SAC": 5988.86, "PPO": 4165.46, "EA": 1097.0, "ISL": 2365.39},
+    "walker2d": {"DDPG": 3796.61, "SAC": 4402.99, "PPO": 4160.82, "EA": 1289.27, "ISL": 2534.69},
+    "reacher": {"DDPG": -4.87, "SAC": -21.62, "PPO": -4.05, "EA": -6.02, "ISL": -1.57},
+}
+
+
 def slug(algo: str) -> str:
     return algo.replace(" (", "-").replace(")", "").replace(" ", "-")
 
@@ -580,6 +592,33 @@ def markdown(results: dict, tasks=TASKS, algos=ALGOS, quick: bool = False) -> st
     return "\n".join(lines) + "\n"
 
 
+def _order(scores: dict, marked=()) -> str:
+    return " > ".join(a + "*" * (a in marked) for a in sorted(scores, key=lambda a: -scores[a]))
+
+
+def comparison(results: dict, tasks=TASKS, quick: bool = False) -> str:
+    """The paper's order of its five algorithms per task (its max test return) beside ours (the
+    fresh evaluation, over the cells measured; * = short of the paper's budget or seeds), and
+    ISL's wall time over the six tasks, summed from its cells (the paper protocol, cell by cell)."""
+    lines = ["| task | the paper's order (max test return; Gym) | here (fresh evaluation; brax) |", "|---|---|---|"]
+    for task in tasks:
+        cells = {a: c for a in PAPER_ALGOS if (c := current_cell(results, task, a, quick)) is not None}
+        short = [a for a, c in cells.items() if not finished(c, c.get("budget", 0), 5)]
+        ours = _order({a: c["final_eval"]["mean"] for a, c in cells.items()}, short)
+        paper = _order(PAPER_MAXIMUM[task]) if task in PAPER_MAXIMUM else "—"
+        lines.append(f"| {task} | {paper} | {ours or 'nothing measured yet'} |")
+    isl = {t: c for t in tasks if (c := current_cell(results, t, "ISL", quick)) is not None
+           and finished(c, c.get("budget", 0), 5)}
+    devices = sorted({_device_short(c["device"]) for c in isl.values()})
+    lines.append("")
+    lines.append(f"The paper protocol (ISL, {len(tasks)} tasks x 5 seeds, the paper's budgets): {len(isl)} of "
+                 f"{len(tasks)} tasks at the full budget"
+                 + (f", {sum(c['wall_minutes'] for c in isl.values()):.0f} min of wall time summed over them "
+                    f"({', '.join(isl)}; cell by cell, compilation included; {', '.join(devices)})" if isl else "")
+                 + ".")
+    return "\n".join(lines) + "\n"
+
+
 def _device_short(name: str) -> str:
     return "CPU" if name.startswith("cpu") else name.split(":")[-1].replace("NVIDIA ", "")
 
@@ -674,6 +713,7 @@ def main(argv=None) -> int:
         return 0
     if args.table:
         text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)
+        text += "\n" + comparison(results, tasks, args.quick)
         print(text)
         plot_curves(results, path.parent, path.stem, args.quick)
         if args.readme:

@@ -181,3 +181,18 @@ def test_table1_population_cells_act_without_normalisation_where_the_default_has
     cell = json.loads(out.read_text())["cells"]["point"]["EA"]
     assert cell["settings"]["normalize_obs"] is False and cell["complete"]
     assert cell["final_eval"]["episodes"] == 100 and all(-100 < m < 0 for m in cell["final_eval"]["per_seed_mean"])
+
+
+def test_table1_comparison_orders_the_papers_algorithms_and_sums_isls_protocol_time():
+    fe = {"mean": -5.0, "std": 0.1, "per_seed_mean": [-5.0] * 5}
+    isl = {"final_eval": fe, "env_steps": [2_000_000] * 5, "budget": 2_000_000, "complete": True,
+           "wall_minutes": 9.0, "device": "cpu:cpu"}
+    ea = {**isl, "final_eval": {**fe, "mean": -7.0}, "complete": False, "env_steps": [1_000_000] * 5}
+    ppo = {**isl, "final_eval": {**fe, "mean": -6.0}}
+    results = {"cells": {"reacher": {"ISL": isl, "EA": ea, "PPO": ppo, "OpenES": {**isl, "final_eval": fe}}}}
+    text = table1.comparison(results, ["reacher", "swimmer"])
+    rows = {line.split(" | ")[0].strip("| "): line for line in text.splitlines() if line.startswith("| ")}
+    # The paper's own order, and ours over its five algorithms only (OpenES is not one), * = short.
+    assert rows["reacher"].endswith("| ISL > PPO > DDPG > EA > SAC | ISL > PPO > EA* |")
+    assert rows["swimmer"].endswith("| nothing measured yet |")
+    assert "1 of 2 tasks at the full budget, 9 min of wall time summed over them (reacher;" in text
