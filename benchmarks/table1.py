@@ -585,8 +585,8 @@ def markdown(results: dict, tasks=TASKS, algos=ALGOS, quick: bool = False) -> st
             budget = c.get("budget")
             if budget and (not c.get("complete", True) or c.get("run_budget", budget) < budget):
                 text += f"; {min(c.get('env_steps') or [0]) / 1e6:.2f}M of {budget / 1e6:g}M steps"
-            if len(fe.get("per_seed_mean", [])) != 5:
-                text += f"; {len(fe.get('per_seed_mean', []))} seeds"
+            if (n := len(fe.get("per_seed_mean", []))) != 5:
+                text += f"; {n} seed{'s' * (n != 1)}"
             row.append(text)
         lines.append(f"| {task} | " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
