@@ -616,6 +616,18 @@ def comparison(results: dict, tasks=TASKS, quick: bool = False) -> str:
                  + (f", {sum(c['wall_minutes'] for c in isl.values()):.0f} min of wall time summed over them "
                     f"({', '.join(isl)}; cell by cell, compilation included; {', '.join(devices)})" if isl else "")
                  + ".")
+    cells = [c for t in tasks for a in ALGOS if (c := current_cell(results, t, a, quick)) is not None]
+    full = sum(finished(c, c.get("budget", 0), 5) for c in cells)
+    by_device = {}
+    for c in cells:
+        d = _device_short(c["device"])
+        by_device[d] = by_device.get(d, 0.0) + c["wall_minutes"]
+    lines.append("")
+    lines.append(f"The whole table: {len(cells)} of {len(tasks) * len(ALGOS)} cells measured, {full} of them at the "
+                 f"full budget and 5 seeds"
+                 + (", " + ", ".join(f"{m / 60:.1f} h of wall time on the {d}" for d, m in sorted(by_device.items()))
+                    + " (summed cell by cell, compilation included)" if cells else "")
+                 + ".")
     return "\n".join(lines) + "\n"
 
 

@@ -196,3 +196,6 @@ def test_table1_comparison_orders_the_papers_algorithms_and_sums_isls_protocol_t
     assert rows["reacher"].endswith("| ISL > PPO > DDPG > EA > SAC | ISL > PPO > EA* |")
     assert rows["swimmer"].endswith("| nothing measured yet |")
     assert "1 of 2 tasks at the full budget, 9 min of wall time summed over them (reacher;" in text
+    # The whole table: every column counts (OpenES too), wall time summed per device.
+    assert f"The whole table: 4 of {2 * len(table1.ALGOS)} cells measured, 3 of them at the full budget" in text
+    assert "0.6 h of wall time on the CPU (summed" in text
