@@ -122,6 +122,9 @@ VARIANTS = {
     "near-2cm": {"env_options": "near1=0.02,0.02,0.02;near2=0.02,0.02,0.02"},
     "near-3cm": {"env_options": "near1=0.03,0.03,0.03;near2=0.03,0.03,0.03"},
     "obs-full": {"env_options": "obs=full"},
+    # What limits ISL on UR3: the paper's r1 drops at a grasp (the target jumps to the dot); the
+    # progress reward (minus the distance still to go) never does. Cubes placed count the same.
+    "reward-progress": {"env_options": "reward=progress"},
     "OpenES": {"algo": "OpenES"},
 }
 BUDGETS = {"reacher": 2_000_000, "swimmer": 2_000_000, "hopper": 4_000_000, "halfcheetah": 4_000_000,

@@ -6,6 +6,11 @@ between the fingers) is inside the box ``near1`` around the target (all of x, y,
 stage 2: target = the place position; the env opens the gripper inside ``near2``.
 A cube that leaves the gripper in stage 2 counts as dropped and its stage 1 starts again.
 Reward R = r1 + r2: r1 = -||p_ee - p_target||, r2 = 1 inside the current box.
+``reward="progress"`` (not the paper's; an experiment on what limits ISL here): r1 is minus the
+distance still to go, ||p_ee - p_target|| plus, in stage 1, ||cube - place position||, minus 2
+(``PROGRESS_CUBE``) per cube still to place after the current one; so a grasp and a place never
+lower it, where the paper's r1 drops at both (the target jumps from the gripper to the dot, and
+from the stack to the next cube). r2 and the stage machine are the paper's.
 Observation (9): p_target - p_ee and the six joint angles; ``obs="full"`` appends the cube
 positions (9), the gripper command and the stage (2). Action (6) in [-1, 1]: joint angle
 targets scaled to the joint ranges, rate-limited to the UR3 velocity limits.
@@ -35,6 +40,8 @@ XML_KINEMATIC = Path(__file__).parent / "ur3" / "ur3_pick_place_kinematic.xml"
 GRASPS = ("contact", "kinematic")
 HOME = (math.pi, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
 N_CUBES = 3
+REWARDS = ("paper", "progress")
+PROGRESS_CUBE = 2.0  # reward="progress": per cube still to place after the current one (> any one cube's path, ~1.2 m)
 
 
 class UR3PickPlace(PipelineEnv):
@@ -55,6 +62,7 @@ class UR3PickPlace(PipelineEnv):
         drop_distance: float = 0.04,
         backend: str = "mjx",
         grasp: str = "contact",
+        reward: str = "paper",
         **kwargs,
     ):
         if backend != "mjx":
@@ -63,7 +71,10 @@ class UR3PickPlace(PipelineEnv):
             raise ValueError(f"obs must be 'paper' or 'full', got {obs!r}")
         if grasp not in GRASPS:
             raise ValueError(f"grasp must be one of {', '.join(GRASPS)}, got {grasp!r}")
+        if reward not in REWARDS:
+            raise ValueError(f"reward must be one of {', '.join(REWARDS)}, got {reward!r}")
         self._kinematic = grasp == "kinematic"
+        self._progress = reward == "progress"
         # load_model, not mjcf.load: brax's loader fuses joint-less bodies (the base, the
         # flange) into their parents and so reorders the bodies and joints of the model.
         sys = mjcf.load_model(mujoco.MjModel.from_xml_path(str(XML_KINEMATIC if self._kinematic else XML)))
@@ -202,11 +213,15 @@ class UR3PickPlace(PipelineEnv):
         stage1 = info["stage"] == 1
         box = jnp.where(stage1, self._near1, self._near2)
         inside = jnp.all(jnp.abs(diff) <= box)
-        r1 = -jnp.linalg.norm(diff)  # Eq. 13
+        distance = jnp.linalg.norm(diff)
+        k = jnp.minimum(info["cube"], N_CUBES - 1)
+        r1 = -distance  # Eq. 13
+        if self._progress:
+            carry = jnp.linalg.norm(self.cube_positions(ps, info)[k] - self.place_position(info["dot"], k))
+            r1 = r1 - jnp.where(stage1, carry, 0.0) - PROGRESS_CUBE * (N_CUBES - 1 - k)
         r2 = inside.astype(jnp.float32)  # Eq. 14
         reward = r1 + r2  # Eq. 15
 
-        k = jnp.minimum(info["cube"], N_CUBES - 1)
         working = info["cube"] < N_CUBES  # the stage machine stops once the stack is done
         if self._kinematic:
             dropped = jnp.zeros((), bool)  # the grasped cube moves with the gripper
@@ -234,7 +249,7 @@ class UR3PickPlace(PipelineEnv):
             "drops": state.metrics["drops"] + dropped.astype(jnp.float32),
             "r1": r1,
             "r2": r2,
-            "closest": jnp.minimum(state.metrics["closest"], -r1),
+            "closest": jnp.minimum(state.metrics["closest"], distance),
             "grasps": state.metrics["grasps"] + grasp.astype(jnp.float32),
         }
         obs = self._obs(ps, info)

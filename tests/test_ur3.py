@@ -125,22 +125,26 @@ def test_mjx_and_mujoco_c_agree_on_a_scripted_joint_trajectory():
 
 def _scripted_episode(env):
     """The scripted stacker's episode: (env, final state, the stage machine's (cube, stage)
-    sequence, steps taken, return, r2 total)."""
+    sequence, steps taken, return, r2 total, every step's r1 and the steps at which the stage
+    machine switched)."""
     reset, step = jax.jit(env.reset), jax.jit(env.step)
     state = reset(jax.random.key(0))
     controller = ScriptedStacker(env)
-    ret, r2, seq, steps = 0.0, 0.0, [(0, 1)], 0
+    ret, r2, seq, steps, r1, switches = 0.0, 0.0, [(0, 1)], 0, [], []
     while steps < 1200:
         state = step(state, jnp.asarray(controller(state)))
         steps += 1
         ret += float(state.reward)
         r2 += float(state.metrics["r2"])
+        r1.append(float(state.metrics["r1"]))
         key = (int(state.info["cube"]), int(state.info["stage"]))
         if key != seq[-1]:
             seq.append(key)
+            switches.append(steps - 1)  # r1[i] still scored the old target, r1[i + 1] the new one
         if float(state.done):
             break
-    return {"env": env, "state": state, "step": step, "seq": seq, "steps": steps, "return": ret, "r2": r2}
+    return {"env": env, "state": state, "step": step, "seq": seq, "steps": steps, "return": ret, "r2": r2,
+            "r1": np.asarray(r1), "switches": switches}
 
 
 @pytest.fixture(scope="module")
@@ -185,6 +189,28 @@ def test_kinematic_grasp_agrees_with_contact_on_the_stage_machine(scripted, kin_
     np.testing.assert_allclose(cubes[:, 2], [h, 3 * h, 5 * h], atol=1e-6)
     np.testing.assert_allclose(cubes[:, :2], np.tile(np.asarray(state.info["dot"])[:2], (3, 1)), atol=0.012)
     np.testing.assert_allclose(np.asarray(state.pipeline_state.mocap_pos), cubes, atol=1e-6)
+
+
+def test_progress_reward_never_drops_at_a_grasp_or_a_place_where_the_papers_does(kin_scripted):
+    prog = _scripted_episode(envs.make("ur3_pick_place_kinematic", reward="progress"))
+    # The same task: the stage machine and the cubes placed do not depend on the reward.
+    assert prog["seq"] == kin_scripted["seq"] and float(prog["state"].metrics["cubes_placed"]) == 3
+    assert abs(prog["steps"] - kin_scripted["steps"]) <= 5
+    paper, progress = kin_scripted["r1"], prog["r1"]
+    grasps, places = kin_scripted["switches"][0::2], kin_scripted["switches"][1::2]
+    # The paper's r1 drops at every grasp (the target jumps from the gripper to the dot, >= 22 cm)
+    # and at the first places (from the stack to the next cube); the progress r1 never drops there.
+    assert all(paper[i + 1] < paper[i] - 0.15 for i in grasps)
+    assert all(paper[i + 1] < paper[i] - 0.1 for i in places[:2])
+    assert all(progress[i + 1] >= progress[i] - 0.01 for i in prog["switches"][:-1])
+    # It is minus the distance still to go: 2 per cube after the current one, plus the carry.
+    assert progress[0] < -2 * 2 and progress[0] < paper[0] - 2 * 2 - 0.2
+    assert progress.max() <= 1e-6 and progress[-1] > -0.05
+
+
+def test_ur3_refuses_an_unknown_reward():
+    with pytest.raises(ValueError, match="reward must be one of paper, progress"):
+        envs.make("ur3_pick_place_kinematic", reward="shaped")
 
 
 def test_kinematic_xml_is_what_the_generator_writes():
