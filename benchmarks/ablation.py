@@ -125,6 +125,9 @@ VARIANTS = {
     # What limits ISL on UR3: the paper's r1 drops at a grasp (the target jumps to the dot); the
     # progress reward (minus the distance still to go) never does. Cubes placed count the same.
     "reward-progress": {"env_options": "reward=progress"},
+    "near-2cm-4m": {"env_options": "near1=0.02,0.02,0.02;near2=0.02,0.02,0.02"},  # the paper's reward, full budget
+    "reward-progress-near-2cm": {"env_options": "near1=0.02,0.02,0.02;near2=0.02,0.02,0.02;reward=progress"},
+    "reward-progress-near-3cm": {"env_options": "near1=0.03,0.03,0.03;near2=0.03,0.03,0.03;reward=progress"},
     "OpenES": {"algo": "OpenES"},
 }
 BUDGETS = {"reacher": 2_000_000, "swimmer": 2_000_000, "hopper": 4_000_000, "halfcheetah": 4_000_000,

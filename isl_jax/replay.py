@@ -92,9 +92,11 @@ def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = F
 
 def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = False) -> dict:
     """One episode of the run's best policy: qpos (and the mocap bodies' positions: the kinematic
-    UR3's cubes), actions, rewards, dones and gripper per step."""
+    UR3's cubes), actions, rewards, dones and gripper per step, and the env's ``report_metrics``
+    (e.g. UR3's cubes placed) at the episode's last step."""
     env, rcfg, policy, flat, stats = load_run_policy(run_dir, settings, stochastic)
     start, advance = _stepper(env, rcfg, policy, policy.spec.unravel(flat), stats)
+    names = getattr(env, "report_metrics", ())
 
     def run(key):
         state, k_act = start(key)
@@ -102,13 +104,15 @@ def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = Fa
         def body(state, t):
             state, action = advance(k_act, state, t)
             closed = state.info.get("closed", jnp.zeros(()))  # the UR3 gripper; 0 elsewhere
-            return state, (_pose(state.pipeline_state), action, state.reward, state.done, closed)
+            shown = {m: state.metrics[m] for m in names}
+            return state, (_pose(state.pipeline_state), action, state.reward, state.done, closed, shown)
 
         first = _pose(state.pipeline_state)
-        _, (pose, actions, rewards, dones, closed) = jax.lax.scan(body, state, jnp.arange(rcfg.episode_length))
-        return first, pose, actions, rewards, dones, closed
+        _, per_step = jax.lax.scan(body, state, jnp.arange(rcfg.episode_length))
+        return first, per_step
 
-    first, (qpos, mocap), actions, rewards, dones, closed = jax.device_get(jax.jit(run)(jax.random.key(seed)))
+    first, ((qpos, mocap), actions, rewards, dones, closed, shown) = jax.device_get(
+        jax.jit(run)(jax.random.key(seed)))
     dones = np.asarray(dones) > 0
     length = int(np.argmax(dones)) + 1 if dones.any() else len(dones)
     return {
@@ -120,6 +124,7 @@ def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = Fa
         "rewards": np.asarray(rewards)[:length],
         "gripper_closed": np.asarray(closed)[:length],
         "return": float(np.sum(np.asarray(rewards)[:length])),
+        "metrics": {m: float(np.asarray(v)[length - 1]) for m, v in shown.items()},
     }
 
 

@@ -70,6 +70,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--render-frames", metavar="INT", help="frames in the strip (default: 8)")
     parser.add_argument(
+        "--render-key", metavar="INT",
+        help="the episode's key for --render/--export-trajectory: jax.random.key(INT) (default: the run's seed)",
+    )
+    parser.add_argument(
         "--export-trajectory",
         nargs=2,
         metavar=("RUN_DIR", "FILE"),
@@ -213,6 +217,9 @@ def replay_run(ns: dict) -> int:
     frames = parse_int(ns.get("render_frames", 8))
     if frames <= 0:
         raise SettingsError(f"render-frames must be positive, got {frames}")
+    key = parse_int(ns.get("render_key", settings.seed))
+    if key < 0:
+        raise SettingsError(f"render-key must be >= 0, got {key}")
     check_env(settings.env)
     import envs
 
@@ -220,11 +227,12 @@ def replay_run(ns: dict) -> int:
         raise SettingsError(f"--render and --export-trajectory need a MuJoCo task; {settings.env} has no model")
     from isl_jax import replay
 
-    episode = replay.record_episode(run_dir, settings, seed=settings.seed)
+    episode = replay.record_episode(run_dir, settings, seed=key)
     if "render" in ns:
         path = run_dir / "render.png"
         replay.render_strip(episode, path, frames)
-        print(f"wrote {path} ({frames} frames, return {episode['return']:.2f})")
+        shown = "".join(f", {k} {v:g}" for k, v in episode["metrics"].items())
+        print(f"wrote {path} ({frames} frames, key {key}, return {episode['return']:.2f}{shown})")
     if "export_trajectory" in ns:
         stem = Path(ns["export_trajectory"][1])
         csv_path, json_path = replay.export_trajectory(episode, stem)

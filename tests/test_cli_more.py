@@ -39,12 +39,38 @@ PAPER_REFERENCE = [
 ]
 
 
-def test_paper_preset_reproduces_the_literal_reading(tmp_path):
+@pytest.fixture(scope="module")
+def paper_reacher(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper_reacher")
     env = {**os.environ, "XLA_FLAGS": f"{os.environ.get('XLA_FLAGS', '')} {PINNED_ISA}".strip()}
-    cli(*REACHER, "--max-steps", "6000", "--preset", "paper", "--out", str(tmp_path), env=env)
-    rows = comparable(only_run(tmp_path))
+    cli(*REACHER, "--max-steps", "6000", "--preset", "paper", "--out", str(out), env=env)
+    return only_run(out)
+
+
+def test_paper_preset_reproduces_the_literal_reading(paper_reacher):
+    rows = comparable(paper_reacher)
     got = [(r["gen_best"], r["mean_fitness"], r["test_fitness"]) for r in rows]
     np.testing.assert_allclose(got, PAPER_REFERENCE, rtol=1e-5)
+
+
+def test_render_and_export_play_the_episode_of_the_given_key(paper_reacher, tmp_path):
+    run = str(paper_reacher)
+    seen = {}
+    for key in ("7", "8"):
+        line = cli("--render", run, "--render-frames", "2", "--render-key", key).stdout.strip().splitlines()[-1]
+        assert line.startswith(f"wrote {run}/render.png (2 frames, key {key}, return ")
+        seen[key] = float(line.split("return ")[1].rstrip(")"))
+        assert (paper_reacher / "render.png").stat().st_size > 1000
+    assert seen["7"] != seen["8"]  # another key, another start state
+    # The default key is the run's seed (3), the same episode as --render-key 3.
+    default = cli("--render", run, "--render-frames", "1").stdout.strip().splitlines()[-1]
+    assert ", key 3, " in default
+    cli("--export-trajectory", run, str(tmp_path / "traj"), "--render-key", "8")
+    traj = json.loads((tmp_path / "traj.json").read_text())
+    assert len(traj["time"]) == len(traj["q"]) == 50  # reacher's 50-step episodes
+    assert traj["return"] == pytest.approx(seen["8"], abs=0.01)  # the episode --render-key 8 drew
+    bad = cli("--render", run, "--render-key", "-1", check=False)
+    assert bad.returncode == 2 and bad.stderr.strip() == "isl_jax.run: error: render-key must be >= 0, got -1"
 
 
 def test_four_devices_for_several_chunks_and_a_resume_equal_one_device(straight, tmp_path):
