@@ -124,7 +124,7 @@ def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = Fa
         "rewards": np.asarray(rewards)[:length],
         "gripper_closed": np.asarray(closed)[:length],
         "return": float(np.sum(np.asarray(rewards)[:length])),
-        "metrics": {m: float(np.asarray(v)[length - 1]) for m, v in shown.items()},
+        "metrics": {m: float(np.asarray(shown[m])[length - 1]) for m in names},
     }
 
 

@@ -231,7 +231,7 @@ def replay_run(ns: dict) -> int:
     if "render" in ns:
         path = run_dir / "render.png"
         replay.render_strip(episode, path, frames)
-        shown = "".join(f", {k} {v:g}" for k, v in episode["metrics"].items())
+        shown = "".join(f", {k} {v:.4g}" for k, v in episode["metrics"].items())
         print(f"wrote {path} ({frames} frames, key {key}, return {episode['return']:.2f}{shown})")
     if "export_trajectory" in ns:
         stem = Path(ns["export_trajectory"][1])
