@@ -77,7 +77,8 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
     return {
         "run": str(run_dir.relative_to(ROOT)) if run_dir.is_relative_to(ROOT) else str(run_dir),
         "trained_on": settings.env,
-        "settings": {k: config["settings"].get(k) for k in ("pop", "split", "seeds", "preset", "test_overlap")},
+        "settings": {**{k: config["settings"].get(k) for k in ("pop", "split", "seeds", "preset", "test_overlap")},
+                     "env_options": config["settings"].get("env_options", {})},
         "env_steps": [int(x) for x in np.asarray(carry.isl.env_steps)],
         "budget": settings.max_steps,
         "stopped": summary.get("stopped"),
@@ -179,6 +180,37 @@ def plot_curve(curve: dict, path: Path, title: str) -> None:
     plt.close(fig)
 
 
+def table(paths: list[Path]) -> str:
+    """A markdown table of UR3 results files (``--run``'s): the reward and boxes each run trained
+    with, how far it got, and its fresh evaluation on the variant it trained on and on the other."""
+    head = ("| trained on | reward | near1 / near2 (half size) | env steps per seed | seeds | cubes placed "
+            "| episodes with 1 / 2 / 3 cubes | episodes with a grasp | closest approach | on the other variant: "
+            "cubes placed, episodes with a grasp | run min | device | file |")
+    rows = [head, "|" + "---|" * (head.count("|") - 1)]
+    for path in paths:
+        r = json.loads(path.read_text())
+        opts = r["settings"].get("env_options", {})
+        near = opts.get("near1", (0.01, 0.01, 0.01))
+        box = f"{100 * near[0]:g} cm" if len(set(near)) == 1 else ", ".join(f"{100 * x:g}" for x in near) + " cm"
+        if opts.get("near2", near) != near:
+            box += " / " + ", ".join(f"{100 * x:g}" for x in opts["near2"]) + " cm"
+        ev = r["fresh_evaluation"]
+        own = ev[r["trained_on"]]
+        other = next(v for k, v in ev.items() if k != r["trained_on"])
+        share = own["share_of_episodes"]
+        steps = np.asarray(r["env_steps"], float)
+        reached = f"{steps.mean() / 1e6:.2f}M" + ("" if r["stopped"] == "budget" else f" of {r['budget'] / 1e6:g}M")
+        c = own["cubes_placed"]
+        rows.append(
+            f"| {r['trained_on']} | {opts.get('reward', 'paper')} | {box} | {reached} | {len(steps)} "
+            f"| **{c['mean']:.2f} ± {c['std']:.2f}** | {100 * share['1']:.1f}% / {100 * share['2']:.1f}% / "
+            f"{100 * share['3']:.1f}% | {100 * own['share_of_episodes_with_a_grasp']:.1f}% "
+            f"| {100 * own['closest_distance_m']['mean']:.1f} cm | {other['cubes_placed']['mean']:.2f}, "
+            f"{100 * other['share_of_episodes_with_a_grasp']:.1f}% | {r['run_seconds'] / 60:.1f} "
+            f"| {r['device']} | `{path.name}` |")
+    return "\n".join(rows)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m benchmarks.ur3", description=__doc__.splitlines()[0])
     p.add_argument("--run", help="the training run's folder")
@@ -189,7 +221,29 @@ def main(argv=None) -> int:
     p.add_argument("--every", type=float, default=2.0, help="with --watch: minutes between looks")
     p.add_argument("--curve", default=None, help="a snapshots' folder (--watch's --into) to evaluate as a curve")
     p.add_argument("--title", default=None, help="with --curve: the plot's title")
+    p.add_argument("--table", nargs="+", default=None, metavar="FILE",
+                   help="print a markdown table of these results files (--run's) and exit")
+    p.add_argument("--readme", default=None,
+                   help="with --table: also write it into this file between <!-- ur3-study --> markers")
     args = p.parse_args(argv)
+    if args.table:
+        paths = [Path(f) for f in args.table]
+        missing = [str(f) for f in paths if not f.is_file()]
+        if missing:
+            print(f"ur3: error: no such results file: {', '.join(missing)}", file=sys.stderr)
+            return 2
+        text = table(paths)
+        print(text)
+        if args.readme:
+            readme = Path(args.readme)
+            start, end = "<!-- ur3-study -->", "<!-- /ur3-study -->"
+            doc = readme.read_text()
+            if start not in doc or end not in doc:
+                print(f"ur3: error: {readme} has no {start} ... {end} markers", file=sys.stderr)
+                return 2
+            before, rest = doc.split(start, 1)
+            readme.write_text(before + start + "\n" + text + "\n" + end + rest.split(end, 1)[1])
+        return 0
     if args.watch:
         if not args.into or args.every <= 0:
             print("ur3: error: --watch needs --into and a positive --every", file=sys.stderr)

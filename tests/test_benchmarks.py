@@ -163,3 +163,34 @@ def test_ur3_snapshots_each_finished_checkpoint_once_and_curves_them_in_step_ord
     assert curve["episodes_per_seed"] == 3 and out.with_suffix(".png").read_bytes()[:4] == b"\x89PNG"
     assert ur3.main(["--curve", str(tmp_path / "empty"), "--out", str(out)]) == 2
     assert ur3.main(["--watch", str(run)]) == 2
+
+
+def test_ur3_table_reads_each_results_files_reward_boxes_and_both_variants(tmp_path, capsys):
+    from benchmarks import ur3
+
+    def variant(cubes, shares, grasp):
+        return {"cubes_placed": {"mean": cubes, "std": 0.1}, "share_of_episodes": shares,
+                "share_of_episodes_with_a_grasp": grasp, "closest_distance_m": {"mean": 0.023}}
+
+    result = {"trained_on": "ur3_pick_place_kinematic", "env_steps": [2_000_000, 2_000_000], "budget": 4_000_000,
+              "stopped": "time_limit", "run_seconds": 600.0, "device": "cpu:cpu",
+              "settings": {"env_options": {"near1": [0.02] * 3, "near2": [0.02] * 3, "reward": "progress"}},
+              "fresh_evaluation": {
+                  "ur3_pick_place_kinematic": variant(0.38, {"0": 0.7, "1": 0.25, "2": 0.05, "3": 0.0}, 0.886),
+                  "ur3_pick_place": variant(0.0, {"0": 1.0, "1": 0.0, "2": 0.0, "3": 0.0}, 0.202)}}
+    paper = {**result, "stopped": "budget", "settings": {}}  # a file of before env_options were recorded
+    (tmp_path / "a.json").write_text(json.dumps(result))
+    (tmp_path / "b.json").write_text(json.dumps(paper))
+    readme = tmp_path / "README.md"
+    readme.write_text("x\n<!-- ur3-study -->\nold\n<!-- /ur3-study -->\ny\n")
+    files = [str(tmp_path / "a.json"), str(tmp_path / "b.json")]
+    assert ur3.main(["--table", *files, "--readme", str(readme)]) == 0
+    rows = capsys.readouterr().out.strip().splitlines()
+    assert len(rows) == 4 and all(r.count("|") == rows[0].count("|") for r in rows)
+    assert ("| progress | 2 cm | 2.00M of 4M | 2 | **0.38 ± 0.10** | 25.0% / 5.0% / 0.0% | 88.6% | 2.3 cm "
+            "| 0.00, 20.2% | 10.0 |") in rows[2]
+    assert "| paper | 1 cm | 2.00M | 2 |" in rows[3]  # the env's defaults; a run stopped at its budget
+    doc = readme.read_text()
+    assert "old" not in doc and doc.startswith("x\n<!-- ur3-study -->\n| trained on") and doc.endswith("y\n")
+    assert ur3.main(["--table", str(tmp_path / "missing.json")]) == 2
+    assert ur3.main(["--table", *files, "--readme", str(tmp_path / "a.json")]) == 2  # no markers
