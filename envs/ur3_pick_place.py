@@ -172,6 +172,10 @@ class UR3PickPlace(PipelineEnv):
         obs = self._obs(pipeline_state, info)
         return State(pipeline_state, obs, jnp.zeros(()), jnp.zeros(()), metrics, info)
 
+    def render_sites(self, info) -> dict:
+        """Sites whose place is the episode's, not the model's, for a replay to draw: the dot."""
+        return {"dot": info["dot"].at[2].set(0.001)}
+
     def _place_mocap(self, pipeline_state, cubes):
         mocap_pos = pipeline_state.mocap_pos.at[self._mocap].set(cubes)
         return pipeline_state.replace(mocap_pos=mocap_pos)

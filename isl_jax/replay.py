@@ -93,7 +93,8 @@ def evaluate_policy(run_dir: Path, settings, episodes: int, stochastic: bool = F
 def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = False) -> dict:
     """One episode of the run's best policy: qpos (and the mocap bodies' positions: the kinematic
     UR3's cubes), actions, rewards, dones and gripper per step, and the env's ``report_metrics``
-    (e.g. UR3's cubes placed) at the episode's last step."""
+    (e.g. UR3's cubes placed) at the episode's last step; ``sites``: where the env puts sites the
+    model holds fixed (UR3's randomly placed dot), for ``render_strip``."""
     env, rcfg, policy, flat, stats = load_run_policy(run_dir, settings, stochastic)
     start, advance = _stepper(env, rcfg, policy, policy.spec.unravel(flat), stats)
     names = getattr(env, "report_metrics", ())
@@ -108,10 +109,11 @@ def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = Fa
             return state, (_pose(state.pipeline_state), action, state.reward, state.done, closed, shown)
 
         first = _pose(state.pipeline_state)
+        sites = env.render_sites(state.info) if hasattr(env, "render_sites") else {}
         _, per_step = jax.lax.scan(body, state, jnp.arange(rcfg.episode_length))
-        return first, per_step
+        return first, per_step, sites
 
-    first, ((qpos, mocap), actions, rewards, dones, closed, shown) = jax.device_get(
+    first, ((qpos, mocap), actions, rewards, dones, closed, shown), sites = jax.device_get(
         jax.jit(run)(jax.random.key(seed)))
     dones = np.asarray(dones) > 0
     length = int(np.argmax(dones)) + 1 if dones.any() else len(dones)
@@ -125,6 +127,7 @@ def record_episode(run_dir: Path, settings, seed: int = 0, stochastic: bool = Fa
         "gripper_closed": np.asarray(closed)[:length],
         "return": float(np.sum(np.asarray(rewards)[:length])),
         "metrics": {m: float(np.asarray(shown[m])[length - 1]) for m in names},
+        "sites": {name: np.asarray(pos) for name, pos in sites.items()},
     }
 
 
@@ -135,7 +138,10 @@ def _pose(pipeline_state):
 
 
 def render_strip(episode: dict, path: Path, frames: int = 8, width: int = 320, height: int = 240):
-    """A PNG strip of ``frames`` evenly spaced frames of a recorded episode."""
+    """A PNG strip of ``frames`` evenly spaced frames of a recorded episode (its ``sites``, if
+    any, drawn where the episode had them)."""
+    import copy
+
     import matplotlib
 
     matplotlib.use("Agg")
@@ -143,6 +149,10 @@ def render_strip(episode: dict, path: Path, frames: int = 8, width: int = 320, h
     import mujoco
 
     model = episode["env"].sys.mj_model
+    if episode.get("sites"):
+        model = copy.deepcopy(model)  # the env's own model stays as it is
+        for name, pos in episode["sites"].items():
+            model.site_pos[model.site(name).id] = pos
     data = mujoco.MjData(model)
     renderer = mujoco.Renderer(model, height, width)
     picks = np.linspace(0, len(episode["qpos"]) - 1, frames).astype(int)

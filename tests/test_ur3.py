@@ -240,3 +240,11 @@ def test_a_frame_strip_shows_the_kinematic_cubes_where_the_env_holds_them(kin_sc
     replay.render_strip({**base, "mocap_pos": np.asarray(mocap)[None]}, stacked, frames=1)
     replay.render_strip({**base, "mocap_pos": np.asarray(mocap)[None] + np.array([0.0, 0.0, 0.1])}, moved, frames=1)
     assert stacked.read_bytes()[:4] == b"\x89PNG" and stacked.read_bytes() != moved.read_bytes()
+    # The dot is where the episode put it (the model's own site stays where the XML has it).
+    sites = env.render_sites(state.info)
+    np.testing.assert_allclose(np.asarray(sites["dot"])[:2], np.asarray(state.info["dot"])[:2])
+    dot = tmp_path / "dot.png"
+    fixed = env.sys.mj_model.site_pos[env.sys.mj_model.site("dot").id].copy()
+    replay.render_strip({**base, "mocap_pos": np.asarray(mocap)[None], "sites": sites}, dot, frames=1)
+    assert dot.read_bytes() != stacked.read_bytes()
+    np.testing.assert_array_equal(env.sys.mj_model.site_pos[env.sys.mj_model.site("dot").id], fixed)
