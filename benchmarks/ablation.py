@@ -128,6 +128,8 @@ VARIANTS = {
     "near-2cm-4m": {"env_options": "near1=0.02,0.02,0.02;near2=0.02,0.02,0.02"},  # the paper's reward, full budget
     "reward-progress-near-2cm": {"env_options": "near1=0.02,0.02,0.02;near2=0.02,0.02,0.02;reward=progress"},
     "reward-progress-near-3cm": {"env_options": "near1=0.03,0.03,0.03;near2=0.03,0.03,0.03;reward=progress"},
+    "reward-progress-near-3cm-seed-5": {"env_options": "near1=0.03,0.03,0.03;near2=0.03,0.03,0.03;reward=progress",
+                                        "seed": 5},
     "OpenES": {"algo": "OpenES"},
 }
 BUDGETS = {"reacher": 2_000_000, "swimmer": 2_000_000, "hopper": 4_000_000, "halfcheetah": 4_000_000,

@@ -16,6 +16,11 @@ writes the points and a PNG.
 
     python -m benchmarks.ur3 --watch runs/abl/ur3_pick_place_kinematic--default --into runs/ur3-snapshots
     python -m benchmarks.ur3 --curve runs/ur3-snapshots --episodes 20 --out benchmarks/results/ur3-curve-cpu.json
+
+A table of results files (the trained-on variant's reward and boxes, how far each run got, both
+variants' cubes placed), printed and written into README between ``<!-- ur3-study -->`` markers:
+
+    python -m benchmarks.ur3 --table benchmarks/results/ur3-cpu.json ... --readme README.md
 """
 
 from __future__ import annotations
