@@ -191,14 +191,21 @@ def table(paths: list[Path]) -> str:
     head = ("| trained on | reward | near1 / near2 (half size) | env steps per seed | seeds | cubes placed "
             "| episodes with 1 / 2 / 3 cubes | episodes with a grasp | closest approach | on the other variant: "
             "cubes placed, episodes with a grasp | run min | device | file |")
+    import inspect
+
+    from envs.ur3_pick_place import UR3PickPlace
+
+    defaults = {k: v.default for k, v in inspect.signature(UR3PickPlace).parameters.items()}
+
+    def cm(box):
+        return f"{100 * box[0]:g} cm" if len(set(box)) == 1 else ", ".join(f"{100 * x:g}" for x in box) + " cm"
+
     rows = [head, "|" + "---|" * (head.count("|") - 1)]
     for path in paths:
         r = json.loads(path.read_text())
-        opts = r["settings"].get("env_options", {})
-        near = opts.get("near1", (0.01, 0.01, 0.01))
-        box = f"{100 * near[0]:g} cm" if len(set(near)) == 1 else ", ".join(f"{100 * x:g}" for x in near) + " cm"
-        if opts.get("near2", near) != near:
-            box += " / " + ", ".join(f"{100 * x:g}" for x in opts["near2"]) + " cm"
+        opts = {**defaults, **r["settings"].get("env_options", {})}  # a file without them ran the defaults
+        near1, near2 = tuple(opts["near1"]), tuple(opts["near2"])
+        box = cm(near1) + ("" if near2 == near1 else " / " + cm(near2))
         ev = r["fresh_evaluation"]
         own = ev[r["trained_on"]]
         other = next(v for k, v in ev.items() if k != r["trained_on"])
@@ -207,7 +214,7 @@ def table(paths: list[Path]) -> str:
         reached = f"{steps.mean() / 1e6:.2f}M" + ("" if r["stopped"] == "budget" else f" of {r['budget'] / 1e6:g}M")
         c = own["cubes_placed"]
         rows.append(
-            f"| {r['trained_on']} | {opts.get('reward', 'paper')} | {box} | {reached} | {len(steps)} "
+            f"| {r['trained_on']} | {opts['reward']} | {box} | {reached} | {len(steps)} "
             f"| **{c['mean']:.2f} ± {c['std']:.2f}** | {100 * share['1']:.1f}% / {100 * share['2']:.1f}% / "
             f"{100 * share['3']:.1f}% | {100 * own['share_of_episodes_with_a_grasp']:.1f}% "
             f"| {100 * own['closest_distance_m']['mean']:.1f} cm | {other['cubes_placed']['mean']:.2f}, "

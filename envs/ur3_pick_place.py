@@ -184,11 +184,14 @@ class UR3PickPlace(PipelineEnv):
         """``[3, 3]``: where the cubes are (the env's own record in the kinematic variant)."""
         return info["cubes"] if self._kinematic else pipeline_state.xpos[self._cubes]
 
+    def _current(self, pipeline_state, info):
+        """The current cube's index, position and place position."""
+        k = jnp.minimum(info["cube"], N_CUBES - 1)
+        return k, self.cube_positions(pipeline_state, info)[k], self.place_position(info["dot"], k)
+
     def target(self, pipeline_state, info) -> jax.Array:
         """The current target position: the cube in stage 1, its place position in stage 2."""
-        k = jnp.minimum(info["cube"], N_CUBES - 1)
-        cube = self.cube_positions(pipeline_state, info)[k]
-        place = self.place_position(info["dot"], k)
+        _, cube, place = self._current(pipeline_state, info)
         return jnp.where(info["stage"] == 1, cube, place)
 
     def ee(self, pipeline_state) -> jax.Array:
@@ -213,15 +216,15 @@ class UR3PickPlace(PipelineEnv):
         ps = self.pipeline_step(ps0, jnp.append(target_q, grip_cmd))
 
         ee = self.ee(ps)
-        diff = ee - self.target(ps, info)
         stage1 = info["stage"] == 1
+        k, cube_now, place_now = self._current(ps, info)
+        diff = ee - jnp.where(stage1, cube_now, place_now)
         box = jnp.where(stage1, self._near1, self._near2)
         inside = jnp.all(jnp.abs(diff) <= box)
         distance = jnp.linalg.norm(diff)
-        k = jnp.minimum(info["cube"], N_CUBES - 1)
         r1 = -distance  # Eq. 13
         if self._progress:
-            carry = jnp.linalg.norm(self.cube_positions(ps, info)[k] - self.place_position(info["dot"], k))
+            carry = jnp.linalg.norm(cube_now - place_now)
             r1 = r1 - jnp.where(stage1, carry, 0.0) - PROGRESS_CUBE * (N_CUBES - 1 - k)
         r2 = inside.astype(jnp.float32)  # Eq. 14
         reward = r1 + r2  # Eq. 15
