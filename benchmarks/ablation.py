@@ -185,6 +185,12 @@ VARIANTS = {
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-0.5": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1, "alpha_max": 0.5},
     "shift-0.9-linear-imitate-0.3-tests-1-p-full-1": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1, "p_full": 1.0},
     "shift-0.9-linear-imitate-0.3-tests-1-split-352": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1, "split": "3,5,2"},
+    # Imitation that can change a weight's sign (best + U(a, b) * the layer's RMS): the relative
+    # change of Eq. 11 keeps the signs of the first archived agent, and with them its basin.
+    "shift-0.9-linear-imitate-0.3-tests-1-layer": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
+                                                   "imitate_high": 0.3, "test_episodes": 1, "imitate_noise": "layer"},
+    "shift-0.9-linear-imitate-0.1-tests-1-layer": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.1,
+                                                   "imitate_high": 0.1, "test_episodes": 1, "imitate_noise": "layer"},
     "linear-imitate-0.3-tests-1": {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1},
     "OpenES": {"algo": "OpenES"},
 }

@@ -12,6 +12,7 @@ import warnings
 SCHEDULES = ("cos_p2", "cos2")
 LEARNERS = ("own", "ranked")
 IMITATE_SCHEDULES = ("constant", "alpha")
+IMITATE_NOISES = ("relative", "layer")
 
 
 class ConfigError(ValueError):
@@ -63,6 +64,10 @@ class ISLConfig:
     # The imitation range over the run: "constant", U(a, b) throughout (the paper); "alpha", U(a, b)
     # scaled by alpha(t) / alpha_max, so imitation narrows with the learning step's schedule (Eq. 10).
     imitate_schedule: str = "constant"
+    # The imitation change: "relative", best * (1 + U(a, b)) (Eq. 11; no element ever changes
+    # sign for a >= -1, so the signs of the first good agent stay for the whole run); "layer",
+    # best + U(a, b) * the RMS of best's layer, the same size of change spread over every element.
+    imitate_noise: str = "relative"
 
     def __post_init__(self):
         split = tuple(self.split)
@@ -120,6 +125,10 @@ class ISLConfig:
         if self.imitate_schedule not in IMITATE_SCHEDULES:
             raise ConfigError(
                 f"imitate_schedule must be one of {', '.join(IMITATE_SCHEDULES)}, got {self.imitate_schedule!r}"
+            )
+        if self.imitate_noise not in IMITATE_NOISES:
+            raise ConfigError(
+                f"imitate_noise must be one of {', '.join(IMITATE_NOISES)}, got {self.imitate_noise!r}"
             )
         for name in ("test_overlap", "retest", "paired_tests"):
             if not isinstance(getattr(self, name), bool):

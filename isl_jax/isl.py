@@ -119,8 +119,9 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     n_learn, n_imitate, n_self = cfg.split
     a = alpha(state, cfg)
     width = a / cfg.alpha_max if cfg.imitate_schedule == "alpha" else 1.0
+    scale = params.layer_rms(best, state.layer_sizes) if cfg.imitate_noise == "layer" else None
     imitate = partial(
-        styles.imitate, low=width * cfg.imitate_low, high=width * cfg.imitate_high, p_full=cfg.p_full
+        styles.imitate, low=width * cfg.imitate_low, high=width * cfg.imitate_high, p_full=cfg.p_full, scale=scale
     )
     if cfg.learners == "ranked":  # the last generation's n_learn fittest, fittest first
         learners = state.theta[jnp.argsort(-sanitize(state.fitness), stable=True)[:n_learn]]

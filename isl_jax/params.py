@@ -58,3 +58,9 @@ def layer_mean_var(flat: jax.Array, layer_sizes: tuple) -> tuple[jax.Array, jax.
     centred = flat - mean[ids]
     var = jax.ops.segment_sum(centred**2, ids, num_segments=n, indices_are_sorted=True) / counts
     return mean[ids], var[ids]
+
+
+def layer_rms(flat: jax.Array, layer_sizes: tuple) -> jax.Array:
+    """Per-layer root mean square of ``flat: [D]``, broadcast back to ``[D]``."""
+    mean, var = layer_mean_var(flat, layer_sizes)
+    return jnp.sqrt(mean**2 + var)

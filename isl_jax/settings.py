@@ -39,6 +39,7 @@ PRESETS = {
         "imitate_low": -0.1,
         "imitate_high": 0.1,
         "imitate_schedule": "constant",
+        "imitate_noise": "relative",
         "reward_shift": 0.0,
     },
     "paper": {
@@ -57,6 +58,7 @@ PRESETS = {
         "imitate_low": -1.0,
         "imitate_high": 1.0,
         "imitate_schedule": "constant",
+        "imitate_noise": "relative",
         "reward_shift": 0.0,
     },
 }
@@ -144,6 +146,10 @@ class Settings:
         None, "imitation range over the run: constant (the paper) or alpha (U(a, b) scaled by alpha(t)/alpha_max)",
         kind="str",
     )
+    imitate_noise: str | None = _field(
+        None, "imitation change: relative (best * (1 + U(a, b)), the paper) or layer (best + U(a, b) * the RMS "
+        "of best's layer: elements may change sign)", kind="str",
+    )
     learners: str | None = _field(
         None,
         "the agents the learning style moves: own (each its own vector) or ranked (the last generation's fittest)",
@@ -219,8 +225,10 @@ class Settings:
         for name, valid in (("param", PARAMS), ("noise", NOISES), ("activation", ACTIVATIONS)):
             if getattr(self, name) is not None and getattr(self, name) not in valid:
                 raise SettingsError(f"unknown {name} {getattr(self, name)!r}; valid: {', '.join(valid)}")
-        from isl_jax.config import IMITATE_SCHEDULES, LEARNERS
+        from isl_jax.config import IMITATE_NOISES, IMITATE_SCHEDULES, LEARNERS
 
+        if self.imitate_noise is not None and self.imitate_noise not in IMITATE_NOISES:
+            raise SettingsError(f"unknown imitate_noise {self.imitate_noise!r}; valid: {', '.join(IMITATE_NOISES)}")
         if self.imitate_schedule is not None and self.imitate_schedule not in IMITATE_SCHEDULES:
             raise SettingsError(
                 f"unknown imitate_schedule {self.imitate_schedule!r}; valid: {', '.join(IMITATE_SCHEDULES)}"
@@ -311,7 +319,8 @@ def _config(cls, settings: Settings, names: dict, **fixed):
 
 
 # Settings added after run folders were first saved, with the value those runs used.
-RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "env_options": {}, "paired_tests": False,
+RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
+                       "env_options": {}, "paired_tests": False,
                        "reward_shift": 0.0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.

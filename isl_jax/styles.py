@@ -20,12 +20,15 @@ def learn(key, theta: jax.Array, best: jax.Array, alpha, beta: float = 1.5) -> j
 
 
 def imitate(
-    key, best: jax.Array, n: int, low: float = -1.0, high: float = 1.0, p_full: float = 0.5
+    key, best: jax.Array, n: int, low: float = -1.0, high: float = 1.0, p_full: float = 0.5,
+    scale: jax.Array | None = None,
 ) -> jax.Array:
     """Imitation style, Eq. 11: ``n`` agents ``best * (1 + U(a, b))``.
 
     With probability ``p_full`` every element is perturbed; otherwise only a random contiguous
     index range ``[ind1, ind2]`` is, and the rest is a copy of best. Returns ``[n, D]``.
+    ``scale: [D]`` makes the change additive, ``best + U(a, b) * scale``: an element may then
+    change sign, which Eq. 11's relative change never allows for ``a >= -1``.
     """
     dim = best.shape[-1]
     k_full, k_idx, k_noise = jax.random.split(key, 3)
@@ -35,7 +38,8 @@ def imitate(
     idx = jnp.arange(dim)
     mask = full | ((idx >= ind1) & (idx <= ind2))
     noise = jax.random.uniform(k_noise, (n, dim), best.dtype, low, high)
-    return jnp.where(mask, best * (1 + noise), best)
+    changed = best * (1 + noise) if scale is None else best + noise * scale
+    return jnp.where(mask, changed, best)
 
 
 def self_study(key, best: jax.Array, n: int, layer_sizes: tuple) -> jax.Array:

@@ -320,3 +320,30 @@ def test_imitation_range_narrows_with_alpha_only_when_asked(schedule):
 def test_unknown_imitate_schedule_is_refused():
     with pytest.raises(isl.ConfigError, match="imitate_schedule"):
         isl.ISLConfig(imitate_schedule="linear")
+
+
+@pytest.mark.filterwarnings("ignore:split")
+@pytest.mark.parametrize("noise", ["relative", "layer"])
+def test_imitation_noise_relative_keeps_signs_layer_changes_them(noise):
+    """Relative imitation (Eq. 11, a >= -1) never changes an element's sign; the layer noise
+    ``best + U(a, b) * rms(layer)`` does for small elements, and moves each by at most
+    max(|a|, |b|) times the layer's RMS."""
+    cfg = _cfg(pop_size=4, split=(0, 4, 0), imitate_low=-0.5, imitate_high=0.5, p_full=1.0,
+               imitate_noise=noise, clip=100.0)
+    state = isl.init(jax.random.key(0), D, cfg)
+    state, _ = isl.step(jax.random.key(1), state, sphere, cfg)
+    theta, _ = isl.ask(jax.random.key(2), state, cfg)
+    best, theta = np.asarray(state.archive.best), np.asarray(theta)
+    flipped = np.sign(theta) != np.sign(best)
+    if noise == "relative":
+        assert not flipped.any()
+    else:
+        rms = np.sqrt(np.mean(best**2))
+        assert flipped.any()
+        assert np.abs(theta - best).max() <= 0.5 * rms * (1 + 1e-5)
+        assert np.abs(theta - best).max() > 0.4 * rms
+
+
+def test_unknown_imitate_noise_is_refused():
+    with pytest.raises(isl.ConfigError, match="imitate_noise"):
+        isl.ISLConfig(imitate_noise="absolute")
