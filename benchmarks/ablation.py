@@ -191,6 +191,11 @@ VARIANTS = {
                                                    "imitate_high": 0.3, "test_episodes": 1, "imitate_noise": "layer"},
     "shift-0.9-linear-imitate-0.1-tests-1-layer": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.1,
                                                    "imitate_high": 0.1, "test_episodes": 1, "imitate_noise": "layer"},
+    # The best cell's imitation range narrowing with alpha (+-0.3 at the start, +-0.03 at the end):
+    # its hopping seed plateaus from 0.6M steps on, where +-30% changes are too coarse to refine a gait.
+    "shift-0.9-linear-imitate-0.3-tests-1-anneal": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
+                                                    "imitate_high": 0.3, "test_episodes": 1,
+                                                    "imitate_schedule": "alpha"},
     "linear-imitate-0.3-tests-1": {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1},
     "OpenES": {"algo": "OpenES"},
 }
