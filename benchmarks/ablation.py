@@ -196,6 +196,14 @@ VARIANTS = {
     "shift-0.9-linear-imitate-0.3-tests-1-anneal": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
                                                     "imitate_high": 0.3, "test_episodes": 1,
                                                     "imitate_schedule": "alpha"},
+    # The learners' step wider still (alpha_max 0.5 moved the two seeds that did not hop to ~1,000),
+    # and with the imitation range annealed.
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-1": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
+                                                     "imitate_high": 0.3, "test_episodes": 1, "alpha_max": 1.0},
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-0.5-anneal": {"reward_shift": 0.9, "hidden": "linear",
+                                                              "imitate_low": -0.3, "imitate_high": 0.3,
+                                                              "test_episodes": 1, "alpha_max": 0.5,
+                                                              "imitate_schedule": "alpha"},
     "linear-imitate-0.3-tests-1": {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1},
     "OpenES": {"algo": "OpenES"},
 }
