@@ -9,6 +9,13 @@ os.environ.setdefault(
 )
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "1")
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
+# Most of the suite's time is XLA compiling programs that then run for a few steps: at backend
+# optimisation level 0 the trainer's program compiles ~2.5x faster (toy env: 3.7 s instead of
+# 9.7 s). Only float rounding changes, and every comparison in the suite is between runs made
+# under the same flags (subprocesses inherit them: add to XLA_FLAGS, never replace it) or within
+# a tolerance. A user's own XLA_FLAGS that set the level win.
+if "--xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --xla_backend_optimization_level=0".strip()
 
 import jax  # noqa: E402
 import pytest  # noqa: E402

@@ -87,7 +87,7 @@ def test_render_and_export_play_the_episode_of_the_given_key(paper_reacher, tmp_
 
 
 def test_four_devices_for_several_chunks_and_a_resume_equal_one_device(straight, tmp_path):
-    env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=4"}
+    env = {**os.environ, "XLA_FLAGS": f"{os.environ['XLA_FLAGS']} --xla_force_host_platform_device_count=4"}
     # Stopped after its first chunk, then resumed: P = 10 on 4 devices is padded to 12.
     cli(*BASE, "--max-steps", STEPS, "--devices", "4", "--time-limit", "1e-6", "--out", str(tmp_path), env=env)
     run = only_run(tmp_path)

@@ -14,7 +14,7 @@ SCRIPT = str(Path(__file__).parent / "scripts" / "sharded_isl.py")
 
 def _env(devices: int):
     env = dict(os.environ)
-    env["XLA_FLAGS"] = f"--xla_force_host_platform_device_count={devices}"
+    env["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count={devices}"
     env["JAX_PLATFORMS"] = "cpu"
     return env
 
