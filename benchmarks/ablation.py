@@ -289,7 +289,7 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
 RECORDED_SETTINGS = (
     "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
     "common_keys", "episodes", "retest", "paired_tests", "archive_size", "learners", "imitate_low", "imitate_high",
-    "imitate_schedule", "clip", "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "activation",
+    "imitate_schedule", "imitate_noise", "clip", "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "activation",
     "test_overlap", "env_options", "seed", "reward_shift",
 )
 
@@ -403,6 +403,8 @@ def _other(st: dict) -> str:
         out.append(f"clip {st['clip']:g}")
     if st.get("imitate_schedule") not in (None, "constant"):
         out.append("a, b × α(t)/α_max")
+    if st.get("imitate_noise") not in (None, "relative"):
+        out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b) · layer RMS)")
     if st.get("env_options"):
         out.append("env " + ";".join(f"{k}={v}" for k, v in st["env_options"].items()))
     if st.get("seed"):
