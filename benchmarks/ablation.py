@@ -204,6 +204,14 @@ VARIANTS = {
                                                               "imitate_low": -0.3, "imitate_high": 0.3,
                                                               "test_episodes": 1, "alpha_max": 0.5,
                                                               "imitate_schedule": "alpha"},
+    # alpha_max 0.1, 0.5, 1 gave 1,565, 1,648, 1,909 at 1M x 3: wider still, and with ten
+    # generations of initial sampling (100 random policies to start from instead of 10).
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-2": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
+                                                     "imitate_high": 0.3, "test_episodes": 1, "alpha_max": 2.0},
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-init-10": {"reward_shift": 0.9, "hidden": "linear",
+                                                             "imitate_low": -0.3, "imitate_high": 0.3,
+                                                             "test_episodes": 1, "alpha_max": 1.0,
+                                                             "init_generations": 10},
     "linear-imitate-0.3-tests-1": {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1},
     "OpenES": {"algo": "OpenES"},
 }
@@ -289,7 +297,7 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
 RECORDED_SETTINGS = (
     "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
     "common_keys", "episodes", "retest", "paired_tests", "archive_size", "learners", "imitate_low", "imitate_high",
-    "imitate_schedule", "imitate_noise", "clip", "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "activation",
+    "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "activation",
     "test_overlap", "env_options", "seed", "reward_shift",
 )
 
@@ -403,6 +411,8 @@ def _other(st: dict) -> str:
         out.append(f"clip {st['clip']:g}")
     if st.get("imitate_schedule") not in (None, "constant"):
         out.append("a, b × α(t)/α_max")
+    if st.get("init_generations") not in (None, 1):
+        out.append(f"{st['init_generations']} sampling generations")
     if st.get("imitate_noise") not in (None, "relative"):
         out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b) · layer RMS)")
     if st.get("env_options"):

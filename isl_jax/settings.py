@@ -140,6 +140,9 @@ class Settings:
         "--test-overlap or --retest false)", kind="bool"
     )
     beta: float = _field(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
+    init_generations: int = _field(
+        1, "generations of initial sampling (Alg. 1's sampling_num): every agent drawn afresh before the styles start"
+    )
     imitate_low: float | None = _field(None, "imitation range a of U(a, b) (Eq. 11)", kind="float")
     imitate_high: float | None = _field(None, "imitation range b of U(a, b) (Eq. 11)", kind="float")
     imitate_schedule: str | None = _field(
@@ -320,7 +323,7 @@ def _config(cls, settings: Settings, names: dict, **fixed):
 
 # Settings added after run folders were first saved, with the value those runs used.
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
-                       "env_options": {}, "paired_tests": False,
+                       "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.

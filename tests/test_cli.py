@@ -275,8 +275,10 @@ def test_help_documents_every_option():
 
 
 def test_settings_reach_the_optimiser_and_the_rollout():
-    s = Settings(env="hopper", test_overlap=True, exit_check=25, agent_chunk=4).resolved()
+    s = Settings(env="hopper", test_overlap=True, exit_check=25, agent_chunk=4, init_generations=3,
+                 imitate_noise="layer").resolved()
     assert s.isl_config().test_overlap and s.isl_config().max_env_steps == 4_000_000
+    assert (s.isl_config().init_generations, s.isl_config().imitate_noise) == (3, "layer")
     rcfg = s.rollout_config()
     assert (rcfg.exit_check, rcfg.chunk_size, rcfg.episode_length) == (25, 4, 1000)
     # Early exit is on by default (50-step blocks); 0 turns it off, as does null in an old config.json.
@@ -311,6 +313,8 @@ BAD_INPUT = [
     (["--reward-shift", "nan"], "reward_shift: expected a finite number"),
     (["--activation", "swish"], "unknown activation 'swish'"),
     (["--noise", "loud"], "unknown noise 'loud'"),
+    (["--imitate-noise", "absolute"], "unknown imitate_noise 'absolute'"),
+    (["--init-generations", "0"], "init_generations must be a positive integer"),
     (["--preset", "fast"], "unknown preset 'fast'"),
     (["--normalize-obs", "maybe"], "expected true or false"),
     (["--out", "/proc/no/such/dir"], "--out /proc/no/such/dir: cannot create it"),
