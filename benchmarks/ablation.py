@@ -212,6 +212,8 @@ VARIANTS = {
                                                              "imitate_low": -0.3, "imitate_high": 0.3,
                                                              "test_episodes": 1, "alpha_max": 1.0,
                                                              "init_generations": 10},
+    "linear-imitate-0.3-tests-1-alpha-1": {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3,
+                                           "test_episodes": 1, "alpha_max": 1.0},
     "linear-imitate-0.3-tests-1": {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1},
     "OpenES": {"algo": "OpenES"},
 }
