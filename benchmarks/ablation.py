@@ -204,7 +204,7 @@ VARIANTS = {
                                                               "imitate_low": -0.3, "imitate_high": 0.3,
                                                               "test_episodes": 1, "alpha_max": 0.5,
                                                               "imitate_schedule": "alpha"},
-    # alpha_max 0.1, 0.5, 1 gave 1,565, 1,648, 1,909 at 1M x 3: wider still, and with ten
+    # alpha_max 0.1, 0.5, 1 gave 1,565, 1,648, 1,909 at 1M x 3 (2: 2,144): wider still, and with ten
     # generations of initial sampling (100 random policies to start from instead of 10).
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
                                                      "imitate_high": 0.3, "test_episodes": 1, "alpha_max": 2.0},
@@ -212,6 +212,8 @@ VARIANTS = {
                                                              "imitate_low": -0.3, "imitate_high": 0.3,
                                                              "test_episodes": 1, "alpha_max": 1.0,
                                                              "init_generations": 10},
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-4": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
+                                                     "imitate_high": 0.3, "test_episodes": 1, "alpha_max": 4.0},
     "linear-imitate-0.3-tests-1-alpha-1": {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3,
                                            "test_episodes": 1, "alpha_max": 1.0},
     "linear-imitate-0.3-tests-1": {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1},
