@@ -29,6 +29,11 @@ RESULTS = ROOT / "benchmarks" / "results"
 
 # Each variant: CLI settings over the default preset (the measured best; see docs/ablation.md). The preset
 # may differ per task (settings.ENV_PRESETS): for swimmer "default" is plain-1.0's settings.
+# A linear policy, imitation within +-0.3 and one test episode; with ARS's shift (0.9 here, so
+# survival still pays a little), the best hopper cell of the screen, which its variants change.
+_LINEAR_IMITATE_03_TESTS_1 = {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1}
+_BEST_HOPPER = {"reward_shift": 0.9, **_LINEAR_IMITATE_03_TESTS_1}
+
 VARIANTS = {
     "default": {},
     "paper": {"preset": "paper"},
@@ -173,50 +178,33 @@ VARIANTS = {
     "shift-0.9-linear-imitate-0.5": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.5,
                                      "imitate_high": 0.5},
     "shift-0.9-linear-imitate-1": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -1.0, "imitate_high": 1.0},
-    "shift-0.9-linear-imitate-0.3-tests-1": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
-                                             "imitate_high": 0.3, "test_episodes": 1},
+    "shift-0.9-linear-imitate-0.3-tests-1": _BEST_HOPPER,
     "shift-0.9-linear-imitate-0.3-pop-20": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
                                             "imitate_high": 0.3, "pop": 20, "split": "10,6,4"},
     # Around the best screened cell (shift 0.9, linear, +-0.3, one test episode): the imitation
     # range between, the learners' step, every element perturbed, more imitators; and for
     # halfcheetah (no healthy reward, ARS's shift 0) the same without the shift.
-    "shift-0.9-linear-imitate-0.2-tests-1": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.2,
-                                             "imitate_high": 0.2, "test_episodes": 1},
-    "shift-0.9-linear-imitate-0.3-tests-1-alpha-0.5": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1, "alpha_max": 0.5},
-    "shift-0.9-linear-imitate-0.3-tests-1-p-full-1": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1, "p_full": 1.0},
-    "shift-0.9-linear-imitate-0.3-tests-1-split-352": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1, "split": "3,5,2"},
+    "shift-0.9-linear-imitate-0.2-tests-1": {**_BEST_HOPPER, "imitate_low": -0.2, "imitate_high": 0.2},
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-0.5": {**_BEST_HOPPER, "alpha_max": 0.5},
+    "shift-0.9-linear-imitate-0.3-tests-1-p-full-1": {**_BEST_HOPPER, "p_full": 1.0},
+    "shift-0.9-linear-imitate-0.3-tests-1-split-352": {**_BEST_HOPPER, "split": "3,5,2"},
     # Imitation that can change a weight's sign (best + U(a, b) * the layer's RMS): the relative
     # change of Eq. 11 keeps the signs of the first archived agent, and with them its basin.
-    "shift-0.9-linear-imitate-0.3-tests-1-layer": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
-                                                   "imitate_high": 0.3, "test_episodes": 1, "imitate_noise": "layer"},
-    "shift-0.9-linear-imitate-0.1-tests-1-layer": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.1,
-                                                   "imitate_high": 0.1, "test_episodes": 1, "imitate_noise": "layer"},
-    # The best cell's imitation range narrowing with alpha (+-0.3 at the start, +-0.03 at the end):
-    # its hopping seed plateaus from 0.6M steps on, where +-30% changes are too coarse to refine a gait.
-    "shift-0.9-linear-imitate-0.3-tests-1-anneal": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
-                                                    "imitate_high": 0.3, "test_episodes": 1,
-                                                    "imitate_schedule": "alpha"},
-    # The learners' step wider still (alpha_max 0.5 moved the two seeds that did not hop to ~1,000),
-    # and with the imitation range annealed.
-    "shift-0.9-linear-imitate-0.3-tests-1-alpha-1": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
-                                                     "imitate_high": 0.3, "test_episodes": 1, "alpha_max": 1.0},
-    "shift-0.9-linear-imitate-0.3-tests-1-alpha-0.5-anneal": {"reward_shift": 0.9, "hidden": "linear",
-                                                              "imitate_low": -0.3, "imitate_high": 0.3,
-                                                              "test_episodes": 1, "alpha_max": 0.5,
-                                                              "imitate_schedule": "alpha"},
-    # alpha_max 0.1, 0.5, 1 gave 1,565, 1,648, 1,909 at 1M x 3 (2: 2,144): wider still, and with ten
+    "shift-0.9-linear-imitate-0.3-tests-1-layer": {**_BEST_HOPPER, "imitate_noise": "layer"},
+    "shift-0.9-linear-imitate-0.1-tests-1-layer": {**_BEST_HOPPER, "imitate_low": -0.1, "imitate_high": 0.1,
+                                                   "imitate_noise": "layer"},
+    # The imitation range narrowing with alpha (+-0.3 at the start, +-0.03 at the end): a hopping
+    # seed stops improving once found, where +-30% changes may be too coarse to refine its gait.
+    "shift-0.9-linear-imitate-0.3-tests-1-anneal": {**_BEST_HOPPER, "imitate_schedule": "alpha"},
+    # The learners' step (Eq. 10's alpha_max), wider; with the annealed imitation range; with ten
     # generations of initial sampling (100 random policies to start from instead of 10).
-    "shift-0.9-linear-imitate-0.3-tests-1-alpha-2": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
-                                                     "imitate_high": 0.3, "test_episodes": 1, "alpha_max": 2.0},
-    "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-init-10": {"reward_shift": 0.9, "hidden": "linear",
-                                                             "imitate_low": -0.3, "imitate_high": 0.3,
-                                                             "test_episodes": 1, "alpha_max": 1.0,
+    **{f"shift-0.9-linear-imitate-0.3-tests-1-alpha-{a:g}": {**_BEST_HOPPER, "alpha_max": a} for a in (1.0, 2.0, 4.0)},
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-0.5-anneal": {**_BEST_HOPPER, "alpha_max": 0.5,
+                                                              "imitate_schedule": "alpha"},
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-init-10": {**_BEST_HOPPER, "alpha_max": 1.0,
                                                              "init_generations": 10},
-    "shift-0.9-linear-imitate-0.3-tests-1-alpha-4": {"reward_shift": 0.9, "hidden": "linear", "imitate_low": -0.3,
-                                                     "imitate_high": 0.3, "test_episodes": 1, "alpha_max": 4.0},
-    "linear-imitate-0.3-tests-1-alpha-1": {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3,
-                                           "test_episodes": 1, "alpha_max": 1.0},
-    "linear-imitate-0.3-tests-1": {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1},
+    "linear-imitate-0.3-tests-1-alpha-1": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": 1.0},
+    "linear-imitate-0.3-tests-1": _LINEAR_IMITATE_03_TESTS_1,
     "OpenES": {"algo": "OpenES"},
 }
 def budget(task: str) -> int:
@@ -301,7 +289,8 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
 RECORDED_SETTINGS = (
     "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
     "common_keys", "episodes", "retest", "paired_tests", "archive_size", "learners", "imitate_low", "imitate_high",
-    "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden", "alpha_max", "test_episodes", "p_full", "activation",
+    "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden", "alpha_max",
+    "test_episodes", "p_full", "activation",
     "test_overlap", "env_options", "seed", "reward_shift",
 )
 
