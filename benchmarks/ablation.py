@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import subprocess
 import sys
 import time
@@ -275,14 +276,44 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
         cmd = base + ["--env", task, "--seeds", str(seeds), "--max-steps", str(budget), "--out", str(parent),
                       *options, *extra]
     print(" ".join(cmd[1:]), flush=True)
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-    lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if "warp" not in ln.lower()]
+    stdout, stderr, returncode = _run_cli(cmd)
+    lines = [ln for ln in (stdout + stderr).splitlines() if "warp" not in ln.lower()]
     print("\n".join(lines[-2:]), flush=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{task}/{variant}: exit {proc.returncode}: {lines[-1] if lines else ''}")
+    if returncode == EXIT_INTERRUPTED:
+        raise CellInterrupted(f"{task}/{variant}: interrupted; its checkpoint is saved and the next call resumes it")
+    if returncode != 0:
+        raise RuntimeError(f"{task}/{variant}: exit {returncode}: {lines[-1] if lines else ''}")
     folder = _run_folder(parent)
     summary = json.loads((folder / "summary.json").read_text())
     return _record(folder, summary) if summary["stopped"] == "budget" or record_cut else None
+
+
+EXIT_INTERRUPTED = 130  # the CLI's exit code after Ctrl-C or SIGTERM (its checkpoint saved)
+
+
+class CellInterrupted(Exception):
+    """A cell's CLI run stopped by Ctrl-C or SIGTERM: the harness says so in one line, exit 130."""
+
+
+def _run_cli(cmd):
+    """Run a cell's CLI command; Ctrl-C or SIGTERM here is passed on to it (the CLI checkpoints and exits 130;
+    a second signal only repeats the request), and the call waits for it to finish."""
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    term = signal.signal(signal.SIGTERM, lambda *_: proc.send_signal(signal.SIGTERM))
+    try:
+        try:
+            stdout, stderr = proc.communicate()
+        except KeyboardInterrupt:
+            proc.send_signal(signal.SIGINT)
+            while True:
+                try:
+                    stdout, stderr = proc.communicate()
+                    break
+                except KeyboardInterrupt:
+                    continue
+    finally:
+        signal.signal(signal.SIGTERM, term)
+    return stdout, stderr, proc.returncode
 
 
 # The settings a cell's record lists (what its variants change, and what Table 1 matches on).
@@ -538,6 +569,14 @@ def main(argv=None) -> int:
         if args.readme:
             write_between_markers(Path(args.readme), "ablation-table", text)
         return 0
+    try:
+        return _run_cells(args, tasks, variants, path, runs)
+    except CellInterrupted as err:
+        print(f"ablation: {err}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _run_cells(args, tasks, variants, path, runs) -> int:
     t_end = time.time() + 60 * args.time_limit
     for task in tasks:
         cell_budget = int(args.budget or budget(task))

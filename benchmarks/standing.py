@@ -50,7 +50,8 @@ def standing_terms(env_name: str, episodes: int = train.FINAL_EPISODES, seed: in
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--env", default="ant", help="task name (default ant)")
-    ap.add_argument("--episodes", type=int, default=train.FINAL_EPISODES, help="episodes (default: the final evaluation's)")
+    ap.add_argument("--episodes", type=int, default=train.FINAL_EPISODES,
+                    help="episodes (default: the final evaluation's)")
     ap.add_argument("--out", type=Path, help="write the result as JSON here")
     args = ap.parse_args(argv)
     start = time.time()

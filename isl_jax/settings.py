@@ -41,6 +41,9 @@ PRESETS = {
         "imitate_schedule": "constant",
         "imitate_noise": "relative",
         "reward_shift": 0.0,
+        "hidden": (64, 64),
+        "alpha_max": 0.1,
+        "test_episodes": 5,
     },
     "paper": {
         "param": "plain",
@@ -60,6 +63,9 @@ PRESETS = {
         "imitate_schedule": "constant",
         "imitate_noise": "relative",
         "reward_shift": 0.0,
+        "hidden": (64, 64),
+        "alpha_max": 0.1,
+        "test_episodes": 5,
     },
 }
 
@@ -101,12 +107,12 @@ class Settings:
     seeds: int = _field(1, "independent seeds, run together in one compiled program")
     seed: int = _field(0, "base random seed")
     episode_length: int | None = _field(None, "episode limit (default: 1000; 50 for reacher)")
-    test_episodes: int = _field(5, "test episodes of each generation's best agent")
-    hidden: tuple = _field(
-        (64, 64), "hidden layer widths of the MLP policy; linear (or none): no hidden layer", kind="hidden"
+    test_episodes: int | None = _field(None, "test episodes of each generation's best agent", kind="int")
+    hidden: tuple | None = _field(
+        None, "hidden layer widths of the MLP policy; linear (or none): no hidden layer", kind="hidden"
     )
     activation: str = _field("tanh", "hidden activation: tanh, relu or elu")
-    alpha_max: float = _field(0.1, "largest Levy step size (Eq. 10)")
+    alpha_max: float | None = _field(None, "largest Levy step size (Eq. 10)", kind="float")
     alpha_min: float = _field(0.01, "smallest Levy step size (Eq. 10)")
     alpha_schedule: str = _field("cos_p2", "Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2")
     clip: float = _field(1.5, "clamp factor on best's per-layer bounds")
@@ -194,12 +200,12 @@ class Settings:
     def __post_init__(self):
         # KEY=VALUE text or a mapping, as the library or a config file gives it: one canonical form.
         object.__setattr__(self, "env_options", parse_options(self.env_options))
-        for name in ("pop", "seeds", "test_episodes", "checkpoint_every", "unroll", "final_episodes"):
+        for name in ("pop", "seeds", "checkpoint_every", "unroll", "final_episodes"):
             _positive(name, getattr(self, name))
         if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
             raise SettingsError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
         optional = ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes", "episodes",
-                    "archive_size")
+                    "archive_size", "test_episodes")
         for name in optional:
             if getattr(self, name) is not None:
                 _positive(name, getattr(self, name))
@@ -217,7 +223,8 @@ class Settings:
         for name in ("hidden_gain", "output_gain", "init_scale"):
             if getattr(self, name) is not None and getattr(self, name) <= 0:
                 raise SettingsError(f"{name} must be > 0, got {getattr(self, name)}")
-        if any(not isinstance(h, int) or isinstance(h, bool) or h <= 0 for h in self.hidden):
+        if self.hidden is not None and any(not isinstance(h, int) or isinstance(h, bool) or h <= 0
+                                           for h in self.hidden):
             raise SettingsError(f"hidden sizes must be positive integers, got {','.join(map(str, self.hidden))}")
         if self.solver_preset not in ("fast", "brax"):
             raise SettingsError(f"solver_preset must be fast or brax, got {self.solver_preset!r}")

@@ -17,8 +17,11 @@ os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
 if "--xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --xla_backend_optimization_level=0".strip()
 
+# MJX prints "Failed to import warp" lines the first time a process imports it; imported here (mjx),
+# they never land in a test's captured output, whichever test a run starts with.
 import jax  # noqa: E402
 import pytest  # noqa: E402
+from mujoco import mjx  # noqa: E402, F401
 
 import envs  # noqa: E402
 from isl_jax import rollout  # noqa: E402

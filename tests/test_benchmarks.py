@@ -222,3 +222,40 @@ def test_standing_plays_zero_actions_on_the_final_evaluations_start_states():
     assert result["episodes"] == 4 and result["terms"]["reward_ctrl"] == 0.0  # no action, no control cost
     assert result["return"] == pytest.approx(sum(result["terms"].values()), abs=1e-4)
     assert 0 < result["length"] <= result["episode_length"]
+
+
+def test_ablation_passes_ctrl_c_to_the_cells_run_and_waits_for_its_checkpoint(tmp_path):
+    import os
+    import signal
+    import sys
+    import threading
+
+    from benchmarks import ablation
+
+    # A stand-in for the CLI: on SIGINT it "saves" (writes a file), prints, and exits 130.
+    saved = tmp_path / "saved"
+    child = (f"import signal, sys, time, pathlib\n"
+             f"def stop(*_):\n    time.sleep(0.5); pathlib.Path({str(saved)!r}).write_text('ok')\n"
+             f"    print('checkpoint saved'); sys.exit(130)\n"
+             f"signal.signal(signal.SIGINT, stop)\nprint('ready', flush=True)\n"
+             f"while True: time.sleep(0.05)\n")
+    timer = threading.Timer(1.5, os.kill, (os.getpid(), signal.SIGINT))  # Ctrl-C to the harness alone
+    timer.start()
+    try:
+        stdout, _, code = ablation._run_cli([sys.executable, "-c", child])
+    finally:
+        timer.cancel()
+    assert code == ablation.EXIT_INTERRUPTED and saved.read_text() == "ok"
+    assert stdout.split() == ["ready", "checkpoint", "saved"]
+
+
+def test_an_interrupted_cell_is_one_line_and_exit_130(tmp_path, monkeypatch, capsys):
+    from benchmarks import ablation
+
+    monkeypatch.setattr(ablation, "_run_cli", lambda cmd: ("", "interrupted: checkpoint saved\n", 130))
+    code = ablation.main(["--tasks", "point", "--variants", "default", "--seeds", "1", "--budget", "1000",
+                          "--runs", str(tmp_path / "runs"), "--results", str(tmp_path / "r.json")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 130
+    assert err == ["ablation: point/default: interrupted; its checkpoint is saved and the next call resumes it"]
+    assert not (tmp_path / "r.json").exists() or "point" not in json.loads((tmp_path / "r.json").read_text())["cells"]

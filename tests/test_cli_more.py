@@ -6,7 +6,14 @@ import os
 
 import numpy as np
 import pytest
-from test_cli import BASE, STEPS, cli, comparable, only_run, straight  # noqa: F401 (a fixture: the same run)
+from test_cli import BASE, STEPS, cli, comparable, only_run, straight_run
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory):
+    """test_cli.py's uninterrupted reference run (made once per session, shared)."""
+    return straight_run(tmp_path_factory)
+
 
 # The paper preset's reference numbers are reacher's (physics, not plumbing).
 REACHER = ["--env", "reacher", "--pop", "10", "--chunk", "1", "--quiet", "--seed", "3"]
