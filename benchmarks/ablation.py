@@ -204,7 +204,7 @@ VARIANTS = {
                                                               "imitate_schedule": "alpha"},
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-init-10": {**_BEST_HOPPER, "alpha_max": 1.0,
                                                              "init_generations": 10},
-    "linear-imitate-0.3-tests-1-alpha-1": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": 1.0},
+    **{f"linear-imitate-0.3-tests-1-alpha-{a:g}": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": a} for a in (1.0, 2.0)},
     "linear-imitate-0.3-tests-1": _LINEAR_IMITATE_03_TESTS_1,
     "OpenES": {"algo": "OpenES"},
 }
