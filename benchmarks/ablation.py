@@ -204,6 +204,11 @@ VARIANTS = {
                                                               "imitate_schedule": "alpha"},
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-init-10": {**_BEST_HOPPER, "alpha_max": 1.0,
                                                              "init_generations": 10},
+    # Newcomers scored by their own test episode, not paired with the archive's best: on a start state
+    # where the best falls, a newcomer that falls a little later scores above it, and the retest shift
+    # then carries every archive entry down with it (the archived curves collapse to ~25 at once).
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-unpaired": {**_BEST_HOPPER, "alpha_max": 1.0,
+                                                              "paired_tests": False},
     **{f"linear-imitate-0.3-tests-1-alpha-{a:g}": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": a} for a in (1.0, 2.0)},
     "linear-imitate-0.3-tests-1": _LINEAR_IMITATE_03_TESTS_1,
     "OpenES": {"algo": "OpenES"},
