@@ -155,14 +155,36 @@ def ran_column_settings(task: str, algo: str, rec: dict, quick: bool = False) ->
     return all(getattr(ran, k) == getattr(wanted, k) for k in ablation.RECORDED_SETTINGS if k != "preset")
 
 
+# What EA and OpenES take from ISL's default settings (their policy and training fitness), with the
+# values cells recorded before a setting was listed ran with.
+POP_POLICY = {"param": None, "output_gain": None, "normalize_obs": None, "common_keys": None,
+              "hidden": [64, 64], "reward_shift": 0.0}
+
+
+def pop_policy(task: str, quick: bool = False) -> dict:
+    """The policy definition and training fitness EA and OpenES run on ``task`` today: ISL's."""
+    from isl_jax.settings import Settings
+
+    rcfg = Settings(env=task, episode_length=50 if quick else None).resolved().rollout_config()
+    return {k: list(getattr(rcfg, k)) if k == "hidden" else getattr(rcfg, k) for k in POP_POLICY}
+
+
+def _ran_pop_policy(task: str, cell: dict, quick: bool = False) -> bool:
+    ran, today = cell["settings"], pop_policy(task, quick)
+    return all((ran.get(k) if ran.get(k) is not None else old) == today[k] for k, old in POP_POLICY.items())
+
+
 def current_cell(results: dict, task: str, algo: str, quick: bool = False) -> dict | None:
-    """The results file's cell, unless it is an ISL column's that ran other settings than the
-    column has today (its defaults changed since): such a cell is run (or reused) again. A cell
-    that lists no settings cannot be checked and stands."""
+    """The results file's cell, unless it ran other settings than the column has today (its
+    defaults changed since: an ISL column's settings, or the policy and training fitness that EA
+    and OpenES take from ISL's): such a cell is run (or reused) again. A cell that lists no
+    settings cannot be checked and stands."""
     cell = results.get("cells", {}).get(task, {}).get(algo)
-    if cell is None or algo not in ISL_COLUMNS or "settings" not in cell:
+    if cell is None or "settings" not in cell:
         return cell
-    if not ran_column_settings(task, algo, cell, quick):
+    if algo in ("EA", "OpenES"):
+        return cell if _ran_pop_policy(task, cell, quick) else None
+    if algo in ISL_COLUMNS and not ran_column_settings(task, algo, cell, quick):
         return None
     return cell
 
@@ -294,9 +316,14 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
     chunk = max(1, gens_total // 20)
     keys = jax.vmap(lambda i: jax.random.fold_in(jax.random.key(0), i))(jnp.arange(seeds))
     carry = jax.vmap(init)(keys)
-    saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0, "budget": budget}
-    if ckpt.is_file() and pickle.loads(ckpt.read_bytes()).get("budget") == budget:  # else: start again
-        saved = pickle.loads(ckpt.read_bytes())
+    policy = pop_policy(task, quick)
+    saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0, "budget": budget, "policy": policy}
+    if ckpt.is_file():
+        old = pickle.loads(ckpt.read_bytes())
+        # A carry saved before it named its policy ran the MLP on the task's own reward.
+        ran = old.get("policy", {**policy, "hidden": POP_POLICY["hidden"], "reward_shift": POP_POLICY["reward_shift"]})
+        if old.get("budget") == budget and ran == policy:  # else: start again
+            saved = old
         carry = jax.tree.unflatten(jax.tree.structure(carry), [jnp.asarray(x) for x in saved.pop("leaves")])
     t0 = time.time()
     step = jax.jit(jax.vmap(lambda c: jax.lax.scan(gen, c, None, chunk)[0]))

@@ -97,6 +97,20 @@ def test_table1_runs_an_isl_cell_again_once_its_column_settings_changed():
     assert table1.plot_curves({"cells": {"hopper": {"ISL": before}}}, Path("."), "unused") == []  # no curve either
 
 
+def test_ea_and_openes_cells_run_again_once_the_policy_they_take_from_isl_changed():
+    # A cell recorded before hidden and reward_shift were listed ran the 64-64 MLP on the true reward.
+    ran = {"param": "fan_in", "output_gain": 0.1, "normalize_obs": True, "common_keys": True, "hidden": None,
+           "reward_shift": None}
+    cell = {"settings": ran, "final_eval": {"mean": 1.0, "std": 0.0, "per_seed_mean": [1.0] * 5}}
+    results = {"cells": {"reacher": {"EA": cell}, "hopper": {"EA": cell, "OpenES": cell}}}
+    assert table1.current_cell(results, "reacher", "EA") is cell  # reacher's default policy is that one
+    assert table1.pop_policy("hopper")["hidden"] == [] and table1.pop_policy("hopper")["reward_shift"] == 0.9
+    assert table1.current_cell(results, "hopper", "EA") is None  # hopper's is linear, shifted by 0.9
+    assert table1.current_cell(results, "hopper", "OpenES") is None
+    today = {"cells": {"hopper": {"EA": {**cell, "settings": table1.pop_policy("hopper")}}}}
+    assert table1.current_cell(today, "hopper", "EA") is not None
+
+
 def test_table1_refuses_unknown_names(capsys):
     assert table1.main(["--algos", "ISL,A2C"]) == 2
     assert "A2C" in capsys.readouterr().err
