@@ -210,6 +210,11 @@ VARIANTS = {
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-unpaired": {**_BEST_HOPPER, "alpha_max": 1.0,
                                                               "paired_tests": False},
     **{f"linear-imitate-0.3-tests-1-alpha-{a:g}": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": a} for a in (1.0, 2.0)},
+    # Halfcheetah's start states change a linear policy's return by thousands (a training return of
+    # 2,469 tested at 4,282): five test episodes a generation again, or newcomers unpaired.
+    "linear-imitate-0.3-alpha-2": {**_LINEAR_IMITATE_03_TESTS_1, "test_episodes": 5, "alpha_max": 2.0},
+    "linear-imitate-0.3-tests-1-alpha-2-unpaired": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": 2.0,
+                                                    "paired_tests": False},
     "linear-imitate-0.3-tests-1": _LINEAR_IMITATE_03_TESTS_1,
     "OpenES": {"algo": "OpenES"},
 }
