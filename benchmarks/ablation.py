@@ -209,6 +209,9 @@ VARIANTS = {
     # then carries every archive entry down with it (the archived curves collapse to ~25 at once).
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-unpaired": {**_BEST_HOPPER, "alpha_max": 1.0,
                                                               "paired_tests": False},
+    # Or paired newcomers, but a re-test moves the best's own score only (--paired-shift false).
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-own-retests": {**_BEST_HOPPER, "alpha_max": 1.0,
+                                                                 "paired_shift": False},
     **{f"linear-imitate-0.3-tests-1-alpha-{a:g}": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": a} for a in (1.0, 2.0)},
     # Halfcheetah's start states change a linear policy's return by thousands (a training return of
     # 2,469 tested at 4,282): five test episodes a generation again, or newcomers unpaired.
@@ -329,7 +332,8 @@ def _run_cli(cmd):
 # The settings a cell's record lists (what its variants change, and what Table 1 matches on).
 RECORDED_SETTINGS = (
     "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
-    "common_keys", "episodes", "retest", "paired_tests", "archive_size", "learners", "imitate_low", "imitate_high",
+    "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
+    "imitate_high",
     "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden", "alpha_max",
     "test_episodes", "p_full", "activation",
     "test_overlap", "env_options", "seed", "reward_shift",
@@ -489,7 +493,9 @@ def table(results) -> str:
                 param = st["param"] + (f" ({st['hidden_gain']:g}, {st['output_gain']:g})" if st["param"] == "fan_in"
                                        else f" (init {st['init_scale']:g})")
                 yes = {True: "yes", False: "no"}
-                paired = " (paired)" if st.get("paired_tests") else ""
+                paired = ""
+                if st.get("paired_tests"):
+                    paired = " (paired, own re-tests)" if st.get("paired_shift") is False else " (paired)"
                 retest = f"{yes[st['retest']]}{paired}, {st.get('archive_size') or 1}"
                 cols = (f"{param} | {st['noise']} | {yes[st['normalize_obs']]} | {yes[st['common_keys']]} | {retest} "
                         f"| {st.get('learners') or 'own'} | {st['imitate_low']:g}, {st['imitate_high']:g} "

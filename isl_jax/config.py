@@ -57,6 +57,12 @@ class ISLConfig:
     # return's variance is the start state: on reacher the paired difference of two archived
     # policies has about 1/8 of one return's standard deviation.)
     paired_tests: bool = False
+    # With ``paired_tests``: whether a re-test moves every archive entry's score with the best's
+    # (True) or the best's own score only (False). Moving them all keeps the order set by paired
+    # comparisons, and with it a bad entry that reached the top on one unlucky pairing (a newcomer
+    # that fell a little later than the best, on a start state where the best fell): the entries
+    # it displaced sink with it. Re-tested on its own, it sinks below them again.
+    paired_shift: bool = True
     # Which agents the learning style moves (Eq. 8's theta_i(t)): "own", each learner its own
     # vector from generation to generation; "ranked", the n_learn fittest agents of the last
     # generation (by training fitness), whichever style produced them.
@@ -130,11 +136,13 @@ class ISLConfig:
             raise ConfigError(
                 f"imitate_noise must be one of {', '.join(IMITATE_NOISES)}, got {self.imitate_noise!r}"
             )
-        for name in ("test_overlap", "retest", "paired_tests"):
+        for name in ("test_overlap", "retest", "paired_tests", "paired_shift"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.paired_tests and not self.retest:
             raise ConfigError("paired_tests compares the generation's best with the re-tested best: it needs retest")
+        if not self.paired_shift and not self.paired_tests:
+            raise ConfigError("paired_shift=False changes how paired tests re-score the archive: it needs paired_tests")
         if self.paired_tests and self.test_overlap:
             raise ConfigError("paired_tests needs the tests in a call of their own: it does not work with test_overlap")
         for name in ("test_episodes", "init_generations", "max_env_steps", "archive_size"):

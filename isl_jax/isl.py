@@ -183,10 +183,11 @@ def _push(archive: Archive, theta: jax.Array, test_fitness: jax.Array, count, co
     return _sorted(both, jnp.argsort(-both.test_fitness, stable=True)[:k])
 
 
-def _retest(archive: Archive, retest_fitness: jax.Array, context, paired: bool = False) -> Archive:
+def _retest(archive: Archive, retest_fitness: jax.Array, context, paired: bool = False) -> tuple[Archive, jax.Array]:
     """Fold fresh test episodes of the best entry into its score (the mean of all its test
     episodes), give it the context they ran with, and re-sort. ``paired``: every other entry's
-    score moves with the best's (their order relative to it was set by paired comparisons)."""
+    score moves with the best's (their order relative to it was set by paired comparisons).
+    Returns the archive and the re-tested entry's new score."""
     n = retest_fitness.shape[0]
     count = archive.test_count[0]
     score = (archive.test_fitness[0] * count + jnp.sum(sanitize(retest_fitness))) / (count + n)
@@ -200,7 +201,7 @@ def _retest(archive: Archive, retest_fitness: jax.Array, context, paired: bool =
         test_count=archive.test_count.at[0].add(n),
         context=jax.tree.map(lambda a, c: a.at[0].set(c), archive.context, context),
     )
-    return _sorted(updated, jnp.argsort(-updated.test_fitness, stable=True))
+    return _sorted(updated, jnp.argsort(-updated.test_fitness, stable=True)), score
 
 
 def tell(
@@ -235,14 +236,17 @@ def tell(
     tests = jnp.where(valid, jnp.sum(test_steps), 0).astype(jnp.int32)
     if cfg.retest:
         has_best = jnp.isfinite(archive.best_test_fitness)
-        retested = _retest(archive, retest_fitness, context, cfg.paired_tests)
+        retested, retested_score = _retest(archive, retest_fitness, context, cfg.paired_tests and cfg.paired_shift)
         archive = jax.tree.map(lambda new, old: jnp.where(has_best, new, old), retested, archive)
         tests = tests + jnp.where(has_best, jnp.sum(retest_steps), 0).astype(jnp.int32)
     mean_test = jnp.where(valid, jnp.mean(test_fitness), -jnp.inf)
     if cfg.paired_tests:
         # The newcomer's score: the (re-tested) best's plus their mean difference on the same
         # start states; its own mean where there is nothing finite to pair with.
-        paired = archive.best_test_fitness + jnp.mean(sanitize(test_fitness) - retest_fitness)
+        # The re-tested entry's score: with the shift it is still the top one (every entry moved with
+        # it); without, the re-sort may have put another entry above it.
+        against = archive.best_test_fitness if cfg.paired_shift else retested_score
+        paired = against + jnp.mean(sanitize(test_fitness) - retest_fitness)
         pairable = has_best & jnp.all(jnp.isfinite(retest_fitness))  # then the re-tested score is finite too
         mean_test = jnp.where(valid & pairable, paired, mean_test)
     archive = _push(archive, tested, mean_test, test_fitness.shape[0], context)

@@ -34,6 +34,7 @@ PRESETS = {
         "episodes": 1,
         "retest": True,
         "paired_tests": True,
+        "paired_shift": True,
         "archive_size": 5,
         "learners": "ranked",
         "imitate_low": -0.1,
@@ -56,6 +57,7 @@ PRESETS = {
         "episodes": 1,
         "retest": False,
         "paired_tests": False,
+        "paired_shift": True,
         "archive_size": 1,
         "learners": "own",
         "imitate_low": -1.0,
@@ -150,6 +152,10 @@ class Settings:
         None, "with --retest: the generation's best and the archived best are tested on the same start states, "
         "the newcomer scored by the best's score plus their paired difference (true/false; unset, false with "
         "--test-overlap or --retest false)", kind="bool"
+    )
+    paired_shift: bool | None = _field(
+        None, "with --paired-tests: a re-test moves every archive entry's score with the best's (true) or only the "
+        "best's own (false)", kind="bool"
     )
     beta: float = _field(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
     init_generations: int = _field(
@@ -337,7 +343,7 @@ def _config(cls, settings: Settings, names: dict, **fixed):
 # Settings added after run folders were first saved, with the value those runs used.
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
-                       "reward_shift": 0.0}
+                       "reward_shift": 0.0, "paired_shift": True}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

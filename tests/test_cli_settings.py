@@ -38,6 +38,7 @@ VALUES = {
     "--episodes": ["1", "3", "0"],
     "--retest": ["yes", "no"],
     "--paired-tests": ["true", "false"],
+    "--paired-shift": ["true", "false", "x"],
     "--beta": ["1.5", "2.5", "0"],
     "--imitate-low": ["-1", "-0.2", "1"],
     "--imitate-high": ["1", "0.2", "-2"],

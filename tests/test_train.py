@@ -114,6 +114,29 @@ def test_paired_tests_score_a_newcomer_by_its_difference_from_the_retested_best(
     np.testing.assert_array_equal(state.archive.theta[:3], jnp.stack([theta1[3], theta0[3], theta2[3]]))
 
 
+def test_without_the_paired_shift_a_retest_moves_only_the_best_and_a_bad_top_sinks_below_the_others():
+    cfg = isl.ISLConfig(pop_size=4, split=(2, 1, 1), test_episodes=3, retest=True, paired_tests=True,
+                         paired_shift=False, archive_size=5)
+    ones, three = jnp.ones(4, jnp.int32), jnp.ones(3, jnp.int32)
+    state = isl.init(jax.random.key(0), 8, cfg)
+    theta0 = jax.random.normal(jax.random.key(1), (4, 8))
+    state, _ = isl.tell(state, theta0, jnp.arange(4.0), ones, jnp.array([3.0, 4.0, 5.0]), three,
+                        cfg, retest_fitness=jnp.zeros(3), retest_steps=three)
+    theta1 = theta0 + 1.0  # enters at 2.5 + 1 = 3.5 over the re-tested best's 2.5, as with the shift
+    state, _ = isl.tell(state, theta1, jnp.arange(4.0), ones, jnp.full(3, 2.0), three,
+                        cfg, retest_fitness=jnp.ones(3), retest_steps=three)
+    np.testing.assert_allclose(state.archive.test_fitness[:2], [3.5, 2.5])
+    # Its re-test at 0, 0, 0 lowers it to 1.75 and nothing else: the entry it displaced (2.5) leads
+    # again; a challenger 2 worse than the re-tested one (1.75) on the same start states enters at -0.25.
+    theta2 = theta0 - 1.0
+    state, _ = isl.tell(state, theta2, jnp.arange(4.0), ones, jnp.full(3, -2.0), three,
+                        cfg, retest_fitness=jnp.zeros(3), retest_steps=three)
+    np.testing.assert_allclose(state.archive.test_fitness[:3], [2.5, 1.75, -0.25])
+    np.testing.assert_array_equal(state.archive.theta[:3], jnp.stack([theta0[3], theta1[3], theta2[3]]))
+    with pytest.raises(isl.ConfigError, match="needs paired_tests"):
+        isl.ISLConfig(paired_shift=False)
+
+
 def test_paired_tests_meet_the_same_start_states():
     # A test return of start-state noise (from the episode's key) plus the agent's first weight:
     # paired, the noise cancels and the archive's two entries differ by their weights exactly.
