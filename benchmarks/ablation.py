@@ -209,6 +209,9 @@ VARIANTS = {
     # then carries every archive entry down with it (the archived curves collapse to ~25 at once).
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-unpaired": {**_BEST_HOPPER, "alpha_max": 1.0,
                                                               "paired_tests": False},
+    # Walker2d: with a shift of 0.9 most seeds never stay up (a random linear walker falls in ~20 steps,
+    # a still one in ~106): half the alive bonus left pays for staying up longer.
+    "shift-0.5-linear-imitate-0.3-tests-1-alpha-1": {**_BEST_HOPPER, "reward_shift": 0.5, "alpha_max": 1.0},
     # Or paired newcomers, but a re-test moves the best's own score only (--paired-shift false).
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-own-retests": {**_BEST_HOPPER, "alpha_max": 1.0,
                                                                  "paired_shift": False},
