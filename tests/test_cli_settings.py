@@ -131,15 +131,17 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
 
     hopper = Settings(env="hopper").resolved()
     assert (hopper.reward_shift, hopper.hidden, hopper.imitate_low, hopper.imitate_high) == (0.9, (), -0.3, 0.3)
-    assert (hopper.test_episodes, hopper.alpha_max) == (1, 1.0)
+    assert (hopper.test_episodes, hopper.alpha_max, hopper.paired_tests, hopper.paired_shift) == (1, 1.0, True, False)
     assert hopper.isl_config().test_episodes == 1 and hopper.rollout_config().hidden == ()
     given = Settings(env="hopper", hidden=(8,), alpha_max=0.5, test_episodes=2).resolved()
     assert (given.hidden, given.alpha_max, given.test_episodes, given.reward_shift) == ((8,), 0.5, 2, 0.9)
     paper = Settings(env="hopper", preset="paper").resolved()
     assert (paper.reward_shift, paper.hidden, paper.test_episodes, paper.alpha_max) == (0.0, (64, 64), 5, 0.1)
+    assert paper.isl_config().paired_tests is False and paper.isl_config().paired_shift is True
     for env in ("reacher", "walker2d", "ant"):  # the other tasks keep the MLP, five tests, alpha_max 0.1
         other = Settings(env=env).resolved()
         assert (other.reward_shift, other.hidden, other.test_episodes, other.alpha_max) == (0.0, (64, 64), 5, 0.1)
+        assert other.paired_shift is True
     # A run folder saved these settings resolved: it resumes with what it ran, whatever the preset says now.
     saved = Settings.from_run(Settings(env="hopper", preset="paper").resolved().to_json() | {"preset": "default"})
     assert (saved.resolved().hidden, saved.resolved().alpha_max) == ((64, 64), 0.1)
