@@ -268,6 +268,8 @@ class Settings:
         preset = {k: v for k, v in preset_values(self.preset, self.env).items() if getattr(self, k) is None}
         if self.paired_tests is None and (self.test_overlap or not preset.get("retest", self.retest)):
             preset["paired_tests"] = False  # paired tests need re-testing and a test call of their own
+            if self.paired_shift is None:
+                preset["paired_shift"] = True  # a preset's choice for paired tests, which are off
         return dataclasses.replace(
             self,
             max_steps=self.max_steps or spec.max_env_steps,

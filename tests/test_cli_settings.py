@@ -135,6 +135,11 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     assert hopper.isl_config().test_episodes == 1 and hopper.rollout_config().hidden == ()
     given = Settings(env="hopper", hidden=(8,), alpha_max=0.5, test_episodes=2).resolved()
     assert (given.hidden, given.alpha_max, given.test_episodes, given.reward_shift) == ((8,), 0.5, 2, 0.9)
+    # --test-overlap turns paired tests off, and with them the preset's choice of how they re-test.
+    overlap = Settings(env="hopper", test_overlap=True).resolved()
+    assert (overlap.paired_tests, overlap.paired_shift) == (False, True) and overlap.isl_config().test_overlap
+    with pytest.raises(ValueError, match="needs paired_tests"):  # the CLI: one line, exit 2
+        Settings(env="hopper", test_overlap=True, paired_shift=False).resolved().isl_config()
     paper = Settings(env="hopper", preset="paper").resolved()
     assert (paper.reward_shift, paper.hidden, paper.test_episodes, paper.alpha_max) == (0.0, (64, 64), 5, 0.1)
     assert paper.isl_config().paired_tests is False and paper.isl_config().paired_shift is True
