@@ -336,10 +336,8 @@ def _run_cli(cmd):
 RECORDED_SETTINGS = (
     "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
     "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
-    "imitate_high",
-    "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden", "alpha_max",
-    "test_episodes", "p_full", "activation",
-    "test_overlap", "env_options", "seed", "reward_shift",
+    "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
+    "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
 )
 
 

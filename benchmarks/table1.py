@@ -161,17 +161,27 @@ POP_POLICY = {"param": None, "output_gain": None, "normalize_obs": None, "common
               "hidden": [64, 64], "reward_shift": 0.0}
 
 
+def _policy_of(rcfg) -> dict:
+    """The ``POP_POLICY`` entries of a rollout config, as a record lists them."""
+    return {k: list(getattr(rcfg, k)) if k == "hidden" else getattr(rcfg, k) for k in POP_POLICY}
+
+
 def pop_policy(task: str, quick: bool = False) -> dict:
     """The policy definition and training fitness EA and OpenES run on ``task`` today: ISL's."""
     from isl_jax.settings import Settings
 
-    rcfg = Settings(env=task, episode_length=50 if quick else None).resolved().rollout_config()
-    return {k: list(getattr(rcfg, k)) if k == "hidden" else getattr(rcfg, k) for k in POP_POLICY}
+    return _policy_of(Settings(env=task, episode_length=50 if quick else None).resolved().rollout_config())
+
+
+def _as_ran(listed: dict, today: dict) -> dict:
+    """What a record or carry that lists ``listed`` ran: an entry it does not list is the value of
+    the time before it was listed (``POP_POLICY``), or today's where that has none."""
+    return {k: next(v for v in (listed.get(k), old, today[k]) if v is not None) for k, old in POP_POLICY.items()}
 
 
 def _ran_pop_policy(task: str, cell: dict, quick: bool = False) -> bool:
-    ran, today = cell["settings"], pop_policy(task, quick)
-    return all((ran.get(k) if ran.get(k) is not None else old) == today[k] for k, old in POP_POLICY.items())
+    today = pop_policy(task, quick)
+    return _as_ran(cell["settings"], today) == today
 
 
 def current_cell(results: dict, task: str, algo: str, quick: bool = False) -> dict | None:
@@ -316,13 +326,11 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
     chunk = max(1, gens_total // 20)
     keys = jax.vmap(lambda i: jax.random.fold_in(jax.random.key(0), i))(jnp.arange(seeds))
     carry = jax.vmap(init)(keys)
-    policy = pop_policy(task, quick)
+    policy = _policy_of(rcfg)
     saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0, "budget": budget, "policy": policy}
     if ckpt.is_file():
         old = pickle.loads(ckpt.read_bytes())
-        # A carry saved before it named its policy ran the MLP on the task's own reward.
-        ran = old.get("policy", {**policy, "hidden": POP_POLICY["hidden"], "reward_shift": POP_POLICY["reward_shift"]})
-        if old.get("budget") == budget and ran == policy:  # else: start again
+        if old.get("budget") == budget and _as_ran(old.get("policy", {}), policy) == policy:  # else: start again
             saved = old
         carry = jax.tree.unflatten(jax.tree.structure(carry), [jnp.asarray(x) for x in saved.pop("leaves")])
     t0 = time.time()
@@ -363,9 +371,7 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
         "wall_minutes": (saved["run_seconds"] + saved["jit_seconds"]) / 60,
         "device": device_name(),
         "settings": {"library": "evosax", "strategy": "Open_ES" if algo == "OpenES" else "SimpleGA", "pop": pop,
-                     "init": "theta ~ N(0, 1)", "param": rcfg.param, "output_gain": rcfg.output_gain,
-                     "normalize_obs": rcfg.normalize_obs, "common_keys": rcfg.common_keys,
-                     "hidden": list(rcfg.hidden), "reward_shift": rcfg.reward_shift,
+                     "init": "theta ~ N(0, 1)", **policy,
                      **({"optimizer": "adam 1e-2", "sigma": 0.05} if algo == "OpenES" else {"sigma": 0.1}),
                      "returned": "search mean" if algo == "OpenES" else "fittest agent by training return"},
         "curve": {"kind": f"fresh evaluation, {CURVE_EPISODES} episodes", "points": curve},
