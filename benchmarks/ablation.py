@@ -215,7 +215,14 @@ VARIANTS = {
     # Or paired newcomers, but a re-test moves the best's own score only (--paired-shift false).
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-1-own-retests": {**_BEST_HOPPER, "alpha_max": 1.0,
                                                                  "paired_shift": False},
+    # Hopper's standing basin (one seed in five sits at standing's 0.1 x 1,000 + ~28 for 4M steps):
+    # with survival paid 0.05 a step, a lunge that falls after 150 steps outscores standing.
+    "shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests": {**_BEST_HOPPER, "reward_shift": 0.95,
+                                                                  "alpha_max": 1.0, "paired_shift": False},
     **{f"linear-imitate-0.3-tests-1-alpha-{a:g}": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": a} for a in (1.0, 2.0)},
+    # Halfcheetah's best screen with hopper's own re-tests (a start state's luck stays with its entry).
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": 2.0,
+                                                       "paired_shift": False},
     # Halfcheetah's start states change a linear policy's return by thousands (a training return of
     # 2,469 tested at 4,282): five test episodes a generation again, or newcomers unpaired.
     "linear-imitate-0.3-alpha-2": {**_LINEAR_IMITATE_03_TESTS_1, "test_episodes": 5, "alpha_max": 2.0},
