@@ -1,4 +1,4 @@
-"""The paper's Table 1, side by side: ISL vs PPO, SAC, DDPG and EA (+ ISL (paper), ISL-large, OpenES).
+"""The paper's Table 1, side by side: ISL vs PPO, SAC, DDPG and EA (+ ISL (paper), ISL-large, OpenES, ARS).
 
 Every algorithm runs on the same MJX envs (``envs.make``, the same solver preset and episode
 length), with the paper's step budgets and 5 seeds. A cell is one task x algorithm; its headline is
@@ -7,10 +7,11 @@ states of ``train.eval_keys``, which no training uses, mean action), mean +- std
 paper's statistic, the maximum test return seen during training, stands beside it, labelled so.
 
 Cells are resumable jobs. ISL cells are CLI runs (``python -m isl_jax.run``, run folders under
-``--runs``, cut by ``--time-limit`` and resumed from their last checkpoint); EA and OpenES run in
-jitted chunks and checkpoint their carry after each; PPO, SAC and DDPG keep each finished seed and
-restart an unfinished one. Results merge into ``benchmarks/results/table1-<device>.json`` as each
-cell finishes; ``--plan`` prints what is left with its projected time from measured rates. With
+``--runs``, cut by ``--time-limit`` and resumed from their last checkpoint); EA, OpenES and ARS
+(evosax's, seeds vmapped) run in jitted chunks and checkpoint their carry after each; PPO, SAC and
+DDPG keep each finished seed and restart an unfinished one. Results merge into
+``benchmarks/results/table1-<device>.json`` as each cell finishes; ``--plan`` prints what is left
+with its projected time from measured rates. With
 ``--reached``, a cell cut by the time limit is recorded as far as it got (the policy it has,
 evaluated like a finished one; ``complete`` false, the steps or seeds reached stated in the table)
 and resumed by the next call; ``--budget`` below the paper's is stated the same way.
@@ -27,8 +28,10 @@ definition, issue I's default (64-64 tanh, ``fan_in`` parameterisation, output g
 observation normalisation, deterministic training episodes, common start states per generation),
 and start from theta ~ N(0, 1). Every episode an algorithm runs to choose its returned policy counts
 against its budget (ISL's test episodes; EA's and OpenES's training episodes); the harness's curve
-points count for nobody. PPO and SAC are brax's trainers with brax's published hyperparameters and
-networks; DDPG is ``benchmarks/baselines/ddpg.py``.
+points count for nobody. ARS acts with its own policy (linear from zeros, observation normalisation)
+and the ARS paper's per-task settings and training shift (``ARS_HPARAMS``), in the same rollout.
+PPO and SAC are brax's trainers with brax's published hyperparameters and networks; DDPG is
+``benchmarks/baselines/ddpg.py``.
 """
 
 from __future__ import annotations
@@ -53,6 +56,7 @@ TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
 ALGOS = ("ISL", "ISL (paper)", "ISL-large", "PPO", "SAC", "DDPG", "EA", "OpenES", "ARS")
 PAPER_ALGOS = ("ISL", "DDPG", "SAC", "PPO", "EA")
 POP_LARGE = 256  # ISL-large, EA and OpenES
+POPULATION_ALGOS = ("EA", "OpenES", "ARS")  # evosax's, in one jitted loop over vmapped seeds
 # ISL columns: CLI settings over the default preset.
 ISL_COLUMNS = {
     "ISL": {},
@@ -73,7 +77,7 @@ PPO_HPARAMS = {
     "reacher": dict(reward_scaling=5, unroll_length=50, num_minibatches=32, num_updates_per_batch=8,
                     discounting=0.95, learning_rate=3e-4, entropy_cost=1e-3, num_envs=2048, batch_size=256),
 }
-# brax's ARS (brax.training.agents.ars: a linear policy from zeros, observation normalisation) with
+# ARS (evosax's, ``ars_strategy``: a linear policy from zeros, observation normalisation) with
 # the ARS paper's per-task settings (Mania et al. 2018, Table 9, ARS V2-t: directions N, top
 # directions b, step size alpha, noise nu; the training reward shifted by 1 where the task pays an
 # alive bonus). Reacher has no entry there: hopper's N, b, alpha, nu without a shift.
@@ -89,6 +93,31 @@ ARS_HPARAMS = {
     task: dict(number_of_directions=n, top_directions=b, step_size=alpha, exploration_noise_std=nu, reward_shift=shift)
     for task, (n, b, alpha, nu, shift) in _ARS_TABLE.items()
 }
+
+
+def ars_hparams(task: str, quick: bool = False) -> dict:
+    """ARS's settings on ``task`` (reacher, which ARS's paper leaves out: hopper's without a
+    shift); a quick run has two directions, its best one kept."""
+    hp = dict(ARS_HPARAMS.get(task, {**ARS_HPARAMS["hopper"], "reward_shift": 0.0}))
+    if quick:
+        hp.update(number_of_directions=2, top_directions=1)
+    return hp
+
+
+def ars_strategy(hp: dict, solution):
+    """evosax's ARS as ARS V2-t: N antithetic directions θ ± ν δ, the b best by max(r+, r-) kept,
+    θ += α / (b σ_R) Σ (r+ - r-) δ (σ_R: the std of those 2b returns; plain SGD at step α)."""
+    import evosax.algorithms as ea
+    import optax
+
+    n, b = hp["number_of_directions"], hp["top_directions"]
+    strategy = ea.ARS(2 * n, solution, optimizer=optax.sgd(hp["step_size"]),
+                      std_schedule=optax.constant_schedule(hp["exploration_noise_std"]))
+    strategy.elite_ratio = (b + 0.5) / n  # evosax keeps int(ratio * 2N // 2) = b directions
+    assert strategy.num_elites == b
+    return strategy
+
+
 SAC_HPARAMS = {
     "hopper": dict(reward_scaling=30, discounting=0.997, learning_rate=6e-4, num_envs=128, batch_size=512,
                    grad_updates_per_step=64, max_replay_size=1_048_576, min_replay_size=8192),
@@ -121,10 +150,10 @@ def budget_for(task: str) -> int:
 # The final evaluation's record (train.summarize_final plus its keys).
 
 
-def final_record(returns) -> dict:
+def final_record(returns, steps=None, terms=None) -> dict:
     from isl_jax.train import eval_keys_note, summarize_final
 
-    return {**summarize_final(returns), "keys": eval_keys_note(0)}
+    return {**summarize_final(returns, steps, terms), "keys": eval_keys_note(0)}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -260,8 +289,11 @@ def _pop_setup(task, algo, budget, seeds, quick):
     from isl_jax.settings import Settings
 
     settings = Settings(env=task, episode_length=50 if quick else None).resolved()
-    # ISL's default policy and rollout, one training episode per agent.
+    # ISL's default policy and rollout, one training episode per agent; ARS its own policy (linear,
+    # from zeros, normalised observations, deterministic) and training shift, in the same rollout.
     rcfg = settings.rollout_config().replace(episodes=1)
+    if algo == "ARS":
+        rcfg = rcfg.replace(hidden=(), normalize_obs=True, noise="none", reward_shift=ars_hparams(task)["reward_shift"])
     env = settings.make_env()
     policy = rollout.policy_for(env, rcfg)
     fit = rollout.fitness_fn(env, rcfg)
@@ -269,13 +301,19 @@ def _pop_setup(task, algo, budget, seeds, quick):
     dummy = jnp.zeros(policy.dim)
     if algo == "OpenES":
         strategy = ea.Open_ES(pop, dummy, optimizer=optax.adam(1e-2), std_schedule=optax.constant_schedule(0.05))
+    elif algo == "ARS":
+        hp = ars_hparams(task, quick)
+        pop = 2 * hp["number_of_directions"]  # antithetic pairs
+        strategy = ars_strategy(hp, dummy)
     else:
         strategy = ea.SimpleGA(pop, dummy, std_schedule=optax.constant_schedule(0.1))
     params = strategy.default_params
 
     def init(key):
         k1, k2 = jax.random.split(key)
-        if algo == "OpenES":
+        if algo == "ARS":
+            state = strategy.init(k2, jnp.zeros(policy.dim), params)
+        elif algo == "OpenES":
             state = strategy.init(k2, jax.random.normal(k1, (policy.dim,)), params)
         else:
             state = strategy.init(k2, jax.random.normal(k1, (pop, policy.dim)), jnp.full((pop,), jnp.inf), params)
@@ -305,11 +343,25 @@ def _pop_setup(task, algo, budget, seeds, quick):
         """OpenES returns its search mean (with the latest statistics); EA its fittest agent
         (with the statistics it was evaluated with). Neither needs extra episodes to choose it.
         Without observation normalisation (swimmer's default), no statistics."""
-        theta, stats = (c["es"].mean, c["stats"]) if algo == "OpenES" else (c["best"], c["best_stats"])
+        theta, stats = (c["es"].mean, c["stats"]) if algo in ("OpenES", "ARS") else (c["best"], c["best_stats"])
         return theta, stats if rcfg.normalize_obs else None
 
     per_gen = pop * rcfg.episode_length
     return env, rcfg, policy, init, gen, returned, per_gen, pop
+
+
+_STRATEGY = {"EA": "SimpleGA", "OpenES": "Open_ES", "ARS": "ARS"}
+
+
+def _pop_settings(task: str, algo: str, quick: bool) -> dict:
+    """What a population cell's record says of its strategy beyond the policy and population."""
+    if algo == "ARS":
+        return {"init": "theta = 0", "policy": "linear, from zeros",
+                "version": "ARS V2-t (observation normalisation, top b)", "hyperparameters": ars_hparams(task, quick),
+                "returned": "search mean"}
+    if algo == "OpenES":
+        return {"init": "theta ~ N(0, 1)", "optimizer": "adam 1e-2", "sigma": 0.05, "returned": "search mean"}
+    return {"init": "theta ~ N(0, 1)", "sigma": 0.1, "returned": "fittest agent by training return"}
 
 
 def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record_cut=False) -> dict | None:
@@ -359,21 +411,19 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
         tmp.replace(ckpt)
     theta, stats = jax.vmap(returned)(carry)
     t = time.time()
-    returns = np.asarray(jax.jit(lambda th, st: evaluate_policies(env, rcfg, th, eval_keys(0, seeds), 100, st)[0])(
-        theta, stats))
+    returns, lengths, terms = jax.jit(lambda th, st: evaluate_policies(env, rcfg, th, eval_keys(0, seeds), 100, st))(
+        theta, stats)
     steps = np.asarray(carry["steps"]).tolist()
     curve = {str(s): [[c[0][s], c[1][s]] for c in saved["curve"]] for s in range(seeds)}
     return {
-        "final_eval": {**final_record(returns), "seconds": time.time() - t},
+        "final_eval": {**final_record(returns, lengths, terms), "seconds": time.time() - t},
         "paper_max_test_return": [max(y for _, y in pts) for pts in curve.values()],
         "paper_max_note": f"the best curve point ({CURVE_EPISODES} fresh episodes each, after every chunk)",
         "env_steps": steps, "train_steps": steps, "complete": min(steps) >= budget,
         "wall_minutes": (saved["run_seconds"] + saved["jit_seconds"]) / 60,
         "device": device_name(),
-        "settings": {"library": "evosax", "strategy": "Open_ES" if algo == "OpenES" else "SimpleGA", "pop": pop,
-                     "init": "theta ~ N(0, 1)", **policy,
-                     **({"optimizer": "adam 1e-2", "sigma": 0.05} if algo == "OpenES" else {"sigma": 0.1}),
-                     "returned": "search mean" if algo == "OpenES" else "fittest agent by training return"},
+        "settings": {"library": "evosax", "strategy": _STRATEGY[algo], "pop": pop, **policy,
+                     **_pop_settings(task, algo, quick)},
         "curve": {"kind": f"fresh evaluation, {CURVE_EPISODES} episodes", "points": curve},
     }
 
@@ -429,8 +479,6 @@ def _gradient_seed(env, task, algo, budget, length, seed, quick):
         actor = ddpg.Actor(env.action_size)
         return (lambda obs: actor.apply(actor_params, obs)), curve, dataclasses.asdict(cfg)
     _patch_jax_for_brax()
-    if algo == "ARS":
-        return _ars_seed(env, task, budget, length, seed, quick, progress, curve)
     if algo == "PPO":
         from brax.training.agents.ppo import train as trainer
 
@@ -455,23 +503,6 @@ def _gradient_seed(env, task, algo, budget, length, seed, quick):
     policy = make_policy(params, deterministic=True)
     import jax
 
-    return (lambda obs: policy(obs, jax.random.key(0))[0]), curve, hp
-
-
-def _ars_seed(env, task, budget, length, seed, quick, progress, curve):
-    """brax's ARS on one seed (its evaluations: the curve); returns like ``_gradient_seed``."""
-    import jax
-    from brax.envs.wrappers.training import wrap
-    from brax.training.agents.ars import train as ars
-
-    hp = dict(ARS_HPARAMS.get(task, ARS_HPARAMS["hopper"]))
-    if quick:
-        hp.update(number_of_directions=2, top_directions=1)
-    make_policy, params, _ = ars.train(
-        environment=env, wrap_env_fn=wrap, num_timesteps=budget, episode_length=length, num_evals=6 if quick else 20,
-        num_eval_envs=CURVE_EPISODES, normalize_observations=True, action_repeat=1, seed=seed,
-        progress_fn=progress, **hp)
-    policy = make_policy(params)
     return (lambda obs: policy(obs, jax.random.key(0))[0]), curve, hp
 
 
@@ -521,7 +552,6 @@ def run_gradient(task, algo, budget, seeds, runs: Path, minutes, quick, length,
         "device": device_name(),
         "settings": {"library": "benchmarks/baselines/ddpg.py" if algo == "DDPG" else "brax.training",
                      "hyperparameters": done[0]["hyperparameters"], "normalize_obs": algo != "DDPG",
-                     **({"policy": "linear, from zeros"} if algo == "ARS" else {}),
                      "returned": "the final parameters, mean action"},
         "curve": {"kind": f"the trainer's evaluations, {CURVE_EPISODES} episodes",
                   "points": {str(d["seed"]): d["curve"] for d in done}},
@@ -549,7 +579,7 @@ def run_cell(task, algo, budget, seeds, runs: Path, minutes, quick, ablation_res
     if algo in ISL_COLUMNS:
         rec = run_isl(task, algo, budget, seeds, runs, minutes, ablation_results, quick, record_cut)
         return None if rec is None else isl_summary(rec)
-    if algo in ("EA", "OpenES"):
+    if algo in POPULATION_ALGOS:
         return run_population(task, algo, budget, seeds, runs, minutes, quick, record_cut)
     return run_gradient(task, algo, budget, seeds, runs, minutes, quick, length, record_cut)
 
@@ -587,7 +617,7 @@ def plan(results: dict, tasks, algos, seeds: int, budgets: dict, quick: bool = F
             steps = seeds * budgets[task]
             r = rates.get((task, algo))
             source = None
-            population = ("ISL", "ISL (paper)", "ISL-large", "EA", "OpenES")
+            population = ("ISL", "ISL (paper)", "ISL-large", *POPULATION_ALGOS)
             if not r and algo in population:  # the same rollout engine on the same task
                 known = [(a, v) for (t, a), v in rates.items() if t == task and a in population and v]
                 if known:

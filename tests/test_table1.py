@@ -3,7 +3,7 @@
 import json
 from pathlib import Path
 
-import pytest
+import numpy as np
 
 from benchmarks import table1
 
@@ -184,23 +184,52 @@ def test_ppo_schedule_keeps_brax_ppo_within_the_budget():
     assert table1.ppo_schedule(100, hp) == (s, 2)  # below one training step: one
 
 
-@pytest.mark.parametrize("algo", ["PPO", "ARS"])
-def test_table1_gradient_cell_runs_within_its_budget(tmp_path, algo):
+def test_table1_gradient_cell_runs_within_its_budget(tmp_path):
     out = tmp_path / "t1.json"
-    args = ["--quick", "--tasks", "point", "--algos", algo, "--results", str(out), "--runs", str(tmp_path / "runs")]
+    args = ["--quick", "--tasks", "point", "--algos", "PPO", "--results", str(out), "--runs", str(tmp_path / "runs")]
     assert table1.main(args) == 0
-    cell = json.loads(out.read_text())["cells"]["point"][algo]
+    cell = json.loads(out.read_text())["cells"]["point"]["PPO"]
     assert cell["complete"] and len(cell["final_eval"]["per_seed_mean"]) == 2 and cell["final_eval"]["episodes"] == 100
     assert cell["settings"]["library"] == "brax.training"
-    if algo == "PPO":
-        assert all(0 < n <= 2000 for n in cell["env_steps"])
-        return
-    # brax's ARS: a linear policy with the quick run's directions; it stops at its first epoch past the budget.
-    assert all(2000 <= n <= 4000 for n in cell["env_steps"]) and cell["settings"]["policy"] == "linear, from zeros"
-    hp = cell["settings"]["hyperparameters"]
-    assert (hp["number_of_directions"], hp["top_directions"]) == (2, 1)
+    assert all(0 < n <= 2000 for n in cell["env_steps"])
+
+
+def test_ars_is_v2t_with_the_papers_settings_and_its_column_runs_seeds_at_once(tmp_path):
+    import jax
+    import jax.numpy as jnp
+
     assert table1.ARS_HPARAMS["hopper"] == dict(number_of_directions=8, top_directions=4, step_size=0.01,
                                                 exploration_noise_std=0.025, reward_shift=1.0)
+    # Every task's top-b count survives evosax's int(ratio * 2N // 2).
+    for task, hp in table1.ARS_HPARAMS.items():
+        assert table1.ars_strategy(hp, jnp.zeros(3)).num_elites == hp["top_directions"], task
+    # One update by hand: theta += alpha / (b sigma_R) sum over the b best directions (r+ - r-) delta.
+    hp = dict(number_of_directions=3, top_directions=2, step_size=0.5, exploration_noise_std=0.1, reward_shift=0.0)
+    es = table1.ars_strategy(hp, jnp.zeros(2))
+    state = es.init(jax.random.key(0), jnp.zeros(2), es.default_params)
+    x, state = es.ask(jax.random.key(1), state, es.default_params)
+    delta = np.asarray((x[:3] - 0.0) / 0.1)
+    r_plus, r_minus = np.array([1.0, 5.0, 2.0]), np.array([0.0, 1.0, 4.0])  # best by max(r+, r-): 1 and 2
+    state, _ = es.tell(jax.random.key(2), x, -jnp.asarray(np.r_[r_plus, r_minus]), state, es.default_params)
+    top = [1, 2]
+    sigma = np.r_[r_plus[top], r_minus[top]].std()
+    want = 0.5 / (2 * sigma) * ((r_plus[top] - r_minus[top])[:, None] * delta[top]).sum(0)
+    np.testing.assert_allclose(np.asarray(state.mean), want, rtol=1e-5)
+    # The column: evosax's ARS over vmapped seeds in the population harness, fresh evaluation with terms.
+    out = tmp_path / "t1.json"
+    args = ["--quick", "--tasks", "point", "--algos", "ARS", "--results", str(out), "--runs", str(tmp_path / "runs")]
+    assert table1.main(args) == 0
+    cell = json.loads(out.read_text())["cells"]["point"]["ARS"]
+    fe = cell["final_eval"]
+    assert cell["complete"] and len(fe["per_seed_mean"]) == 2 and fe["episodes"] == 100
+    assert all(n >= 2000 for n in cell["env_steps"])
+    s = cell["settings"]
+    assert s["library"] == "evosax" and s["strategy"] == "ARS" and s["hidden"] == [] and s["normalize_obs"] is True
+    hp = s["hyperparameters"]
+    assert s["pop"] == 4 and (hp["number_of_directions"], hp["top_directions"]) == (2, 1)
+    # The reward terms of the fresh evaluation sum to its return.
+    total = sum(np.asarray(t["per_seed_mean"]) for t in fe["terms"].values())
+    np.testing.assert_allclose(total, fe["per_seed_mean"], rtol=1e-4, atol=1e-3)
 
 
 def test_table1_population_cells_act_without_normalisation_where_the_default_has_none(tmp_path, monkeypatch):
