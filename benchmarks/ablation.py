@@ -219,6 +219,13 @@ VARIANTS = {
     # with survival paid 0.05 a step, a lunge that falls after 150 steps outscores standing.
     "shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests": {**_BEST_HOPPER, "reward_shift": 0.95,
                                                                   "alpha_max": 1.0, "paired_shift": False},
+    # A shift that rises over the run (--reward-shift-end): survival paid early, while a random policy
+    # falls at once, and less and less later, when standing is the basin a seed has to leave.
+    **{f"shift-{a:g}-to-1-linear-imitate-0.3-tests-1-alpha-1-own-retests": {
+        **_BEST_HOPPER, "reward_shift": a, "reward_shift_end": 1.0, "alpha_max": 1.0, "paired_shift": False}
+       for a in (0.5, 0.9)},
+    "shift-0.7-linear-imitate-0.3-tests-1-alpha-1-own-retests": {**_BEST_HOPPER, "reward_shift": 0.7,
+                                                                 "alpha_max": 1.0, "paired_shift": False},
     **{f"linear-imitate-0.3-tests-1-alpha-{a:g}": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": a} for a in (1.0, 2.0)},
     # Halfcheetah's best screen with hopper's own re-tests (a start state's luck stays with its entry).
     "linear-imitate-0.3-tests-1-alpha-2-own-retests": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": 2.0,
@@ -345,6 +352,7 @@ RECORDED_SETTINGS = (
     "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
+    "reward_shift_end",
 )
 
 
@@ -439,7 +447,9 @@ def _other(st: dict) -> str:
         out.append(f"{st['episodes']} episodes")
     if st.get("hidden") is not None and list(st["hidden"]) != [64, 64]:
         out.append("hidden " + (",".join(map(str, st["hidden"])) or "none (linear)"))
-    if st.get("reward_shift"):
+    if st.get("reward_shift_end") is not None:
+        out.append(f"reward shift {st.get('reward_shift') or 0:g} → {st['reward_shift_end']:g} over the budget")
+    elif st.get("reward_shift"):
         out.append(f"reward shift {st['reward_shift']:g}")
     if st.get("pop") not in (None, 10):
         out.append(f"P {st['pop']} ({','.join(f'{x:g}' for x in st['split'])})")

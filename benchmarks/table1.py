@@ -292,6 +292,8 @@ def _pop_setup(task, algo, budget, seeds, quick):
     # ISL's default policy and rollout, one training episode per agent; ARS its own policy (linear,
     # from zeros, normalised observations, deterministic) and training shift, in the same rollout.
     rcfg = settings.rollout_config().replace(episodes=1)
+    if rcfg.reward_shift_end is not None:
+        raise ValueError(f"{task}: EA, OpenES and ARS take a constant training shift, not a scheduled one")
     if algo == "ARS":
         rcfg = rcfg.replace(hidden=(), normalize_obs=True, noise="none", reward_shift=ars_hparams(task)["reward_shift"])
     env = settings.make_env()

@@ -187,7 +187,13 @@ def finish(job: Job, carry, stopped: str) -> dict:
         None if stats is None else jax.tree.map(host, stats),
     )
     outputs.plot_curve(job.run_dir / "metrics.jsonl", job.run_dir / "curve.png", f"ISL on {settings.env}")
-    shift = trainer.rollout_cfg.reward_shift
+    rcfg = trainer.rollout_cfg
+    shift = rcfg.reward_shift
+    if rcfg.reward_shift_end is not None:
+        shift = (f"{rcfg.reward_shift:g} moving to {rcfg.reward_shift_end:g} over the budget, as it stood when the "
+                 "score was tested")
+    elif shift:
+        shift = f"{shift:g}"
     summary = {
         "env": settings.env,
         "jit_seconds": job.jit_seconds,
@@ -198,7 +204,7 @@ def finish(job: Job, carry, stopped: str) -> dict:
         "final_eval": run_final_evaluation(trainer, carry, settings),
         "best_test_return": [float(x) for x in host(carry.isl.archive.test_fitness[:, 0])],
         "best_test_return_note": "the archive's score of each seed's returned policy (its own test episodes"
-        + (f"; shaped: the reward less {shift:g} a step)" if shift else ")"),
+        + (f"; shaped: the reward less {shift} a step)" if shift else ")"),
         "device": train.device_name(),
         "devices": train.config_devices(trainer),
         "stopped": stopped,

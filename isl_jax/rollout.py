@@ -57,6 +57,10 @@ class RolloutConfig:
     # a policy for standing still. Training and test (selection) episodes are scored so; the
     # final evaluation and every reported return use the task's own reward (``true_reward``).
     reward_shift: float = 0.0
+    # A shift that moves over the run: linearly from ``reward_shift`` at the start of the env-step
+    # budget to ``reward_shift_end`` at its end (``shift_at``); None keeps it constant. The rollout
+    # runs with ``reward_shift``; the trainer takes the rest off each row's return (``reshift``).
+    reward_shift_end: float | None = None
 
     def __post_init__(self):
         if not isinstance(self.episode_length, int) or self.episode_length <= 0:
@@ -76,6 +80,11 @@ class RolloutConfig:
         ):
             raise ValueError(f"reward_shift must be a finite number, got {self.reward_shift!r}")
         object.__setattr__(self, "reward_shift", float(self.reward_shift))
+        end = self.reward_shift_end
+        if end is not None:
+            if isinstance(end, bool) or not isinstance(end, (int, float)) or not abs(end) < float("inf"):
+                raise ValueError(f"reward_shift_end must be a finite number or None, got {end!r}")
+            object.__setattr__(self, "reward_shift_end", float(end))
         object.__setattr__(self, "hidden", tuple(self.hidden))
 
     def replace(self, **changes) -> RolloutConfig:
@@ -281,7 +290,28 @@ def test_cfg(cfg: RolloutConfig) -> RolloutConfig:
 
 def true_reward(cfg: RolloutConfig) -> RolloutConfig:
     """The settings of a reported evaluation: test episodes scored by the task's own reward."""
-    return test_cfg(cfg).replace(reward_shift=0.0)
+    return test_cfg(cfg).replace(reward_shift=0.0, reward_shift_end=None)
+
+
+def shift_at(cfg: RolloutConfig, progress) -> jax.Array:
+    """The training shift at budget ``progress`` (env steps / budget, clipped to [0, 1]):
+    ``reward_shift`` moving linearly to ``reward_shift_end`` (constant without one)."""
+    if cfg.reward_shift_end is None:
+        return jnp.asarray(cfg.reward_shift, jnp.float32)
+    p = jnp.clip(jnp.asarray(progress, jnp.float32), 0.0, 1.0)
+    return cfg.reward_shift + (cfg.reward_shift_end - cfg.reward_shift) * p
+
+
+def reshift(fn, extra, episodes: int):
+    """``fn`` (an evaluator returning ``(returns, steps, ...)``) with ``extra`` more shift a step:
+    each row's return (the mean over its ``episodes`` episodes, ``steps`` their sum) less
+    ``extra * steps / episodes``, what rolling out with a shift ``extra`` larger would give."""
+
+    def shifted(*args, **kwargs):
+        out = fn(*args, **kwargs)
+        return (out[0] - extra * out[1] / episodes, *out[1:])
+
+    return shifted
 
 
 def evaluate_terms(key, theta: jax.Array, env, cfg: RolloutConfig, obs_stats=None):

@@ -195,7 +195,7 @@ def train(settings, run_dir, env) -> int:
     final, terms = summary["final_eval"], describe_terms(summary["final_eval"])
     if summary["stopped"] == "time_limit":
         print(f"time limit of {settings.time_limit} min reached; continue with --resume {run_dir} --time-limit MIN")
-    shaped = " (shaped)" if settings.reward_shift else ""
+    shaped = " (shaped)" if settings.reward_shift or settings.reward_shift_end is not None else ""
     print(
         f"done: final evaluation {final['mean']:.2f} +- {final['std']:.2f} "
         f"({final['episodes']} fresh episodes per seed, mean +- std over {settings.seeds} seed(s)"

@@ -184,6 +184,10 @@ class Settings:
         "shift; an alive bonus of this size no longer pays for standing); reported returns use the true reward",
         kind="float",
     )
+    reward_shift_end: float | None = _field(
+        None, "a shift that moves over the run: linearly from --reward-shift at the start of the env-step budget to "
+        "this at its end (unset: constant)", kind="float",
+    )
     final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
     solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
@@ -347,7 +351,7 @@ def _config(cls, settings: Settings, names: dict, **fixed):
 # Settings added after run folders were first saved, with the value those runs used.
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
-                       "reward_shift": 0.0, "paired_shift": True}
+                       "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

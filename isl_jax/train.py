@@ -77,6 +77,12 @@ class Trainer:
     def _generation(self, carry: TrainState, _):
         key, sub = jax.random.split(jax.random.wrap_key_data(carry.key))
         fitness_fn, test_fn = self.fitness_fns()
+        rcfg = self.rollout_cfg
+        if rcfg.reward_shift_end is not None:
+            # The shift of this generation's training and test episodes, at its budget progress.
+            shift = rollout.shift_at(rcfg, carry.isl.env_steps.to_float() / float(self.cfg.max_env_steps))
+            fitness_fn = rollout.reshift(fitness_fn, shift - rcfg.reward_shift, rcfg.episodes)
+            test_fn = rollout.reshift(test_fn, shift - rcfg.reward_shift, 1)
         obs_stats = carry.obs_stats
         if self.rollout_cfg.normalize_obs:
             # This generation's episodes (tests included) see the statistics as they stand; its
@@ -94,6 +100,8 @@ class Trainer:
             lambda n, o: jnp.where(active, n, o), (new, obs_stats), (carry.isl, carry.obs_stats)
         )
         metrics["active"] = active
+        if rcfg.reward_shift_end is not None:
+            metrics["reward_shift"] = shift
         return TrainState(isl=state, key=jax.random.key_data(key), obs_stats=obs_stats), metrics
 
     def chunk(self, carry: TrainState) -> tuple[TrainState, dict]:

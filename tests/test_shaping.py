@@ -121,3 +121,53 @@ def test_a_shaped_linear_run_resumes_bit_for_bit_and_reports_the_true_return(tmp
     assert np.mean(result["returns"]) == pytest.approx(fa["per_seed_mean"][best], abs=1e-3)
     assert np.mean(result["terms"]["reward_distance"]) == pytest.approx(
         terms["reward_distance"]["per_seed_mean"][best], abs=1e-3)
+
+
+def test_a_scheduled_shift_is_the_rollout_at_that_shift_and_moves_with_the_budget():
+    theta, key = _population(), jax.random.key(3)
+    cfg = RCFG.replace(reward_shift=0.2, reward_shift_end=1.0)
+    assert float(rollout.shift_at(cfg, 0.0)) == pytest.approx(0.2)
+    assert float(rollout.shift_at(cfg, 0.5)) == pytest.approx(0.6)
+    assert float(rollout.shift_at(cfg, 2.0)) == pytest.approx(1.0)  # past the budget: the end value
+    assert float(rollout.shift_at(RCFG.replace(reward_shift=0.3), 0.7)) == pytest.approx(0.3)  # constant
+    # Taking the extra shift off each row's return is rolling out with the larger shift.
+    shifted = rollout.reshift(rollout.fitness_fn(ENV, cfg), 0.4, 1)
+    got, got_steps = jax.jit(shifted)(key, theta)
+    want, want_steps = jax.jit(rollout.fitness_fn(ENV, RCFG.replace(reward_shift=0.6)))(key, theta)
+    np.testing.assert_array_equal(got_steps, want_steps)
+    np.testing.assert_allclose(np.asarray(got), np.asarray(want), rtol=0, atol=2e-4)
+    # Rows of several episodes: the return is their mean, the steps their sum.
+    three = cfg.replace(episodes=3)
+    got, _ = jax.jit(rollout.reshift(rollout.fitness_fn(ENV, three), 0.4, 3))(key, theta)
+    want, _ = jax.jit(rollout.fitness_fn(ENV, three.replace(reward_shift=0.6)))(key, theta)
+    np.testing.assert_allclose(np.asarray(got), np.asarray(want), rtol=0, atol=2e-4)
+    for bad in (float("nan"), True, "1"):
+        with pytest.raises(ValueError, match="reward_shift_end"):
+            rollout.RolloutConfig(reward_shift_end=bad)
+    # The final evaluation's settings drop the schedule with the shift.
+    assert rollout.true_reward(cfg).reward_shift_end is None and rollout.true_reward(cfg).reward_shift == 0.0
+
+
+def test_a_scheduled_run_scores_each_generation_at_its_progress_and_resumes_bit_for_bit(tmp_path, capsys):
+    args = [*BASE, "--reward-shift-end", "1.5"]
+    _cli(capsys, *args, "--out", str(tmp_path / "a"))
+    (a,) = (tmp_path / "a").iterdir()
+    _cli(capsys, *args, "--time-limit", "1e-6", "--out", str(tmp_path / "b"))
+    (b,) = (tmp_path / "b").iterdir()
+    _cli(capsys, "--resume", str(b), "--time-limit", "100")
+    rows = _rows(a)
+    assert rows == _rows(b)
+    assert json.loads((a / "config.json").read_text())["settings"]["reward_shift_end"] == 1.5
+    # Each generation's shift: 0.5 moving to 1.5 with the env steps spent before it.
+    by_seed = {}
+    for r in rows:
+        by_seed.setdefault(r["seed"], []).append(r)
+    for seq in by_seed.values():
+        shifts = [r["reward_shift"] for r in seq]
+        assert shifts[0] == pytest.approx(0.5) and shifts == sorted(shifts) and shifts[-1] > 1.0
+        for before, r in zip(seq, seq[1:], strict=False):
+            assert r["reward_shift"] == pytest.approx(0.5 + min(before["env_steps"] / 12000, 1.0), abs=1e-5)
+    # The reported return is the true one: the terms sum to it.
+    fa = json.loads((a / "summary.json").read_text())["final_eval"]
+    terms = fa["terms"]
+    np.testing.assert_allclose(terms["reward_distance"]["mean"] + terms["reward_ctrl"]["mean"], fa["mean"], atol=1e-3)
