@@ -295,7 +295,9 @@ def _pop_setup(task, algo, budget, seeds, quick):
     if rcfg.reward_shift_end is not None:
         raise ValueError(f"{task}: EA, OpenES and ARS take a constant training shift, not a scheduled one")
     if algo == "ARS":
-        rcfg = rcfg.replace(hidden=(), normalize_obs=True, noise="none", reward_shift=ars_hparams(task)["reward_shift"])
+        # theta is the weight matrix itself (ARS's steps and noise are in weight units).
+        rcfg = rcfg.replace(hidden=(), param="plain", output_gain=1.0, normalize_obs=True, noise="none",
+                            reward_shift=ars_hparams(task)["reward_shift"])
     env = settings.make_env()
     policy = rollout.policy_for(env, rcfg)
     fit = rollout.fitness_fn(env, rcfg)

@@ -225,6 +225,7 @@ def test_ars_is_v2t_with_the_papers_settings_and_its_column_runs_seeds_at_once(t
     assert all(n >= 2000 for n in cell["env_steps"])
     s = cell["settings"]
     assert s["library"] == "evosax" and s["strategy"] == "ARS" and s["hidden"] == [] and s["normalize_obs"] is True
+    assert s["param"] == "plain" and s["output_gain"] == 1.0  # theta is the weight matrix
     hp = s["hyperparameters"]
     assert s["pop"] == 4 and (hp["number_of_directions"], hp["top_directions"]) == (2, 1)
     # The reward terms of the fresh evaluation sum to its return.
