@@ -121,7 +121,7 @@ def reward_terms(metrics: dict) -> tuple:
 
 
 def play(key, env, act, length: int, *, exit_check: int | None = None, unroll: int = 1, reward_shift: float = 0.0,
-         terms: bool = False, last_metrics: bool = False, watch=None, trace=None) -> Episode:
+         terms: bool = False, last_metrics: bool = False, watch=None, trace=None, skip=None) -> Episode:
     """The one episode loop every evaluator runs (training, tests, the final evaluation, replay,
     the benchmarks' baselines). ``k_reset, k_act = split(key)``; the env is reset from ``k_reset``
     and step t acts with ``act(fold_in(k_act, t), obs)``, so the action noise at step t does not
@@ -129,7 +129,9 @@ def play(key, env, act, length: int, *, exit_check: int | None = None, unroll: i
     up to it. ``exit_check``: run the time loop in blocks of that many steps, stopping once the
     episode is done (one scan over ``length`` steps without it). ``watch = (init, update)``:
     ``update(acc, obs, alive)`` sees every observation acted on. ``trace(state, action)``: a
-    pytree recorded at every step (the whole horizon: not with ``exit_check``)."""
+    pytree recorded at every step (the whole horizon: not with ``exit_check``). ``skip``: a bool
+    scalar; True plays no step (return 0, steps 0): with ``exit_check`` a vmapped batch's loop
+    then waits only for the episodes that are played."""
     k_reset, k_act = jax.random.split(key)
     state = start = env.reset(k_reset)
     blocked = exit_check is not None and exit_check < length
@@ -157,7 +159,8 @@ def play(key, env, act, length: int, *, exit_check: int | None = None, unroll: i
             last = jax.tree.map(lambda new, old: jnp.where(alive, new, old), state.metrics, last)
         return (state, ret, steps, done, acc, sums, last), None if trace is None else trace(state, action)
 
-    init = (state, jnp.zeros(()), jnp.zeros((), jnp.int32), jnp.zeros((), bool), watch_init,
+    done0 = jnp.zeros((), bool) if skip is None else jnp.asarray(skip, bool)
+    init = (state, jnp.zeros(()), jnp.zeros((), jnp.int32), done0, watch_init,
             {k: jnp.zeros(()) for k in names}, metrics if last_metrics else {})
     if not blocked:
         carry, ys = jax.lax.scan(body, init, jnp.arange(length), unroll=unroll)
@@ -192,11 +195,13 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=
 
 
 def episode_obs(
-    key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=None, obs_stats=None, terms: bool = False
+    key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=None, obs_stats=None, terms: bool = False,
+    skip=None,
 ):
     """``episode`` that also returns the ObsStats of the observations the policy acted on (none
     for a test episode). With ``obs_stats`` the policy sees them normalised by those statistics.
-    ``terms``: also return the episode's sum of each reward term (``reward_terms``), a dict."""
+    ``terms``: also return the episode's sum of each reward term (``reward_terms``), a dict.
+    ``skip``: see ``play``."""
     deterministic = cfg.deterministic if test is None or cfg.deterministic else test
     counted = ~jnp.asarray(deterministic if test is None else test | cfg.deterministic, bool)
     obs_size = policy.observation_size
@@ -209,7 +214,8 @@ def episode_obs(
 
         watch = (normalizer.moments_init(obs_size), update)
     out = play(key, env, agent_act(policy, flat, deterministic, obs_stats), cfg.episode_length,
-               exit_check=cfg.exit_check, unroll=cfg.unroll, reward_shift=cfg.reward_shift, terms=terms, watch=watch)
+               exit_check=cfg.exit_check, unroll=cfg.unroll, reward_shift=cfg.reward_shift, terms=terms, watch=watch,
+               skip=skip)
     moments = out.watched if cfg.normalize_obs else normalizer.moments_init(obs_size)
     result = (out.ret, out.steps, normalizer.moments_stats(moments, shift))
     return (*result, out.terms) if terms else result
@@ -228,12 +234,14 @@ def agent_keys(key, n: int, cfg: RolloutConfig, test_mask: jax.Array | None = No
     return jnp.where(test_mask.reshape((n,) + (1,) * (keys.ndim - 1)), keys, same)
 
 
-def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None, obs_stats=None):
+def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None, obs_stats=None,
+             skip=None):
     """Returns and true step counts of every agent: ``theta: [P, D] -> ([P], [P])``.
     ``test_mask: [P]`` bool marks test episodes (mean action) batched with training ones.
-    With ``cfg.normalize_obs`` also the pooled ObsStats of the training episodes."""
+    With ``cfg.normalize_obs`` also the pooled ObsStats of the training episodes. ``skip``: a
+    bool scalar, True plays no episode (every return and step count 0; a finished seed's call)."""
     keys = agent_keys(key, theta.shape[0], cfg, test_mask)
-    out = evaluate_keys(keys, theta, env, cfg, test_mask, obs_stats)
+    out = evaluate_keys(keys, theta, env, cfg, test_mask, obs_stats, skip=skip)
     if not cfg.normalize_obs:
         return out
     returns, steps, stats = out
@@ -242,7 +250,7 @@ def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Arra
 
 def evaluate_keys(
     keys: jax.Array, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None, obs_stats=None,
-    terms: bool = False,
+    terms: bool = False, skip=None,
 ):
     """``evaluate`` with one key per agent (``keys: [P]``): what a device shard runs. With
     ``cfg.normalize_obs`` the third output holds every row's ObsStats (``[P]`` leaves).
@@ -258,8 +266,8 @@ def evaluate_keys(
 
     def run(key, flat, test=None):
         if cfg.episodes == 1:
-            return episode_obs(key, flat, env, policy, cfg, test, stats, terms)
-        rets, steps, obs = jax.vmap(lambda k: episode_obs(k, flat, env, policy, cfg, test, stats))(
+            return episode_obs(key, flat, env, policy, cfg, test, stats, terms, skip)
+        rets, steps, obs = jax.vmap(lambda k: episode_obs(k, flat, env, policy, cfg, test, stats, skip=skip))(
             jax.random.split(key, cfg.episodes)
         )
         return jnp.mean(rets), jnp.sum(steps), normalizer.merge_batch(obs)

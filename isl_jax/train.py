@@ -53,6 +53,8 @@ class Trainer:
     policy: object
     generations_per_chunk: int
     mesh: object = None  # a jax.sharding.Mesh over the agent axis, or None for one device
+    # Seeds past their budget play no episode (one device): the same numbers, a shorter tail.
+    skip_finished: bool = True
 
     def fitness_fns(self):
         """(fitness_fn, test_fn) of ``isl.step``: sharded over ``mesh`` when there is one."""
@@ -84,6 +86,12 @@ class Trainer:
             fitness_fn = rollout.reshift(fitness_fn, shift - rcfg.reward_shift, rcfg.episodes)
             test_fn = rollout.reshift(test_fn, shift - rcfg.reward_shift, 1)
         obs_stats = carry.obs_stats
+        active = carry.isl.env_steps < self.cfg.max_env_steps
+        if self.mesh is None and self.skip_finished:
+            # A seed past its budget plays no step (its generation is discarded below), so a
+            # vmapped batch's episode loop waits only for the seeds still running.
+            fitness_fn = partial(fitness_fn, skip=~active)
+            test_fn = partial(test_fn, skip=~active)
         if self.rollout_cfg.normalize_obs:
             # This generation's episodes (tests included) see the statistics as they stand; its
             # training episodes' observations are merged in afterwards.
@@ -95,7 +103,6 @@ class Trainer:
             obs_stats = normalizer.merge(carry.obs_stats, seen)
         else:
             new, metrics = isl.step(sub, carry.isl, fitness_fn, self.cfg, test_fn)
-        active = carry.isl.env_steps < self.cfg.max_env_steps
         state, obs_stats = jax.tree.map(
             lambda n, o: jnp.where(active, n, o), (new, obs_stats), (carry.isl, carry.obs_stats)
         )

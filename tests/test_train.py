@@ -1,6 +1,8 @@
 """The trainer on a cheap env: the final evaluation's keys, observation statistics in the state,
 and chunked runs that equal straight ones."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -215,3 +217,31 @@ def test_a_checkpoint_with_int32_step_counts_still_resumes(tmp_path):
     np.testing.assert_array_equal(np.asarray(restored.isl.env_steps), np.asarray(carry.isl.env_steps))
     np.testing.assert_array_equal(np.asarray(restored.isl.train_steps), np.asarray(carry.isl.train_steps))
     np.testing.assert_array_equal(restored.isl.theta, carry.isl.theta)
+
+
+def test_seeds_past_their_budget_play_no_episode_and_change_no_number():
+    import envs
+
+    env = envs.make("point")
+    rcfg = rollout.RolloutConfig(episode_length=60, exit_check=10, noise="none", normalize_obs=True, common_keys=True)
+    cfg = isl.ISLConfig(pop_size=4, split=(2, 1, 1), test_episodes=1, max_env_steps=1_500, retest=True)
+    # A finished seed's call: no step played, every return 0.
+    theta = jax.random.normal(jax.random.key(0), (3, rollout.policy_for(env, rcfg).dim))
+    ret, steps, _ = rollout.evaluate(jax.random.key(1), theta, env, rcfg, skip=jnp.bool_(True))
+    assert not np.any(np.asarray(steps)) and not np.any(np.asarray(ret))
+    # Seeds whose episodes differ in length reach the budget in different generations; skipping the
+    # finished ones changes no number of any seed.
+    runs = {}
+    for skip in (True, False):
+        trainer = dataclasses.replace(train.make_trainer(env, cfg, rcfg, generations_per_chunk=4), skip_finished=skip)
+        carry, rows = trainer.init(train.seed_keys(3, 3)), []
+        chunk = jax.jit(trainer.chunk)
+        while not bool(np.all(np.asarray(carry.isl.env_steps.to_float()) >= cfg.max_env_steps)):
+            carry, metrics = chunk(carry)
+            rows.append(np.asarray(metrics["active"]))
+        runs[skip] = (carry, rows)
+    (a, rows), (b, _) = runs[True], runs[False]
+    mixed = [r for r in rows if r.any() and not r.all()]
+    assert mixed, "no chunk ran with one seed finished and another not"
+    for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True):
+        np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
