@@ -525,6 +525,47 @@ def table(results) -> str:
     return "\n".join(lines)
 
 
+LOCOMOTION = ("hopper", "walker2d", "ant", "halfcheetah")
+
+
+def _moving_term(final: dict) -> str:
+    """The reward term that pays for moving (brax's ``reward_forward``, halfcheetah's ``reward_run``)."""
+    terms = final.get("terms", {})
+    name = next((k for k in terms if "forward" in k or k.endswith("_run")), None)
+    return f"{terms[name]['mean']:.0f}" if name else "—"
+
+
+def locomotion_summary(results: dict, seeds: int = 5) -> str:
+    """The README's table: every locomotion cell at its task's full budget and ``seeds`` seeds, in
+    the order the variants were added (each a step from the ones before), with what it set beyond
+    the ``default`` preset's base and its fresh evaluation with the terms for moving and staying up
+    ("—": a cell evaluated before the terms were recorded)."""
+    lines = ["| task | cell | settings (beyond the `default` preset's base) | fresh eval (100 ep./seed, 5 seeds) "
+             "| moving term | healthy / survive term (1 a step upright) |", "|---|---|---|---|---|---|"]
+    order = {name: i for i, name in enumerate(VARIANTS)}
+    for task in LOCOMOTION:
+        cells = results.get("cells", {}).get(task, {})
+        for variant, c in sorted(cells.items(), key=lambda kv: order.get(kv[0], len(order))):
+            fe, st = c["final_eval"], c.get("settings", {})
+            if (c.get("algo") == "OpenES" or not c.get("complete", True) or len(fe["per_seed_mean"]) != seeds
+                    or min(c["env_steps"]) < budget(task)):
+                continue
+            setting = [_other(st)] if _other(st) != "—" else []
+            if st.get("imitate_high") is not None and st["imitate_high"] != 0.1:
+                setting.insert(0, f"imitation ±{st['imitate_high']:g}")
+            if st.get("paired_tests") and st.get("paired_shift") is False:
+                setting.append("own re-tests")
+            elif st.get("paired_tests") is False:
+                setting.append("unpaired")
+            terms = fe.get("terms", {})
+            alive = next((v for k, v in terms.items() if "healthy" in k or "survive" in k), None)
+            alive_s = "—" if alive is None else f"{alive['mean']:.0f}"
+            lines.append(
+                f"| {task} | {variant} | {', '.join(setting) or '—'} | **{fe['mean']:,.0f} ± {fe['std']:,.0f}** "
+                f"| {_moving_term(fe)} | {alive_s} |")
+    return "\n".join(lines)
+
+
 def write_between_markers(path: Path, name: str, text: str):
     """Replace what lies between ``<!-- name -->`` and ``<!-- /name -->`` in ``path``."""
     doc = path.read_text()
@@ -571,6 +612,9 @@ def main(argv=None) -> int:
     ap.add_argument("--table", action="store_true", help="print the markdown table, write the plot, exit")
     ap.add_argument("--readme", default=None,
                     help="with --table: also write the table into this file between its ablation-table markers")
+    ap.add_argument("--summary", default=None,
+                    help="with --table: write the locomotion cells at full budget and 5 seeds into this file "
+                    "between its locomotion markers (README.md)")
     ap.add_argument("--reevaluate", action="store_true",
                     help="redo the final evaluation of finished cells made with an older protocol, then exit")
     args = ap.parse_args(argv)
@@ -602,6 +646,8 @@ def main(argv=None) -> int:
         plot(results, path.with_suffix(".png"))
         if args.readme:
             write_between_markers(Path(args.readme), "ablation-table", text)
+        if args.summary:
+            write_between_markers(Path(args.summary), "locomotion", locomotion_summary(results))
         return 0
     try:
         return _run_cells(args, tasks, variants, path, runs)

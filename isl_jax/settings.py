@@ -80,13 +80,13 @@ ENV_PRESETS = {
         # Reacher's start states (the target's place) differ far more than the locomotion tasks':
         # an agent's fitness is the mean of three episodes.
         "reacher": {"episodes": 3},
-        # Hopper's healthy reward pays 1 a step for standing still: the training fitness subtracts 0.9
-        # of it (ARS's shift), the policy is linear, imitation changes best by up to 30%, one test
-        # episode a generation (start states differ by 0.005), the learners' step up to 1, and a
-        # re-test moves the best's own score only (with the shift, one unlucky pairing took the whole
-        # archive down). Full budget, 5 seeds: 2,273 against 1,070 for the entries above
-        # (docs/locomotion.md).
-        "hopper": {"reward_shift": 0.9, "hidden": (), "imitate_low": -0.3, "imitate_high": 0.3,
+        # Hopper's healthy reward pays 1 a step for standing still: the training fitness subtracts 0.95
+        # of it (ARS's shift; with 0.9, standing's 100 an episode held one seed in five), the policy is
+        # linear, imitation changes best by up to 30%, one test episode a generation (start states
+        # differ by 0.005), the learners' step up to 1, and a re-test moves the best's own score only
+        # (with the shift, one unlucky pairing took the whole archive down). Full budget, 5 seeds:
+        # 2,885 against 1,070 for the entries above (docs/locomotion.md).
+        "hopper": {"reward_shift": 0.95, "hidden": (), "imitate_low": -0.3, "imitate_high": 0.3,
                    "test_episodes": 1, "alpha_max": 1.0, "paired_shift": False},
     },
     "paper": {},

@@ -105,6 +105,28 @@ def test_ablation_table_lists_each_cells_settings_and_goes_into_the_readme(tmp_p
     assert readme.read_text() == f"before\n<!-- ablation-table -->\n{text}\n<!-- /ablation-table -->\nafter\n"
 
 
+def test_the_readmes_locomotion_table_lists_full_budget_cells_with_their_terms():
+    from benchmarks import ablation
+
+    st = {"reward_shift": 0.95, "hidden": [], "imitate_low": -0.3, "imitate_high": 0.3, "alpha_max": 1.0,
+          "test_episodes": 1, "paired_tests": True, "paired_shift": False}
+    terms = {"reward_ctrl": {"mean": -1.0}, "reward_forward": {"mean": 1905.3}, "reward_healthy": {"mean": 980.9}}
+    full = {"algo": "ISL", "settings": st, "env_steps": [4_000_100] * 5, "complete": True,
+            "final_eval": {"mean": 2885.3, "std": 415.7, "per_seed_mean": [1.0] * 5, "terms": terms}}
+    screen = {**full, "env_steps": [1_000_000] * 3, "final_eval": {**full["final_eval"], "per_seed_mean": [1.0] * 3}}
+    short = {**full, "env_steps": [4_000_100] * 4 + [2_000_000]}  # one seed short of the budget
+    cheetah = {**full, "settings": {"hidden": [], "imitate_high": 0.3, "alpha_max": 2.0},
+               "final_eval": {"mean": 3001.0, "std": 10.0, "per_seed_mean": [1.0] * 5,
+                              "terms": {"reward_ctrl": {"mean": -200.0}, "reward_run": {"mean": 3201.0}}}}
+    results = {"cells": {"hopper": {"a": full, "b": screen, "c": short}, "halfcheetah": {"d": cheetah},
+                         "reacher": {"e": full}}}
+    rows = ablation.locomotion_summary(results).splitlines()[2:]
+    assert len(rows) == 2  # the screen, the short cell and the non-locomotion task are left out
+    assert rows[0] == ("| hopper | a | imitation ±0.3, hidden none (linear), reward shift 0.95, α_max 1, "
+                       "1 test episodes, own re-tests | **2,885 ± 416** | 1905 | 981 |")
+    assert rows[1].startswith("| halfcheetah | d |") and rows[1].endswith("| **3,001 ± 10** | 3201 | — |")
+
+
 def test_state_carries_only_what_unfinished_cells_resume_from(tmp_path):
     from benchmarks import state
 

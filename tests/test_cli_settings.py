@@ -130,11 +130,11 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     from isl_jax.settings import Settings
 
     hopper = Settings(env="hopper").resolved()
-    assert (hopper.reward_shift, hopper.hidden, hopper.imitate_low, hopper.imitate_high) == (0.9, (), -0.3, 0.3)
+    assert (hopper.reward_shift, hopper.hidden, hopper.imitate_low, hopper.imitate_high) == (0.95, (), -0.3, 0.3)
     assert (hopper.test_episodes, hopper.alpha_max, hopper.paired_tests, hopper.paired_shift) == (1, 1.0, True, False)
     assert hopper.isl_config().test_episodes == 1 and hopper.rollout_config().hidden == ()
     given = Settings(env="hopper", hidden=(8,), alpha_max=0.5, test_episodes=2).resolved()
-    assert (given.hidden, given.alpha_max, given.test_episodes, given.reward_shift) == ((8,), 0.5, 2, 0.9)
+    assert (given.hidden, given.alpha_max, given.test_episodes, given.reward_shift) == ((8,), 0.5, 2, 0.95)
     # --test-overlap turns paired tests off, and with them the preset's choice of how they re-test.
     overlap = Settings(env="hopper", test_overlap=True).resolved()
     assert (overlap.paired_tests, overlap.paired_shift) == (False, True) and overlap.isl_config().test_overlap

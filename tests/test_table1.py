@@ -104,8 +104,8 @@ def test_ea_and_openes_cells_run_again_once_the_policy_they_take_from_isl_change
     cell = {"settings": ran, "final_eval": {"mean": 1.0, "std": 0.0, "per_seed_mean": [1.0] * 5}}
     results = {"cells": {"reacher": {"EA": cell}, "hopper": {"EA": cell, "OpenES": cell}}}
     assert table1.current_cell(results, "reacher", "EA") is cell  # reacher's default policy is that one
-    assert table1.pop_policy("hopper")["hidden"] == [] and table1.pop_policy("hopper")["reward_shift"] == 0.9
-    assert table1.current_cell(results, "hopper", "EA") is None  # hopper's is linear, shifted by 0.9
+    assert table1.pop_policy("hopper")["hidden"] == [] and table1.pop_policy("hopper")["reward_shift"] == 0.95
+    assert table1.current_cell(results, "hopper", "EA") is None  # hopper's is linear, shifted by 0.95
     assert table1.current_cell(results, "hopper", "OpenES") is None
     today = {"cells": {"hopper": {"EA": {**cell, "settings": table1.pop_policy("hopper")}}}}
     assert table1.current_cell(today, "hopper", "EA") is not None
