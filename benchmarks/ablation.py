@@ -224,6 +224,11 @@ VARIANTS = {
     **{f"shift-{a:g}-to-1-linear-imitate-0.3-tests-1-alpha-1-own-retests": {
         **_BEST_HOPPER, "reward_shift": a, "reward_shift_end": 1.0, "alpha_max": 1.0, "paired_shift": False}
        for a in (0.5, 0.9)},
+    # A walker whose first policies fall at once (~20 steps; with zero actions it stays up ~106): ISL's
+    # operators are scale-equivariant, so a smaller initial output gain starts next to the zero policy
+    # and every later change is as small until a step makes the weights larger.
+    **{f"shift-0.9-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-{g:g}": {
+        **_BEST_HOPPER, "alpha_max": 1.0, "paired_shift": False, "output_gain": g} for g in (0.01, 0.03)},
     "shift-0.7-linear-imitate-0.3-tests-1-alpha-1-own-retests": {**_BEST_HOPPER, "reward_shift": 0.7,
                                                                  "alpha_max": 1.0, "paired_shift": False},
     **{f"linear-imitate-0.3-tests-1-alpha-{a:g}": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": a} for a in (1.0, 2.0)},
