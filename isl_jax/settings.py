@@ -88,6 +88,11 @@ ENV_PRESETS = {
         # 2,885 against 1,070 for the entries above (docs/locomotion.md).
         "hopper": {"reward_shift": 0.95, "hidden": (), "imitate_low": -0.3, "imitate_high": 0.3,
                    "test_episodes": 1, "alpha_max": 1.0, "paired_shift": False},
+        # Halfcheetah (no alive bonus, so no shift): the same linear policy, imitation within 30% and one
+        # test episode, the learners' step up to 2, own re-tests. Full budget, 5 seeds: 2,840 against
+        # 1,334 for the entries above (docs/locomotion.md).
+        "halfcheetah": {"hidden": (), "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1,
+                        "alpha_max": 2.0, "paired_shift": False},
     },
     "paper": {},
 }

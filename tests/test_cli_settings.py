@@ -135,6 +135,10 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     assert hopper.isl_config().test_episodes == 1 and hopper.rollout_config().hidden == ()
     given = Settings(env="hopper", hidden=(8,), alpha_max=0.5, test_episodes=2).resolved()
     assert (given.hidden, given.alpha_max, given.test_episodes, given.reward_shift) == ((8,), 0.5, 2, 0.95)
+    # Halfcheetah's entry: the same policy and exploration, no shift (no alive bonus), the learners' step 2.
+    cheetah = Settings(env="halfcheetah").resolved()
+    assert (cheetah.reward_shift, cheetah.hidden, cheetah.imitate_high, cheetah.alpha_max) == (0.0, (), 0.3, 2.0)
+    assert (cheetah.test_episodes, cheetah.paired_shift) == (1, False)
     # --test-overlap turns paired tests off, and with them the preset's choice of how they re-test.
     overlap = Settings(env="hopper", test_overlap=True).resolved()
     assert (overlap.paired_tests, overlap.paired_shift) == (False, True) and overlap.isl_config().test_overlap
