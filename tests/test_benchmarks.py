@@ -262,11 +262,14 @@ def test_ablation_passes_ctrl_c_to_the_cells_run_and_waits_for_its_checkpoint(tm
              f"signal.signal(signal.SIGINT, stop)\nprint('ready', flush=True)\n"
              f"while True: time.sleep(0.05)\n")
     timer = threading.Timer(1.5, os.kill, (os.getpid(), signal.SIGINT))  # Ctrl-C to the harness alone
+    # A test runner's worker may ignore SIGINT (pytest-xdist's can): Ctrl-C as a terminal delivers it.
+    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer.start()
     try:
         stdout, _, code = ablation._run_cli([sys.executable, "-c", child])
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, handler)
     assert code == ablation.EXIT_INTERRUPTED and saved.read_text() == "ok"
     assert stdout.split() == ["ready", "checkpoint", "saved"]
 
