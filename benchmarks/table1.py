@@ -294,10 +294,11 @@ def _pop_setup(task, algo, budget, seeds, quick):
     rcfg = settings.rollout_config().replace(episodes=1)
     if rcfg.reward_shift_end is not None:
         raise ValueError(f"{task}: EA, OpenES and ARS take a constant training shift, not a scheduled one")
+    hp = ars_hparams(task, quick) if algo == "ARS" else None
     if algo == "ARS":
         # theta is the weight matrix itself (ARS's steps and noise are in weight units).
         rcfg = rcfg.replace(hidden=(), param="plain", output_gain=1.0, normalize_obs=True, noise="none",
-                            reward_shift=ars_hparams(task)["reward_shift"])
+                            reward_shift=hp["reward_shift"])
     env = settings.make_env()
     policy = rollout.policy_for(env, rcfg)
     fit = rollout.fitness_fn(env, rcfg)
@@ -306,7 +307,6 @@ def _pop_setup(task, algo, budget, seeds, quick):
     if algo == "OpenES":
         strategy = ea.Open_ES(pop, dummy, optimizer=optax.adam(1e-2), std_schedule=optax.constant_schedule(0.05))
     elif algo == "ARS":
-        hp = ars_hparams(task, quick)
         pop = 2 * hp["number_of_directions"]  # antithetic pairs
         strategy = ars_strategy(hp, dummy)
     else:

@@ -99,10 +99,14 @@ def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
     )
 
 
+def progress(state: ISLState, cfg: ISLConfig) -> jax.Array:
+    """The state's budget progress ``env_steps / max_env_steps`` (what every schedule reads)."""
+    return state.env_steps.to_float() / float(cfg.max_env_steps)
+
+
 def alpha(state: ISLState, cfg: ISLConfig) -> jax.Array:
-    """Eq. 10 at the state's budget progress ``env_steps / max_env_steps``."""
-    progress = state.env_steps.to_float() / float(cfg.max_env_steps)
-    return alpha_schedule(progress, cfg.alpha_min, cfg.alpha_max, cfg.alpha_schedule)
+    """Eq. 10 at the state's budget progress."""
+    return alpha_schedule(progress(state, cfg), cfg.alpha_min, cfg.alpha_max, cfg.alpha_schedule)
 
 
 def _sample_initial(key, state: ISLState, cfg: ISLConfig) -> jax.Array:

@@ -82,7 +82,7 @@ class Trainer:
         rcfg = self.rollout_cfg
         if rcfg.reward_shift_end is not None:
             # The shift of this generation's training and test episodes, at its budget progress.
-            shift = rollout.shift_at(rcfg, carry.isl.env_steps.to_float() / float(self.cfg.max_env_steps))
+            shift = rollout.shift_at(rcfg, isl.progress(carry.isl, self.cfg))
             fitness_fn = rollout.reshift(fitness_fn, shift - rcfg.reward_shift, rcfg.episodes)
             test_fn = rollout.reshift(test_fn, shift - rcfg.reward_shift, 1)
         obs_stats = carry.obs_stats
