@@ -36,6 +36,10 @@ _LINEAR_IMITATE_03_TESTS_1 = {"hidden": "linear", "imitate_low": -0.3, "imitate_
 _BEST_HOPPER = {"reward_shift": 0.9, **_LINEAR_IMITATE_03_TESTS_1}
 # Halfcheetah's default entry (settings.ENV_PRESETS), the base of its later cells.
 _HALFCHEETAH = {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": 2.0, "paired_shift": False}
+# Walker2d's best screened cell (shift 0.95, gain 0.03), the base of its later screens.
+_WALKER = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False, "output_gain": 0.03}
+# Ant's best screened cell (gain 0.01, alpha_max 2).
+_ANT = {**_BEST_HOPPER, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01}
 
 VARIANTS = {
     "default": {},
@@ -236,16 +240,36 @@ VARIANTS = {
        for g in (0.01, 0.03)},
     # The walker cell at gain 0.03 with hopper's lesson: four seeds of five sat at ~150 shaped (upright,
     # barely moving) for their first 0.3M steps at shift 0.9; standing pays half as much at 0.95.
-    "shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03": {
-        **_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False, "output_gain": 0.03},
+    "shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03": _WALKER,
     # Its fresh walkers fall after 268-528 steps (lunges): each agent scored by three episodes (reacher's
     # remedy), so a lunge that works from one start state no longer wins a generation on its own.
-    "shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03-episodes-3": {
-        **_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False, "output_gain": 0.03,
-        "episodes": 3},
-    # Ant at gain 0.01 with halfcheetah's larger learners' step.
-    "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01": {
-        **_BEST_HOPPER, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01},
+    "shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03-episodes-3": {**_WALKER, "episodes": 3},
+    # Walker2d's shift-0.95 gain-0.03 cell (its walkers lunge and fall): the learners' step that suited
+    # hopper and halfcheetah (alpha_max 2); imitation at +-0.1, finer changes for balance; a population
+    # of 20 with the same split ratios (more candidates around the best each generation, as ARS's 80
+    # rollouts an iteration are).
+    **{f"shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03-{name}": {
+        **_WALKER, **change} for name, change in (
+            ("alpha-2", {"alpha_max": 2.0}),
+            ("imitate-0.1", {"imitate_low": -0.1, "imitate_high": 0.1}),
+            ("pop-20", {"pop": 20, "split": "10,6,4"}),
+            # A fixed Gaussian on the training episodes' actions (the same draws for every agent): the
+            # generation's best is then the one that walks on under perturbed actions, not a lunge that
+            # works on one deterministic path (ARS's step averages 30 directions, a smoothed return).
+            ("action-std-0.1", {"action_std": 0.1}),
+            ("action-std-0.3", {"action_std": 0.3}),
+            # Imitation that adds to each weight (best + U(-0.3, 0.3) x its layer's RMS) instead of scaling it:
+            # every other operator here is relative to the best's weights (the learners' differences are those
+            # of its perturbed copies), so a weight's sign and a near-zero weight's size stay as the first
+            # archived walker had them, and a gait may need others.
+            ("layer", {"imitate_noise": "layer"}),
+            # The two best screens together: additive imitation (one seed of three walks, 995 steps upright)
+            # and the training action noise of 0.3 (788 ± 244, fresh episodes within 7-150 of each other).
+            ("layer-action-std-0.3", {"imitate_noise": "layer", "action_std": 0.3}))},
+    # Ant at gain 0.01 with halfcheetah's larger learners' step; and with walker2d's additive imitation
+    # (its first walker that stays up).
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01": _ANT,
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-layer": {**_ANT, "imitate_noise": "layer"},
     "shift-0.7-linear-imitate-0.3-tests-1-alpha-1-own-retests": {**_BEST_HOPPER, "reward_shift": 0.7,
                                                                  "alpha_max": 1.0, "paired_shift": False},
     **{f"linear-imitate-0.3-tests-1-alpha-{a:g}": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": a} for a in (1.0, 2.0)},
@@ -260,6 +284,20 @@ VARIANTS = {
     # Imitators made most of the archive's new tops in the alpha_max-3 run (303 of 406, 69,514 of the
     # 100,042 points the top rose by, from 3 of 10 agents; the 5 learners 97 and 29,456): more of them.
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-split-262": {**_HALFCHEETAH, "split": "2,6,2"},
+    # Seeds 1 and 2 still score 800-1,100 below their archived tests fresh: a small MLP (16-16, ~660
+    # weights against the linear policy's 108) with the same settings; imitation at +-0.5 (halfcheetah
+    # never falls, so wider changes cost no episode); alpha_max 1.5, between 1 and 2's screens.
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-hidden-16": {**_HALFCHEETAH, "hidden": "16,16"},
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-imitate-0.5": {**_HALFCHEETAH, "imitate_low": -0.5,
+                                                                   "imitate_high": 0.5},
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-alpha-1.5": {**_HALFCHEETAH, "alpha_max": 1.5},
+    # The initial scale (every ISL operator is scale-equivariant, so it sets the size of every later change)
+    # and, at gain 1, actions that start near the clip: bang-bang gaits, as ES policies on this task often are.
+    **{f"linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-{g:g}": {**_HALFCHEETAH, "output_gain": g}
+       for g in (0.3, 1.0)},
+    # Seeds 1 and 2 of the default score 515 and 665 apart from one start state to the next: a fixed training
+    # action noise scores each policy under perturbed actions (see walker2d's action-std cells).
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-action-std-0.1": {**_HALFCHEETAH, "action_std": 0.1},
     # Halfcheetah's start states change a linear policy's return by thousands (a training return of
     # 2,469 tested at 4,282): five test episodes a generation again, or newcomers unpaired.
     "linear-imitate-0.3-alpha-2": {**_LINEAR_IMITATE_03_TESTS_1, "test_episodes": 5, "alpha_max": 2.0},
@@ -382,7 +420,7 @@ RECORDED_SETTINGS = (
     "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
-    "reward_shift_end",
+    "reward_shift_end", "action_std",
 )
 
 
@@ -499,6 +537,8 @@ def _other(st: dict) -> str:
         out.append("a, b × α(t)/α_max")
     if st.get("init_generations") not in (None, 1):
         out.append(f"{st['init_generations']} sampling generations")
+    if st.get("action_std"):
+        out.append(f"training action noise std {st['action_std']:g}")
     if st.get("imitate_noise") not in (None, "relative"):
         out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b) · layer RMS)")
     if st.get("env_options"):

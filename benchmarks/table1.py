@@ -329,7 +329,10 @@ def _pop_setup(task, algo, budget, seeds, quick):
     def gen(c, _):
         key, k_ask, k_eval, k_tell = jax.random.split(jax.random.wrap_key_data(c["key"]), 4)
         x, es = strategy.ask(k_ask, c["es"], params)
-        out = fit(k_eval, x, obs_stats=c["stats"] if rcfg.normalize_obs else None)
+        active = c["steps"] < budget
+        # A seed past its budget plays no episode: vmapped beside it, the others' early exit then
+        # waits only for their own episodes (their numbers are the same either way).
+        out = fit(k_eval, x, obs_stats=c["stats"] if rcfg.normalize_obs else None, skip=~active)
         returns, used = out[0], out[1]
         stats = normalizer.merge(c["stats"], out[2]) if rcfg.normalize_obs else c["stats"]  # (unused then)
         returns = jnp.where(jnp.isfinite(returns), returns, -jnp.inf)
@@ -340,7 +343,6 @@ def _pop_setup(task, algo, budget, seeds, quick):
                "best": jnp.where(better, x[i], c["best"]), "best_fit": jnp.maximum(returns[i], c["best_fit"]),
                "best_stats": jax.tree.map(lambda n, o: jnp.where(better, n, o), c["stats"], c["best_stats"]),
                "key": jax.random.key_data(key)}
-        active = c["steps"] < budget
         return jax.tree.map(lambda n, o: jnp.where(active, n, o), new, c), None
 
     def returned(c):
@@ -401,7 +403,16 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
                 break  # evaluated where it got
             return None
         t = time.time()
-        carry = compiled(carry)
+        active = np.flatnonzero(np.asarray(carry["steps"]) < budget)
+        if len(active) == seeds:
+            carry = compiled(carry)
+        else:
+            # Once a seed is done, the others one at a time (one more compile, a batch of one): a vmapped
+            # batch steps every row until its longest episode ends, so a seed whose episodes end early
+            # (an ant that flips) would wait on another's 1,000-step ones, chunk after chunk.
+            for i in active:
+                part = step(jax.tree.map(lambda x, i=i: x[i:i + 1], carry))
+                carry = jax.tree.map(lambda x, y, i=i: x.at[i:i + 1].set(y), carry, part)
         jax.block_until_ready(carry["steps"])
         saved["run_seconds"] += time.time() - t
         theta, stats = jax.vmap(returned)(carry)

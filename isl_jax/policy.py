@@ -16,7 +16,9 @@ Two choices the paper leaves open are options here:
   a per-layer initial scale that the search keeps for ever.
 - ``noise``: the training episodes' action noise. ``"state"``: the log-variance head of the
   paper; ``"bounded"``: that head squashed to a standard deviation in [NOISE_MIN, NOISE_MAX];
-  ``"none"``: no head, training episodes act with the mean too.
+  ``"none"``: no head, training episodes act with the mean too, or with the mean plus a fixed
+  Gaussian of std ``action_std`` (the same for every agent: a policy is then scored by how well it
+  does under perturbed actions, not only on its one deterministic path).
 """
 
 from __future__ import annotations
@@ -83,6 +85,7 @@ class Policy:
     spec: ParamSpec
     observation_size: int
     scales: tuple = ()
+    action_std: float = 0.0  # noise "none": std of the training episodes' fixed action noise
 
     @classmethod
     def create(
@@ -95,6 +98,7 @@ class Policy:
         param="plain",
         hidden_gain=1.0,
         output_gain=1.0,
+        action_std=0.0,
     ):
         if activation not in ACTIVATIONS:
             raise ValueError(f"unknown activation {activation!r}; valid: {', '.join(ACTIVATIONS)}")
@@ -102,13 +106,18 @@ class Policy:
             raise ValueError(f"unknown noise {noise!r}; valid: {', '.join(NOISES)}")
         if param not in PARAMS:
             raise ValueError(f"unknown param {param!r}; valid: {', '.join(PARAMS)}")
+        if action_std and noise != "none":
+            raise ValueError(f"action_std is the noise of noise 'none'; noise {noise!r} has its own head")
+        if not (np.isfinite(action_std) and action_std >= 0):
+            raise ValueError(f"action_std must be a finite number >= 0, got {action_std}")
         if any(int(h) <= 0 for h in hidden):
             raise ValueError(f"hidden sizes must be positive, got {tuple(hidden)}")
         module = GaussianMLP(action_size, tuple(int(h) for h in hidden), activation, noise)
         template = module.init(jax.random.key(0), jnp.zeros((observation_size,)))
         _, spec = flatten(template)
         scales = layer_scales(template, param, hidden_gain, output_gain)
-        return cls(module=module, spec=spec, observation_size=observation_size, scales=scales)
+        return cls(module=module, spec=spec, observation_size=observation_size, scales=scales,
+                   action_std=float(action_std))
 
     @classmethod
     def for_env(cls, env, hidden=(64, 64), activation="tanh", **options):
@@ -137,10 +146,11 @@ class Policy:
         ``deterministic``: a Python bool, or a traced bool scalar (chosen per agent under vmap).
         ``obs_stats``: normalise the observation with these statistics first (None: raw)."""
         mean, logvar = self.module.apply(params, normalizer.normalize(obs, obs_stats))
-        if deterministic is True or logvar is None:
+        if deterministic is True or (logvar is None and not self.action_std):
             action = mean
         else:
-            action = mean + jnp.exp(0.5 * logvar) * jax.random.normal(key, mean.shape)
+            std = self.action_std if logvar is None else jnp.exp(0.5 * logvar)
+            action = mean + std * jax.random.normal(key, mean.shape)
             if deterministic is not False:
                 action = jnp.where(deterministic, mean, action)
         return jnp.clip(action, -1.0, 1.0)

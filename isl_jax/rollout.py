@@ -47,6 +47,8 @@ class RolloutConfig:
     hidden_gain: float = 1.0
     output_gain: float = 1.0
     noise: str = "state"
+    # With noise "none": std of a Gaussian added to the training episodes' actions (0: none).
+    action_std: float = 0.0
     # Selection noise: every agent of a fitness call meets the same episode keys; episodes per agent.
     common_keys: bool = False
     episodes: int = 1
@@ -95,7 +97,7 @@ def policy_for(env, cfg: RolloutConfig) -> Policy:
     """The policy an env is evaluated with under ``cfg``."""
     return Policy.for_env(
         env, cfg.hidden, cfg.activation, noise=cfg.noise, param=cfg.param,
-        hidden_gain=cfg.hidden_gain, output_gain=cfg.output_gain,
+        hidden_gain=cfg.hidden_gain, output_gain=cfg.output_gain, action_std=cfg.action_std,
     )
 
 

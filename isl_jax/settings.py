@@ -145,6 +145,10 @@ class Settings:
     noise: str | None = _field(
         None, "training action noise: state (log-variance head), bounded (std in [0.01, 0.5]) or none", kind="str"
     )
+    action_std: float = _field(
+        0.0, "with --noise none: std of a Gaussian added to every training episode's actions (test episodes "
+        "and the final evaluation act with the mean); 0: none"
+    )
     normalize_obs: bool | None = _field(
         None, "normalise observations by running statistics of the training episodes (true/false)", kind="bool"
     )
@@ -243,6 +247,10 @@ class Settings:
             value = getattr(self, name)
             if value is not None and not math.isfinite(value):
                 raise SettingsError(f"{name} must be finite, got {value}")
+        if not (math.isfinite(self.action_std) and self.action_std >= 0):
+            raise SettingsError(f"action_std must be a finite number >= 0, got {self.action_std}")
+        if self.action_std and self.noise not in (None, "none"):
+            raise SettingsError(f"action_std is the training noise of --noise none; --noise {self.noise} has its own")
         for name in ("hidden_gain", "output_gain", "init_scale"):
             if getattr(self, name) is not None and getattr(self, name) <= 0:
                 raise SettingsError(f"{name} must be > 0, got {getattr(self, name)}")
@@ -356,7 +364,7 @@ def _config(cls, settings: Settings, names: dict, **fixed):
 # Settings added after run folders were first saved, with the value those runs used.
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
-                       "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None}
+                       "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

@@ -33,6 +33,7 @@ VALUES = {
     "--output-gain": ["0.1", "2"],
     "--init-scale": ["1", "0.1", "0"],
     "--noise": ["none", "state", "bounded", "loud"],
+    "--action-std": ["0.1", "0", "-0.1", "nan"],
     "--normalize-obs": ["true", "false", "maybe"],
     "--common-keys": ["on", "off", "2"],
     "--episodes": ["1", "3", "0"],

@@ -66,6 +66,23 @@ def test_the_final_evaluation_uses_the_true_reward():
     assert set(final["terms"]) == {"reward_ctrl", "reward_distance"} and final["length"]["mean"] > 0
 
 
+def test_a_fixed_action_noise_perturbs_training_episodes_only_and_every_agent_alike():
+    theta, key = _population(), jax.random.key(3)
+    noisy = RCFG.replace(action_std=0.3, common_keys=True)
+    plain, _ = jax.jit(rollout.fitness_fn(ENV, RCFG.replace(common_keys=True)))(key, theta)
+    shaken, _ = jax.jit(rollout.fitness_fn(ENV, noisy))(key, theta)
+    assert np.all(np.asarray(shaken) != np.asarray(plain))
+    # Every agent meets the same noise: two copies of one agent score alike.
+    twins, _ = jax.jit(rollout.fitness_fn(ENV, noisy))(key, theta.at[1].set(theta[0]))
+    assert twins[0] == twins[1] == shaken[0]
+    # Test episodes act with the mean: the noise changes nothing there.
+    for cfg in (rollout.test_cfg(noisy), rollout.true_reward(noisy)):
+        test, _ = jax.jit(rollout.fitness_fn(ENV, cfg))(key, theta)
+        np.testing.assert_array_equal(test, jax.jit(rollout.fitness_fn(ENV, rollout.test_cfg(RCFG)))(key, theta)[0])
+    with pytest.raises(ValueError, match="noise 'none'"):
+        rollout.policy_for(ENV, RCFG.replace(noise="state", action_std=0.3))
+
+
 def test_a_shift_must_be_a_finite_number():
     for bad in (float("nan"), float("inf"), True, "1"):
         with pytest.raises(ValueError, match="reward_shift"):

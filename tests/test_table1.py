@@ -263,3 +263,79 @@ def test_table1_comparison_orders_the_papers_algorithms_and_sums_isls_protocol_t
     # The whole table: every column counts (OpenES too), wall time summed per device.
     assert f"The whole table: 4 of {2 * len(table1.ALGOS)} cells measured, 3 of them at the full budget" in text
     assert "0.6 h of wall time on the CPU (summed" in text
+
+
+def _spy_steps_played(monkeypatch) -> list:
+    """Every population fitness call's steps played per seed (a list of lists, filled as they run)."""
+    import jax
+    import jax.numpy as jnp
+
+    from isl_jax import rollout
+
+    played = []
+    real = rollout.fitness_fn
+
+    def spying(env, cfg):
+        fit = real(env, cfg)
+
+        def spy(key, x, **kw):
+            out = fit(key, x, **kw)
+            jax.debug.callback(lambda s: played.append(np.asarray(s).reshape(-1).tolist()), jnp.sum(out[1]))
+            return out
+
+        return spy
+
+    monkeypatch.setattr(rollout, "fitness_fn", spying)
+    return played
+
+
+def test_a_population_cells_seed_past_its_budget_plays_no_episode_and_leaves_the_others_unchanged(monkeypatch):
+    """Seeds run vmapped: one that has spent its budget plays nothing (the early exit then waits only
+    for the others' episodes), keeps its state, and the other seed's numbers are what they were."""
+    import jax
+    import jax.numpy as jnp
+
+    played = _spy_steps_played(monkeypatch)
+    budget = 10**6
+    _, _, _, init, gen, _, _, _ = table1._pop_setup("point", "ARS", budget, 2, True)
+    step = jax.jit(jax.vmap(lambda c: gen(c, None)[0]))
+    carry = step(jax.vmap(init)(jax.vmap(lambda i: jax.random.fold_in(jax.random.key(0), i))(jnp.arange(2))))
+    both = step(carry)
+    spent = dict(carry, steps=carry["steps"].at[0].set(budget))
+    played.clear()
+    one = step(spent)
+    jax.effects_barrier()
+    steps = sum(played, [])
+    assert min(steps) == 0 < max(steps)  # seed 0 played no step, seed 1 did
+    for before, after, full in zip(jax.tree.leaves(spent), jax.tree.leaves(one), jax.tree.leaves(both), strict=True):
+        np.testing.assert_array_equal(np.asarray(after[0]), np.asarray(before[0]))
+        np.testing.assert_array_equal(np.asarray(after[1]), np.asarray(full[1]))
+
+
+def test_a_population_cell_runs_the_seeds_short_of_the_budget_alone_and_keeps_the_others(tmp_path, monkeypatch):
+    """Resumed with seed 0 done and seed 1 sent back to step 0: seed 1 runs on, in a batch of one
+    (seed 0 is not in it, not even as a seed that plays nothing), to the budget; seed 0's state is
+    what it was."""
+    import pickle
+
+    import jax
+
+    budget = 2000
+    assert table1.run_population("point", "ARS", budget, 2, tmp_path, 1e9, True) is not None
+    ckpt = tmp_path / "point--ARS" / "carry.pkl"
+    saved = pickle.loads(ckpt.read_bytes())
+    _, _, _, init, _, _, _, _ = table1._pop_setup("point", "ARS", budget, 2, True)
+    names = [jax.tree_util.keystr(p) for p, _ in jax.tree_util.tree_flatten_with_path(init(jax.random.key(0)))[0]]
+    steps = names.index("['steps']")
+    saved["leaves"][steps][1] = 0
+    ckpt.write_bytes(pickle.dumps(saved))
+    played = _spy_steps_played(monkeypatch)
+    rec = table1.run_population("point", "ARS", budget, 2, tmp_path, 1e9, True)
+    assert rec["complete"] and rec["env_steps"][0] == saved["leaves"][steps][0] and rec["env_steps"][1] >= budget
+    jax.effects_barrier()
+    assert played and min(sum(played, [])) > 0
+    after = pickle.loads(ckpt.read_bytes())["leaves"]
+    for i, (old, new) in enumerate(zip(saved["leaves"], after, strict=True)):
+        np.testing.assert_array_equal(new[0], old[0])
+        if names[i] in ("['es'].mean", "['key']"):
+            assert not np.array_equal(new[1], old[1])  # seed 1 went on learning
