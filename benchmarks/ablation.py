@@ -265,7 +265,11 @@ VARIANTS = {
             ("layer", {"imitate_noise": "layer"}),
             # The two best screens together: additive imitation (one seed of three walks, 995 steps upright)
             # and the training action noise of 0.3 (788 ± 244, fresh episodes within 7-150 of each other).
-            ("layer-action-std-0.3", {"imitate_noise": "layer", "action_std": 0.3}))},
+            ("layer-action-std-0.3", {"imitate_noise": "layer", "action_std": 0.3}),
+            # Around the additive imitation: a narrower and a wider range, and hopper's larger learners' step.
+            ("layer-imitate-0.1", {"imitate_noise": "layer", "imitate_low": -0.1, "imitate_high": 0.1}),
+            ("layer-imitate-0.5", {"imitate_noise": "layer", "imitate_low": -0.5, "imitate_high": 0.5}),
+            ("layer-alpha-2", {"imitate_noise": "layer", "alpha_max": 2.0}))},
     # Ant at gain 0.01 with halfcheetah's larger learners' step; and with walker2d's additive imitation
     # (its first walker that stays up).
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01": _ANT,
@@ -298,6 +302,10 @@ VARIANTS = {
     # Seeds 1 and 2 of the default score 515 and 665 apart from one start state to the next: a fixed training
     # action noise scores each policy under perturbed actions (see walker2d's action-std cells).
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-action-std-0.1": {**_HALFCHEETAH, "action_std": 0.1},
+    # Walker2d's additive imitation (a weight's sign can change); and a population of 6 (3/2/1): the
+    # archived scores still rise at 4M, so more generations for the same steps.
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-layer": {**_HALFCHEETAH, "imitate_noise": "layer"},
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-pop-6": {**_HALFCHEETAH, "pop": 6, "split": "3,2,1"},
     # Halfcheetah's start states change a linear policy's return by thousands (a training return of
     # 2,469 tested at 4,282): five test episodes a generation again, or newcomers unpaired.
     "linear-imitate-0.3-alpha-2": {**_LINEAR_IMITATE_03_TESTS_1, "test_episodes": 5, "alpha_max": 2.0},
