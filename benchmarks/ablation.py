@@ -306,6 +306,15 @@ VARIANTS = {
     # archived scores still rise at 4M, so more generations for the same steps.
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-layer": {**_HALFCHEETAH, "imitate_noise": "layer"},
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-pop-6": {**_HALFCHEETAH, "pop": 6, "split": "3,2,1"},
+    # The other way: a population of 20 (10/6/4), more candidates around the best each generation (ARS
+    # scores 16-32 rollouts an iteration); and each learner moving its own vector (swimmer's choice)
+    # instead of the last generation's fittest.
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-pop-20": {**_HALFCHEETAH, "pop": 20, "split": "10,6,4"},
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-learners-own": {**_HALFCHEETAH, "learners": "own"},
+    # The returned policy chosen by ten fresh episodes of each of the archive's five agents (the task's own
+    # reward, 50,000 steps kept out of training): the archive ranks them by one test episode each, and the
+    # entry's archived scores overrate its returned policies by ~390 against the fresh evaluation.
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-select-10": {**_HALFCHEETAH, "final_select": 10},
     # Halfcheetah's start states change a linear policy's return by thousands (a training return of
     # 2,469 tested at 4,282): five test episodes a generation again, or newcomers unpaired.
     "linear-imitate-0.3-alpha-2": {**_LINEAR_IMITATE_03_TESTS_1, "test_episodes": 5, "alpha_max": 2.0},
@@ -428,7 +437,7 @@ RECORDED_SETTINGS = (
     "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
-    "reward_shift_end", "action_std",
+    "reward_shift_end", "action_std", "final_select",
 )
 
 
@@ -549,6 +558,8 @@ def _other(st: dict) -> str:
         out.append(f"training action noise std {st['action_std']:g}")
     if st.get("imitate_noise") not in (None, "relative"):
         out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b) · layer RMS)")
+    if st.get("final_select"):
+        out.append(f"final selection over {st['final_select']} episodes per archived agent")
     if st.get("env_options"):
         out.append("env " + ";".join(f"{k}={v}" for k, v in st["env_options"].items()))
     if st.get("seed"):

@@ -32,13 +32,15 @@ class Job:
     chunk_index: int = 0
     elapsed: float = 0.0
     jit_seconds: float = 0.0
+    selection: dict | None = None  # --final-select's record, once it has run
 
     @property
     def main(self) -> bool:
         return sharding.is_main_process()
 
     def meta(self) -> dict:
-        return {"chunk": self.chunk_index, "elapsed": self.elapsed}
+        meta = {"chunk": self.chunk_index, "elapsed": self.elapsed}
+        return meta if self.selection is None else {**meta, "selection": self.selection}
 
 
 def build(settings, env=None) -> tuple[train.Trainer, train.TrainState, object]:
@@ -92,6 +94,7 @@ def restore(job: Job, manager, carry, warn=print):
         warn(f"checkpoint {step} is damaged ({why}); resuming from chunk {int(meta['chunk'])}")
         manager.delete(step)
     job.chunk_index, job.elapsed = int(meta["chunk"]), float(meta["elapsed"])
+    job.selection = meta.get("selection")
     if job.main:  # process 0 alone writes the run folder's logs
         outputs.truncate_metrics(job.run_dir / "metrics.jsonl", sharding.to_host(carry.isl.generation))
     return carry
@@ -205,6 +208,10 @@ def finish(job: Job, carry, stopped: str) -> dict:
         "best_test_return": [float(x) for x in host(carry.isl.archive.test_fitness[:, 0])],
         "best_test_return_note": "the archive's score of each seed's returned policy (its own test episodes"
         + (f"; shaped: the reward less {shift} a step)" if shift else ")"),
+        **({} if job.selection is None else {
+            "best_test_return_note": f"each seed's returned policy's mean over the final selection's "
+            f"{job.selection['episodes']} episodes (the task's own reward)",
+            "final_select": job.selection}),
         "device": train.device_name(),
         "devices": train.config_devices(trainer),
         "stopped": stopped,
@@ -237,13 +244,48 @@ def train_run(settings, run_dir=None, env=None, say=print, warn=print) -> tuple[
         compiled, job.jit_seconds = compile_chunk(trainer, carry)
         cfg = trainer.cfg
         say(f"{settings.env}: P={cfg.pop_size} split={cfg.split} seeds={settings.seeds} D={trainer.policy.dim} "
-            f"budget={cfg.max_env_steps:,} steps on {train.device_name()}; compiled in {job.jit_seconds:.1f} s; "
+            f"budget={cfg.max_env_steps:,} steps{_reserve_note(settings)} on {train.device_name()}; "
+            f"compiled in {job.jit_seconds:.1f} s; "
             f"{trainer.generations_per_chunk} generations per chunk; run folder {job.run_dir}")
         carry, stopped = _loop(job, manager, compiled, carry, say)
         outputs.save_checkpoint(manager, job.chunk_index, carry, job.meta())
+        if stopped == "budget" and settings.final_select and job.selection is None:
+            carry = final_selection(job, carry, say)
+            job.chunk_index += 1  # a checkpoint of its own: a resume finds the selection made
+            outputs.save_checkpoint(manager, job.chunk_index, carry, job.meta())
     finally:
         manager.close()
     return (finish(job, carry, stopped), job.run_dir) if job.main else None
+
+
+def _reserve_note(settings) -> str:
+    reserve = settings.final_select_steps()
+    return f" (+{reserve:,} kept for the final selection)" if reserve else ""
+
+
+def final_selection(job: Job, carry, say=print):
+    """``--final-select``: the archive re-ordered by every entry's mean return over the selection's
+    episodes (``Trainer.select_final``); the record (``job.selection``) goes into the checkpoint and
+    ``summary.json``."""
+    settings, host = job.settings, sharding.to_host
+    t0 = time.time()
+    select = jax.jit(job.trainer.select_final, static_argnums=2)
+    before = host(carry.isl.archive.test_fitness)
+    carry, means, steps = select(carry, train.select_keys(settings.seed, settings.seeds), settings.final_select)
+    means = host(means)
+    job.selection = {
+        "episodes": settings.final_select,
+        "picked": [int(i) for i in np.argmax(np.where(np.isfinite(before), means, -np.inf), axis=1)],
+        "means": [[float(x) for x in row] for row in means],
+        "archived_scores": [[float(x) for x in row] for row in before],
+        "steps": [int(x) for x in host(steps)],
+        "seconds": time.time() - t0,
+        "keys": f"seed index i: fold_in(fold_in(key({settings.seed}), {train.SELECT_TAG}), i); mean action, "
+                "the task's own reward",
+    }
+    say(f"final selection: archive entries {job.selection['picked']} returned (mean of {settings.final_select} "
+        f"episodes each, {sum(job.selection['steps']):,} steps)")
+    return carry
 
 
 def _loop(job: Job, manager, compiled, carry, say):

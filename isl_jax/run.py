@@ -196,10 +196,13 @@ def train(settings, run_dir, env) -> int:
     if summary["stopped"] == "time_limit":
         print(f"time limit of {settings.time_limit} min reached; continue with --resume {run_dir} --time-limit MIN")
     shaped = " (shaped)" if settings.reward_shift or settings.reward_shift_end is not None else ""
+    score = f"archived best test return{shaped}"
+    if "final_select" in summary:
+        score = f"final selection's best mean ({summary['final_select']['episodes']} episodes)"
     print(
         f"done: final evaluation {final['mean']:.2f} +- {final['std']:.2f} "
         f"({final['episodes']} fresh episodes per seed, mean +- std over {settings.seeds} seed(s)"
-        f"{'; ' + terms if terms else ''}); archived best test return{shaped} "
+        f"{'; ' + terms if terms else ''}); {score} "
         f"{np.mean(summary['best_test_return']):.2f}; {summary['run_seconds']:.1f} s run + "
         f"{summary['jit_seconds']:.1f} s compile; {run_dir}"
     )

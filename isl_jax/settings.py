@@ -198,6 +198,12 @@ class Settings:
         "this at its end (unset: constant)", kind="float",
     )
     final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
+    final_select: int = _field(
+        0, "a selection at the budget's end: every archived agent plays this many episodes (the task's own "
+        "reward, the same start states for all, keys apart from training's and the final evaluation's) and the "
+        "best mean is the returned policy; archive size x N x episode length steps are kept out of training's "
+        "budget for it; 0: the archive's best by its tests"
+    )
     solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
     agent_chunk: int | None = _field(None, "agents per evaluation block (default: all at once)")
@@ -247,6 +253,8 @@ class Settings:
             value = getattr(self, name)
             if value is not None and not math.isfinite(value):
                 raise SettingsError(f"{name} must be finite, got {value}")
+        if not isinstance(self.final_select, int) or isinstance(self.final_select, bool) or self.final_select < 0:
+            raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
         if not (math.isfinite(self.action_std) and self.action_std >= 0):
             raise SettingsError(f"action_std must be a finite number >= 0, got {self.action_std}")
         if self.action_std and self.noise not in (None, "none"):
@@ -297,7 +305,20 @@ class Settings:
     def isl_config(self) -> ISLConfig:
         """The optimiser's config: every ISLConfig field this run sets (``ISL_NAMES`` maps the
         CLI's names onto its own), per-env and preset defaults filled in."""
-        return _config(ISLConfig, self.resolved(), ISL_NAMES)
+        s = self.resolved()
+        cfg = _config(ISLConfig, s, ISL_NAMES)
+        reserve = s.final_select_steps()
+        if reserve:
+            if reserve >= s.max_steps:
+                raise SettingsError(f"final_select {s.final_select} keeps {reserve:,} steps for the selection, not "
+                                    f"less than max_steps {s.max_steps:,}: fewer episodes or a larger budget")
+            cfg = dataclasses.replace(cfg, max_env_steps=s.max_steps - reserve)
+        return cfg
+
+    def final_select_steps(self) -> int:
+        """The env steps kept out of training's budget for ``--final-select`` (every episode at its limit)."""
+        s = self.resolved()
+        return s.archive_size * s.final_select * s.episode_length
 
     def rollout_config(self, deterministic: bool = False):
         """The episode settings of this run (per-env and preset defaults filled in)."""
@@ -364,7 +385,8 @@ def _config(cls, settings: Settings, names: dict, **fixed):
 # Settings added after run folders were first saved, with the value those runs used.
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
-                       "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0}
+                       "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
+                       "final_select": 0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

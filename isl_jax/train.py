@@ -25,6 +25,8 @@ INT32_MAX = 2**31 - 1
 # The final evaluation's keys come from fold_in(key(seed), EVAL_TAG); training's from
 # fold_in(key(seed), i) for the seed index i < --seeds, so the two never meet.
 EVAL_TAG = INT32_MAX
+# The final selection's (``--final-select``) from fold_in(key(seed), SELECT_TAG): apart from both.
+SELECT_TAG = INT32_MAX - 1
 FINAL_EPISODES = 100
 # The final evaluation's protocol, recorded with every evaluation (``final_eval["protocol"]``):
 # 1, every seed on one shared set of start states; 2, seed i on its own (``eval_keys``), scored
@@ -133,6 +135,44 @@ class Trainer:
             stats = jax.tree.map(lambda x: jnp.asarray(to_host(x[seed, 0])), carry.isl.archive.context)
         return weights, stats, seed
 
+    def select_final(self, carry: TrainState, keys, episodes: int):
+        """The final selection: every seed's archived agents play ``episodes`` episodes each (mean
+        action, the task's own reward, seed i's from ``keys[i]``, the same start states for all its
+        entries), and the archive is re-ordered by their mean returns, best first, those means its
+        scores. Returns ``(carry, means [S, k] in the archive's old order, steps [S])``; the steps are
+        added to ``env_steps``. An empty entry (score -inf) stays last."""
+        archive = carry.isl.archive
+        normalize = self.rollout_cfg.normalize_obs
+        stats = archive.context if normalize else None
+
+        def one_seed(thetas, key, seed_stats):
+            def one(theta, entry_stats):
+                returns, steps, _ = evaluate_policies(
+                    self.env, self.rollout_cfg, theta[None], key[None], episodes,
+                    None if entry_stats is None else jax.tree.map(lambda x: x[None], entry_stats))
+                return returns[0].mean(), steps[0].sum()
+
+            if seed_stats is None:
+                return jax.vmap(lambda t: one(t, None))(thetas)
+            return jax.vmap(one)(thetas, seed_stats)
+
+        if stats is None:
+            means, steps = jax.vmap(lambda t, k: one_seed(t, k, None))(archive.theta, keys)
+        else:
+            means, steps = jax.vmap(one_seed)(archive.theta, keys, stats)
+        means = jnp.where(jnp.isfinite(archive.test_fitness), isl.sanitize(means), -jnp.inf)
+        order = jnp.argsort(-means, axis=1, stable=True)
+        take = jax.vmap(lambda x, o: x[o])
+        archive = archive.replace(
+            theta=take(archive.theta, order),
+            test_fitness=take(means, order),
+            test_count=jnp.full_like(archive.test_count, float(episodes)),
+            context=jax.tree.map(lambda x: take(x, order), archive.context),
+        )
+        total = steps.sum(axis=1)
+        state = carry.isl.replace(archive=archive, env_steps=carry.isl.env_steps + total)
+        return carry.replace(isl=state), means, total
+
     def final_evaluation(self, carry: TrainState, keys, episodes: int = FINAL_EPISODES):
         """Every seed's returned policy (its archive's best, with the observation statistics it
         was tested with) on ``episodes`` fresh episodes, mean action, seed i's from ``keys[i]``
@@ -167,6 +207,13 @@ def eval_keys(seed: int, seeds: int) -> jax.Array:
     """``[S]`` keys of the final evaluation: seed index i's episodes from ``fold_in(eval_key(seed), i)``,
     so the seeds are evaluated on distinct start states (and seed i of any run on the same ones)."""
     root = eval_key(seed)
+    return jax.vmap(lambda i: jax.random.fold_in(root, i))(jnp.arange(seeds))
+
+
+def select_keys(seed: int, seeds: int) -> jax.Array:
+    """``[S]`` keys of ``--final-select``: seed index i's from ``fold_in(fold_in(key(seed), SELECT_TAG), i)``,
+    never used in training or in the final evaluation."""
+    root = jax.random.fold_in(jax.random.key(seed), SELECT_TAG)
     return jax.vmap(lambda i: jax.random.fold_in(root, i))(jnp.arange(seeds))
 
 

@@ -46,6 +46,7 @@ VALUES = {
     "--learners": ["own", "ranked", "all"],
     "--archive-size": ["1", "5", "0"],
     "--final-episodes": ["10", "0"],
+    "--final-select": ["2", "0", "-1", "100000"],
     "--chunk": ["1", "0"],
     "--devices": ["1", "64"],
     "--time-limit": ["1", "0", "-1"],
