@@ -21,7 +21,7 @@ RCFG = rollout.RolloutConfig(episode_length=40, noise="none", param="fan_in", ou
 def test_the_selection_returns_the_entry_with_the_best_mean_true_return_and_counts_its_steps():
     cfg = isl.ISLConfig(pop_size=4, split=(2, 1, 1), test_episodes=1, max_env_steps=400, archive_size=4)
     trainer = train.make_trainer(ENV, cfg, RCFG, generations_per_chunk=2)
-    carry, _ = jax.jit(trainer.chunk)(trainer.init(train.seed_keys(0, 2)))
+    carry = trainer.init(train.seed_keys(0, 2))
     # Entries of very different quality (large random weights leave the square at different times),
     # scored in the reverse of their true order, and an empty last entry.
     dim = carry.isl.archive.theta.shape[-1]
