@@ -62,9 +62,12 @@ def test_the_selection_is_kept_out_of_the_training_budget():
     assert Settings(env="point", max_steps=10_000, episode_length=50).isl_config().max_env_steps == 10_000
 
 
+# test_shaping.py's shaped run with 1,500 steps more for the selection (5 entries x 3 episodes x 100 steps):
+# training's budget, and so its compiled chunk, are that run's.
+BUDGET, RESERVE = 13_500, 1_500
 BASE = ["--env", "point", "--pop", "6", "--split", "3,2,1", "--chunk", "1", "--quiet", "--seeds", "2", "--seed", "1",
-        "--max-steps", "12000", "--reward-shift", "0.5", "--hidden", "linear", "--test-episodes", "2",
-        "--final-select", "3", "--final-episodes", "5"]
+        "--max-steps", str(BUDGET), "--reward-shift", "0.5", "--hidden", "linear", "--test-episodes", "2",
+        "--final-select", "3"]
 
 
 def _cli(capsys, *args) -> str:
@@ -92,11 +95,11 @@ def test_a_run_with_a_final_selection_returns_its_pick_and_resumes_bit_for_bit(t
     # without a selection stops at its first past the budget): the whole overshoots no more than that.
     saved = json.loads((a / "config.json").read_text())
     length = saved["settings"]["episode_length"]
-    reserve, generation = 5 * 3 * length, (6 + 2 * 2) * length
-    assert saved["isl_config"]["max_env_steps"] == 12_000 - reserve
+    assert RESERVE == 5 * 3 * length and saved["isl_config"]["max_env_steps"] == BUDGET - RESERVE
+    generation = (6 + 2 * 2) * length
     for spent, sel_steps in zip(summary["env_steps"], sel["steps"], strict=True):
-        assert 12_000 - reserve <= spent - sel_steps < 12_000 - reserve + generation
-        assert spent < 12_000 + generation
+        assert BUDGET - RESERVE <= spent - sel_steps < BUDGET - RESERVE + generation
+        assert spent < BUDGET + generation
     assert sum(sel["steps"]) > 0
 
     # Cut before the end, resumed: the same run, the same selection.
