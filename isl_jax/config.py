@@ -41,6 +41,10 @@ class ISLConfig:
     init_generations: int = 1  # Alg. 1 "sampling_num"
     init_scale: float = 1.0  # std of the initial N(0, init_scale^2) sampling
     max_env_steps: int = 1_000_000  # the step budget; alpha's progress is env_steps / this
+    # Training stops once this many are spent (None: at ``max_env_steps``); the rest of the budget is
+    # the caller's, e.g. a final selection among the archive (``--final-select``). The schedules still
+    # read progress against ``max_env_steps``, so training up to here is that of a run without a reserve.
+    train_env_steps: int | None = None
     archive_size: int = 1  # top-k of the archive R by test fitness
     # Test each generation's best in the next generation's batched rollout instead of a rollout
     # of its own: one sequential episode per generation instead of two, at the cost of a
@@ -149,6 +153,14 @@ class ISLConfig:
             value = getattr(self, name)
             if not _is_int(value) or value <= 0:
                 raise ConfigError(f"{name} must be a positive integer, got {value!r}")
+        if self.train_env_steps is not None and (not _is_int(self.train_env_steps)
+                                                 or not 0 < self.train_env_steps <= self.max_env_steps):
+            raise ConfigError(f"train_env_steps must be an integer in (0, max_env_steps], got {self.train_env_steps!r}")
+
+    @property
+    def training_steps(self) -> int:
+        """Where training stops: ``train_env_steps``, or the whole budget."""
+        return self.max_env_steps if self.train_env_steps is None else self.train_env_steps
 
     @property
     def n_learn(self) -> int:

@@ -260,7 +260,7 @@ def train_run(settings, run_dir=None, env=None, say=print, warn=print) -> tuple[
 
 def _reserve_note(settings) -> str:
     reserve = settings.final_select_steps()
-    return f" (+{reserve:,} kept for the final selection)" if reserve else ""
+    return f" ({reserve:,} of them kept for the final selection)" if reserve else ""
 
 
 def final_selection(job: Job, carry, say=print):

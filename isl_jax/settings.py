@@ -312,7 +312,7 @@ class Settings:
             if reserve >= s.max_steps:
                 raise SettingsError(f"final_select {s.final_select} keeps {reserve:,} steps for the selection, not "
                                     f"less than max_steps {s.max_steps:,}: fewer episodes or a larger budget")
-            cfg = dataclasses.replace(cfg, max_env_steps=s.max_steps - reserve)
+            cfg = dataclasses.replace(cfg, train_env_steps=s.max_steps - reserve)
         return cfg
 
     def final_select_steps(self) -> int:

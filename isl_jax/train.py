@@ -88,7 +88,7 @@ class Trainer:
             fitness_fn = rollout.reshift(fitness_fn, shift - rcfg.reward_shift, rcfg.episodes)
             test_fn = rollout.reshift(test_fn, shift - rcfg.reward_shift, 1)
         obs_stats = carry.obs_stats
-        active = carry.isl.env_steps < self.cfg.max_env_steps
+        active = carry.isl.env_steps < self.cfg.training_steps
         if self.mesh is None and self.skip_finished:
             # A seed past its budget plays no step (its generation is discarded below), so a
             # vmapped batch's episode loop waits only for the seeds still running.
@@ -307,8 +307,8 @@ def seed_keys(seed: int, num_seeds: int) -> jax.Array:
 
 
 def finished(carry: TrainState, cfg: ISLConfig) -> bool:
-    """True once every seed has spent its step budget."""
-    return bool(jnp.all(carry.isl.env_steps >= cfg.max_env_steps))
+    """True once every seed has spent its training budget (``cfg.training_steps``)."""
+    return bool(jnp.all(carry.isl.env_steps >= cfg.training_steps))
 
 
 def config_devices(trainer) -> int:

@@ -58,13 +58,13 @@ def test_the_selection_returns_the_entry_with_the_best_mean_true_return_and_coun
 def test_the_selection_is_kept_out_of_the_training_budget():
     s = Settings(env="point", max_steps=10_000, episode_length=50, archive_size=5, final_select=4)
     assert s.final_select_steps() == 5 * 4 * 50
-    assert s.isl_config().max_env_steps == 10_000 - 1_000
-    assert Settings(env="point", max_steps=10_000, episode_length=50).isl_config().max_env_steps == 10_000
+    cfg = s.isl_config()
+    assert cfg.training_steps == 10_000 - 1_000 and cfg.max_env_steps == 10_000  # the schedules' budget stays
+    assert Settings(env="point", max_steps=10_000, episode_length=50).isl_config().training_steps == 10_000
 
 
-# test_shaping.py's shaped run with 1,500 steps more for the selection (5 entries x 3 episodes x 100 steps):
-# training's budget, and so its compiled chunk, are that run's.
-BUDGET, RESERVE = 13_500, 1_500
+# test_shaping.py's shaped run with a selection of 3 episodes per entry (5 entries x 3 x 100 steps).
+BUDGET, RESERVE = 12_000, 1_500
 BASE = ["--env", "point", "--pop", "6", "--split", "3,2,1", "--chunk", "1", "--quiet", "--seeds", "2", "--seed", "1",
         "--max-steps", str(BUDGET), "--reward-shift", "0.5", "--hidden", "linear", "--test-episodes", "2",
         "--final-select", "3"]
@@ -76,6 +76,11 @@ def _cli(capsys, *args) -> str:
     capsys.readouterr()
     assert run.main(list(args)) == 0, capsys.readouterr().err
     return capsys.readouterr().out
+
+
+def _rows(run):
+    rows = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines()]
+    return [{k: v for k, v in r.items() if k != "wall_time"} for r in rows]
 
 
 def test_a_run_with_a_final_selection_returns_its_pick_and_resumes_bit_for_bit(tmp_path, capsys):
@@ -95,12 +100,18 @@ def test_a_run_with_a_final_selection_returns_its_pick_and_resumes_bit_for_bit(t
     # without a selection stops at its first past the budget): the whole overshoots no more than that.
     saved = json.loads((a / "config.json").read_text())
     length = saved["settings"]["episode_length"]
-    assert RESERVE == 5 * 3 * length and saved["isl_config"]["max_env_steps"] == BUDGET - RESERVE
+    assert RESERVE == 5 * 3 * length and saved["isl_config"]["train_env_steps"] == BUDGET - RESERVE
+    assert saved["isl_config"]["max_env_steps"] == BUDGET
     generation = (6 + 2 * 2) * length
     for spent, sel_steps in zip(summary["env_steps"], sel["steps"], strict=True):
         assert BUDGET - RESERVE <= spent - sel_steps < BUDGET - RESERVE + generation
         assert spent < BUDGET + generation
     assert sum(sel["steps"]) > 0
+    # Up to there, training is that of the same run without a selection (the schedules read the whole budget).
+    _cli(capsys, *BASE[:-2], "--out", str(tmp_path / "plain"))
+    (plain,) = (tmp_path / "plain").iterdir()
+    rows, plain_rows = _rows(a), _rows(plain)
+    assert len(rows) < len(plain_rows) and rows == plain_rows[:len(rows)]
 
     # Cut before the end, resumed: the same run, the same selection.
     _cli(capsys, *BASE, "--time-limit", "1e-6", "--out", str(tmp_path / "b"))
