@@ -41,11 +41,33 @@ def main(argv=None) -> int:
     result = {"run": str(run), "env": settings.env, "paired_tests": settings.paired_tests,
               "device": jax.devices()[0].platform, "episodes": args.episodes, "per_seed": per_seed,
               "note": "entries 0 and 1 of each seed's archive on the final evaluation's episodes, mean action"}
+    summary = run / "summary.json"
+    selection = json.loads(summary.read_text()).get("final_select") if summary.is_file() else None
+    if selection is not None:
+        result["final_select"] = selection_effect(selection, returns.mean(2))
     Path(args.out).write_text(json.dumps(result, indent=1))
     for s, r in enumerate(per_seed):
         print(s, f"return std {r['return_std']:.2f}, paired difference std {r['paired_difference_std']:.2f}, "
               f"correlation {r['correlation']:.2f}")
     return 0
+
+
+def selection_effect(selection: dict, fresh) -> dict:
+    """A ``--final-select`` run's pick against what the archive alone would have returned (its entry of the
+    best archived score), both on the final evaluation's episodes: ``fresh [S, K]`` holds the fresh means of
+    the archive as it stands after the selection (ordered by the selection's means, best first)."""
+    means, scores = np.asarray(selection["means"]), np.asarray(selection["archived_scores"])
+    order = np.argsort(-np.where(np.isfinite(scores), means, -np.inf), axis=1, kind="stable")  # old index at j
+    position = np.argsort(order, axis=1)  # old index -> its place after the selection
+    by_test = np.argmax(scores, axis=1)
+    fresh = np.asarray(fresh)
+    picked = fresh[:, 0]
+    unselected = fresh[np.arange(len(fresh)), position[np.arange(len(fresh)), by_test]]
+    return {"episodes": selection["episodes"], "picked": selection["picked"], "by_test": by_test.tolist(),
+            "fresh_picked": picked.tolist(), "fresh_by_test": unselected.tolist(),
+            "fresh_picked_mean": float(picked.mean()), "fresh_by_test_mean": float(unselected.mean()),
+            "note": "fresh means on the final evaluation's episodes of the selection's pick and of the entry the "
+                    "archive's own scores rank first (the returned policy without --final-select)"}
 
 
 if __name__ == "__main__":
