@@ -275,7 +275,7 @@ def final_selection(job: Job, carry, say=print):
     means = host(means)
     job.selection = {
         "episodes": settings.final_select,
-        "picked": [int(i) for i in np.argmax(np.where(np.isfinite(before), means, -np.inf), axis=1)],
+        "picked": [int(i) for i in np.argmax(means, axis=1)],  # (an empty entry's mean is -inf)
         "means": [[float(x) for x in row] for row in means],
         "archived_scores": [[float(x) for x in row] for row in before],
         "steps": [int(x) for x in host(steps)],

@@ -142,24 +142,14 @@ class Trainer:
         scores. Returns ``(carry, means [S, k] in the archive's old order, steps [S])``; the steps are
         added to ``env_steps``. An empty entry (score -inf) stays last."""
         archive = carry.isl.archive
-        normalize = self.rollout_cfg.normalize_obs
-        stats = archive.context if normalize else None
+        stats = archive.context if self.rollout_cfg.normalize_obs else None
 
-        def one_seed(thetas, key, seed_stats):
-            def one(theta, entry_stats):
-                returns, steps, _ = evaluate_policies(
-                    self.env, self.rollout_cfg, theta[None], key[None], episodes,
-                    None if entry_stats is None else jax.tree.map(lambda x: x[None], entry_stats))
-                return returns[0].mean(), steps[0].sum()
+        def one_seed(thetas, key, seed_stats):  # [k, D]: every entry on the start states of one key
+            keys = jnp.broadcast_to(key, thetas.shape[:1])
+            returns, steps, _ = evaluate_policies(self.env, self.rollout_cfg, thetas, keys, episodes, seed_stats)
+            return returns.mean(axis=1), steps.sum(axis=1)
 
-            if seed_stats is None:
-                return jax.vmap(lambda t: one(t, None))(thetas)
-            return jax.vmap(one)(thetas, seed_stats)
-
-        if stats is None:
-            means, steps = jax.vmap(lambda t, k: one_seed(t, k, None))(archive.theta, keys)
-        else:
-            means, steps = jax.vmap(one_seed)(archive.theta, keys, stats)
+        means, steps = jax.vmap(one_seed)(archive.theta, keys, stats)
         means = jnp.where(jnp.isfinite(archive.test_fitness), isl.sanitize(means), -jnp.inf)
         order = jnp.argsort(-means, axis=1, stable=True)
         take = jax.vmap(lambda x, o: x[o])
@@ -206,14 +196,17 @@ def eval_key(seed: int) -> jax.Array:
 def eval_keys(seed: int, seeds: int) -> jax.Array:
     """``[S]`` keys of the final evaluation: seed index i's episodes from ``fold_in(eval_key(seed), i)``,
     so the seeds are evaluated on distinct start states (and seed i of any run on the same ones)."""
-    root = eval_key(seed)
-    return jax.vmap(lambda i: jax.random.fold_in(root, i))(jnp.arange(seeds))
+    return _per_seed(eval_key(seed), seeds)
 
 
 def select_keys(seed: int, seeds: int) -> jax.Array:
     """``[S]`` keys of ``--final-select``: seed index i's from ``fold_in(fold_in(key(seed), SELECT_TAG), i)``,
     never used in training or in the final evaluation."""
-    root = jax.random.fold_in(jax.random.key(seed), SELECT_TAG)
+    return _per_seed(jax.random.fold_in(jax.random.key(seed), SELECT_TAG), seeds)
+
+
+def _per_seed(root, seeds: int) -> jax.Array:
+    """``[S]`` keys ``fold_in(root, i)``, one per seed index."""
     return jax.vmap(lambda i: jax.random.fold_in(root, i))(jnp.arange(seeds))
 
 

@@ -7,6 +7,7 @@ import json
 import jax
 import jax.numpy as jnp
 import numpy as np
+import test_shaping as shaping
 
 import envs
 import isl_jax as isl
@@ -65,26 +66,11 @@ def test_the_selection_is_kept_out_of_the_training_budget():
 
 # test_shaping.py's shaped run with a selection of 3 episodes per entry (5 entries x 3 x 100 steps).
 BUDGET, RESERVE = 12_000, 1_500
-BASE = ["--env", "point", "--pop", "6", "--split", "3,2,1", "--chunk", "1", "--quiet", "--seeds", "2", "--seed", "1",
-        "--max-steps", str(BUDGET), "--reward-shift", "0.5", "--hidden", "linear", "--test-episodes", "2",
-        "--final-select", "3"]
-
-
-def _cli(capsys, *args) -> str:
-    from isl_jax import run
-
-    capsys.readouterr()
-    assert run.main(list(args)) == 0, capsys.readouterr().err
-    return capsys.readouterr().out
-
-
-def _rows(run):
-    rows = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines()]
-    return [{k: v for k, v in r.items() if k != "wall_time"} for r in rows]
+BASE = [*shaping.BASE, "--final-select", "3"]
 
 
 def test_a_run_with_a_final_selection_returns_its_pick_and_resumes_bit_for_bit(tmp_path, capsys):
-    out = _cli(capsys, *BASE, "--out", str(tmp_path / "a"))
+    out = shaping._cli(capsys, *BASE, "--out", str(tmp_path / "a"))
     (a,) = (tmp_path / "a").iterdir()
     summary = json.loads((a / "summary.json").read_text())
     sel = summary["final_select"]
@@ -108,22 +94,22 @@ def test_a_run_with_a_final_selection_returns_its_pick_and_resumes_bit_for_bit(t
         assert spent < BUDGET + generation
     assert sum(sel["steps"]) > 0
     # Up to there, training is that of the same run without a selection (the schedules read the whole budget).
-    _cli(capsys, *BASE[:-2], "--out", str(tmp_path / "plain"))
+    shaping._cli(capsys, *shaping.BASE, "--out", str(tmp_path / "plain"))
     (plain,) = (tmp_path / "plain").iterdir()
-    rows, plain_rows = _rows(a), _rows(plain)
+    rows, plain_rows = shaping._rows(a), shaping._rows(plain)
     assert len(rows) < len(plain_rows) and rows == plain_rows[:len(rows)]
 
     # Cut before the end, resumed: the same run, the same selection.
-    _cli(capsys, *BASE, "--time-limit", "1e-6", "--out", str(tmp_path / "b"))
+    shaping._cli(capsys, *BASE, "--time-limit", "1e-6", "--out", str(tmp_path / "b"))
     (b,) = (tmp_path / "b").iterdir()
     assert "final_select" not in json.loads((b / "summary.json").read_text())
-    _cli(capsys, "--resume", str(b), "--time-limit", "100")
+    shaping._cli(capsys, "--resume", str(b), "--time-limit", "100")
     sb = json.loads((b / "summary.json").read_text())
     assert {**sb["final_select"], "seconds": 0} == {**sel, "seconds": 0}
     assert sb["final_eval"] == {**summary["final_eval"], "seconds": sb["final_eval"]["seconds"]}
     assert sb["env_steps"] == summary["env_steps"]
     # A finished run resumed selects nothing again: its steps and its pick stay.
-    again = _cli(capsys, "--resume", str(a))
+    again = shaping._cli(capsys, "--resume", str(a))
     sa = json.loads((a / "summary.json").read_text())
     assert "final selection:" not in again and sa["env_steps"] == summary["env_steps"]
     assert {**sa["final_select"], "seconds": 0} == {**sel, "seconds": 0}
