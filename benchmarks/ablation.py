@@ -315,6 +315,11 @@ VARIANTS = {
     # reward, 50,000 steps kept out of training): the archive ranks them by one test episode each, and the
     # entry's archived scores overrate its returned policies by ~390 against the fresh evaluation.
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-select-10": {**_HALFCHEETAH, "final_select": 10},
+    # Training and test episodes cut at 100, 250 or 500 of the 1,000 steps (the final evaluation runs whole
+    # ones): halfcheetah never falls and its return is the speed summed over the steps, so a shorter episode
+    # ranks the same gaits for a fraction of the steps, and the budget buys 2-10 times the generations.
+    **{f"linear-imitate-0.3-tests-1-alpha-2-own-retests-horizon-{h}": {**_HALFCHEETAH, "train_horizon": h}
+       for h in (100, 250, 500)},
     # Halfcheetah's start states change a linear policy's return by thousands (a training return of
     # 2,469 tested at 4,282): five test episodes a generation again, or newcomers unpaired.
     "linear-imitate-0.3-alpha-2": {**_LINEAR_IMITATE_03_TESTS_1, "test_episodes": 5, "alpha_max": 2.0},
@@ -437,7 +442,7 @@ RECORDED_SETTINGS = (
     "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
-    "reward_shift_end", "action_std", "final_select",
+    "reward_shift_end", "action_std", "final_select", "train_horizon",
 )
 
 
@@ -558,6 +563,8 @@ def _other(st: dict) -> str:
         out.append(f"training action noise std {st['action_std']:g}")
     if st.get("imitate_noise") not in (None, "relative"):
         out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b) · layer RMS)")
+    if st.get("train_horizon"):
+        out.append(f"training and test episodes cut at {st['train_horizon']} steps")
     if st.get("final_select"):
         out.append(f"final selection over {st['final_select']} episodes per archived agent")
     if st.get("env_options"):

@@ -63,10 +63,18 @@ class RolloutConfig:
     # budget to ``reward_shift_end`` at its end (``shift_at``); None keeps it constant. The rollout
     # runs with ``reward_shift``; the trainer takes the rest off each row's return (``reshift``).
     reward_shift_end: float | None = None
+    # Training and test (selection) episodes end after this many steps; 0: ``episode_length``.
+    # Reported evaluations (``true_reward``) always run the whole ``episode_length``.
+    train_horizon: int = 0
 
     def __post_init__(self):
         if not isinstance(self.episode_length, int) or self.episode_length <= 0:
             raise ValueError(f"episode_length must be a positive integer, got {self.episode_length!r}")
+        if not isinstance(self.train_horizon, int) or not 0 <= self.train_horizon <= self.episode_length:
+            raise ValueError(
+                f"train_horizon must be an integer in [0, episode_length {self.episode_length}], "
+                f"got {self.train_horizon!r}"
+            )
         if self.exit_check is not None and (not isinstance(self.exit_check, int) or self.exit_check <= 0):
             raise ValueError(f"exit_check must be a positive integer or None, got {self.exit_check!r}")
         if self.chunk_size is not None and (
@@ -91,6 +99,11 @@ class RolloutConfig:
 
     def replace(self, **changes) -> RolloutConfig:
         return dataclasses.replace(self, **changes)
+
+    @property
+    def horizon(self) -> int:
+        """The steps an episode of these settings runs at most (``train_horizon``, else the episode limit)."""
+        return self.train_horizon or self.episode_length
 
 
 def policy_for(env, cfg: RolloutConfig) -> Policy:
@@ -215,7 +228,7 @@ def episode_obs(
             return normalizer.moments_add(moments, obs, shift, (alive & counted).astype(jnp.float32))
 
         watch = (normalizer.moments_init(obs_size), update)
-    out = play(key, env, agent_act(policy, flat, deterministic, obs_stats), cfg.episode_length,
+    out = play(key, env, agent_act(policy, flat, deterministic, obs_stats), cfg.horizon,
                exit_check=cfg.exit_check, unroll=cfg.unroll, reward_shift=cfg.reward_shift, terms=terms, watch=watch,
                skip=skip)
     moments = out.watched if cfg.normalize_obs else normalizer.moments_init(obs_size)
@@ -299,8 +312,9 @@ def test_cfg(cfg: RolloutConfig) -> RolloutConfig:
 
 
 def true_reward(cfg: RolloutConfig) -> RolloutConfig:
-    """The settings of a reported evaluation: test episodes scored by the task's own reward."""
-    return test_cfg(cfg).replace(reward_shift=0.0, reward_shift_end=None)
+    """The settings of a reported evaluation: test episodes of the whole episode limit, scored by
+    the task's own reward."""
+    return test_cfg(cfg).replace(reward_shift=0.0, reward_shift_end=None, train_horizon=0)
 
 
 def shift_at(cfg: RolloutConfig, progress) -> jax.Array:

@@ -42,6 +42,7 @@ PRESETS = {
         "imitate_schedule": "constant",
         "imitate_noise": "relative",
         "reward_shift": 0.0,
+        "train_horizon": 0,
         "hidden": (64, 64),
         "alpha_max": 0.1,
         "test_episodes": 5,
@@ -65,6 +66,7 @@ PRESETS = {
         "imitate_schedule": "constant",
         "imitate_noise": "relative",
         "reward_shift": 0.0,
+        "train_horizon": 0,
         "hidden": (64, 64),
         "alpha_max": 0.1,
         "test_episodes": 5,
@@ -197,6 +199,10 @@ class Settings:
         None, "a shift that moves over the run: linearly from --reward-shift at the start of the env-step budget to "
         "this at its end (unset: constant)", kind="float",
     )
+    train_horizon: int | None = _field(
+        None, "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
+        "--final-select, --eval and every reported return run whole episodes", kind="int",
+    )
     final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
     final_select: int = _field(
         0, "a selection at the budget's end: every archived agent plays this many episodes (the task's own "
@@ -255,6 +261,10 @@ class Settings:
                 raise SettingsError(f"{name} must be finite, got {value}")
         if not isinstance(self.final_select, int) or isinstance(self.final_select, bool) or self.final_select < 0:
             raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
+        if self.train_horizon is not None and (
+            not isinstance(self.train_horizon, int) or isinstance(self.train_horizon, bool) or self.train_horizon < 0
+        ):
+            raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {self.train_horizon!r}")
         if not (math.isfinite(self.action_std) and self.action_std >= 0):
             raise SettingsError(f"action_std must be a finite number >= 0, got {self.action_std}")
         if self.action_std and self.noise not in (None, "none"):
@@ -295,12 +305,16 @@ class Settings:
             preset["paired_tests"] = False  # paired tests need re-testing and a test call of their own
             if self.paired_shift is None:
                 preset["paired_shift"] = True  # a preset's choice for paired tests, which are off
-        return dataclasses.replace(
+        out = dataclasses.replace(
             self,
             max_steps=self.max_steps or spec.max_env_steps,
             episode_length=self.episode_length or spec.episode_length,
             **preset,
         )
+        if out.train_horizon > out.episode_length:
+            raise SettingsError(f"train_horizon {out.train_horizon} is longer than the episode limit "
+                                f"{out.episode_length}")
+        return out
 
     def isl_config(self) -> ISLConfig:
         """The optimiser's config: every ISLConfig field this run sets (``ISL_NAMES`` maps the
@@ -386,7 +400,7 @@ def _config(cls, settings: Settings, names: dict, **fixed):
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
-                       "final_select": 0}
+                       "final_select": 0, "train_horizon": 0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

@@ -280,9 +280,9 @@ def make_trainer(
 ) -> Trainer:
     """Build the jittable training pieces for ``env``."""
     # A generation's steps are summed in int32 (the run's total is 64-bit: isl_jax.count).
-    if steps_per_generation(cfg, rollout_cfg.episode_length, rollout_cfg.episodes) > INT32_MAX:
+    if steps_per_generation(cfg, rollout_cfg.horizon, rollout_cfg.episodes) > INT32_MAX:
         raise ConfigError(f"one generation's steps must stay below {INT32_MAX:,}: fewer agents or shorter episodes")
-    k = generations_per_chunk or default_generations_per_chunk(cfg, rollout_cfg.episode_length)
+    k = generations_per_chunk or default_generations_per_chunk(cfg, rollout_cfg.horizon)
     return Trainer(
         env=env,
         cfg=cfg,
