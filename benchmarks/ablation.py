@@ -274,6 +274,10 @@ VARIANTS = {
     # (its first walker that stays up).
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01": _ANT,
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-layer": {**_ANT, "imitate_noise": "layer"},
+    # Halfcheetah's training horizon on ant (250 or 500 of the 1,000 steps; the final evaluation runs whole
+    # episodes): four or two times the generations, where a fall after the horizon goes unseen in training.
+    **{f"shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-horizon-{h}": {
+        **_ANT, "train_horizon": h} for h in (250, 500)},
     "shift-0.7-linear-imitate-0.3-tests-1-alpha-1-own-retests": {**_BEST_HOPPER, "reward_shift": 0.7,
                                                                  "alpha_max": 1.0, "paired_shift": False},
     **{f"linear-imitate-0.3-tests-1-alpha-{a:g}": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": a} for a in (1.0, 2.0)},
