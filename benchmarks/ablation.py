@@ -319,6 +319,9 @@ VARIANTS = {
     # reward, 50,000 steps kept out of training): the archive ranks them by one test episode each, and the
     # entry's archived scores overrate its returned policies by ~390 against the fresh evaluation.
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-select-10": {**_HALFCHEETAH, "final_select": 10},
+    # The entry again on five other seeds (base seed 5): its recorded 2,840 against every later 4M cell's
+    # 2,179-2,459 and its own re-run's 2,051 here: the entry's mean, or its luck?
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-seed-5": {**_HALFCHEETAH, "seed": 5},
     # Training and test episodes cut at 100, 250 or 500 of the 1,000 steps (the final evaluation runs whole
     # ones): halfcheetah never falls and its return is the speed summed over the steps, so a shorter episode
     # ranks the same gaits for a fraction of the steps, and the budget buys 2-10 times the generations.
