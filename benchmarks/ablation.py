@@ -269,7 +269,12 @@ VARIANTS = {
             # Around the additive imitation: a narrower and a wider range, and hopper's larger learners' step.
             ("layer-imitate-0.1", {"imitate_noise": "layer", "imitate_low": -0.1, "imitate_high": 0.1}),
             ("layer-imitate-0.5", {"imitate_noise": "layer", "imitate_low": -0.5, "imitate_high": 0.5}),
-            ("layer-alpha-2", {"imitate_noise": "layer", "alpha_max": 2.0}))},
+            ("layer-alpha-2", {"imitate_noise": "layer", "alpha_max": 2.0}),
+            # The styles follow the mean of the archive's top 3 (or all 5) instead of its best: a lunge that
+            # tops the archive on one lucky test moves the population a third of the way to it (a (mu + lambda)
+            # evolution strategy's recombination; ARS's step averages its best directions).
+            ("leaders-3", {"leaders": 3}),
+            ("leaders-5", {"leaders": 5}))},
     # Ant at gain 0.01 with halfcheetah's larger learners' step; and with walker2d's additive imitation
     # (its first walker that stays up).
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01": _ANT,
@@ -278,6 +283,7 @@ VARIANTS = {
     # episodes): four or two times the generations, where a fall after the horizon goes unseen in training.
     **{f"shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-horizon-{h}": {
         **_ANT, "train_horizon": h} for h in (250, 500)},
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-leaders-3": {**_ANT, "leaders": 3},
     "shift-0.7-linear-imitate-0.3-tests-1-alpha-1-own-retests": {**_BEST_HOPPER, "reward_shift": 0.7,
                                                                  "alpha_max": 1.0, "paired_shift": False},
     **{f"linear-imitate-0.3-tests-1-alpha-{a:g}": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": a} for a in (1.0, 2.0)},
@@ -319,6 +325,8 @@ VARIANTS = {
     # reward, 50,000 steps kept out of training): the archive ranks them by one test episode each, and the
     # entry's archived scores overrate its returned policies by ~390 against the fresh evaluation.
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-select-10": {**_HALFCHEETAH, "final_select": 10},
+    # The styles follow the mean of the archive's top 3 (walker2d's leaders-3 cell).
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-leaders-3": {**_HALFCHEETAH, "leaders": 3},
     # The entry again on five other seeds (base seed 5): its recorded 2,840 against every later 4M cell's
     # 2,179-2,459 and its own re-run's 2,051 here: the entry's mean, or its luck?
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-seed-5": {**_HALFCHEETAH, "seed": 5},
@@ -449,7 +457,7 @@ RECORDED_SETTINGS = (
     "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
-    "reward_shift_end", "action_std", "final_select", "train_horizon",
+    "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders",
 )
 
 
@@ -572,6 +580,8 @@ def _other(st: dict) -> str:
         out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b) · layer RMS)")
     if st.get("train_horizon"):
         out.append(f"training and test episodes cut at {st['train_horizon']} steps")
+    if st.get("leaders") not in (None, 1):
+        out.append(f"styles follow the mean of the archive's top {st['leaders']}")
     if st.get("final_select"):
         out.append(f"final selection over {st['final_select']} episodes per archived agent")
     if st.get("env_options"):

@@ -78,6 +78,10 @@ class ISLConfig:
     # sign for a >= -1, so the signs of the first good agent stay for the whole run); "layer",
     # best + U(a, b) * the RMS of best's layer, the same size of change spread over every element.
     imitate_noise: str = "relative"
+    # Whom the styles follow: the mean of the archive's top ``leaders`` agents (its finite entries
+    # among them). 1: the archive's best (the paper). More: a (mu + lambda) evolution strategy's
+    # recombination, so one lucky test score moves the population by 1/leaders of the way only.
+    leaders: int = 1
 
     def __post_init__(self):
         split = tuple(self.split)
@@ -149,10 +153,13 @@ class ISLConfig:
             raise ConfigError("paired_shift=False changes how paired tests re-score the archive: it needs paired_tests")
         if self.paired_tests and self.test_overlap:
             raise ConfigError("paired_tests needs the tests in a call of their own: it does not work with test_overlap")
-        for name in ("test_episodes", "init_generations", "max_env_steps", "archive_size"):
+        for name in ("test_episodes", "init_generations", "max_env_steps", "archive_size", "leaders"):
             value = getattr(self, name)
             if not _is_int(value) or value <= 0:
                 raise ConfigError(f"{name} must be a positive integer, got {value!r}")
+        if _is_int(self.leaders) and _is_int(self.archive_size) and self.leaders > self.archive_size:
+            raise ConfigError(f"leaders ({self.leaders}) must be <= archive_size ({self.archive_size}): the leader is "
+                              "the mean of the archive's top entries")
         if self.train_env_steps is not None and (not _is_int(self.train_env_steps)
                                                  or not 0 < self.train_env_steps <= self.max_env_steps):
             raise ConfigError(f"train_env_steps must be an integer in (0, max_env_steps], got {self.train_env_steps!r}")

@@ -114,12 +114,24 @@ def _sample_initial(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     return cfg.init_scale * jax.random.normal(key, state.theta.shape, state.theta.dtype)
 
 
+def leader(state: ISLState, cfg: ISLConfig) -> jax.Array:
+    """The agent the styles follow: the archive's best, or with ``cfg.leaders > 1`` the mean of
+    its top ``leaders`` finite entries. An empty archive (every test so far non-finite, or with
+    test_overlap nothing tested yet) falls back on the last generation's best by training fitness."""
+    archive = state.archive
+    if cfg.leaders == 1:
+        top = archive.best
+    else:
+        finite = jnp.isfinite(archive.test_fitness[: cfg.leaders])
+        weights = finite / jnp.maximum(finite.sum(), 1)
+        top = weights @ jnp.where(finite[:, None], archive.theta[: cfg.leaders], 0.0)
+    return jnp.where(jnp.isfinite(archive.best_test_fitness), top, state.pending)
+
+
 def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     """Alg. 3: learning, imitation and self-study groups from the archive's best, clamped."""
     k_learn, k_imitate, k_self, k_reseed = jax.random.split(key, 4)
-    # An empty archive (every test so far non-finite, or with test_overlap nothing tested yet)
-    # falls back on the last generation's best by training fitness.
-    best = jnp.where(jnp.isfinite(state.archive.best_test_fitness), state.archive.best, state.pending)
+    best = leader(state, cfg)
     n_learn, n_imitate, n_self = cfg.split
     a = alpha(state, cfg)
     width = a / cfg.alpha_max if cfg.imitate_schedule == "alpha" else 1.0

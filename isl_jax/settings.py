@@ -190,6 +190,10 @@ class Settings:
         kind="str",
     )
     archive_size: int | None = _field(None, "agents kept in the archive R (top-k by test return)", kind="int")
+    leaders: int = _field(
+        1, "the styles follow the mean of the archive's top N agents (1: its best, the paper); at most "
+        "--archive-size"
+    )
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
         "shift; an alive bonus of this size no longer pays for standing); reported returns use the true reward",
@@ -239,7 +243,7 @@ class Settings:
     def __post_init__(self):
         # KEY=VALUE text or a mapping, as the library or a config file gives it: one canonical form.
         object.__setattr__(self, "env_options", parse_options(self.env_options))
-        for name in ("pop", "seeds", "checkpoint_every", "unroll", "final_episodes"):
+        for name in ("pop", "seeds", "checkpoint_every", "unroll", "final_episodes", "leaders"):
             _positive(name, getattr(self, name))
         if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
             raise SettingsError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
@@ -400,7 +404,7 @@ def _config(cls, settings: Settings, names: dict, **fixed):
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
-                       "final_select": 0, "train_horizon": 0}
+                       "final_select": 0, "train_horizon": 0, "leaders": 1}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (
