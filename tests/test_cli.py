@@ -315,6 +315,8 @@ BAD_INPUT = [
     (["--noise", "loud"], "unknown noise 'loud'"),
     (["--imitate-noise", "absolute"], "unknown imitate_noise 'absolute'"),
     (["--init-generations", "0"], "init_generations must be a positive integer"),
+    (["--leaders", "0"], "leaders must be a positive integer"),
+    (["--leaders", "9"], "leaders (9) must be <= archive_size (5)"),
     (["--preset", "fast"], "unknown preset 'fast'"),
     (["--normalize-obs", "maybe"], "expected true or false"),
     (["--out", "/proc/no/such/dir"], "--out /proc/no/such/dir: cannot create it"),

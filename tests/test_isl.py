@@ -74,8 +74,9 @@ def test_step_counts_include_test_episodes():
     assert int(state.env_steps) == 4 * per_gen and int(state.generation) == 4
 
 
-def test_isl_beats_random_search_on_a_1000_d_sphere():
-    cfg = _cfg()
+@pytest.mark.parametrize("kw", [{}, {"archive_size": 5, "leaders": 3}], ids=["best", "leaders-3"])
+def test_isl_beats_random_search_on_a_1000_d_sphere(kw):
+    cfg = _cfg(**kw)
     generations = 200
     state, metrics = run_jit(0, cfg, generations)
     budget = generations * (cfg.pop_size + cfg.test_episodes)
@@ -209,6 +210,8 @@ def test_split_as_fractions():
         ({"alpha_schedule": "linear"}, "alpha_schedule"),
         ({"max_env_steps": 0}, "max_env_steps"),
         ({"alpha_max": float("nan")}, "alpha_max"),
+        ({"leaders": 0}, "leaders must be a positive integer"),
+        ({"leaders": 3, "archive_size": 2}, "leaders .3. must be <= archive_size .2."),
     ],
 )
 def test_bad_config_is_refused_with_a_clear_message(kwargs, message):
@@ -273,6 +276,30 @@ def test_styles_follow_the_last_best_while_the_archive_is_empty():
     theta, _ = isl.ask(jax.random.key(2), state, cfg)
     assert float(jnp.max(jnp.abs(theta - state.pending))) < 0.05
     assert float(jnp.min(jnp.abs(theta).mean(axis=1))) > 0.1  # not the zero row
+
+
+@pytest.mark.filterwarnings("ignore:split")
+@pytest.mark.parametrize("leaders, n_finite, followed", [
+    (1, 5, [0]),  # the archive's best (the paper)
+    (3, 5, [0, 1, 2]),  # the mean of the top 3; the 4th and 5th are not in it
+    (3, 2, [0, 1]),  # only two entries tested so far: their mean, not a zero row's
+    (3, 0, None),  # nothing tested: the last generation's best by training fitness
+])
+def test_styles_follow_the_mean_of_the_archives_top_leaders(leaders, n_finite, followed):
+    """Imitation within +-0.1% of whom the styles follow shows who that is."""
+    cfg = _cfg(split=(0, 10, 0), p_full=1.0, imitate_low=-1e-3, imitate_high=1e-3, archive_size=5, leaders=leaders)
+    state = isl.init(jax.random.key(0), D, cfg)
+    rows = jax.random.normal(jax.random.key(5), (5, D))
+    scores = jnp.where(jnp.arange(5) < n_finite, 5.0 - jnp.arange(5), -jnp.inf)
+    rows = jnp.where(jnp.isfinite(scores)[:, None], rows, 0.0)  # never-filled entries are zero rows
+    pending = jax.random.normal(jax.random.key(6), (D,))
+    state = state.replace(archive=state.archive.replace(theta=rows, test_fitness=scores),
+                          generation=jnp.ones((), jnp.int32), pending=pending, has_pending=jnp.ones((), bool))
+    theta, _ = isl.ask(jax.random.key(2), state, cfg)
+    expected = pending if followed is None else rows[np.asarray(followed)].mean(axis=0)
+    np.testing.assert_allclose(isl.leader(state, cfg), expected, rtol=1e-6, atol=1e-6)
+    assert float(jnp.max(jnp.abs(theta - expected))) < 1e-2
+    assert float(jnp.min(jnp.abs(theta - rows[0]).max(axis=1))) > 0.1 or followed == [0]
 
 
 @pytest.mark.filterwarnings("ignore:split")
