@@ -42,7 +42,6 @@ PRESETS = {
         "imitate_schedule": "constant",
         "imitate_noise": "relative",
         "reward_shift": 0.0,
-        "train_horizon": 0,
         "hidden": (64, 64),
         "alpha_max": 0.1,
         "test_episodes": 5,
@@ -66,7 +65,6 @@ PRESETS = {
         "imitate_schedule": "constant",
         "imitate_noise": "relative",
         "reward_shift": 0.0,
-        "train_horizon": 0,
         "hidden": (64, 64),
         "alpha_max": 0.1,
         "test_episodes": 5,
@@ -203,9 +201,9 @@ class Settings:
         None, "a shift that moves over the run: linearly from --reward-shift at the start of the env-step budget to "
         "this at its end (unset: constant)", kind="float",
     )
-    train_horizon: int | None = _field(
-        None, "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
-        "--final-select, --eval and every reported return run whole episodes", kind="int",
+    train_horizon: int = _field(
+        0, "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
+        "--final-select, --eval and every reported return run whole episodes"
     )
     final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
     final_select: int = _field(
@@ -265,9 +263,7 @@ class Settings:
                 raise SettingsError(f"{name} must be finite, got {value}")
         if not isinstance(self.final_select, int) or isinstance(self.final_select, bool) or self.final_select < 0:
             raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
-        if self.train_horizon is not None and (
-            not isinstance(self.train_horizon, int) or isinstance(self.train_horizon, bool) or self.train_horizon < 0
-        ):
+        if not isinstance(self.train_horizon, int) or isinstance(self.train_horizon, bool) or self.train_horizon < 0:
             raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {self.train_horizon!r}")
         if not (math.isfinite(self.action_std) and self.action_std >= 0):
             raise SettingsError(f"action_std must be a finite number >= 0, got {self.action_std}")
