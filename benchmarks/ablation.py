@@ -325,6 +325,11 @@ VARIANTS = {
     # reward, 50,000 steps kept out of training): the archive ranks them by one test episode each, and the
     # entry's archived scores overrate its returned policies by ~390 against the fresh evaluation.
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-select-10": {**_HALFCHEETAH, "final_select": 10},
+    # The entry's returned policies are bimodal on seeds 5-9 (archive-spread-halfcheetah-entry-seed-5-cpu.json:
+    # ~3,300 from most start states, -450 to 70 from a tenth to a quarter of them): two or three test
+    # episodes a generation, so a newcomer enters the archive on that many start states, not one, and the
+    # best's re-tested mean sees a failing start state sooner.
+    **{f"linear-imitate-0.3-tests-{t}-alpha-2-own-retests": {**_HALFCHEETAH, "test_episodes": t} for t in (2, 3)},
     # The styles follow the mean of the archive's top 3 (walker2d's leaders-3 cell).
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-leaders-3": {**_HALFCHEETAH, "leaders": 3},
     # The entry again on five other seeds (base seed 5): its recorded 2,840 against every later 4M cell's

@@ -18,6 +18,9 @@ from isl_jax import run as cli
 from isl_jax import train
 
 
+PERCENTILES = (0, 10, 25, 50, 75, 90, 100)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.archive_spread")
     ap.add_argument("--run", required=True)
@@ -37,7 +40,10 @@ def main(argv=None) -> int:
         diff = returns[s, 0] - returns[s, 1]
         per_seed.append({"return_std": float(returns[s, 0].std()), "paired_difference_std": float(diff.std()),
                          "correlation": float(np.corrcoef(returns[s, 0], returns[s, 1])[0, 1]),
-                         "fresh_mean_per_archived_entry": returns[s].mean(1).tolist()})
+                         "fresh_mean_per_archived_entry": returns[s].mean(1).tolist(),
+                         # Where the returned policy's (entry 0's) episodes lie: a bimodal policy, fast from
+                         # most start states and failing from some, shows as a low tail under a high median.
+                         "best_percentiles": dict(zip(PERCENTILES, np.percentile(returns[s, 0], PERCENTILES).tolist()))})
     result = {"run": str(run), "env": settings.env, "paired_tests": settings.paired_tests,
               "device": jax.devices()[0].platform, "episodes": args.episodes, "per_seed": per_seed,
               "note": "entries 0 and 1 of each seed's archive on the final evaluation's episodes, mean action"}
@@ -47,8 +53,9 @@ def main(argv=None) -> int:
         result["final_select"] = selection_effect(selection, returns.mean(2))
     Path(args.out).write_text(json.dumps(result, indent=1))
     for s, r in enumerate(per_seed):
+        pct = ", ".join(f"p{q} {v:.0f}" for q, v in r["best_percentiles"].items())
         print(s, f"return std {r['return_std']:.2f}, paired difference std {r['paired_difference_std']:.2f}, "
-              f"correlation {r['correlation']:.2f}")
+              f"correlation {r['correlation']:.2f}; best's episodes: {pct}")
     return 0
 
 
