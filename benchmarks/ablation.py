@@ -330,6 +330,12 @@ VARIANTS = {
     # episodes a generation, so a newcomer enters the archive on that many start states, not one, and the
     # best's re-tested mean sees a failing start state sooner.
     **{f"linear-imitate-0.3-tests-{t}-alpha-2-own-retests": {**_HALFCHEETAH, "test_episodes": t} for t in (2, 3)},
+    # On seeds 5-9 the archive's other entries score up to 1,300 above the returned one on the final evaluation's
+    # episodes (3,014-3,185 against 1,887 on seed 5; archive-spread-halfcheetah-entry-seed-5-cpu.json), and near
+    # copies fail from different start states (correlation 0.01-0.30): a final selection over twice the archive
+    # with twenty episodes an agent (200,000 steps, 5% of the budget, kept out of training).
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-archive-10-select-20": {**_HALFCHEETAH, "archive_size": 10,
+                                                                            "final_select": 20},
     # The styles follow the mean of the archive's top 3 (walker2d's leaders-3 cell).
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-leaders-3": {**_HALFCHEETAH, "leaders": 3},
     # The entry again on five other seeds (base seed 5): its recorded 2,840 against every later 4M cell's

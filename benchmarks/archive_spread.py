@@ -17,7 +17,6 @@ import numpy as np
 from isl_jax import run as cli
 from isl_jax import train
 
-
 PERCENTILES = (0, 10, 25, 50, 75, 90, 100)
 
 
@@ -43,7 +42,8 @@ def main(argv=None) -> int:
                          "fresh_mean_per_archived_entry": returns[s].mean(1).tolist(),
                          # Where the returned policy's (entry 0's) episodes lie: a bimodal policy, fast from
                          # most start states and failing from some, shows as a low tail under a high median.
-                         "best_percentiles": dict(zip(PERCENTILES, np.percentile(returns[s, 0], PERCENTILES).tolist()))})
+                         "best_percentiles": dict(zip(PERCENTILES, np.percentile(returns[s, 0], PERCENTILES).tolist(),
+                                                      strict=True))})
     result = {"run": str(run), "env": settings.env, "paired_tests": settings.paired_tests,
               "device": jax.devices()[0].platform, "episodes": args.episodes, "per_seed": per_seed,
               "note": "entries 0 and 1 of each seed's archive on the final evaluation's episodes, mean action"}
