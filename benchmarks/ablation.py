@@ -336,6 +336,8 @@ VARIANTS = {
     # with twenty episodes an agent (200,000 steps, 5% of the budget, kept out of training).
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-archive-10-select-20": {**_HALFCHEETAH, "archive_size": 10,
                                                                             "final_select": 20},
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-archive-10-select-20-seed-5": {
+        **_HALFCHEETAH, "archive_size": 10, "final_select": 20, "seed": 5},
     # The styles follow the mean of the archive's top 3 (walker2d's leaders-3 cell).
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-leaders-3": {**_HALFCHEETAH, "leaders": 3},
     # The entry again on five other seeds (base seed 5): its recorded 2,840 against every later 4M cell's
