@@ -338,6 +338,14 @@ VARIANTS = {
                                                                             "final_select": 20},
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-archive-10-select-20-seed-5": {
         **_HALFCHEETAH, "archive_size": 10, "final_select": 20, "seed": 5},
+    # The selection gave +389 (seeds 0-4, against this machine's run of the entry) and +443 (seeds 5-9); what is
+    # left are seeds whose whole archive is slow. Twice the archive with half the episodes an agent (the same
+    # 200,000 steps), and the selection with a population of 6 (3/2/1: 501 generations against 334, consistent
+    # gaits: episode stds 151-307).
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-archive-20-select-10": {**_HALFCHEETAH, "archive_size": 20,
+                                                                            "final_select": 10},
+    "linear-imitate-0.3-tests-1-alpha-2-own-retests-pop-6-archive-10-select-20": {
+        **_HALFCHEETAH, "pop": 6, "split": "3,2,1", "archive_size": 10, "final_select": 20},
     # The styles follow the mean of the archive's top 3 (walker2d's leaders-3 cell).
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-leaders-3": {**_HALFCHEETAH, "leaders": 3},
     # The entry again on five other seeds (base seed 5): its recorded 2,840 against every later 4M cell's
