@@ -42,6 +42,7 @@ PRESETS = {
         "imitate_schedule": "constant",
         "imitate_noise": "relative",
         "reward_shift": 0.0,
+        "final_select": 0,
         "hidden": (64, 64),
         "alpha_max": 0.1,
         "test_episodes": 5,
@@ -65,6 +66,7 @@ PRESETS = {
         "imitate_schedule": "constant",
         "imitate_noise": "relative",
         "reward_shift": 0.0,
+        "final_select": 0,
         "hidden": (64, 64),
         "alpha_max": 0.1,
         "test_episodes": 5,
@@ -206,11 +208,11 @@ class Settings:
         "--final-select, --eval and every reported return run whole episodes"
     )
     final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
-    final_select: int = _field(
-        0, "a selection at the budget's end: every archived agent plays this many episodes (the task's own "
+    final_select: int | None = _field(
+        None, "a selection at the budget's end: every archived agent plays this many episodes (the task's own "
         "reward, the same start states for all, keys apart from training's and the final evaluation's) and the "
         "best mean is the returned policy; archive size x N x episode length steps are kept out of training's "
-        "budget for it; 0: the archive's best by its tests"
+        "budget for it; 0: the archive's best by its tests", kind="int"
     )
     solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
@@ -261,7 +263,8 @@ class Settings:
             value = getattr(self, name)
             if value is not None and not math.isfinite(value):
                 raise SettingsError(f"{name} must be finite, got {value}")
-        if not isinstance(self.final_select, int) or isinstance(self.final_select, bool) or self.final_select < 0:
+        if self.final_select is not None and (not isinstance(self.final_select, int)
+                                              or isinstance(self.final_select, bool) or self.final_select < 0):
             raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
         if not isinstance(self.train_horizon, int) or isinstance(self.train_horizon, bool) or self.train_horizon < 0:
             raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {self.train_horizon!r}")
