@@ -34,8 +34,10 @@ RESULTS = ROOT / "benchmarks" / "results"
 # survival still pays a little), the best hopper cell of the screen, which its variants change.
 _LINEAR_IMITATE_03_TESTS_1 = {"hidden": "linear", "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1}
 _BEST_HOPPER = {"reward_shift": 0.9, **_LINEAR_IMITATE_03_TESTS_1}
-# Halfcheetah's default entry (settings.ENV_PRESETS), the base of its later cells.
-_HALFCHEETAH = {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": 2.0, "paired_shift": False}
+# Halfcheetah's default entry before its final selection (settings.ENV_PRESETS), the base of its later cells:
+# its archive of 5 and no selection named, so each cell keeps what it ran as the entry moves on.
+_HALFCHEETAH = {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": 2.0, "paired_shift": False, "archive_size": 5,
+                "final_select": 0}
 # Walker2d's best screened cell (shift 0.95, gain 0.03), the base of its later screens.
 _WALKER = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False, "output_gain": 0.03}
 # Ant's best screened cell (gain 0.01, alpha_max 2).

@@ -91,10 +91,13 @@ ENV_PRESETS = {
         "hopper": {"reward_shift": 0.95, "hidden": (), "imitate_low": -0.3, "imitate_high": 0.3,
                    "test_episodes": 1, "alpha_max": 1.0, "paired_shift": False},
         # Halfcheetah (no alive bonus, so no shift): the same linear policy, imitation within 30% and one
-        # test episode, the learners' step up to 2, own re-tests. Full budget, 5 seeds: 2,840 against
+        # test episode, the learners' step up to 2, own re-tests; an archive of 10 and a final selection
+        # by 20 episodes an agent (its policies run fast from most start states and go nowhere from some,
+        # and one test episode cannot tell them apart). Full budget, 5 seeds: 2,440 on seeds 0-4 and
+        # 2,772 on 5-9, against 2,051 and 2,329 for the same without the selection on this machine, and
         # 1,334 for the entries above (docs/locomotion.md).
         "halfcheetah": {"hidden": (), "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1,
-                        "alpha_max": 2.0, "paired_shift": False},
+                        "alpha_max": 2.0, "paired_shift": False, "archive_size": 10, "final_select": 20},
     },
     "paper": {},
 }

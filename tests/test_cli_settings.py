@@ -141,6 +141,10 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     cheetah = Settings(env="halfcheetah").resolved()
     assert (cheetah.reward_shift, cheetah.hidden, cheetah.imitate_high, cheetah.alpha_max) == (0.0, (), 0.3, 2.0)
     assert (cheetah.test_episodes, cheetah.paired_shift) == (1, False)
+    assert (cheetah.archive_size, cheetah.final_select) == (10, 20)
+    assert cheetah.isl_config().train_env_steps == 4_000_000 - 10 * 20 * 1000  # the selection's steps kept out
+    assert Settings(env="halfcheetah", final_select=0).resolved().final_select == 0  # a flag wins
+    assert Settings(env="halfcheetah", preset="paper").resolved().final_select == 0
     # --test-overlap turns paired tests off, and with them the preset's choice of how they re-test.
     overlap = Settings(env="hopper", test_overlap=True).resolved()
     assert (overlap.paired_tests, overlap.paired_shift) == (False, True) and overlap.isl_config().test_overlap
