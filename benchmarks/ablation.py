@@ -689,6 +689,8 @@ def locomotion_summary(results: dict, seeds: int = 5) -> str:
             setting = [_other(st)] if _other(st) != "—" else []
             if st.get("imitate_high") is not None and st["imitate_high"] != 0.1:
                 setting.insert(0, f"imitation ±{st['imitate_high']:g}")
+            if st.get("archive_size") not in (None, 5):
+                setting.append(f"archive {st['archive_size']}")
             if st.get("paired_tests") and st.get("paired_shift") is False:
                 setting.append("own re-tests")
             elif st.get("paired_tests") is False:
