@@ -348,6 +348,11 @@ VARIANTS = {
                                                                             "final_select": 10},
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-pop-6-archive-10-select-20": {
         **_HALFCHEETAH, "pop": 6, "split": "3,2,1", "archive_size": 10, "final_select": 20},
+    **{f"{name}-seed-5": {**VARIANT, "seed": 5} for name, VARIANT in (
+        ("linear-imitate-0.3-tests-1-alpha-2-own-retests-archive-20-select-10",
+         {**_HALFCHEETAH, "archive_size": 20, "final_select": 10}),
+        ("linear-imitate-0.3-tests-1-alpha-2-own-retests-pop-6-archive-10-select-20",
+         {**_HALFCHEETAH, "pop": 6, "split": "3,2,1", "archive_size": 10, "final_select": 20}))},
     # The styles follow the mean of the archive's top 3 (walker2d's leaders-3 cell).
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-leaders-3": {**_HALFCHEETAH, "leaders": 3},
     # The entry again on five other seeds (base seed 5): its recorded 2,840 against every later 4M cell's
