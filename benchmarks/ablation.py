@@ -275,6 +275,10 @@ VARIANTS = {
             # The styles follow the mean of the archive's top 3 (or all 5) instead of its best: a lunge that
             # tops the archive on one lucky test moves the population a third of the way to it (a (mu + lambda)
             # evolution strategy's recombination; ARS's step averages its best directions).
+            # Halfcheetah's final selection (an archive of 10, 20 episodes an agent at the end) over the additive
+            # imitation's cell: its archived walkers differ by up to 470 on the same fresh episodes
+            # (archive-spread-walker2d-layer-cpu.json).
+            ("layer-archive-10-select-20", {"imitate_noise": "layer", "archive_size": 10, "final_select": 20}),
             ("leaders-3", {"leaders": 3}),
             ("leaders-5", {"leaders": 5}))},
     # Ant at gain 0.01 with halfcheetah's larger learners' step; and with walker2d's additive imitation
