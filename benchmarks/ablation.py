@@ -290,6 +290,9 @@ VARIANTS = {
     **{f"shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-horizon-{h}": {
         **_ANT, "train_horizon": h} for h in (250, 500)},
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-leaders-3": {**_ANT, "leaders": 3},
+    # Halfcheetah's final selection on ant's best linear cell (an archive of 10, 20 episodes an agent at the end).
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-archive-10-select-20": {
+        **_ANT, "archive_size": 10, "final_select": 20},
     "shift-0.7-linear-imitate-0.3-tests-1-alpha-1-own-retests": {**_BEST_HOPPER, "reward_shift": 0.7,
                                                                  "alpha_max": 1.0, "paired_shift": False},
     **{f"linear-imitate-0.3-tests-1-alpha-{a:g}": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": a} for a in (1.0, 2.0)},
