@@ -215,7 +215,8 @@ class Settings:
         None, "a selection at the budget's end: every archived agent plays this many episodes (the task's own "
         "reward, the same start states for all, keys apart from training's and the final evaluation's) and the "
         "best mean is the returned policy; archive size x N x episode length steps are kept out of training's "
-        "budget for it; 0: the archive's best by its tests", kind="int"
+        "budget for it; 0: the archive's best by its tests (unset: the preset's, 0; the default preset's halfcheetah "
+        "entry: 20)", kind="int"
     )
     solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
