@@ -360,6 +360,14 @@ VARIANTS = {
          {**_HALFCHEETAH, "archive_size": 20, "final_select": 10}),
         ("linear-imitate-0.3-tests-1-alpha-2-own-retests-pop-6-archive-10-select-20",
          {**_HALFCHEETAH, "pop": 6, "split": "3,2,1", "archive_size": 10, "final_select": 20}))},
+    # The slow seeds run upright at 2.2-2.7 m/s from every start state (the fast ones at 3.2-3.6): a slower gait,
+    # not a flip, and it keeps improving to the end. Over the entry (archive 10, selection 20): the learners'
+    # Levy steps with a heavier tail (beta 1, Cauchy-like: more long jumps out of the gait's basin) or a lighter
+    # one (1.9, near Gaussian); a small MLP (16-16); and training episodes cut at 250 steps (4x the generations).
+    **{f"linear-imitate-0.3-tests-1-alpha-2-own-retests-archive-10-select-20-{suffix}": {
+        **_HALFCHEETAH, "archive_size": 10, "final_select": 20, **change} for suffix, change in (
+        ("beta-1", {"beta": 1.0}), ("beta-1.9", {"beta": 1.9}), ("hidden-16", {"hidden": "16,16"}),
+        ("horizon-250", {"train_horizon": 250}))},
     # The styles follow the mean of the archive's top 3 (walker2d's leaders-3 cell).
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-leaders-3": {**_HALFCHEETAH, "leaders": 3},
     # The entry again on five other seeds (base seed 5): its recorded 2,840 against every later 4M cell's
@@ -492,7 +500,7 @@ RECORDED_SETTINGS = (
     "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
-    "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders",
+    "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
 )
 
 
@@ -615,6 +623,8 @@ def _other(st: dict) -> str:
         out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b) · layer RMS)")
     if st.get("train_horizon"):
         out.append(f"training and test episodes cut at {st['train_horizon']} steps")
+    if st.get("beta") not in (None, 1.5):
+        out.append(f"Lévy β {st['beta']:g}")
     if st.get("leaders") not in (None, 1):
         out.append(f"styles follow the mean of the archive's top {st['leaders']}")
     if st.get("final_select"):
