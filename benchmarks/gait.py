@@ -1,0 +1,75 @@
+"""What each seed's returned policy does on a planar task (halfcheetah, hopper, walker2d): its torso's pitch
+and forward speed over fresh episodes (the final evaluation's keys, mean action), so that a slow return
+reads as a slow upright gait, a flip (running on its back) or a fall.
+
+    python -m benchmarks.gait --run RUN_DIR --out results/gait-<env>-<device>.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from isl_jax import rollout, train
+from isl_jax import run as cli
+
+PLANAR = ("halfcheetah", "hopper", "walker2d")  # q[0] the root's x, q[2] its pitch (rooty)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.gait")
+    ap.add_argument("--run", required=True)
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--skip", type=int, default=200, help="steps left out at each episode's start")
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    settings, env, trainer, carry = cli.load_run(Path(args.run))
+    if settings.env not in PLANAR:
+        raise SystemExit(f"gait: {settings.env} is not a planar task ({', '.join(PLANAR)})")
+    archive = carry.isl.archive
+    seeds = archive.test_fitness.shape[0]
+    cfg, policy = rollout.true_reward(trainer.rollout_cfg), trainer.policy
+    length = settings.episode_length
+
+    def seed_episodes(theta, stats, key):
+        act = rollout.agent_act(policy, theta, True, stats if cfg.normalize_obs else None)
+
+        def one(k):
+            ep = rollout.play(k, env, act, length, trace=lambda s, _: (s.pipeline_state.q[2], s.pipeline_state.qd[0]))
+            return ep.ret, ep.steps, ep.trace
+
+        return jax.vmap(one)(rollout.agent_keys(key, args.episodes, cfg))
+
+    stats = jax.tree.map(lambda x: x[:, 0], archive.context)
+    returns, steps, (pitch, speed) = jax.jit(jax.vmap(seed_episodes))(
+        archive.theta[:, 0], stats, train.eval_keys(settings.seed, seeds))
+    returns, steps, pitch, speed = (np.asarray(x) for x in (returns, steps, pitch, speed))
+    per_seed = []
+    for s in range(seeds):
+        window = np.arange(length)[None] < steps[s][:, None]  # alive steps only
+        window[:, : args.skip] = False
+        mean = lambda x, w=window: float((x * w).sum() / max(w.sum(), 1))  # noqa: E731
+        per_seed.append({"return": float(returns[s].mean()), "length": float(steps[s].mean()),
+                         "pitch_mean": mean(pitch[s]), "flipped_share": mean(np.abs(pitch[s]) > math.pi / 2),
+                         "speed_mean": mean(speed[s]), "speed_per_episode_std": float(
+                             np.std([(speed[s, e] * window[e]).sum() / max(window[e].sum(), 1)
+                                     for e in range(args.episodes)]))})
+    result = {"run": str(args.run), "env": settings.env, "device": jax.devices()[0].platform,
+              "episodes": args.episodes, "skip": args.skip, "per_seed": per_seed,
+              "note": "each seed's returned policy on episodes from the final evaluation's per-seed keys, mean action; "
+                      "pitch: the root's rotation about y (rad, 0 upright, |pitch| > pi/2 on its back); speed: the "
+                      "root's x velocity (m/s); both averaged over the alive steps after the first `skip`"}
+    Path(args.out).write_text(json.dumps(result, indent=1))
+    for s, r in enumerate(per_seed):
+        print(s, f"return {r['return']:.0f}, length {r['length']:.0f}, pitch {r['pitch_mean']:.2f} rad, "
+              f"on its back {r['flipped_share']:.0%}, speed {r['speed_mean']:.2f} m/s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
