@@ -284,3 +284,13 @@ def test_an_interrupted_cell_is_one_line_and_exit_130(tmp_path, monkeypatch, cap
     assert code == 130
     assert err == ["ablation: point/default: interrupted; its checkpoint is saved and the next call resumes it"]
     assert not (tmp_path / "r.json").exists() or "point" not in json.loads((tmp_path / "r.json").read_text())["cells"]
+
+
+def test_islands_screen_returns_each_seeds_island_of_the_best_selection_score():
+    from benchmarks.islands_screen import pick_islands
+
+    # Seeds 0 and 1, two islands each: seed 0's second island selected higher, seed 1's first.
+    out = pick_islands([10.0, 20.0, 7.0, 3.0], [100.0, 150.0, 90.0, 400.0], 2)
+    assert out["picked"] == [1, 0]
+    assert out["per_seed_mean"] == [150.0, 90.0]  # the picked island's fresh mean, not the best fresh one
+    assert out["mean"] == 120.0 and out["std"] == 30.0
