@@ -368,6 +368,11 @@ VARIANTS = {
         **_HALFCHEETAH, "archive_size": 10, "final_select": 20, **change} for suffix, change in (
         ("beta-1", {"beta": 1.0}), ("beta-1.9", {"beta": 1.9}), ("hidden-16", {"hidden": "16,16"}),
         ("horizon-250", {"train_horizon": 250}))},
+    # The selected gaits spend a control cost of ~240 an episode (mean a^2 ~0.4 a joint) from policies that start
+    # at a tenth of that scale (output gain 0.1), and every operator keeps a layer's scale but for drift: the
+    # entry from an initial scale of 0.3, and of 1 (actions at the clip from the start, bang-bang gaits).
+    **{f"linear-imitate-0.3-tests-1-alpha-2-own-retests-archive-10-select-20-out-gain-{g:g}": {
+        **_HALFCHEETAH, "archive_size": 10, "final_select": 20, "output_gain": g} for g in (0.3, 1.0)},
     # The styles follow the mean of the archive's top 3 (walker2d's leaders-3 cell).
     "linear-imitate-0.3-tests-1-alpha-2-own-retests-leaders-3": {**_HALFCHEETAH, "leaders": 3},
     # The entry again on five other seeds (base seed 5): its recorded 2,840 against every later 4M cell's
