@@ -280,7 +280,13 @@ VARIANTS = {
             # (archive-spread-walker2d-layer-cpu.json).
             ("layer-archive-10-select-20", {"imitate_noise": "layer", "archive_size": 10, "final_select": 20}),
             ("leaders-3", {"leaders": 3}),
-            ("leaders-5", {"leaders": 5}))},
+            ("leaders-5", {"leaders": 5}),
+            # The additive-imitation cell's walkers that move lean forward and fall after 213-467 steps at
+            # 1.7-3.3 m/s; the one that stays up shuffles at 0.24 (gait-walker2d-layer-cpu.json). With the
+            # shift of 0.95 a lunge that falls at step 213 (~700 shaped) outscores that shuffle (~280): a fall
+            # costs 300 or 1,000 of the training fitness, so only a gait that keeps going pays for its speed.
+            ("fall-300", {"fall_penalty": 300.0}),
+            ("fall-1000", {"fall_penalty": 1000.0}))},
     # Ant at gain 0.01 with halfcheetah's larger learners' step; and with walker2d's additive imitation
     # (its first walker that stays up).
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01": _ANT,
@@ -506,6 +512,7 @@ RECORDED_SETTINGS = (
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
+    "fall_penalty",
 )
 
 
@@ -628,6 +635,8 @@ def _other(st: dict) -> str:
         out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b) · layer RMS)")
     if st.get("train_horizon"):
         out.append(f"training and test episodes cut at {st['train_horizon']} steps")
+    if st.get("fall_penalty"):
+        out.append(f"a fall costs {st['fall_penalty']:g}")
     if st.get("beta") not in (None, 1.5):
         out.append(f"Lévy β {st['beta']:g}")
     if st.get("leaders") not in (None, 1):

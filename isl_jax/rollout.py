@@ -66,6 +66,10 @@ class RolloutConfig:
     # Training and test (selection) episodes end after this many steps; 0: ``episode_length``.
     # Reported evaluations (``true_reward``) always run the whole ``episode_length``.
     train_horizon: int = 0
+    # Training fitness shaping: a training or test episode that the task ends before its horizon (a
+    # fall) scores this much less, so a lunge that falls no longer outscores a gait that keeps going.
+    # Reported returns (``true_reward``) carry no penalty.
+    fall_penalty: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.episode_length, int) or self.episode_length <= 0:
@@ -90,6 +94,10 @@ class RolloutConfig:
         ):
             raise ValueError(f"reward_shift must be a finite number, got {self.reward_shift!r}")
         object.__setattr__(self, "reward_shift", float(self.reward_shift))
+        fall = self.fall_penalty
+        if isinstance(fall, bool) or not isinstance(fall, (int, float)) or not 0 <= fall < float("inf"):
+            raise ValueError(f"fall_penalty must be a non-negative finite number, got {fall!r}")
+        object.__setattr__(self, "fall_penalty", float(fall))
         end = self.reward_shift_end
         if end is not None:
             if isinstance(end, bool) or not isinstance(end, (int, float)) or not abs(end) < float("inf"):
@@ -231,8 +239,11 @@ def episode_obs(
     out = play(key, env, agent_act(policy, flat, deterministic, obs_stats), cfg.horizon,
                exit_check=cfg.exit_check, unroll=cfg.unroll, reward_shift=cfg.reward_shift, terms=terms, watch=watch,
                skip=skip)
+    ret = out.ret
+    if cfg.fall_penalty:  # the episode ended before its horizon: the task terminated it
+        ret = ret - cfg.fall_penalty * (out.steps < cfg.horizon)
     moments = out.watched if cfg.normalize_obs else normalizer.moments_init(obs_size)
-    result = (out.ret, out.steps, normalizer.moments_stats(moments, shift))
+    result = (ret, out.steps, normalizer.moments_stats(moments, shift))
     return (*result, out.terms) if terms else result
 
 
@@ -314,7 +325,7 @@ def test_cfg(cfg: RolloutConfig) -> RolloutConfig:
 def true_reward(cfg: RolloutConfig) -> RolloutConfig:
     """The settings of a reported evaluation: test episodes of the whole episode limit, scored by
     the task's own reward."""
-    return test_cfg(cfg).replace(reward_shift=0.0, reward_shift_end=None, train_horizon=0)
+    return test_cfg(cfg).replace(reward_shift=0.0, reward_shift_end=None, train_horizon=0, fall_penalty=0.0)
 
 
 def shift_at(cfg: RolloutConfig, progress) -> jax.Array:

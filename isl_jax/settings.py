@@ -206,6 +206,10 @@ class Settings:
         None, "a shift that moves over the run: linearly from --reward-shift at the start of the env-step budget to "
         "this at its end (unset: constant)", kind="float",
     )
+    fall_penalty: float = _field(
+        0.0, "training fitness: a training or test episode that the task ends early (a fall) scores this much "
+        "less; reported returns use the true reward"
+    )
     train_horizon: int = _field(
         0, "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
         "--final-select, --eval and every reported return run whole episodes"
@@ -272,6 +276,8 @@ class Settings:
             raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
         if not isinstance(self.train_horizon, int) or isinstance(self.train_horizon, bool) or self.train_horizon < 0:
             raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {self.train_horizon!r}")
+        if not (math.isfinite(self.fall_penalty) and self.fall_penalty >= 0):
+            raise SettingsError(f"fall_penalty must be a finite number >= 0, got {self.fall_penalty}")
         if not (math.isfinite(self.action_std) and self.action_std >= 0):
             raise SettingsError(f"action_std must be a finite number >= 0, got {self.action_std}")
         if self.action_std and self.noise not in (None, "none"):
@@ -407,7 +413,8 @@ def _config(cls, settings: Settings, names: dict, **fixed):
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
-                       "final_select": 0, "train_horizon": 0, "leaders": 1}
+                       "final_select": 0, "train_horizon": 0, "leaders": 1,
+                       "fall_penalty": 0.0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

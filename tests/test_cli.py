@@ -311,6 +311,7 @@ BAD_INPUT = [
     (["--exit-check", "-1"], "exit_check must be a non-negative integer"),
     (["--hidden", "0,4"], "hidden sizes must be positive"),
     (["--reward-shift", "nan"], "reward_shift: expected a finite number"),
+    (["--fall-penalty", "-1"], "fall_penalty must be a finite number >= 0"),
     (["--activation", "swish"], "unknown activation 'swish'"),
     (["--noise", "loud"], "unknown noise 'loud'"),
     (["--imitate-noise", "absolute"], "unknown imitate_noise 'absolute'"),

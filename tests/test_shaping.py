@@ -83,6 +83,30 @@ def test_a_fixed_action_noise_perturbs_training_episodes_only_and_every_agent_al
         rollout.policy_for(ENV, RCFG.replace(noise="state", action_std=0.3))
 
 
+def test_a_fall_penalty_takes_its_size_off_each_episode_that_ended_early_and_nothing_off_a_report():
+    theta, key = _population(), jax.random.key(4)
+    true, steps = jax.jit(rollout.fitness_fn(ENV, RCFG))(key, theta)
+    shaped, shaped_steps = jax.jit(rollout.fitness_fn(ENV, RCFG.replace(fall_penalty=7.0)))(key, theta)
+    fell = np.asarray(steps) < RCFG.episode_length
+    assert fell.any() and not fell.all()  # some agents leave the square, some stay
+    np.testing.assert_array_equal(shaped_steps, steps)
+    np.testing.assert_array_equal(np.asarray(shaped), np.where(fell, np.asarray(true) - 7.0, np.asarray(true)))
+    # With the shift too, and several episodes a row (the mean of each episode's shaped score).
+    both = RCFG.replace(fall_penalty=7.0, reward_shift=0.5, episodes=3)
+    plain3 = RCFG.replace(episodes=3)
+    per_episode = jax.vmap(lambda k: jax.vmap(lambda t: rollout.episode(k, t, ENV, rollout.policy_for(ENV, plain3),
+                                                                        plain3))(theta))
+    rets, lens = per_episode(jax.random.split(rollout.agent_keys(key, 8, both)[0], 3))  # common keys off: row 0's
+    got, _ = jax.jit(rollout.fitness_fn(ENV, both))(key, theta)
+    want = (np.asarray(rets) - 0.5 * np.asarray(lens) - 7.0 * (np.asarray(lens) < 100))[:, 0].mean()
+    assert float(got[0]) == pytest.approx(want, abs=2e-4)
+    # Test episodes keep the penalty (they rank the archive); reported evaluations drop it.
+    assert rollout.test_cfg(both).fall_penalty == 7.0 and rollout.true_reward(both).fall_penalty == 0.0
+    for bad in (-1.0, float("inf"), float("nan"), True, "1"):
+        with pytest.raises(ValueError, match="fall_penalty"):
+            rollout.RolloutConfig(fall_penalty=bad)
+
+
 def test_a_shift_must_be_a_finite_number():
     for bad in (float("nan"), float("inf"), True, "1"):
         with pytest.raises(ValueError, match="reward_shift"):
@@ -166,7 +190,7 @@ def test_a_scheduled_shift_is_the_rollout_at_that_shift_and_moves_with_the_budge
 
 
 def test_a_scheduled_run_scores_each_generation_at_its_progress_and_resumes_bit_for_bit(tmp_path, capsys):
-    args = [*BASE, "--reward-shift-end", "1.5"]
+    args = [*BASE, "--reward-shift-end", "1.5", "--fall-penalty", "3"]
     _cli(capsys, *args, "--out", str(tmp_path / "a"))
     (a,) = (tmp_path / "a").iterdir()
     _cli(capsys, *args, "--time-limit", "1e-6", "--out", str(tmp_path / "b"))
@@ -174,7 +198,9 @@ def test_a_scheduled_run_scores_each_generation_at_its_progress_and_resumes_bit_
     _cli(capsys, "--resume", str(b), "--time-limit", "100")
     rows = _rows(a)
     assert rows == _rows(b)
-    assert json.loads((a / "config.json").read_text())["settings"]["reward_shift_end"] == 1.5
+    settings = json.loads((a / "config.json").read_text())["settings"]
+    assert (settings["reward_shift_end"], settings["fall_penalty"]) == (1.5, 3.0)
+    assert "3 less for an episode that fell" in json.loads((a / "summary.json").read_text())["best_test_return_note"]
     # Each generation's shift: 0.5 moving to 1.5 with the env steps spent before it.
     by_seed = {}
     for r in rows:
