@@ -296,6 +296,10 @@ VARIANTS = {
     **{f"shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-horizon-{h}": {
         **_ANT, "train_horizon": h} for h in (250, 500)},
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-leaders-3": {**_ANT, "leaders": 3},
+    # Ant's final-selection cell falls in some episodes (838 of 1,000 steps on average, episode stds 400-550):
+    # walker2d's fall penalty on its best linear cell.
+    **{f"shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-fall-{x}": {
+        **_ANT, "fall_penalty": float(x)} for x in (300, 1000)},
     # Halfcheetah's final selection on ant's best linear cell (an archive of 10, 20 episodes an agent at the end).
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-archive-10-select-20": {
         **_ANT, "archive_size": 10, "final_select": 20},
