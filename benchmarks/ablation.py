@@ -723,14 +723,19 @@ def locomotion_summary(results: dict, seeds: int = 5) -> str:
         cells = results.get("cells", {}).get(task, {})
         for variant, c in sorted(cells.items(), key=lambda kv: order.get(kv[0], len(order))):
             fe, st = c["final_eval"], c.get("settings", {})
+            # A cell with --final-select stops training that selection's steps early; where episodes fall,
+            # the selection's own steps add less than it kept.
+            reserve = (st.get("archive_size") or 5) * (st.get("final_select") or 0) * 1000
             if (c.get("algo") == "OpenES" or not c.get("complete", True) or len(fe["per_seed_mean"]) != seeds
-                    or min(c["env_steps"]) < budget(task)):
+                    or min(c["env_steps"]) < budget(task) - reserve):
                 continue
             setting = [_other(st)] if _other(st) != "—" else []
             if st.get("imitate_high") is not None and st["imitate_high"] != 0.1:
                 setting.insert(0, f"imitation ±{st['imitate_high']:g}")
             if st.get("archive_size") not in (None, 5):
                 setting.append(f"archive {st['archive_size']}")
+            if st.get("output_gain") not in (None, 0.1):
+                setting.append(f"output gain {st['output_gain']:g}")
             if st.get("paired_tests") and st.get("paired_shift") is False:
                 setting.append("own re-tests")
             elif st.get("paired_tests") is False:

@@ -118,13 +118,15 @@ def test_the_readmes_locomotion_table_lists_full_budget_cells_with_their_terms()
     cheetah = {**full, "settings": {"hidden": [], "imitate_high": 0.3, "alpha_max": 2.0},
                "final_eval": {"mean": 3001.0, "std": 10.0, "per_seed_mean": [1.0] * 5,
                               "terms": {"reward_ctrl": {"mean": -200.0}, "reward_run": {"mean": 3201.0}}}}
-    results = {"cells": {"hopper": {"a": full, "b": screen, "c": short}, "halfcheetah": {"d": cheetah},
-                         "reacher": {"e": full}}}
+    # A final selection keeps its steps out of training; where episodes fall it plays fewer than it kept.
+    select = {**full, "settings": {**st, "archive_size": 10, "final_select": 20}, "env_steps": [3_850_000] * 5}
+    results = {"cells": {"hopper": {"a": full, "b": screen, "c": short, "f": select, "g": {**select, "settings": st}},
+                         "halfcheetah": {"d": cheetah}, "reacher": {"e": full}}}
     rows = ablation.locomotion_summary(results).splitlines()[2:]
-    assert len(rows) == 2  # the screen, the short cell and the non-locomotion task are left out
+    assert [r.split(" | ")[1] for r in rows] == ["a", "f", "d"]  # not the screen, the short cells, reacher
     assert rows[0] == ("| hopper | a | imitation ±0.3, hidden none (linear), reward shift 0.95, α_max 1, "
                        "1 test episodes, own re-tests | **2,885 ± 416** | 1905 | 981 |")
-    assert rows[1].startswith("| halfcheetah | d |") and rows[1].endswith("| **3,001 ± 10** | 3201 | — |")
+    assert rows[2].startswith("| halfcheetah | d |") and rows[2].endswith("| **3,001 ± 10** | 3201 | — |")
 
 
 def test_state_carries_only_what_unfinished_cells_resume_from(tmp_path):
