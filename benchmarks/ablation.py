@@ -711,6 +711,13 @@ def _moving_term(final: dict) -> str:
     return f"{terms[name]['mean']:.0f}" if name else "—"
 
 
+def run_settings(task: str, st: dict):
+    """A record's settings read as its run folder's (a setting it does not list: what such a run used)."""
+    from isl_jax.settings import Settings
+
+    return Settings.from_run({**{k: v for k, v in st.items() if v is not None}, "env": task}).resolved()
+
+
 def locomotion_summary(results: dict, seeds: int = 5) -> str:
     """The README's table: every locomotion cell at its task's full budget and ``seeds`` seeds, in
     the order the variants were added (each a step from the ones before), with what it set beyond
@@ -725,7 +732,7 @@ def locomotion_summary(results: dict, seeds: int = 5) -> str:
             fe, st = c["final_eval"], c.get("settings", {})
             # A cell with --final-select stops training that selection's steps early; where episodes fall,
             # the selection's own steps add less than it kept.
-            reserve = (st.get("archive_size") or 5) * (st.get("final_select") or 0) * 1000
+            reserve = run_settings(task, st).final_select_steps()
             if (c.get("algo") == "OpenES" or not c.get("complete", True) or len(fe["per_seed_mean"]) != seeds
                     or min(c["env_steps"]) < budget(task) - reserve):
                 continue

@@ -54,11 +54,10 @@ def main(argv=None) -> int:
         window = np.arange(length)[None] < steps[s][:, None]  # alive steps only
         window[:, : args.skip] = False
         mean = lambda x, w=window: float((x * w).sum() / max(w.sum(), 1))  # noqa: E731
+        per_episode = (speed[s] * window).sum(1) / np.maximum(window.sum(1), 1)
         per_seed.append({"return": float(returns[s].mean()), "length": float(steps[s].mean()),
                          "pitch_mean": mean(pitch[s]), "flipped_share": mean(np.abs(pitch[s]) > math.pi / 2),
-                         "speed_mean": mean(speed[s]), "speed_per_episode_std": float(
-                             np.std([(speed[s, e] * window[e]).sum() / max(window[e].sum(), 1)
-                                     for e in range(args.episodes)]))})
+                         "speed_mean": mean(speed[s]), "speed_per_episode_std": float(per_episode.std())})
     result = {"run": str(args.run), "env": settings.env, "device": jax.devices()[0].platform,
               "episodes": args.episodes, "skip": args.skip, "per_seed": per_seed,
               "note": "each seed's returned policy on episodes from the final evaluation's per-seed keys, mean action; "

@@ -173,12 +173,9 @@ def _column_settings(task: str, algo: str, quick: bool = False):
 def ran_column_settings(task: str, algo: str, rec: dict, quick: bool = False) -> bool:
     """Whether an ISL run record (an ablation cell or an ISL column's) ran this column's settings
     as they stand today."""
-    from isl_jax.settings import Settings
-
     # The record's settings read as a run folder's: a setting an older record does not list is
     # what a run folder of that time resumes with, the rest of its preset filled in.
-    listed = {k: v for k, v in rec.get("settings", {}).items() if v is not None}
-    ran = Settings.from_run({**listed, "env": task}).resolved()
+    ran = ablation.run_settings(task, rec.get("settings", {}))
     wanted = _column_settings(task, algo, quick)
     # A preset only fills the other settings: those are compared.
     return all(getattr(ran, k) == getattr(wanted, k) for k in ablation.RECORDED_SETTINGS if k != "preset")
