@@ -399,6 +399,23 @@ VARIANTS = {
     "linear-imitate-0.3-tests-1-alpha-2-unpaired": {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": 2.0,
                                                     "paired_tests": False},
     "linear-imitate-0.3-tests-1": _LINEAR_IMITATE_03_TESTS_1,
+    # Steps along the imitators' pairs (--pair-step): the imitators drawn as antithetic pairs about best, and
+    # the last learners placed at best + j x step x the pairs' ARS estimate. ISL follows one agent's test
+    # luck (walker2d's lunges, ant's drift); ARS, which walks here, follows the average of many differences.
+    # Split 4,4,2 (two pairs, two steps at strides 1 and 2) or 3,6,1 (three pairs); P 20 with 7 pairs.
+    **{f"{prefix}-pairs-{step:g}-split-{split.replace(',', '')}": {
+        **base, "split": split, "pair_step": step, "pair_agents": 2}
+       for prefix, base in (
+           ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03", _WALKER),
+           ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
+           ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH))
+       for step in (1.0, 2.0) for split in ("4,4,2", "3,6,1")},
+    **{f"{prefix}-pairs-{step:g}-pop-20": {**base, "pop": 20, "split": "5,14,1", "pair_step": step, "pair_agents": 3}
+       for prefix, base in (
+           ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03", _WALKER),
+           ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
+           ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH))
+       for step in (1.0, 2.0)},
     "OpenES": {"algo": "OpenES"},
 }
 def budget(task: str) -> int:
@@ -516,7 +533,7 @@ RECORDED_SETTINGS = (
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
-    "fall_penalty",
+    "fall_penalty", "pair_step", "pair_agents",
 )
 
 
@@ -645,6 +662,11 @@ def _other(st: dict) -> str:
         out.append(f"Lévy β {st['beta']:g}")
     if st.get("leaders") not in (None, 1):
         out.append(f"styles follow the mean of the archive's top {st['leaders']}")
+    if st.get("pair_step"):
+        n = st.get("pair_agents") or 1
+        strides = ", ".join(f"{j * st['pair_step']:g}" for j in range(1, n + 1))
+        out.append(f"imitators in antithetic pairs, {n} learner{'s' if n > 1 else ''} step{'' if n > 1 else 's'} "
+                   f"along their estimate ({strides})")
     if st.get("final_select"):
         out.append(f"final selection over {st['final_select']} episodes per archived agent")
     if st.get("env_options"):

@@ -82,6 +82,13 @@ class ISLConfig:
     # among them). 1: the archive's best (the paper). More: a (mu + lambda) evolution strategy's
     # recombination, so one lucky test score moves the population by 1/leaders of the way only.
     leaders: int = 1
+    # A step along the direction the last generation's imitators measured: with ``pair_step > 0``
+    # imitation draws antithetic pairs (best * (1 + u) and best * (1 - u)), and the last
+    # ``pair_agents`` learners of the next generation are ``best + j * pair_step * g``, j = 1 ..
+    # pair_agents, where g is the pairs' ARS estimate (``styles.pair_direction``): each social step
+    # follows what the group's differences say, not one agent's luck. 0: off (the paper).
+    pair_step: float = 0.0
+    pair_agents: int = 1
 
     def __post_init__(self):
         split = tuple(self.split)
@@ -112,6 +119,16 @@ class ISLConfig:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ConfigError(f"{name} must be a finite number, got {value!r}")
+        if not isinstance(self.pair_step, (int, float)) or isinstance(self.pair_step, bool) or not (
+                math.isfinite(self.pair_step) and self.pair_step >= 0):
+            raise ConfigError(f"pair_step must be a finite number >= 0, got {self.pair_step!r}")
+        if not _is_int(self.pair_agents) or self.pair_agents <= 0:
+            raise ConfigError(f"pair_agents must be a positive integer, got {self.pair_agents!r}")
+        if self.pair_step > 0 and (counts[1] < 2 or counts[1] % 2):
+            raise ConfigError(f"pair_step draws the imitators in pairs: their count must be even and >= 2, got {counts[1]}")
+        if self.pair_step > 0 and self.pair_agents > counts[0]:
+            raise ConfigError(f"pair_agents ({self.pair_agents}) must be <= the learners' count ({counts[0]}): they take "
+                              "the last learners' places")
         if self.alpha_min < 0:
             raise ConfigError(f"alpha_min must be >= 0, got {self.alpha_min}")
         if self.alpha_min > self.alpha_max:

@@ -20,8 +20,8 @@ from isl_jax.count import Count
 from isl_jax.levy import alpha_schedule
 
 # Which style produced an agent (the "best_style" metric).
-STYLE_INIT, STYLE_LEARN, STYLE_IMITATE, STYLE_SELF_STUDY = -1, 0, 1, 2
-STYLE_NAMES = {-1: "init", 0: "learn", 1: "imitate", 2: "self_study"}
+STYLE_INIT, STYLE_LEARN, STYLE_IMITATE, STYLE_SELF_STUDY, STYLE_PAIR_STEP = -1, 0, 1, 2, 3
+STYLE_NAMES = {-1: "init", 0: "learn", 1: "imitate", 2: "self_study", 3: "pair_step"}
 
 FitnessFn = Callable[[jax.Array, jax.Array], tuple[jax.Array, jax.Array]]
 
@@ -139,6 +139,7 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     imitate = partial(
         styles.imitate, low=width * cfg.imitate_low, high=width * cfg.imitate_high, p_full=cfg.p_full, scale=scale
     )
+    pairs = cfg.pair_step > 0
     if cfg.learners == "ranked":  # the last generation's n_learn fittest, fittest first
         learners = state.theta[jnp.argsort(-sanitize(state.fitness), stable=True)[:n_learn]]
     else:  # each learner's own vector
@@ -148,10 +149,18 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     # re-seed it with the imitation rule instead.
     is_best = jnp.all(learners == best, axis=1, keepdims=True)
     learned = jnp.where(is_best, imitate(k_reseed, best, n_learn), learned)
+    if pairs:  # the last learners step along the last generation's pairs (after the first style generation)
+        rows = slice(n_learn, n_learn + n_imitate)
+        direction = styles.pair_direction(state.theta[rows], sanitize(state.fitness[rows]))
+        strides = cfg.pair_step * jnp.arange(1, cfg.pair_agents + 1, dtype=best.dtype)
+        stepped = best + strides[:, None] * direction
+        has_pairs = state.generation > cfg.init_generations
+        learned = learned.at[n_learn - cfg.pair_agents:].set(
+            jnp.where(has_pairs, stepped, learned[n_learn - cfg.pair_agents:]))
     new = jnp.concatenate(
         [
             learned,
-            imitate(k_imitate, best, n_imitate),
+            imitate(k_imitate, best, n_imitate, antithetic=pairs),
             styles.self_study(k_self, best, n_self, state.layer_sizes),
         ]
     )
@@ -178,6 +187,9 @@ def best_style(index: jax.Array, generation: jax.Array, cfg: ISLConfig) -> jax.A
         STYLE_LEARN,
         jnp.where(index < n_learn + n_imitate, STYLE_IMITATE, STYLE_SELF_STUDY),
     )
+    if cfg.pair_step > 0:
+        stepped = (index >= n_learn - cfg.pair_agents) & (index < n_learn) & (generation > cfg.init_generations)
+        style = jnp.where(stepped, STYLE_PAIR_STEP, style)
     return jnp.where(generation < cfg.init_generations, STYLE_INIT, style).astype(jnp.int32)
 
 

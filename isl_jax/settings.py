@@ -197,6 +197,12 @@ class Settings:
         1, "the styles follow the mean of the archive's top N agents (1: its best, the paper); at most "
         "--archive-size"
     )
+    pair_step: float = _field(
+        0.0, "imitators in antithetic pairs (best * (1 +- u)), and the last --pair-agents learners step from best "
+        "along the direction the last generation's pairs measured (ARS's estimate), j * this for the j-th; 0: off "
+        "(the paper); needs an even imitation count"
+    )
+    pair_agents: int = _field(1, "with --pair-step: how many learners take the steps (strides 1 .. N x --pair-step)")
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
         "shift; an alive bonus of this size no longer pays for standing); reported returns use the true reward",
@@ -251,7 +257,8 @@ class Settings:
     def __post_init__(self):
         # KEY=VALUE text or a mapping, as the library or a config file gives it: one canonical form.
         object.__setattr__(self, "env_options", parse_options(self.env_options))
-        for name in ("pop", "seeds", "checkpoint_every", "unroll", "final_episodes", "leaders"):
+        for name in ("pop", "seeds", "checkpoint_every", "unroll", "final_episodes", "leaders",
+                     "pair_agents"):
             _positive(name, getattr(self, name))
         if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
             raise SettingsError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
@@ -276,6 +283,8 @@ class Settings:
             raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
         if not isinstance(self.train_horizon, int) or isinstance(self.train_horizon, bool) or self.train_horizon < 0:
             raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {self.train_horizon!r}")
+        if not (math.isfinite(self.pair_step) and self.pair_step >= 0):
+            raise SettingsError(f"pair_step must be a finite number >= 0 (0: off), got {self.pair_step}")
         if not (math.isfinite(self.fall_penalty) and self.fall_penalty >= 0):
             raise SettingsError(f"fall_penalty must be a finite number >= 0, got {self.fall_penalty}")
         if not (math.isfinite(self.action_std) and self.action_std >= 0):
@@ -414,7 +423,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
                        "final_select": 0, "train_horizon": 0, "leaders": 1,
-                       "fall_penalty": 0.0}
+                       "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

@@ -21,7 +21,7 @@ def learn(key, theta: jax.Array, best: jax.Array, alpha, beta: float = 1.5) -> j
 
 def imitate(
     key, best: jax.Array, n: int, low: float = -1.0, high: float = 1.0, p_full: float = 0.5,
-    scale: jax.Array | None = None,
+    scale: jax.Array | None = None, antithetic: bool = False,
 ) -> jax.Array:
     """Imitation style, Eq. 11: ``n`` agents ``best * (1 + U(a, b))``.
 
@@ -29,17 +29,39 @@ def imitate(
     index range ``[ind1, ind2]`` is, and the rest is a copy of best. Returns ``[n, D]``.
     ``scale: [D]`` makes the change additive, ``best + U(a, b) * scale``: an element may then
     change sign, which Eq. 11's relative change never allows for ``a >= -1``.
+    ``antithetic`` (``n`` even): ``n / 2`` draws, then the same draws mirrored about best (noise
+    ``-u`` for ``u``, the same range mask): rows ``i`` and ``i + n / 2`` are a pair.
     """
     dim = best.shape[-1]
+    draws = n // 2 if antithetic else n
     k_full, k_idx, k_noise = jax.random.split(key, 3)
-    full = jax.random.uniform(k_full, (n, 1)) < p_full
-    ends = jax.random.randint(k_idx, (n, 2), 0, dim)
+    full = jax.random.uniform(k_full, (draws, 1)) < p_full
+    ends = jax.random.randint(k_idx, (draws, 2), 0, dim)
     ind1, ind2 = ends.min(axis=1, keepdims=True), ends.max(axis=1, keepdims=True)
     idx = jnp.arange(dim)
     mask = full | ((idx >= ind1) & (idx <= ind2))
-    noise = jax.random.uniform(k_noise, (n, dim), best.dtype, low, high)
+    noise = jax.random.uniform(k_noise, (draws, dim), best.dtype, low, high)
+    if antithetic:
+        mask, noise = jnp.concatenate([mask, mask]), jnp.concatenate([noise, -noise])
     changed = best * (1 + noise) if scale is None else best + noise * scale
     return jnp.where(mask, changed, best)
+
+
+def pair_direction(theta: jax.Array, fitness: jax.Array) -> jax.Array:
+    """The ascent direction that antithetic pairs measure (ARS's update, Mania et al. 2018):
+    ``sum_i (f+_i - f-_i) (theta+_i - theta-_i) / 2 / (m * std(f))`` over the ``m`` pairs of
+    ``theta: [2m, D]`` (rows ``i`` and ``i + m`` a pair, as ``imitate(antithetic=True)`` draws
+    them) with fitness ``f: [2m]``. A pair with a non-finite fitness counts zero; all equal: zero."""
+    m = theta.shape[0] // 2
+    finite = jnp.isfinite(fitness)
+    ok = finite[:m] & finite[m:]
+    f = jnp.where(finite, fitness, 0.0)
+    diff = jnp.where(ok, f[:m] - f[m:], 0.0)
+    both = jnp.concatenate([ok, ok])
+    mean = jnp.sum(jnp.where(both, f, 0.0)) / jnp.maximum(both.sum(), 1)
+    std = jnp.sqrt(jnp.sum(jnp.where(both, (f - mean) ** 2, 0.0)) / jnp.maximum(both.sum(), 1))
+    half = (theta[:m] - theta[m:]) / 2
+    return jnp.where(std > 0, diff @ half / (m * jnp.maximum(std, 1e-12)), 0.0)
 
 
 def self_study(key, best: jax.Array, n: int, layer_sizes: tuple) -> jax.Array:
