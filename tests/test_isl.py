@@ -7,6 +7,7 @@ import pytest
 
 import isl_jax as isl
 from isl_jax.count import Count
+from isl_jax.isl import STYLE_IMITATE, STYLE_LEARN, STYLE_SELF_STUDY, best_style
 
 D = 1000
 TARGET = jax.random.uniform(jax.random.key(123), (D,), minval=-1.0, maxval=1.0)
@@ -374,3 +375,68 @@ def test_imitation_noise_relative_keeps_signs_layer_changes_them(noise):
 def test_unknown_imitate_noise_is_refused():
     with pytest.raises(isl.ConfigError, match="imitate_noise"):
         isl.ISLConfig(imitate_noise="absolute")
+
+
+@pytest.mark.parametrize("scale", [None, "layer"])
+def test_antithetic_imitators_mirror_each_other_about_best(scale):
+    """Rows i and i + n/2 change the same elements by opposite amounts (Eq. 11's and the additive rule)."""
+    best = jax.random.normal(jax.random.key(0), (D,))
+    s = None if scale is None else jnp.full((D,), 0.7)
+    rows = isl.styles.imitate(jax.random.key(1), best, 6, -0.3, 0.3, p_full=0.5, scale=s, antithetic=True)
+    np.testing.assert_allclose((rows[:3] + rows[3:]) / 2, np.broadcast_to(best, (3, D)), rtol=1e-6, atol=1e-6)
+    changed = np.asarray(rows[:3] != best)
+    np.testing.assert_array_equal(changed, np.asarray(rows[3:] != best))
+    assert 0 < changed.mean() < 1  # some rows perturb a range only, and the pairs differ from each other
+    assert float(jnp.min(jnp.abs(rows[0] - rows[1]).max())) > 0
+
+
+def test_pair_direction_is_ars_estimate_and_ignores_broken_pairs():
+    theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [-1.0, 0.0], [0.0, -2.0]])  # pairs (0, 2), (1, 3)
+    fitness = jnp.array([3.0, 1.0, -1.0, 1.0])
+    # ARS: sum_i (f+ - f-) delta_i / (m std f): deltas (1, 0) and (0, 2), differences 4 and 0.
+    np.testing.assert_allclose(isl.styles.pair_direction(theta, fitness), [4 / (2 * float(jnp.std(fitness))), 0.0],
+                               rtol=1e-6)
+    # A pair with a non-finite fitness counts zero; the std is the finite pairs'.
+    broken = fitness.at[3].set(-jnp.inf)
+    np.testing.assert_allclose(isl.styles.pair_direction(theta, broken), [4 / (2 * 2.0), 0.0], rtol=1e-6)
+    np.testing.assert_array_equal(isl.styles.pair_direction(theta, jnp.ones(4)), [0.0, 0.0])
+    # On a linear fitness with many pairs the estimate points along its gradient.
+    w = jax.random.normal(jax.random.key(3), (20,))
+    rows = isl.styles.imitate(jax.random.key(4), jnp.ones(20), 400, -0.3, 0.3, p_full=1.0, antithetic=True)
+    g = isl.styles.pair_direction(rows, rows @ w)
+    assert float(g @ w / (jnp.linalg.norm(g) * jnp.linalg.norm(w))) > 0.9
+
+
+def test_pair_step_learners_stand_on_the_line_the_last_pairs_measured():
+    """The last pair_agents learners are best + j * step * the last generation's pair estimate (from the
+    second style generation on), the imitators are pairs, and best_style names the steps."""
+    cfg = _cfg(split=(4, 4, 2), pair_step=0.5, pair_agents=2, clip=100.0, imitate_low=-0.3, imitate_high=0.3)
+    state = isl.init(jax.random.key(0), D, cfg)
+    first, _ = isl.ask(jax.random.key(1), state.replace(generation=jnp.ones((), jnp.int32)), cfg)
+    state, _ = isl.step(jax.random.key(1), state, sphere, cfg)  # initial sampling
+    state, m = isl.step(jax.random.key(2), state, sphere, cfg)  # the first style generation: no pairs before it
+    assert int(m["best_style"]) in (STYLE_LEARN, STYLE_IMITATE, STYLE_SELF_STUDY)
+    best = isl.leader(state, cfg)
+    imitators = state.theta[4:8]
+    np.testing.assert_allclose((imitators[:2] + imitators[2:]) / 2, np.broadcast_to(best, (2, D)), atol=1e-5)
+    theta, _ = isl.ask(jax.random.key(3), state, cfg)
+    g = isl.styles.pair_direction(state.theta[4:8], state.fitness[4:8])
+    assert float(jnp.linalg.norm(g)) > 0
+    np.testing.assert_allclose(theta[2:4], jnp.stack([best + 0.5 * g, best + 1.0 * g]), rtol=1e-5, atol=1e-5)
+    assert not np.allclose(first[2:4], theta[2:4])
+    codes = [int(best_style(jnp.int32(i), jnp.int32(2), cfg)) for i in range(10)]
+    assert codes == [0, 0, 3, 3, 1, 1, 1, 1, 2, 2] and isl.STYLE_NAMES[3] == "pair_step"
+    assert int(best_style(jnp.int32(2), jnp.int32(1), cfg)) == STYLE_LEARN
+
+
+@pytest.mark.filterwarnings("ignore:split")
+@pytest.mark.parametrize("kw, match", [
+    ({"pair_step": -1.0}, "pair_step must be a finite number >= 0"),
+    ({"pair_step": float("nan")}, "pair_step must be a finite number >= 0"),
+    ({"pair_step": 1.0}, "imitators in pairs: their count must be even"),
+    ({"pair_step": 1.0, "split": (4, 4, 2), "pair_agents": 5}, r"pair_agents \(5\) must be <= the learners' count"),
+    ({"pair_agents": 0}, "pair_agents must be a positive integer"),
+])
+def test_pair_step_config_errors(kw, match):
+    with pytest.raises(isl.ConfigError, match=match):
+        _cfg(**kw)
