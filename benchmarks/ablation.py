@@ -416,6 +416,14 @@ VARIANTS = {
            ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
            ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH))
        for step in (1.0, 2.0)},
+    # The same with the direction averaged over generations (--pair-momentum 0.9: about ten generations' pairs).
+    **{f"{prefix}-pairs-{step:g}-mom-{m:g}-split-442": {
+        **base, "split": "4,4,2", "pair_step": step, "pair_agents": 2, "pair_momentum": m}
+       for prefix, base in (
+           ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03", _WALKER),
+           ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
+           ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH))
+       for step in (1.0, 2.0, 4.0) for m in (0.9,)},
     "OpenES": {"algo": "OpenES"},
 }
 def budget(task: str) -> int:
@@ -533,7 +541,7 @@ RECORDED_SETTINGS = (
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
-    "fall_penalty", "pair_step", "pair_agents",
+    "fall_penalty", "pair_step", "pair_agents", "pair_momentum",
 )
 
 
@@ -666,7 +674,8 @@ def _other(st: dict) -> str:
         n = st.get("pair_agents") or 1
         strides = ", ".join(f"{j * st['pair_step']:g}" for j in range(1, n + 1))
         out.append(f"imitators in antithetic pairs, {n} learner{'s' if n > 1 else ''} step{'' if n > 1 else 's'} "
-                   f"along their estimate ({strides})")
+                   f"along their estimate ({strides})"
+                   + (f" averaged with momentum {st['pair_momentum']:g}" if st.get("pair_momentum") else ""))
     if st.get("final_select"):
         out.append(f"final selection over {st['final_select']} episodes per archived agent")
     if st.get("env_options"):

@@ -89,6 +89,9 @@ class ISLConfig:
     # follows what the group's differences say, not one agent's luck. 0: off (the paper).
     pair_step: float = 0.0
     pair_agents: int = 1
+    # With ``pair_step``: g is a running average over generations instead of the last one's estimate,
+    # ``g <- m g + (1 - m) estimate`` (0: the last generation's alone). Kept in ``ISLState.direction``.
+    pair_momentum: float = 0.0
 
     def __post_init__(self):
         split = tuple(self.split)
@@ -122,13 +125,19 @@ class ISLConfig:
         if not isinstance(self.pair_step, (int, float)) or isinstance(self.pair_step, bool) or not (
                 math.isfinite(self.pair_step) and self.pair_step >= 0):
             raise ConfigError(f"pair_step must be a finite number >= 0, got {self.pair_step!r}")
+        if not isinstance(self.pair_momentum, (int, float)) or isinstance(self.pair_momentum, bool) or not (
+                0 <= self.pair_momentum < 1):
+            raise ConfigError(f"pair_momentum must lie in [0, 1), got {self.pair_momentum!r}")
+        if self.pair_momentum and not self.pair_step:
+            raise ConfigError("pair_momentum averages the pairs' estimates of --pair-step: it needs pair_step > 0")
         if not _is_int(self.pair_agents) or self.pair_agents <= 0:
             raise ConfigError(f"pair_agents must be a positive integer, got {self.pair_agents!r}")
         if self.pair_step > 0 and (counts[1] < 2 or counts[1] % 2):
-            raise ConfigError(f"pair_step draws the imitators in pairs: their count must be even and >= 2, got {counts[1]}")
+            raise ConfigError("pair_step draws the imitators in pairs: their count must be even and >= 2, "
+                              f"got {counts[1]}")
         if self.pair_step > 0 and self.pair_agents > counts[0]:
-            raise ConfigError(f"pair_agents ({self.pair_agents}) must be <= the learners' count ({counts[0]}): they take "
-                              "the last learners' places")
+            raise ConfigError(f"pair_agents ({self.pair_agents}) must be <= the learners' count ({counts[0]}): "
+                              "they take the last learners' places")
         if self.alpha_min < 0:
             raise ConfigError(f"alpha_min must be >= 0, got {self.alpha_min}")
         if self.alpha_min > self.alpha_max:

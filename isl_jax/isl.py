@@ -62,6 +62,9 @@ class ISLState:
     pending: jax.Array  # [D]: the last generation's best by training fitness
     has_pending: jax.Array  # bool: ``pending`` is set (and, with test_overlap, not yet tested)
     layer_sizes: tuple = struct.field(pytree_node=False, default=())
+    # With ``cfg.pair_momentum``: the running average of the pairs' estimates ``[D]``; None otherwise
+    # (no leaf, so a state without it has the tree it always had).
+    direction: jax.Array | None = None
 
 
 def sanitize(fitness: jax.Array) -> jax.Array:
@@ -96,6 +99,7 @@ def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
         pending=jnp.zeros((dim,)),
         has_pending=jnp.zeros((), bool),
         layer_sizes=layer_sizes,
+        direction=jnp.zeros((dim,)) if cfg.pair_momentum else None,
     )
 
 
@@ -150,8 +154,7 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     is_best = jnp.all(learners == best, axis=1, keepdims=True)
     learned = jnp.where(is_best, imitate(k_reseed, best, n_learn), learned)
     if pairs:  # the last learners step along the last generation's pairs (after the first style generation)
-        rows = slice(n_learn, n_learn + n_imitate)
-        direction = styles.pair_direction(state.theta[rows], sanitize(state.fitness[rows]))
+        direction = _pair_estimate(state.theta, state.fitness, cfg) if state.direction is None else state.direction
         strides = cfg.pair_step * jnp.arange(1, cfg.pair_agents + 1, dtype=best.dtype)
         stepped = best + strides[:, None] * direction
         has_pairs = state.generation > cfg.init_generations
@@ -165,6 +168,13 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
         ]
     )
     return styles.clamp(new, best, state.layer_sizes, cfg.clip)
+
+
+def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
+    """The ascent direction measured by a generation's imitation pairs (``styles.pair_direction``)."""
+    n_learn, n_imitate, _ = cfg.split
+    rows = slice(n_learn, n_learn + n_imitate)
+    return styles.pair_direction(theta[rows], sanitize(fitness[rows]))
 
 
 def ask(key, state: ISLState, cfg: ISLConfig) -> tuple[jax.Array, ISLState]:
@@ -291,7 +301,13 @@ def tell(
         "best_style": best_style(index, state.generation, cfg),
         "nan_count": jnp.sum(~finite).astype(jnp.int32),
     }
+    direction = state.direction
+    if direction is not None:  # a style generation's pairs join the running average
+        paired = state.generation >= cfg.init_generations
+        mixed = cfg.pair_momentum * direction + (1 - cfg.pair_momentum) * _pair_estimate(theta, fitness, cfg)
+        direction = jnp.where(paired, mixed, direction)
     new_state = state.replace(
+        direction=direction,
         theta=theta,
         fitness=fitness,
         archive=archive,

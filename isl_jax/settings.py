@@ -203,6 +203,10 @@ class Settings:
         "(the paper); needs an even imitation count"
     )
     pair_agents: int = _field(1, "with --pair-step: how many learners take the steps (strides 1 .. N x --pair-step)")
+    pair_momentum: float = _field(
+        0.0, "with --pair-step: the direction is a running average over generations, g <- m g + (1 - m) x the "
+        "last pairs' estimate (0: the last generation's alone); in [0, 1)"
+    )
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
         "shift; an alive bonus of this size no longer pays for standing); reported returns use the true reward",
@@ -283,6 +287,8 @@ class Settings:
             raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
         if not isinstance(self.train_horizon, int) or isinstance(self.train_horizon, bool) or self.train_horizon < 0:
             raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {self.train_horizon!r}")
+        if not (math.isfinite(self.pair_momentum) and 0 <= self.pair_momentum < 1):
+            raise SettingsError(f"pair_momentum must lie in [0, 1), got {self.pair_momentum}")
         if not (math.isfinite(self.pair_step) and self.pair_step >= 0):
             raise SettingsError(f"pair_step must be a finite number >= 0 (0: off), got {self.pair_step}")
         if not (math.isfinite(self.fall_penalty) and self.fall_penalty >= 0):
@@ -423,7 +429,8 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
                        "final_select": 0, "train_horizon": 0, "leaders": 1,
-                       "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1}
+                       "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
+                       "pair_momentum": 0.0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

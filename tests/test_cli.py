@@ -313,6 +313,7 @@ BAD_INPUT = [
     (["--reward-shift", "nan"], "reward_shift: expected a finite number"),
     (["--fall-penalty", "-1"], "fall_penalty must be a finite number >= 0"),
     (["--pair-step", "-1"], "pair_step must be a finite number >= 0"),
+    (["--pair-momentum", "1"], "pair_momentum must lie in [0, 1), got 1.0"),
     (["--pair-step", "1"], "imitators in pairs: their count must be even and >= 2, got 3"),
     (["--pair-step", "1", "--split", "4,4,2", "--pair-agents", "5"], "pair_agents (5) must be <= the learners' count"),
     (["--activation", "swish"], "unknown activation 'swish'"),

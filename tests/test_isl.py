@@ -440,3 +440,27 @@ def test_pair_step_learners_stand_on_the_line_the_last_pairs_measured():
 def test_pair_step_config_errors(kw, match):
     with pytest.raises(isl.ConfigError, match=match):
         _cfg(**kw)
+
+
+def test_pair_momentum_averages_the_estimates_and_the_steps_follow_the_average():
+    cfg = _cfg(split=(4, 4, 2), pair_step=0.5, pair_agents=2, pair_momentum=0.75, clip=100.0,
+               imitate_low=-0.3, imitate_high=0.3)
+    assert isl.init(jax.random.key(0), D, cfg.replace(pair_momentum=0.0)).direction is None  # no leaf when off
+    state = isl.init(jax.random.key(0), D, cfg)
+    np.testing.assert_array_equal(state.direction, np.zeros(D))
+    state, _ = isl.step(jax.random.key(1), state, sphere, cfg)  # initial sampling: not pairs, nothing joins
+    np.testing.assert_array_equal(state.direction, np.zeros(D))
+    for key in (2, 3):
+        before = state.direction
+        state, _ = isl.step(jax.random.key(key), state, sphere, cfg)
+        estimate = isl.styles.pair_direction(state.theta[4:8], state.fitness[4:8])
+        np.testing.assert_allclose(state.direction, 0.75 * before + 0.25 * estimate, rtol=1e-5, atol=1e-6)
+    assert float(jnp.abs(state.direction - estimate).max()) > 1e-3  # the average is not the last estimate
+    theta, _ = isl.ask(jax.random.key(4), state, cfg)
+    best = isl.leader(state, cfg)
+    np.testing.assert_allclose(theta[2:4], jnp.stack([best + 0.5 * state.direction, best + state.direction]),
+                               rtol=1e-5, atol=1e-5)
+    with pytest.raises(isl.ConfigError, match=r"pair_momentum must lie in \[0, 1\)"):
+        _cfg(split=(4, 4, 2), pair_step=1.0, pair_momentum=1.0)
+    with pytest.raises(isl.ConfigError, match="it needs pair_step > 0"):
+        _cfg(pair_momentum=0.5)
