@@ -416,6 +416,11 @@ VARIANTS = {
            ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
            ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH))
        for step in (1.0, 2.0)},
+    # Walker2d's lunges, the other way round: the shift falls over the run (1 -> 0.5 or 0), so early selection pays
+    # for forward motion alone (lunges) and later survival pays more and more: a lunge that keeps going
+    # outscores one that falls, where a fixed shift leaves the lunge the best and a fall penalty leaves standing.
+    **{f"shift-1-to-{e:g}-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03": {
+        **_WALKER, "reward_shift": 1.0, "reward_shift_end": e} for e in (0.5, 0.0)},
     # The same with the direction averaged over generations (--pair-momentum 0.9: about ten generations' pairs).
     **{f"{prefix}-pairs-{step:g}-mom-{m:g}-split-442": {
         **base, "split": "4,4,2", "pair_step": step, "pair_agents": 2, "pair_momentum": m}
