@@ -429,6 +429,11 @@ VARIANTS = {
            ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
            ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH))
        for step in (1.0, 2.0, 4.0) for m in (0.9,)},
+    # ARS's regime inside ISL's: imitation within 10% (ARS perturbs by a small fixed noise) with the averaged
+    # pair direction.
+    "shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03-imitate-0.1-pairs-1-mom-0.9-split-442": {
+        **_WALKER, "imitate_low": -0.1, "imitate_high": 0.1, "split": "4,4,2", "pair_step": 1.0, "pair_agents": 2,
+        "pair_momentum": 0.9},
     "OpenES": {"algo": "OpenES"},
 }
 def budget(task: str) -> int:
