@@ -429,6 +429,10 @@ VARIANTS = {
            ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
            ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH))
        for step in (1.0, 2.0, 4.0) for m in (0.9,)},
+    # Hopper's entry with the pair steps: does the step help where ISL already moves?
+    "shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-pairs-1-split-442": {
+        **_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False, "split": "4,4,2",
+        "pair_step": 1.0, "pair_agents": 2},
     # ARS's regime inside ISL's: imitation within 10% (ARS perturbs by a small fixed noise) with the averaged
     # pair direction.
     "shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03-imitate-0.1-pairs-1-mom-0.9-split-442": {
