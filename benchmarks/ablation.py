@@ -43,6 +43,13 @@ _WALKER = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift
 # Ant's best screened cell (gain 0.01, alpha_max 2).
 _ANT = {**_BEST_HOPPER, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01}
 
+# The cells the pair-step variants (--pair-step) start from: walker2d's, ant's and halfcheetah's, by name.
+_PAIR_BASES = (
+    ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03", _WALKER),
+    ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
+    ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH),
+)
+
 VARIANTS = {
     "default": {},
     "paper": {"preset": "paper"},
@@ -405,16 +412,10 @@ VARIANTS = {
     # Split 4,4,2 (two pairs, two steps at strides 1 and 2) or 3,6,1 (three pairs); P 20 with 7 pairs.
     **{f"{prefix}-pairs-{step:g}-split-{split.replace(',', '')}": {
         **base, "split": split, "pair_step": step, "pair_agents": 2}
-       for prefix, base in (
-           ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03", _WALKER),
-           ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
-           ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH))
+       for prefix, base in _PAIR_BASES
        for step in (1.0, 2.0) for split in ("4,4,2", "3,6,1")},
     **{f"{prefix}-pairs-{step:g}-pop-20": {**base, "pop": 20, "split": "5,14,1", "pair_step": step, "pair_agents": 3}
-       for prefix, base in (
-           ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03", _WALKER),
-           ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
-           ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH))
+       for prefix, base in _PAIR_BASES
        for step in (1.0, 2.0)},
     # Walker2d's lunges, the other way round: the shift falls over the run (1 -> 0.5 or 0), so early selection pays
     # for forward motion alone (lunges) and later survival pays more and more: a lunge that keeps going
@@ -424,10 +425,7 @@ VARIANTS = {
     # The same with the direction averaged over generations (--pair-momentum 0.9: about ten generations' pairs).
     **{f"{prefix}-pairs-{step:g}-mom-{m:g}-split-442": {
         **base, "split": "4,4,2", "pair_step": step, "pair_agents": 2, "pair_momentum": m}
-       for prefix, base in (
-           ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03", _WALKER),
-           ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
-           ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH))
+       for prefix, base in _PAIR_BASES
        for step in (1.0, 2.0, 4.0) for m in (0.9,)},
     # Hopper's entry with the pair steps: does the step help where ISL already moves?
     "shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-pairs-1-split-442": {

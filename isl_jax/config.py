@@ -122,22 +122,7 @@ class ISLConfig:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ConfigError(f"{name} must be a finite number, got {value!r}")
-        if not isinstance(self.pair_step, (int, float)) or isinstance(self.pair_step, bool) or not (
-                math.isfinite(self.pair_step) and self.pair_step >= 0):
-            raise ConfigError(f"pair_step must be a finite number >= 0, got {self.pair_step!r}")
-        if not isinstance(self.pair_momentum, (int, float)) or isinstance(self.pair_momentum, bool) or not (
-                0 <= self.pair_momentum < 1):
-            raise ConfigError(f"pair_momentum must lie in [0, 1), got {self.pair_momentum!r}")
-        if self.pair_momentum and not self.pair_step:
-            raise ConfigError("pair_momentum averages the pairs' estimates of --pair-step: it needs pair_step > 0")
-        if not _is_int(self.pair_agents) or self.pair_agents <= 0:
-            raise ConfigError(f"pair_agents must be a positive integer, got {self.pair_agents!r}")
-        if self.pair_step > 0 and (counts[1] < 2 or counts[1] % 2):
-            raise ConfigError("pair_step draws the imitators in pairs: their count must be even and >= 2, "
-                              f"got {counts[1]}")
-        if self.pair_step > 0 and self.pair_agents > counts[0]:
-            raise ConfigError(f"pair_agents ({self.pair_agents}) must be <= the learners' count ({counts[0]}): "
-                              "they take the last learners' places")
+        self._check_pairs(counts)
         if self.alpha_min < 0:
             raise ConfigError(f"alpha_min must be >= 0, got {self.alpha_min}")
         if self.alpha_min > self.alpha_max:
@@ -189,6 +174,25 @@ class ISLConfig:
         if self.train_env_steps is not None and (not _is_int(self.train_env_steps)
                                                  or not 0 < self.train_env_steps <= self.max_env_steps):
             raise ConfigError(f"train_env_steps must be an integer in (0, max_env_steps], got {self.train_env_steps!r}")
+
+    def _check_pairs(self, counts: tuple) -> None:
+        """The pair-step options: their ranges, and a split they can run with."""
+        if not isinstance(self.pair_step, (int, float)) or isinstance(self.pair_step, bool) or not (
+                math.isfinite(self.pair_step) and self.pair_step >= 0):
+            raise ConfigError(f"pair_step must be a finite number >= 0, got {self.pair_step!r}")
+        if not isinstance(self.pair_momentum, (int, float)) or isinstance(self.pair_momentum, bool) or not (
+                0 <= self.pair_momentum < 1):
+            raise ConfigError(f"pair_momentum must lie in [0, 1), got {self.pair_momentum!r}")
+        if self.pair_momentum and not self.pair_step:
+            raise ConfigError("pair_momentum averages the pairs' estimates of --pair-step: it needs pair_step > 0")
+        if not _is_int(self.pair_agents) or self.pair_agents <= 0:
+            raise ConfigError(f"pair_agents must be a positive integer, got {self.pair_agents!r}")
+        if self.pair_step > 0 and (counts[1] < 2 or counts[1] % 2):
+            raise ConfigError("pair_step draws the imitators in pairs: their count must be even and >= 2, "
+                              f"got {counts[1]}")
+        if self.pair_step > 0 and self.pair_agents > counts[0]:
+            raise ConfigError(f"pair_agents ({self.pair_agents}) must be <= the learners' count ({counts[0]}): "
+                              "they take the last learners' places")
 
     @property
     def training_steps(self) -> int:

@@ -261,8 +261,7 @@ class Settings:
     def __post_init__(self):
         # KEY=VALUE text or a mapping, as the library or a config file gives it: one canonical form.
         object.__setattr__(self, "env_options", parse_options(self.env_options))
-        for name in ("pop", "seeds", "checkpoint_every", "unroll", "final_episodes", "leaders",
-                     "pair_agents"):
+        for name in ("pop", "seeds", "checkpoint_every", "unroll", "final_episodes", "leaders"):
             _positive(name, getattr(self, name))
         if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
             raise SettingsError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
@@ -287,10 +286,6 @@ class Settings:
             raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
         if not isinstance(self.train_horizon, int) or isinstance(self.train_horizon, bool) or self.train_horizon < 0:
             raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {self.train_horizon!r}")
-        if not (math.isfinite(self.pair_momentum) and 0 <= self.pair_momentum < 1):
-            raise SettingsError(f"pair_momentum must lie in [0, 1), got {self.pair_momentum}")
-        if not (math.isfinite(self.pair_step) and self.pair_step >= 0):
-            raise SettingsError(f"pair_step must be a finite number >= 0 (0: off), got {self.pair_step}")
         if not (math.isfinite(self.fall_penalty) and self.fall_penalty >= 0):
             raise SettingsError(f"fall_penalty must be a finite number >= 0, got {self.fall_penalty}")
         if not (math.isfinite(self.action_std) and self.action_std >= 0):

@@ -57,9 +57,7 @@ def pair_direction(theta: jax.Array, fitness: jax.Array) -> jax.Array:
     ok = finite[:m] & finite[m:]
     f = jnp.where(finite, fitness, 0.0)
     diff = jnp.where(ok, f[:m] - f[m:], 0.0)
-    both = jnp.concatenate([ok, ok])
-    mean = jnp.sum(jnp.where(both, f, 0.0)) / jnp.maximum(both.sum(), 1)
-    std = jnp.sqrt(jnp.sum(jnp.where(both, (f - mean) ** 2, 0.0)) / jnp.maximum(both.sum(), 1))
+    std = jnp.std(f, where=jnp.concatenate([ok, ok]))  # NaN with no finite pair: then zero below
     half = (theta[:m] - theta[m:]) / 2
     return jnp.where(std > 0, diff @ half / (m * jnp.maximum(std, 1e-12)), 0.0)
 
