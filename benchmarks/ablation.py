@@ -44,6 +44,7 @@ _WALKER = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift
 _ANT = {**_BEST_HOPPER, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01}
 
 # The cells the pair-step variants (--pair-step) start from: walker2d's, ant's and halfcheetah's, by name.
+_HOPPER_ENTRY = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False}
 _PAIR_BASES = (
     ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03", _WALKER),
     ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT),
@@ -436,6 +437,21 @@ VARIANTS = {
     "shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03-imitate-0.1-pairs-1-mom-0.9-split-442": {
         **_WALKER, "imitate_low": -0.1, "imitate_high": 0.1, "split": "4,4,2", "pair_step": 1.0, "pair_agents": 2,
         "pair_momentum": 0.9},
+    # ARS's update as the group's own move (--centre-step): the styles follow a centre that moves by eta x the
+    # imitation pairs' estimate each generation; imitation an absolute U(-a, a) of ARS's noise std nu (a = nu
+    # sqrt 3), every element (p_full 1), eta = ARS's alpha / nu, the top pairs of ARS's table; one learner and
+    # one self-study agent beside the pairs; no clamp to speak of (ARS has none). P 10 (4 pairs) or ARS's
+    # directions (walker2d 40, top 30; ant 60, top 20; halfcheetah 32, top 4; hopper 8, top 4).
+    **{f"{prefix}-centre-pop-{2 * n + 2}": {
+        **base, "pop": 2 * n + 2, "split": f"1,{2 * n},1", "centre_step": alpha / nu, "pair_top": top,
+        "imitate_noise": "absolute", "imitate_low": -round(nu * 3 ** 0.5, 4), "imitate_high": round(nu * 3 ** 0.5, 4),
+        "p_full": 1.0, "clip": 100.0}
+       for prefix, base, ars, alpha, nu in (
+           ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03", _WALKER, (40, 30), 0.03, 0.025),
+           ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT, (60, 20), 0.015, 0.025),
+           ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH, (32, 4), 0.02, 0.03),
+           ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests", _HOPPER_ENTRY, (8, 4), 0.01, 0.025))
+       for n, top in ((4, 0), ars)},
     "OpenES": {"algo": "OpenES"},
 }
 def budget(task: str) -> int:
@@ -553,7 +569,7 @@ RECORDED_SETTINGS = (
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
-    "fall_penalty", "pair_step", "pair_agents", "pair_momentum",
+    "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top",
 )
 
 
@@ -673,7 +689,8 @@ def _other(st: dict) -> str:
     if st.get("action_std"):
         out.append(f"training action noise std {st['action_std']:g}")
     if st.get("imitate_noise") not in (None, "relative"):
-        out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b) · layer RMS)")
+        out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b)"
+                   + (" · layer RMS)" if st["imitate_noise"] == "layer" else ")"))
     if st.get("train_horizon"):
         out.append(f"training and test episodes cut at {st['train_horizon']} steps")
     if st.get("fall_penalty"):
@@ -688,6 +705,9 @@ def _other(st: dict) -> str:
         out.append(f"imitators in antithetic pairs, {n} learner{'s' if n > 1 else ''} step{'' if n > 1 else 's'} "
                    f"along their estimate ({strides})"
                    + (f" averaged with momentum {st['pair_momentum']:g}" if st.get("pair_momentum") else ""))
+    if st.get("centre_step"):
+        out.append(f"styles follow a centre moved by {st['centre_step']:.3g} x its pairs' estimate"
+                   + (f" (top {st['pair_top']})" if st.get("pair_top") else ""))
     if st.get("final_select"):
         out.append(f"final selection over {st['final_select']} episodes per archived agent")
     if st.get("env_options"):

@@ -12,7 +12,7 @@ import warnings
 SCHEDULES = ("cos_p2", "cos2")
 LEARNERS = ("own", "ranked")
 IMITATE_SCHEDULES = ("constant", "alpha")
-IMITATE_NOISES = ("relative", "layer")
+IMITATE_NOISES = ("relative", "layer", "absolute")
 
 
 class ConfigError(ValueError):
@@ -76,7 +76,8 @@ class ISLConfig:
     imitate_schedule: str = "constant"
     # The imitation change: "relative", best * (1 + U(a, b)) (Eq. 11; no element ever changes
     # sign for a >= -1, so the signs of the first good agent stay for the whole run); "layer",
-    # best + U(a, b) * the RMS of best's layer, the same size of change spread over every element.
+    # best + U(a, b) * the RMS of best's layer, the same size of change spread over every element;
+    # "absolute", best + U(a, b), one size for every element (ARS's fixed exploration noise).
     imitate_noise: str = "relative"
     # Whom the styles follow: the mean of the archive's top ``leaders`` agents (its finite entries
     # among them). 1: the archive's best (the paper). More: a (mu + lambda) evolution strategy's
@@ -92,6 +93,16 @@ class ISLConfig:
     # With ``pair_step``: g is a running average over generations instead of the last one's estimate,
     # ``g <- m g + (1 - m) estimate`` (0: the last generation's alone). Kept in ``ISLState.direction``.
     pair_momentum: float = 0.0
+    # The styles follow a centre instead of the archive's best: the imitators are antithetic pairs about
+    # it and, after every style generation, it moves by ``centre_step * g`` (g the pairs' estimate, or its
+    # running average with ``pair_momentum``): ARS's update (Mania et al. 2018) as the group's own move,
+    # so the agent everyone follows changes by what all pairs measured, never by one lucky episode. It
+    # starts at the archive's best of the sampling generations; the archive and the returned policy are
+    # as without it. Kept in ``ISLState.centre``. 0: off (the paper).
+    centre_step: float = 0.0
+    # With pairs: only the ``pair_top`` pairs with the highest max(f+, f-) enter the estimate (ARS's top
+    # directions b); 0: all of them.
+    pair_top: int = 0
 
     def __post_init__(self):
         split = tuple(self.split)
@@ -183,16 +194,32 @@ class ISLConfig:
         if not isinstance(self.pair_momentum, (int, float)) or isinstance(self.pair_momentum, bool) or not (
                 0 <= self.pair_momentum < 1):
             raise ConfigError(f"pair_momentum must lie in [0, 1), got {self.pair_momentum!r}")
-        if self.pair_momentum and not self.pair_step:
-            raise ConfigError("pair_momentum averages the pairs' estimates of --pair-step: it needs pair_step > 0")
+        if not isinstance(self.centre_step, (int, float)) or isinstance(self.centre_step, bool) or not (
+                math.isfinite(self.centre_step) and self.centre_step >= 0):
+            raise ConfigError(f"centre_step must be a finite number >= 0, got {self.centre_step!r}")
+        pairs = self.pair_step > 0 or self.centre_step > 0
+        if self.pair_momentum and not pairs:
+            raise ConfigError("pair_momentum averages the pairs' estimates: it needs pair_step or centre_step > 0")
+        if not _is_int(self.pair_top) or self.pair_top < 0:
+            raise ConfigError(f"pair_top must be an integer >= 0, got {self.pair_top!r}")
+        if self.pair_top and not pairs:
+            raise ConfigError("pair_top picks among the imitation pairs: it needs pair_step or centre_step > 0")
+        if pairs and self.pair_top > counts[1] // 2:
+            raise ConfigError(f"pair_top ({self.pair_top}) must be <= the pairs' count ({counts[1] // 2})")
         if not _is_int(self.pair_agents) or self.pair_agents <= 0:
             raise ConfigError(f"pair_agents must be a positive integer, got {self.pair_agents!r}")
-        if self.pair_step > 0 and (counts[1] < 2 or counts[1] % 2):
-            raise ConfigError("pair_step draws the imitators in pairs: their count must be even and >= 2, "
+        if pairs and (counts[1] < 2 or counts[1] % 2):
+            name = "pair_step" if self.pair_step > 0 else "centre_step"
+            raise ConfigError(f"{name} draws the imitators in pairs: their count must be even and >= 2, "
                               f"got {counts[1]}")
         if self.pair_step > 0 and self.pair_agents > counts[0]:
             raise ConfigError(f"pair_agents ({self.pair_agents}) must be <= the learners' count ({counts[0]}): "
                               "they take the last learners' places")
+
+    @property
+    def pairs(self) -> bool:
+        """Whether imitation draws antithetic pairs (``pair_step`` or ``centre_step``)."""
+        return self.pair_step > 0 or self.centre_step > 0
 
     @property
     def training_steps(self) -> int:

@@ -65,6 +65,8 @@ class ISLState:
     # With ``cfg.pair_momentum``: the running average of the pairs' estimates ``[D]``; None otherwise
     # (no leaf, so a state without it has the tree it always had).
     direction: jax.Array | None = None
+    # With ``cfg.centre_step``: the agent the styles follow ``[D]`` (see ``followed``); None otherwise.
+    centre: jax.Array | None = None
 
 
 def sanitize(fitness: jax.Array) -> jax.Array:
@@ -100,6 +102,7 @@ def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
         has_pending=jnp.zeros((), bool),
         layer_sizes=layer_sizes,
         direction=jnp.zeros((dim,)) if cfg.pair_momentum else None,
+        centre=jnp.zeros((dim,)) if cfg.centre_step else None,
     )
 
 
@@ -132,18 +135,27 @@ def leader(state: ISLState, cfg: ISLConfig) -> jax.Array:
     return jnp.where(jnp.isfinite(archive.best_test_fitness), top, state.pending)
 
 
+def followed(state: ISLState, cfg: ISLConfig) -> jax.Array:
+    """Whom the styles follow: the ``leader``, or with ``cfg.centre_step`` the centre from the second
+    style generation on (in the first, the leader: where the centre starts)."""
+    if cfg.centre_step == 0:
+        return leader(state, cfg)
+    return jnp.where(state.generation > cfg.init_generations, state.centre, leader(state, cfg))
+
+
 def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     """Alg. 3: learning, imitation and self-study groups from the archive's best, clamped."""
     k_learn, k_imitate, k_self, k_reseed = jax.random.split(key, 4)
-    best = leader(state, cfg)
+    best = followed(state, cfg)
     n_learn, n_imitate, n_self = cfg.split
     a = alpha(state, cfg)
     width = a / cfg.alpha_max if cfg.imitate_schedule == "alpha" else 1.0
-    scale = params.layer_rms(best, state.layer_sizes) if cfg.imitate_noise == "layer" else None
+    scale = {"layer": lambda: params.layer_rms(best, state.layer_sizes), "absolute": lambda: 1.0,
+             "relative": lambda: None}[cfg.imitate_noise]()
     imitate = partial(
         styles.imitate, low=width * cfg.imitate_low, high=width * cfg.imitate_high, p_full=cfg.p_full, scale=scale
     )
-    pairs = cfg.pair_step > 0
+    pairs = cfg.pairs
     if cfg.learners == "ranked":  # the last generation's n_learn fittest, fittest first
         learners = state.theta[jnp.argsort(-sanitize(state.fitness), stable=True)[:n_learn]]
     else:  # each learner's own vector
@@ -153,7 +165,7 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     # re-seed it with the imitation rule instead.
     is_best = jnp.all(learners == best, axis=1, keepdims=True)
     learned = jnp.where(is_best, imitate(k_reseed, best, n_learn), learned)
-    if pairs:  # the last learners step along the last generation's pairs (after the first style generation)
+    if cfg.pair_step > 0:  # the last learners step along the last generation's pairs (after the first style generation)
         direction = _pair_estimate(state.theta, state.fitness, cfg) if state.direction is None else state.direction
         strides = cfg.pair_step * jnp.arange(1, cfg.pair_agents + 1, dtype=best.dtype)
         stepped = best + strides[:, None] * direction
@@ -174,7 +186,7 @@ def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.
     """The ascent direction measured by a generation's imitation pairs (``styles.pair_direction``)."""
     n_learn, n_imitate, _ = cfg.split
     rows = slice(n_learn, n_learn + n_imitate)
-    return styles.pair_direction(theta[rows], sanitize(fitness[rows]))
+    return styles.pair_direction(theta[rows], sanitize(fitness[rows]), cfg.pair_top)
 
 
 def ask(key, state: ISLState, cfg: ISLConfig) -> tuple[jax.Array, ISLState]:
@@ -301,13 +313,19 @@ def tell(
         "best_style": best_style(index, state.generation, cfg),
         "nan_count": jnp.sum(~finite).astype(jnp.int32),
     }
-    direction = state.direction
-    if direction is not None:  # a style generation's pairs join the running average
-        paired = state.generation >= cfg.init_generations
-        mixed = cfg.pair_momentum * direction + (1 - cfg.pair_momentum) * _pair_estimate(theta, fitness, cfg)
-        direction = jnp.where(paired, mixed, direction)
+    direction, centre = state.direction, state.centre
+    paired = state.generation >= cfg.init_generations  # a style generation: its imitators were pairs
+    if cfg.pairs and (direction is not None or centre is not None):
+        estimate = _pair_estimate(theta, fitness, cfg)
+        if direction is not None:  # its pairs join the running average
+            direction = jnp.where(paired, cfg.pair_momentum * direction + (1 - cfg.pair_momentum) * estimate,
+                                  direction)
+        if centre is not None:  # the centre the pairs stood about moves along what they measured
+            moved = followed(state, cfg) + cfg.centre_step * (estimate if direction is None else direction)
+            centre = jnp.where(paired, moved, centre)
     new_state = state.replace(
         direction=direction,
+        centre=centre,
         theta=theta,
         fitness=fitness,
         archive=archive,

@@ -184,8 +184,8 @@ class Settings:
         kind="str",
     )
     imitate_noise: str | None = _field(
-        None, "imitation change: relative (best * (1 + U(a, b)), the paper) or layer (best + U(a, b) * the RMS "
-        "of best's layer: elements may change sign)", kind="str",
+        None, "imitation change: relative (best * (1 + U(a, b)), the paper), layer (best + U(a, b) * the RMS "
+        "of best's layer: elements may change sign) or absolute (best + U(a, b))", kind="str",
     )
     learners: str | None = _field(
         None,
@@ -206,6 +206,16 @@ class Settings:
     pair_momentum: float = _field(
         0.0, "with --pair-step: the direction is a running average over generations, g <- m g + (1 - m) x the "
         "last pairs' estimate (0: the last generation's alone); in [0, 1)"
+    )
+    centre_step: float = _field(
+        0.0, "the styles follow a centre that moves, after every generation, by this x the direction its "
+        "antithetic imitation pairs measured (ARS's update; with --pair-momentum, their running average) "
+        "instead of jumping to the archive's best; it starts at the archive's best; 0: off (the paper); needs "
+        "an even imitation count"
+    )
+    pair_top: int = _field(
+        0, "with --pair-step or --centre-step: only the N pairs with the highest max(f+, f-) enter the "
+        "estimate (ARS's top directions); 0: all"
     )
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
@@ -425,7 +435,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
                        "final_select": 0, "train_horizon": 0, "leaders": 1,
                        "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
-                       "pair_momentum": 0.0}
+                       "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

@@ -29,6 +29,7 @@ def imitate(
     index range ``[ind1, ind2]`` is, and the rest is a copy of best. Returns ``[n, D]``.
     ``scale: [D]`` makes the change additive, ``best + U(a, b) * scale``: an element may then
     change sign, which Eq. 11's relative change never allows for ``a >= -1``.
+    ``scale`` may be a scalar (1: ``best + U(a, b)``, the same size everywhere).
     ``antithetic`` (``n`` even): ``n / 2`` draws, then the same draws mirrored about best (noise
     ``-u`` for ``u``, the same range mask): rows ``i`` and ``i + n / 2`` are a pair.
     """
@@ -47,19 +48,26 @@ def imitate(
     return jnp.where(mask, changed, best)
 
 
-def pair_direction(theta: jax.Array, fitness: jax.Array) -> jax.Array:
+def pair_direction(theta: jax.Array, fitness: jax.Array, top: int = 0) -> jax.Array:
     """The ascent direction that antithetic pairs measure (ARS's update, Mania et al. 2018):
     ``sum_i (f+_i - f-_i) (theta+_i - theta-_i) / 2 / (m * std(f))`` over the ``m`` pairs of
     ``theta: [2m, D]`` (rows ``i`` and ``i + m`` a pair, as ``imitate(antithetic=True)`` draws
-    them) with fitness ``f: [2m]``. A pair with a non-finite fitness counts zero; all equal: zero."""
+    them) with fitness ``f: [2m]``. A pair with a non-finite fitness counts zero; all equal: zero.
+    ``top > 0``: only the ``top`` pairs with the highest ``max(f+, f-)`` count (ARS's b), the sum
+    divided by ``top`` and the std taken over theirs."""
     m = theta.shape[0] // 2
     finite = jnp.isfinite(fitness)
     ok = finite[:m] & finite[m:]
+    count = m
+    if top:
+        best_of_pair = jnp.where(ok, jnp.maximum(fitness[:m], fitness[m:]), -jnp.inf)
+        ok = ok & jnp.zeros((m,), bool).at[jnp.argsort(-best_of_pair, stable=True)[:top]].set(True)
+        count = top
     f = jnp.where(finite, fitness, 0.0)
     diff = jnp.where(ok, f[:m] - f[m:], 0.0)
     std = jnp.std(f, where=jnp.concatenate([ok, ok]))  # NaN with no finite pair: then zero below
     half = (theta[:m] - theta[m:]) / 2
-    return jnp.where(std > 0, diff @ half / (m * jnp.maximum(std, 1e-12)), 0.0)
+    return jnp.where(std > 0, diff @ half / (count * jnp.maximum(std, 1e-12)), 0.0)
 
 
 def self_study(key, best: jax.Array, n: int, layer_sizes: tuple) -> jax.Array:

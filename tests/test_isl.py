@@ -374,7 +374,7 @@ def test_imitation_noise_relative_keeps_signs_layer_changes_them(noise):
 
 def test_unknown_imitate_noise_is_refused():
     with pytest.raises(isl.ConfigError, match="imitate_noise"):
-        isl.ISLConfig(imitate_noise="absolute")
+        isl.ISLConfig(imitate_noise="gaussian")
 
 
 @pytest.mark.parametrize("scale", [None, "layer"])
@@ -462,5 +462,5 @@ def test_pair_momentum_averages_the_estimates_and_the_steps_follow_the_average()
                                rtol=1e-5, atol=1e-5)
     with pytest.raises(isl.ConfigError, match=r"pair_momentum must lie in \[0, 1\)"):
         _cfg(split=(4, 4, 2), pair_step=1.0, pair_momentum=1.0)
-    with pytest.raises(isl.ConfigError, match="it needs pair_step > 0"):
+    with pytest.raises(isl.ConfigError, match="it needs pair_step or centre_step > 0"):
         _cfg(pair_momentum=0.5)
