@@ -442,10 +442,13 @@ VARIANTS = {
     # sqrt 3), every element (p_full 1), eta = ARS's alpha / nu, the top pairs of ARS's table; one learner and
     # one self-study agent beside the pairs; no clamp to speak of (ARS has none). P 10 (4 pairs) or ARS's
     # directions (walker2d 40, top 30; ant 60, top 20; halfcheetah 32, top 4; hopper 8, top 4).
-    **{f"{prefix}-centre-pop-{2 * n + 2}": {
+    # "-plain": theta the weights themselves, from near zero (ARS's start, theta = 0): ARS's noise is in weight
+    # units, and the base cells' fan_in gains (0.03 / sqrt(fan_in) on walker2d) shrink it a hundredfold.
+    **{f"{prefix}-centre{suffix}-pop-{2 * n + 2}": {
         **base, "pop": 2 * n + 2, "split": f"1,{2 * n},1", "centre_step": alpha / nu, "pair_top": top,
         "imitate_noise": "absolute", "imitate_low": -round(nu * 3 ** 0.5, 4), "imitate_high": round(nu * 3 ** 0.5, 4),
-        "p_full": 1.0, "clip": 100.0}
+        "p_full": 1.0, "clip": 100.0, **extra}
+       for suffix, extra in (("", {}), ("-plain", {"param": "plain", "output_gain": 1.0, "init_scale": 0.01}))
        for prefix, base, ars, alpha, nu in (
            ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03", _WALKER, (40, 30), 0.03, 0.025),
            ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT, (60, 20), 0.015, 0.025),

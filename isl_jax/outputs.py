@@ -199,6 +199,26 @@ def save_checkpoint(manager, chunk_index: int, carry, meta: dict):
     )
 
 
+def _without_none(tree):
+    """``tree``'s flax state dict with every None entry dropped."""
+    from flax import serialization
+
+    def strip(d):
+        return {k: strip(v) for k, v in d.items() if v is not None} if isinstance(d, dict) else d
+
+    return strip(serialization.to_state_dict(tree))
+
+
+def _with_none(template, restored: dict):
+    """``template``'s pytree from a state dict read without its None entries (``_without_none``)."""
+    from flax import serialization
+
+    def fill(t, r):
+        return {k: None if v is None else fill(v, r[k]) for k, v in t.items()} if isinstance(t, dict) else r
+
+    return serialization.from_state_dict(template, fill(serialization.to_state_dict(template), restored))
+
+
 def restore_checkpoint(manager, template):
     """The newest readable checkpoint as (carry, meta, damaged): ``damaged`` lists the newer
     steps that could not be read (each with its first error line). ValueError if there is no
@@ -216,8 +236,21 @@ def restore_checkpoint(manager, template):
 
     def restore(step, tree):
         args = ocp.args.Composite(state=ocp.args.StandardRestore(tree), meta=ocp.args.JsonRestore())
-        restored = manager.restore(step, args=args)
-        return restored["state"], restored["meta"]
+        try:
+            restored = manager.restore(step, args=args)
+            return restored["state"], restored["meta"]
+        except Exception:  # noqa: BLE001
+            # A checkpoint from before a field that a run leaves None (e.g. ISLState.direction with its option
+            # off) has no entry for it, where a newer one records the None: read it without those fields.
+            args = ocp.args.Composite(state=ocp.args.StandardRestore(_without_none(tree)),
+                                      meta=ocp.args.JsonRestore())
+            try:
+                restored = manager.restore(step, args=args)
+            except Exception:  # noqa: BLE001 - the first error is the one to report
+                pass
+            else:
+                return _with_none(tree, restored["state"]), restored["meta"]
+            raise
 
     _quiet_abandoned_reads()  # before the first read: a failing one's siblings report at once
     damaged = []

@@ -464,3 +464,71 @@ def test_pair_momentum_averages_the_estimates_and_the_steps_follow_the_average()
         _cfg(split=(4, 4, 2), pair_step=1.0, pair_momentum=1.0)
     with pytest.raises(isl.ConfigError, match="it needs pair_step or centre_step > 0"):
         _cfg(pair_momentum=0.5)
+
+
+def test_pair_top_keeps_the_pairs_with_the_highest_return():
+    theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [-1.0, 0.0], [0.0, -2.0]])  # pairs (0, 2), (1, 3)
+    fitness = jnp.array([3.0, 0.0, 1.0, 5.0])  # max of pair 0: 3, of pair 1: 5
+    top = fitness[jnp.array([1, 3])]
+    np.testing.assert_allclose(isl.styles.pair_direction(theta, fitness, top=1),
+                               [0.0, (0.0 - 5.0) * 2.0 / float(jnp.std(top))], rtol=1e-6)
+    np.testing.assert_allclose(isl.styles.pair_direction(theta, fitness, top=2),
+                               isl.styles.pair_direction(theta, fitness))
+
+
+def test_absolute_imitation_adds_the_same_range_to_every_element():
+    best = jnp.linspace(-100.0, 100.0, D)
+    rows = isl.styles.imitate(jax.random.key(0), best, 6, low=-0.05, high=0.05, p_full=1.0, scale=1.0)
+    change = rows - best
+    assert float(jnp.abs(change).max()) <= 0.05 + 1e-4 and float(jnp.abs(change).mean()) > 0.02
+    # Unlike the relative rule, an element's change does not grow with the element.
+    assert abs(float(jnp.abs(change[:, :100]).mean() - jnp.abs(change[:, -100:]).mean())) < 0.01
+    cfg = _cfg(split=(4, 4, 2), imitate_noise="absolute", imitate_low=-0.05, imitate_high=0.05, p_full=1.0,
+               clip=100.0)
+    state, _ = isl.step(jax.random.key(1), isl.init(jax.random.key(0), D, cfg), sphere, cfg)
+    theta, _ = isl.ask(jax.random.key(2), state, cfg)
+    assert float(jnp.abs(theta[4:8] - isl.leader(state, cfg)).max()) <= 0.05 + 1e-4
+
+
+def test_centre_step_moves_the_followed_centre_by_the_pairs_estimate():
+    """The styles follow a centre: it starts at the leader, each style generation's imitators are pairs about
+    it, and it moves by centre_step x their estimate (top pairs only with pair_top), whatever the archive does."""
+    cfg = _cfg(split=(2, 6, 2), centre_step=0.7, pair_top=2, imitate_noise="absolute", imitate_low=-0.1,
+               imitate_high=0.1, p_full=1.0, clip=100.0)
+    assert isl.init(jax.random.key(0), D, cfg.replace(centre_step=0.0, pair_top=0)).centre is None  # no leaf when off
+    state = isl.init(jax.random.key(0), D, cfg)
+    state, _ = isl.step(jax.random.key(1), state, sphere, cfg)  # initial sampling: the centre is not set yet
+    np.testing.assert_array_equal(state.centre, np.zeros(D))
+    for key in (2, 3, 4):
+        followed = isl.followed(state, cfg)
+        if key == 2:  # the first style generation follows the leader, where the centre starts
+            np.testing.assert_array_equal(followed, isl.leader(state, cfg))
+        else:
+            np.testing.assert_array_equal(followed, state.centre)
+        state, _ = isl.step(jax.random.key(key), state, sphere, cfg)
+        imitators = state.theta[2:8]
+        np.testing.assert_allclose(imitators[:3] + imitators[3:], 2 * jnp.broadcast_to(followed, (3, D)), atol=1e-5)
+        estimate = isl.styles.pair_direction(imitators, state.fitness[2:8], top=2)
+        assert float(jnp.abs(estimate).max()) > 0
+        np.testing.assert_allclose(state.centre, followed + 0.7 * estimate, rtol=1e-5, atol=1e-6)
+    assert not np.allclose(state.centre, isl.leader(state, cfg))  # the archive's best is not what moves it
+    # On the sphere the centre climbs: 300 generations later it is far above where it started.
+    jitted = jax.jit(_run, static_argnums=(1, 2))
+    climbing = cfg.replace(imitate_low=-0.05, imitate_high=0.05, centre_step=0.5, max_env_steps=10**6)
+    start, _ = jitted(5, climbing, 2)
+    end, _ = jitted(5, climbing, 300)
+    value = lambda s: float(sphere(None, s.centre[None])[0][0])  # noqa: E731
+    assert value(end) > value(start) + 300  # (about -1,270 to -790)
+
+
+@pytest.mark.parametrize(("kw", "match"), [
+    ({"centre_step": -1.0}, "centre_step must be a finite number >= 0"),
+    ({"centre_step": float("inf")}, "centre_step must be a finite number >= 0"),
+    ({"centre_step": 1.0}, "centre_step draws the imitators in pairs: their count must be even"),
+    ({"pair_top": 1}, "pair_top picks among the imitation pairs: it needs pair_step or centre_step"),
+    ({"pair_top": -1}, "pair_top must be an integer >= 0"),
+    ({"centre_step": 1.0, "split": (4, 4, 2), "pair_top": 3}, r"pair_top \(3\) must be <= the pairs' count \(2\)"),
+])
+def test_centre_step_config_errors(kw, match):
+    with pytest.raises(isl.ConfigError, match=match):
+        _cfg(**kw)
