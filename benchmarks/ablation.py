@@ -455,6 +455,8 @@ VARIANTS = {
            ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH, (32, 4), 0.02, 0.03),
            ("linear-imitate-0.3-tests-1-alpha-2-own-retests-archive-10-select-20",
             {**_HALFCHEETAH, "archive_size": 10, "final_select": 20}, (32, 4), 0.02, 0.03),
+           ("linear-imitate-0.3-tests-1-alpha-2-own-retests-archive-10-select-20-horizon-250",
+            {**_HALFCHEETAH, "archive_size": 10, "final_select": 20, "train_horizon": 250}, (32, 4), 0.02, 0.03),
            ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests", _HOPPER_ENTRY, (8, 4), 0.01, 0.025))
        for n, top in ((4, 0), ars)},
     "OpenES": {"algo": "OpenES"},

@@ -24,6 +24,12 @@ class SettingsError(ValueError):
 # such setting that is left unset; "paper" is the literal reading of the paper's text.
 PRESETS = {
     "default": {
+        "pop": 10,
+        "split": (5, 3, 2),
+        "clip": 1.5,
+        "p_full": 0.5,
+        "centre_step": 0.0,
+        "pair_top": 0,
         "param": "fan_in",
         "hidden_gain": 1.0,
         "output_gain": 0.1,
@@ -48,6 +54,12 @@ PRESETS = {
         "test_episodes": 5,
     },
     "paper": {
+        "pop": 10,
+        "split": (5, 3, 2),
+        "clip": 1.5,
+        "p_full": 0.5,
+        "centre_step": 0.0,
+        "pair_top": 0,
         "param": "plain",
         "hidden_gain": 1.0,
         "output_gain": 1.0,
@@ -119,9 +131,10 @@ class Settings:
         (), "options of the task's constructor, KEY=VALUE;KEY=VALUE (values: numbers, comma lists of numbers, "
         "true/false or words), e.g. 'near1=0.02,0.02,0.02;obs=full' for ur3_pick_place", kind="options"
     )
-    pop: int = _field(10, "population size P")
-    split: tuple = _field(
-        (5, 3, 2), "learn,imitate,self-study: counts summing to --pop, or fractions summing to 1", kind="split"
+    pop: int | None = _field(None, "population size P (the presets: 10)", kind="int")
+    split: tuple | None = _field(
+        None, "learn,imitate,self-study: counts summing to --pop, or fractions summing to 1 (the presets: 5,3,2)",
+        kind="split",
     )
     max_steps: int | None = _field(None, "env-step budget incl. test episodes (default: the paper's per env)")
     seeds: int = _field(1, "independent seeds, run together in one compiled program")
@@ -135,8 +148,10 @@ class Settings:
     alpha_max: float | None = _field(None, "largest Levy step size (Eq. 10)", kind="float")
     alpha_min: float = _field(0.01, "smallest Levy step size (Eq. 10)")
     alpha_schedule: str = _field("cos_p2", "Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2")
-    clip: float = _field(1.5, "clamp factor on best's per-layer bounds")
-    p_full: float = _field(0.5, "imitation: probability of perturbing every parameter")
+    clip: float | None = _field(None, "clamp factor on best's per-layer bounds (the presets: 1.5)", kind="float")
+    p_full: float | None = _field(
+        None, "imitation: probability of perturbing every parameter (the presets: 0.5)", kind="float"
+    )
     preset: str = _field(
         "default", "default (the measured best) or paper (the literal reading): fills the options whose default "
         "names both, where left unset"
@@ -207,15 +222,15 @@ class Settings:
         0.0, "with --pair-step: the direction is a running average over generations, g <- m g + (1 - m) x the "
         "last pairs' estimate (0: the last generation's alone); in [0, 1)"
     )
-    centre_step: float = _field(
-        0.0, "the styles follow a centre that moves, after every generation, by this x the direction its "
+    centre_step: float | None = _field(
+        None, "the styles follow a centre that moves, after every generation, by this x the direction its "
         "antithetic imitation pairs measured (ARS's update; with --pair-momentum, their running average) "
         "instead of jumping to the archive's best; it starts at the archive's best; 0: off (the paper); needs "
-        "an even imitation count"
+        "an even imitation count", kind="float",
     )
-    pair_top: int = _field(
-        0, "with --pair-step or --centre-step: only the N pairs with the highest max(f+, f-) enter the "
-        "estimate (ARS's top directions); 0: all"
+    pair_top: int | None = _field(
+        None, "with --pair-step or --centre-step: only the N pairs with the highest max(f+, f-) enter the "
+        "estimate (ARS's top directions); 0: all", kind="int",
     )
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
@@ -271,12 +286,12 @@ class Settings:
     def __post_init__(self):
         # KEY=VALUE text or a mapping, as the library or a config file gives it: one canonical form.
         object.__setattr__(self, "env_options", parse_options(self.env_options))
-        for name in ("pop", "seeds", "checkpoint_every", "unroll", "final_episodes", "leaders"):
+        for name in ("seeds", "checkpoint_every", "unroll", "final_episodes", "leaders"):
             _positive(name, getattr(self, name))
         if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
             raise SettingsError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
         optional = ("max_steps", "episode_length", "chunk", "agent_chunk", "devices", "num_processes", "episodes",
-                    "archive_size", "test_episodes")
+                    "archive_size", "test_episodes", "pop")
         for name in optional:
             if getattr(self, name) is not None:
                 _positive(name, getattr(self, name))
