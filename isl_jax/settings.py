@@ -30,6 +30,7 @@ PRESETS = {
         "p_full": 0.5,
         "centre_step": 0.0,
         "pair_top": 0,
+        "train_horizon": 0,
         "param": "fan_in",
         "hidden_gain": 1.0,
         "output_gain": 0.1,
@@ -60,6 +61,7 @@ PRESETS = {
         "p_full": 0.5,
         "centre_step": 0.0,
         "pair_top": 0,
+        "train_horizon": 0,
         "param": "plain",
         "hidden_gain": 1.0,
         "output_gain": 1.0,
@@ -105,11 +107,13 @@ ENV_PRESETS = {
         # Halfcheetah (no alive bonus, so no shift): the same linear policy, imitation within 30% and one
         # test episode, the learners' step up to 2, own re-tests; an archive of 10 and a final selection
         # by 20 episodes an agent (its policies run fast from most start states and go nowhere from some,
-        # and one test episode cannot tell them apart). Full budget, 5 seeds: 2,440 on seeds 0-4 and
-        # 2,772 on 5-9, against 2,051 and 2,329 for the same without the selection on this machine, and
-        # 1,334 for the entries above (docs/locomotion.md).
+        # and one test episode cannot tell them apart); training and test episodes cut at 250 steps (it never
+        # falls and its return is its speed summed, so a quarter episode ranks gaits for a quarter of the
+        # steps). Full budget, 5 seeds: 2,892, against 2,440 for the same with whole episodes and 1,334 for
+        # the entries above (docs/locomotion.md).
         "halfcheetah": {"hidden": (), "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1,
-                        "alpha_max": 2.0, "paired_shift": False, "archive_size": 10, "final_select": 20},
+                        "alpha_max": 2.0, "paired_shift": False, "archive_size": 10, "final_select": 20,
+                        "train_horizon": 250},
     },
     "paper": {},
 }
@@ -245,9 +249,9 @@ class Settings:
         0.0, "training fitness: a training or test episode that the task ends early (a fall) scores this much "
         "less; reported returns use the true reward"
     )
-    train_horizon: int = _field(
-        0, "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
-        "--final-select, --eval and every reported return run whole episodes"
+    train_horizon: int | None = _field(
+        None, "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
+        "--final-select, --eval and every reported return run whole episodes", kind="int",
     )
     final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
     final_select: int | None = _field(
@@ -309,7 +313,8 @@ class Settings:
         if self.final_select is not None and (not isinstance(self.final_select, int)
                                               or isinstance(self.final_select, bool) or self.final_select < 0):
             raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
-        if not isinstance(self.train_horizon, int) or isinstance(self.train_horizon, bool) or self.train_horizon < 0:
+        if self.train_horizon is not None and (not isinstance(self.train_horizon, int)
+                                               or isinstance(self.train_horizon, bool) or self.train_horizon < 0):
             raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {self.train_horizon!r}")
         if not (math.isfinite(self.fall_penalty) and self.fall_penalty >= 0):
             raise SettingsError(f"fall_penalty must be a finite number >= 0, got {self.fall_penalty}")

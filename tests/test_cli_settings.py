@@ -141,7 +141,9 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     cheetah = Settings(env="halfcheetah").resolved()
     assert (cheetah.reward_shift, cheetah.hidden, cheetah.imitate_high, cheetah.alpha_max) == (0.0, (), 0.3, 2.0)
     assert (cheetah.test_episodes, cheetah.paired_shift) == (1, False)
-    assert (cheetah.archive_size, cheetah.final_select) == (10, 20)
+    assert (cheetah.archive_size, cheetah.final_select, cheetah.train_horizon) == (10, 20, 250)
+    assert cheetah.rollout_config().train_horizon == 250 and Settings(env="hopper").resolved().train_horizon == 0
+    assert Settings(env="halfcheetah", train_horizon=0).resolved().train_horizon == 0  # a flag wins
     assert cheetah.isl_config().train_env_steps == 4_000_000 - 10 * 20 * 1000  # the selection's steps kept out
     assert Settings(env="halfcheetah", final_select=0).resolved().final_select == 0  # a flag wins
     assert Settings(env="halfcheetah", preset="paper").resolved().final_select == 0
@@ -157,6 +159,12 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
         other = Settings(env=env).resolved()
         assert (other.reward_shift, other.hidden, other.test_episodes, other.alpha_max) == (0.0, (64, 64), 5, 0.1)
         assert other.paired_shift is True
+    # The population, its split, the clamp and p_full are preset fields too (10, 5,3,2, 1.5, 0.5 in both presets).
+    for preset in ("default", "paper"):
+        plain = Settings(env="reacher", preset=preset).resolved()
+        assert (plain.pop, plain.split, plain.clip, plain.p_full, plain.centre_step, plain.pair_top) == (
+            10, (5, 3, 2), 1.5, 0.5, 0.0, 0)
+    assert Settings(env="reacher", pop=20, split=(10, 6, 4)).resolved().isl_config().split == (10, 6, 4)
     # A run folder saved these settings resolved: it resumes with what it ran, whatever the preset says now.
     saved = Settings.from_run(Settings(env="hopper", preset="paper").resolved().to_json() | {"preset": "default"})
     assert (saved.resolved().hidden, saved.resolved().alpha_max) == ((64, 64), 0.1)
