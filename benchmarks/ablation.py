@@ -452,6 +452,8 @@ VARIANTS = {
        for prefix, base, ars, alpha, nu in (
            ("shift-0.95-linear-imitate-0.3-tests-1-alpha-1-own-retests-out-gain-0.03", _WALKER, (40, 30), 0.03, 0.025),
            ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01", _ANT, (60, 20), 0.015, 0.025),
+           ("shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-archive-10-select-20",
+            {**_ANT, "archive_size": 10, "final_select": 20}, (60, 20), 0.015, 0.025),
            ("linear-imitate-0.3-tests-1-alpha-2-own-retests", _HALFCHEETAH, (32, 4), 0.02, 0.03),
            ("linear-imitate-0.3-tests-1-alpha-2-own-retests-archive-10-select-20",
             {**_HALFCHEETAH, "archive_size": 10, "final_select": 20}, (32, 4), 0.02, 0.03),
