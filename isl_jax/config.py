@@ -125,7 +125,9 @@ class ISLConfig:
                 f"split {counts} sums to {sum(counts)}, not pop_size {self.pop_size}"
             )
         object.__setattr__(self, "split", counts)
-        if not counts[0] >= counts[1] >= counts[2]:
+        # (With a centre the imitators are its pairs, and most of the population is theirs by design.)
+        if not counts[0] >= counts[1] >= counts[2] and not (isinstance(self.centre_step, (int, float))
+                                                            and self.centre_step > 0):
             warnings.warn(
                 f"split {counts}: the paper uses learn >= imitate >= self-study", stacklevel=3
             )

@@ -114,6 +114,17 @@ ENV_PRESETS = {
         "halfcheetah": {"hidden": (), "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1,
                         "alpha_max": 2.0, "paired_shift": False, "archive_size": 10, "final_select": 20,
                         "train_horizon": 250},
+        # Walker2d: ARS's update as the group's move (--centre-step): the styles follow a centre that moves,
+        # every generation, by 1.2 x what its 40 antithetic imitation pairs measured (the 30 best; ARS's
+        # directions, step 0.03 and noise 0.025 for walker2d), imitation an absolute +-0.0433 (std 0.025) on
+        # every weight of a linear policy whose theta are the weights, from near zero; one learner and one
+        # self-study agent beside the pairs (P 82); the training fitness less 0.95 a step, one test episode,
+        # own re-tests. Selection alone (every earlier entry) found lunges that fall or standing. Full budget,
+        # 5 seeds: 2,621, against 935 for the entries above and 2,377 for ARS (docs/locomotion.md).
+        "walker2d": {"reward_shift": 0.95, "hidden": (), "imitate_low": -0.0433, "imitate_high": 0.0433,
+                     "test_episodes": 1, "alpha_max": 1.0, "paired_shift": False, "param": "plain",
+                     "output_gain": 1.0, "init_scale": 0.01, "pop": 82, "split": (1, 80, 1), "centre_step": 1.2,
+                     "pair_top": 30, "imitate_noise": "absolute", "p_full": 1.0, "clip": 100.0},
     },
     "paper": {},
 }

@@ -155,7 +155,20 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     paper = Settings(env="hopper", preset="paper").resolved()
     assert (paper.reward_shift, paper.hidden, paper.test_episodes, paper.alpha_max) == (0.0, (64, 64), 5, 0.1)
     assert paper.isl_config().paired_tests is False and paper.isl_config().paired_shift is True
-    for env in ("reacher", "walker2d", "ant"):  # the other tasks keep the MLP, five tests, alpha_max 0.1
+    # Walker2d's entry: the centre moved by ARS's update over 40 pairs, theta the weights of a linear policy.
+    walker = Settings(env="walker2d").resolved()
+    assert (walker.pop, walker.split, walker.centre_step, walker.pair_top, walker.imitate_noise) == (
+        82, (1, 80, 1), 1.2, 30, "absolute")
+    assert (walker.param, walker.hidden, walker.reward_shift, walker.p_full, walker.clip) == (
+        "plain", (), 0.95, 1.0, 100.0)
+    cfg = walker.isl_config()
+    assert (cfg.pop_size, cfg.split, cfg.centre_step, cfg.pair_top) == (82, (1, 80, 1), 1.2, 30)
+    assert Settings(env="walker2d", preset="paper").resolved().isl_config().centre_step == 0.0
+    smaller = Settings(env="walker2d", pop=10, split=(1, 8, 1), pair_top=3).resolved().isl_config()  # flags win
+    assert (smaller.pop_size, smaller.split, smaller.pair_top, smaller.centre_step) == (10, (1, 8, 1), 3, 1.2)
+    with pytest.raises(ValueError, match=r"pair_top \(30\) must be <= the pairs' count \(4\)"):  # one line, exit 2
+        Settings(env="walker2d", pop=10, split=(1, 8, 1)).resolved().isl_config()
+    for env in ("reacher", "ant"):  # the other tasks keep the MLP, five tests, alpha_max 0.1
         other = Settings(env=env).resolved()
         assert (other.reward_shift, other.hidden, other.test_episodes, other.alpha_max) == (0.0, (64, 64), 5, 0.1)
         assert other.paired_shift is True

@@ -1,5 +1,7 @@
 """The ISL optimiser: determinism, jit/vmap/scan, improvement on pure-JAX objectives, NaNs, config."""
 
+import warnings
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -223,6 +225,9 @@ def test_bad_config_is_refused_with_a_clear_message(kwargs, message):
 def test_split_against_the_paper_rule_warns():
     with pytest.warns(UserWarning, match="learn >= imitate"):
         isl.ISLConfig(split=(2, 3, 5))
+    with warnings.catch_warnings():  # a centre's pairs are most of the population by design: no warning
+        warnings.simplefilter("error")
+        isl.ISLConfig(split=(1, 8, 1), centre_step=1.0)
 
 
 def test_test_overlap_batches_the_last_best_with_the_population():
