@@ -790,31 +790,41 @@ def run_settings(task: str, st: dict):
     return Settings.from_run({**{k: v for k, v in st.items() if v is not None}, "env": task}).resolved()
 
 
-def locomotion_summary(results: dict, seeds: int = 5) -> str:
-    """The README's table: every locomotion cell at its task's full budget and ``seeds`` seeds, in
-    the order the variants were added (each a step from the ones before), with what it set beyond
-    the ``default`` preset's base and its fresh evaluation with the terms for moving and staying up
-    ("—": a cell evaluated before the terms were recorded)."""
+def locomotion_summary(results: dict, seeds: int = 5, best: int | None = 3) -> str:
+    """The README's table: the locomotion cells at their task's full budget and ``seeds`` seeds (each
+    task's ``best`` by fresh mean and its ``default`` cell; None: all), in the order the variants were
+    added (each a step from the ones before), with what it set beyond the ``default`` preset's base and
+    its fresh evaluation with the terms for moving and staying up ("—": a cell evaluated before the
+    terms were recorded)."""
     lines = ["| task | cell | settings (beyond the `default` preset's base) | fresh eval (100 ep./seed, 5 seeds) "
              "| moving term | healthy / survive term (1 a step upright) |", "|---|---|---|---|---|---|"]
     order = {name: i for i, name in enumerate(VARIANTS)}
     for task in LOCOMOTION:
-        cells = results.get("cells", {}).get(task, {})
-        for variant, c in sorted(cells.items(), key=lambda kv: order.get(kv[0], len(order))):
+        full = {}
+        for variant, c in results.get("cells", {}).get(task, {}).items():
             fe, st = c["final_eval"], c.get("settings", {})
             # A cell with --final-select stops training that selection's steps early; where episodes fall,
             # the selection's own steps add less than it kept.
             reserve = run_settings(task, st).final_select_steps()
-            if (c.get("algo") == "OpenES" or not c.get("complete", True) or len(fe["per_seed_mean"]) != seeds
+            if not (c.get("algo") == "OpenES" or not c.get("complete", True) or len(fe["per_seed_mean"]) != seeds
                     or min(c["env_steps"]) < budget(task) - reserve):
-                continue
+                full[variant] = c
+        if best is not None:
+            top = sorted(full, key=lambda v: -full[v]["final_eval"]["mean"])[:best]
+            full = {v: c for v, c in full.items() if v in top or v == "default"}
+        for variant, c in sorted(full.items(), key=lambda kv: order.get(kv[0], len(order))):
+            fe, st = c["final_eval"], c.get("settings", {})
             setting = [_other(st)] if _other(st) != "—" else []
             if st.get("imitate_high") is not None and st["imitate_high"] != 0.1:
                 setting.insert(0, f"imitation ±{st['imitate_high']:g}")
             if st.get("archive_size") not in (None, 5):
                 setting.append(f"archive {st['archive_size']}")
-            if st.get("output_gain") not in (None, 0.1):
+            if st.get("param") == "plain":
+                setting.append("θ the weights (plain)")
+            elif st.get("output_gain") not in (None, 0.1):
                 setting.append(f"output gain {st['output_gain']:g}")
+            if st.get("init_scale") not in (None, 1.0):
+                setting.append(f"θ from N(0, {st['init_scale']:g}²)")
             if st.get("paired_tests") and st.get("paired_shift") is False:
                 setting.append("own re-tests")
             elif st.get("paired_tests") is False:

@@ -127,6 +127,12 @@ def test_the_readmes_locomotion_table_lists_full_budget_cells_with_their_terms()
     assert rows[0] == ("| hopper | a | imitation ±0.3, hidden none (linear), reward shift 0.95, α_max 1, "
                        "1 test episodes, own re-tests | **2,885 ± 416** | 1905 | 981 |")
     assert rows[2].startswith("| halfcheetah | d |") and rows[2].endswith("| **3,001 ± 10** | 3201 | — |")
+    # Each task's best cells by fresh mean, and its default cell, in the order the variants were added.
+    many = {name: {**full, "final_eval": {**full["final_eval"], "mean": mean}}
+            for name, mean in (("default", 100.0), ("a", 500.0), ("b", 900.0), ("c", 700.0), ("d", 300.0))}
+    rows = ablation.locomotion_summary({"cells": {"hopper": many}}, best=2).splitlines()[2:]
+    assert [r.split(" | ")[1] for r in rows] == ["default", "b", "c"]
+    assert len(ablation.locomotion_summary({"cells": {"hopper": many}}, best=None).splitlines()) == 2 + 5
 
 
 def test_state_carries_only_what_unfinished_cells_resume_from(tmp_path):
