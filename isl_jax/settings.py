@@ -104,16 +104,19 @@ ENV_PRESETS = {
         # 2,885 against 1,070 for the entries above (docs/locomotion.md).
         "hopper": {"reward_shift": 0.95, "hidden": (), "imitate_low": -0.3, "imitate_high": 0.3,
                    "test_episodes": 1, "alpha_max": 1.0, "paired_shift": False},
-        # Halfcheetah (no alive bonus, so no shift): the same linear policy, imitation within 30% and one
-        # test episode, the learners' step up to 2, own re-tests; an archive of 10 and a final selection
-        # by 20 episodes an agent (its policies run fast from most start states and go nowhere from some,
-        # and one test episode cannot tell them apart); training and test episodes cut at 250 steps (it never
-        # falls and its return is its speed summed, so a quarter episode ranks gaits for a quarter of the
-        # steps). Full budget, 5 seeds: 2,892, against 2,440 for the same with whole episodes and 1,334 for
-        # the entries above (docs/locomotion.md).
-        "halfcheetah": {"hidden": (), "imitate_low": -0.3, "imitate_high": 0.3, "test_episodes": 1,
+        # Halfcheetah (no alive bonus, so no shift): walker2d's centre below with ARS's halfcheetah settings (32
+        # pairs, the best 4, step 0.02 / noise 0.03: imitation +-0.052, P 66), the learners' step up to 2, own
+        # re-tests, one test episode; an archive of 10 and a final selection by 20 episodes an agent (its
+        # policies run fast from most start states and go nowhere from some, and one test episode cannot
+        # tell them apart); training and test episodes cut at 250 steps (it never falls and its return is
+        # its speed summed, so a quarter episode ranks gaits for a quarter of the steps). Full budget, 5
+        # seeds: 3,486, against 2,892 for the same selection and horizon without the centre, 2,440 with
+        # whole episodes as well, ARS's 2,810 and 1,334 for the entries above (docs/locomotion.md).
+        "halfcheetah": {"hidden": (), "imitate_low": -0.052, "imitate_high": 0.052, "test_episodes": 1,
                         "alpha_max": 2.0, "paired_shift": False, "archive_size": 10, "final_select": 20,
-                        "train_horizon": 250},
+                        "train_horizon": 250, "param": "plain", "output_gain": 1.0, "init_scale": 0.01,
+                        "pop": 66, "split": (1, 64, 1), "centre_step": 0.02 / 0.03, "pair_top": 4,
+                        "imitate_noise": "absolute", "p_full": 1.0, "clip": 100.0},
         # Walker2d: ARS's update as the group's move (--centre-step): the styles follow a centre that moves,
         # every generation, by 1.2 x what its 40 antithetic imitation pairs measured (the 30 best; ARS's
         # directions, step 0.03 and noise 0.025 for walker2d), imitation an absolute +-0.0433 (std 0.025) on

@@ -137,9 +137,11 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     assert hopper.isl_config().test_episodes == 1 and hopper.rollout_config().hidden == ()
     given = Settings(env="hopper", hidden=(8,), alpha_max=0.5, test_episodes=2).resolved()
     assert (given.hidden, given.alpha_max, given.test_episodes, given.reward_shift) == ((8,), 0.5, 2, 0.95)
-    # Halfcheetah's entry: the same policy and exploration, no shift (no alive bonus), the learners' step 2.
+    # Halfcheetah's entry: a linear policy and a centre (ARS's halfcheetah settings), no shift (no alive bonus).
     cheetah = Settings(env="halfcheetah").resolved()
-    assert (cheetah.reward_shift, cheetah.hidden, cheetah.imitate_high, cheetah.alpha_max) == (0.0, (), 0.3, 2.0)
+    assert (cheetah.reward_shift, cheetah.hidden, cheetah.imitate_high, cheetah.alpha_max) == (0.0, (), 0.052, 2.0)
+    assert (cheetah.pop, cheetah.split, cheetah.pair_top, cheetah.param) == (66, (1, 64, 1), 4, "plain")
+    assert cheetah.isl_config().centre_step == pytest.approx(2 / 3)
     assert (cheetah.test_episodes, cheetah.paired_shift) == (1, False)
     assert (cheetah.archive_size, cheetah.final_select, cheetah.train_horizon) == (10, 20, 250)
     assert cheetah.rollout_config().train_horizon == 250 and Settings(env="hopper").resolved().train_horizon == 0
