@@ -167,7 +167,18 @@ QUICK_ISL = {"episode_length": 50, "test_episodes": 2}
 def _column_settings(task: str, algo: str, quick: bool = False):
     from isl_jax.settings import Settings
 
-    return Settings.from_dict({"env": task, **ISL_COLUMNS[algo], **(QUICK_ISL if quick else {})}).resolved()
+    return Settings.from_dict({"env": task, **isl_column(task, algo), **(QUICK_ISL if quick else {})}).resolved()
+
+
+def isl_column(task: str, algo: str) -> dict:
+    """An ISL column's settings on ``task``: ``ISL_COLUMNS``'s, except that ISL-large keeps a centre's
+    shape where the task's entry follows one (one learner, one self-study agent, the rest its pairs)."""
+    from isl_jax.settings import Settings
+
+    column = dict(ISL_COLUMNS[algo])
+    if algo == "ISL-large" and Settings(env=task).resolved().centre_step:
+        column["split"] = f"1,{POP_LARGE - 2},1"
+    return column
 
 
 def ran_column_settings(task: str, algo: str, rec: dict, quick: bool = False) -> bool:
@@ -248,7 +259,7 @@ def run_isl(task, algo, budget, seeds, runs: Path, minutes, ablation_results: di
         variant, rec = found
         return {**rec, "source": f"benchmarks/results/ablation: {task}/{variant}"}
     extra = [x for k, v in QUICK_ISL.items() for x in (f"--{k.replace('_', '-')}", str(v))] if quick else []
-    return ablation.run_isl_cell(task, slug(algo), budget, seeds, runs, minutes, extra, ISL_COLUMNS[algo],
+    return ablation.run_isl_cell(task, slug(algo), budget, seeds, runs, minutes, extra, isl_column(task, algo),
                                  record_cut)
 
 
