@@ -149,9 +149,9 @@ class Settings:
         (), "options of the task's constructor, KEY=VALUE;KEY=VALUE (values: numbers, comma lists of numbers, "
         "true/false or words), e.g. 'near1=0.02,0.02,0.02;obs=full' for ur3_pick_place", kind="options"
     )
-    pop: int | None = _field(None, "population size P (the presets: 10)", kind="int")
+    pop: int | None = _field(None, "population size P", kind="int")
     split: tuple | None = _field(
-        None, "learn,imitate,self-study: counts summing to --pop, or fractions summing to 1 (the presets: 5,3,2)",
+        None, "learn,imitate,self-study: counts summing to --pop, or fractions summing to 1",
         kind="split",
     )
     max_steps: int | None = _field(None, "env-step budget incl. test episodes (default: the paper's per env)")
@@ -166,9 +166,9 @@ class Settings:
     alpha_max: float | None = _field(None, "largest Levy step size (Eq. 10)", kind="float")
     alpha_min: float = _field(0.01, "smallest Levy step size (Eq. 10)")
     alpha_schedule: str = _field("cos_p2", "Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2")
-    clip: float | None = _field(None, "clamp factor on best's per-layer bounds (the presets: 1.5)", kind="float")
+    clip: float | None = _field(None, "clamp factor on best's per-layer bounds", kind="float")
     p_full: float | None = _field(
-        None, "imitation: probability of perturbing every parameter (the presets: 0.5)", kind="float"
+        None, "imitation: probability of perturbing every parameter", kind="float"
     )
     preset: str = _field(
         "default", "default (the measured best) or paper (the literal reading): fills the options whose default "
