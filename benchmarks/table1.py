@@ -398,7 +398,7 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
         old = pickle.loads(ckpt.read_bytes())
         if old.get("budget") == budget and _as_ran(old.get("policy", {}), policy) == policy:  # else: start again
             saved = old
-        carry = jax.tree.unflatten(jax.tree.structure(carry), [jnp.asarray(x) for x in saved.pop("leaves")])
+            carry = jax.tree.unflatten(jax.tree.structure(carry), [jnp.asarray(x) for x in saved.pop("leaves")])
     t0 = time.time()
     step = jax.jit(jax.vmap(lambda c: jax.lax.scan(gen, c, None, chunk)[0]))
     compiled = step.lower(carry).compile()

@@ -339,3 +339,19 @@ def test_a_population_cell_runs_the_seeds_short_of_the_budget_alone_and_keeps_th
         np.testing.assert_array_equal(new[0], old[0])
         if names[i] in ("['es'].mean", "['key']"):
             assert not np.array_equal(new[1], old[1])  # seed 1 went on learning
+
+
+def test_a_population_cell_saved_with_another_policy_starts_again(tmp_path):
+    """A cell's state from before its policy definition changed (ISL's default moved on) is not resumed:
+    the cell starts from scratch, as a fresh run would."""
+    import pickle
+
+    budget = 2000
+    fresh = table1.run_population("point", "ARS", budget, 2, tmp_path / "fresh", 1e9, True)
+    assert table1.run_population("point", "ARS", budget, 2, tmp_path, 1e9, True) is not None
+    ckpt = tmp_path / "point--ARS" / "carry.pkl"
+    saved = pickle.loads(ckpt.read_bytes())
+    ckpt.write_bytes(pickle.dumps({**saved, "policy": {**saved["policy"], "hidden": [7]},
+                                   "leaves": [x * 0 + 1e3 for x in saved["leaves"]]}))
+    again = table1.run_population("point", "ARS", budget, 2, tmp_path, 1e9, True)
+    assert again["final_eval"]["per_seed_mean"] == fresh["final_eval"]["per_seed_mean"]
