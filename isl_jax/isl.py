@@ -150,8 +150,11 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     n_learn, n_imitate, n_self = cfg.split
     a = alpha(state, cfg)
     width = a / cfg.alpha_max if cfg.imitate_schedule == "alpha" else 1.0
-    scale = {"layer": lambda: params.layer_rms(best, state.layer_sizes), "absolute": lambda: 1.0,
-             "relative": lambda: None}[cfg.imitate_noise]()
+    scale = None  # "relative": Eq. 11's best * (1 + U(a, b))
+    if cfg.imitate_noise == "layer":
+        scale = params.layer_rms(best, state.layer_sizes)
+    elif cfg.imitate_noise == "absolute":
+        scale = 1.0
     imitate = partial(
         styles.imitate, low=width * cfg.imitate_low, high=width * cfg.imitate_high, p_full=cfg.p_full, scale=scale
     )
