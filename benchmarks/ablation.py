@@ -36,10 +36,15 @@ _LINEAR_IMITATE_03_TESTS_1 = {"hidden": "linear", "imitate_low": -0.3, "imitate_
 _BEST_HOPPER = {"reward_shift": 0.9, **_LINEAR_IMITATE_03_TESTS_1}
 # Halfcheetah's default entry before its final selection (settings.ENV_PRESETS), the base of its later cells:
 # its archive of 5 and no selection named, so each cell keeps what it ran as the entry moves on.
-_HALFCHEETAH = {**_LINEAR_IMITATE_03_TESTS_1, "alpha_max": 2.0, "paired_shift": False, "archive_size": 5,
-                "final_select": 0}
+# The settings walker2d's and halfcheetah's entries set since their centre cells, as they were before: the
+# bases below name them, so each cell keeps what it ran as the entries move on.
+_BEFORE_CENTRE = {"pop": 10, "split": "5,3,2", "clip": 1.5, "p_full": 0.5, "centre_step": 0.0, "pair_top": 0,
+                  "train_horizon": 0, "param": "fan_in", "init_scale": 1.0, "imitate_noise": "relative"}
+_HALFCHEETAH = {**_LINEAR_IMITATE_03_TESTS_1, **_BEFORE_CENTRE, "alpha_max": 2.0, "paired_shift": False,
+                "archive_size": 5, "final_select": 0, "output_gain": 0.1}
 # Walker2d's best screened cell (shift 0.95, gain 0.03), the base of its later screens.
-_WALKER = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False, "output_gain": 0.03}
+_WALKER = {**_BEST_HOPPER, **_BEFORE_CENTRE, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False,
+           "output_gain": 0.03}
 # Ant's best screened cell (gain 0.01, alpha_max 2).
 _ANT = {**_BEST_HOPPER, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01}
 
@@ -512,10 +517,12 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
     parent = cell_dir(runs, task, variant)
     parent.mkdir(parents=True, exist_ok=True)
     folder = _run_folder(parent)
+    cell = VARIANTS[variant] if overrides is None else overrides
     if folder is not None:
         ran = json.loads((folder / "config.json").read_text())["settings"]
-        if ran.get("max_steps") != budget or ran.get("seeds") != seeds:
-            folder = None  # another budget or seed count: a new run folder beside it
+        if (ran.get("max_steps") != budget or ran.get("seeds") != seeds
+                or not ran_settings(task, ran, {**cell, **_cli_settings(extra)})):
+            folder = None  # another budget, seed count or settings (a default moved on): a new run folder beside it
     base = [sys.executable, "-m", "isl_jax.run", "--quiet", "--time-limit", f"{minutes:.4g}"]
     if folder is not None and (folder / "summary.json").is_file():
         summary = json.loads((folder / "summary.json").read_text())
@@ -530,7 +537,7 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
         cmd = base + ["--resume", str(folder)]
     else:
         options = []
-        for k, v in (VARIANTS[variant] if overrides is None else overrides).items():
+        for k, v in cell.items():
             options += [f"--{k.replace('_', '-')}", str(v)]
         cmd = base + ["--env", task, "--seeds", str(seeds), "--max-steps", str(budget), "--out", str(parent),
                       *options, *extra]
@@ -785,6 +792,25 @@ def _moving_term(final: dict) -> str:
     terms = final.get("terms", {})
     name = next((k for k in terms if "forward" in k or k.endswith("_run")), None)
     return f"{terms[name]['mean']:.0f}" if name else "—"
+
+
+def _cli_settings(args) -> dict:
+    """CLI options (``--name value``, or ``--flag`` alone for true) as a settings dict."""
+    out, args = {}, list(args)
+    for i, arg in enumerate(args):
+        if arg.startswith("--"):
+            value = args[i + 1] if i + 1 < len(args) and not args[i + 1].startswith("--") else "true"
+            out[arg[2:].replace("-", "_")] = value
+    return out
+
+
+def ran_settings(task: str, ran: dict, cell: dict) -> bool:
+    """Whether a run folder's saved settings are what a cell's CLI settings give today (on every
+    recorded setting): a folder of a variant whose preset has moved on is not resumed."""
+    from isl_jax.settings import Settings
+
+    saved, wanted = run_settings(task, ran), Settings.from_dict({"env": task, **cell}).resolved()
+    return all(getattr(saved, k) == getattr(wanted, k) for k in RECORDED_SETTINGS if k != "preset")
 
 
 def run_settings(task: str, st: dict):

@@ -141,6 +141,11 @@ def test_table1_records_a_cut_cell_as_far_as_it_got_and_resumes_it(tmp_path, cap
                                 "--test-episodes", "2"], {})
     assert 1000 <= min(rec["env_steps"]) < min(done["env_steps"])
     assert len(list((tmp_path / "runs").glob("point--ISL/*/config.json"))) == 2
+    # And at other settings (a default that moved on) too: the finished folder of the old ones is not its record.
+    other = ablation.run_isl_cell("point", "ISL", 1000, 2, tmp_path / "runs", 5, ["--episode-length", "50",
+                                  "--test-episodes", "2"], {"alpha_max": 0.5})
+    assert other["settings"]["alpha_max"] == 0.5 and rec["settings"]["alpha_max"] != 0.5
+    assert len(list((tmp_path / "runs").glob("point--ISL/*/config.json"))) == 3
 
 
 def test_table1_cell_time_limit_records_each_cut_cell_and_goes_on_to_the_next(tmp_path, capsys):
