@@ -517,11 +517,13 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
     parent = cell_dir(runs, task, variant)
     parent.mkdir(parents=True, exist_ok=True)
     folder = _run_folder(parent)
-    cell = VARIANTS[variant] if overrides is None else overrides
+    options = ["--env", task, "--seeds", str(seeds), "--max-steps", str(budget)]
+    for k, v in (VARIANTS[variant] if overrides is None else overrides).items():
+        options += [f"--{k.replace('_', '-')}", str(v)]
+    options += list(extra)
     if folder is not None:
         ran = json.loads((folder / "config.json").read_text())["settings"]
-        if (ran.get("max_steps") != budget or ran.get("seeds") != seeds
-                or not ran_settings(task, ran, {**cell, **_cli_settings(extra)})):
+        if not ran_settings(task, ran, options):
             folder = None  # another budget, seed count or settings (a default moved on): a new run folder beside it
     base = [sys.executable, "-m", "isl_jax.run", "--quiet", "--time-limit", f"{minutes:.4g}"]
     if folder is not None and (folder / "summary.json").is_file():
@@ -536,11 +538,7 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), ov
     if folder is not None:
         cmd = base + ["--resume", str(folder)]
     else:
-        options = []
-        for k, v in cell.items():
-            options += [f"--{k.replace('_', '-')}", str(v)]
-        cmd = base + ["--env", task, "--seeds", str(seeds), "--max-steps", str(budget), "--out", str(parent),
-                      *options, *extra]
+        cmd = base + [*options, "--out", str(parent)]
     print(" ".join(cmd[1:]), flush=True)
     stdout, stderr, returncode = _run_cli(cmd)
     lines = [ln for ln in (stdout + stderr).splitlines() if "warp" not in ln.lower()]
@@ -794,23 +792,16 @@ def _moving_term(final: dict) -> str:
     return f"{terms[name]['mean']:.0f}" if name else "—"
 
 
-def _cli_settings(args) -> dict:
-    """CLI options (``--name value``, or ``--flag`` alone for true) as a settings dict."""
-    out, args = {}, list(args)
-    for i, arg in enumerate(args):
-        if arg.startswith("--"):
-            value = args[i + 1] if i + 1 < len(args) and not args[i + 1].startswith("--") else "true"
-            out[arg[2:].replace("-", "_")] = value
-    return out
+def ran_settings(task: str, ran: dict, options: list) -> bool:
+    """Whether a run folder's saved settings are what a cell's CLI options give today (read by the
+    CLI's own parser; its budget, seeds and every recorded setting): a folder of a variant whose preset
+    has moved on is not resumed."""
+    from isl_jax.run import build_parser, settings_from_args
 
-
-def ran_settings(task: str, ran: dict, cell: dict) -> bool:
-    """Whether a run folder's saved settings are what a cell's CLI settings give today (on every
-    recorded setting): a folder of a variant whose preset has moved on is not resumed."""
-    from isl_jax.settings import Settings
-
-    saved, wanted = run_settings(task, ran), Settings.from_dict({"env": task, **cell}).resolved()
-    return all(getattr(saved, k) == getattr(wanted, k) for k in RECORDED_SETTINGS if k != "preset")
+    saved = run_settings(task, ran)
+    wanted = settings_from_args(vars(build_parser().parse_args(options))).resolved()
+    return all(getattr(saved, k) == getattr(wanted, k)
+               for k in ("max_steps", "seeds", *RECORDED_SETTINGS) if k != "preset")
 
 
 def run_settings(task: str, st: dict):

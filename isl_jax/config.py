@@ -125,17 +125,16 @@ class ISLConfig:
                 f"split {counts} sums to {sum(counts)}, not pop_size {self.pop_size}"
             )
         object.__setattr__(self, "split", counts)
-        # (With a centre the imitators are its pairs, and most of the population is theirs by design.)
-        if not counts[0] >= counts[1] >= counts[2] and not (isinstance(self.centre_step, (int, float))
-                                                            and self.centre_step > 0):
-            warnings.warn(
-                f"split {counts}: the paper uses learn >= imitate >= self-study", stacklevel=3
-            )
         for name in ("alpha_max", "alpha_min", "beta", "clip", "init_scale", "p_full"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise ConfigError(f"{name} must be a finite number, got {value!r}")
         self._check_pairs(counts)
+        # (With a centre the imitators are its pairs, and most of the population is theirs by design.)
+        if not counts[0] >= counts[1] >= counts[2] and not self.centre_step > 0:
+            warnings.warn(
+                f"split {counts}: the paper uses learn >= imitate >= self-study", stacklevel=3
+            )
         if self.alpha_min < 0:
             raise ConfigError(f"alpha_min must be >= 0, got {self.alpha_min}")
         if self.alpha_min > self.alpha_max:
@@ -199,7 +198,7 @@ class ISLConfig:
         if not isinstance(self.centre_step, (int, float)) or isinstance(self.centre_step, bool) or not (
                 math.isfinite(self.centre_step) and self.centre_step >= 0):
             raise ConfigError(f"centre_step must be a finite number >= 0, got {self.centre_step!r}")
-        pairs = self.pair_step > 0 or self.centre_step > 0
+        pairs = self.pairs
         if self.pair_momentum and not pairs:
             raise ConfigError("pair_momentum averages the pairs' estimates: it needs pair_step or centre_step > 0")
         if not _is_int(self.pair_top) or self.pair_top < 0:

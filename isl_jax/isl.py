@@ -192,6 +192,23 @@ def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.
     return styles.pair_direction(theta[rows], sanitize(fitness[rows]), cfg.pair_top)
 
 
+def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig):
+    """``(direction, centre)`` after a generation: its pairs' estimate joins the running average
+    (``pair_momentum``) and the centre they stood about moves along it (``centre_step``); both as they
+    were after a sampling generation, and None where their option is off."""
+    direction, centre = state.direction, state.centre
+    if direction is None and centre is None:
+        return direction, centre
+    paired = state.generation >= cfg.init_generations  # a style generation: its imitators were pairs
+    estimate = _pair_estimate(theta, fitness, cfg)
+    if direction is not None:
+        direction = jnp.where(paired, cfg.pair_momentum * direction + (1 - cfg.pair_momentum) * estimate, direction)
+    if centre is not None:
+        moved = followed(state, cfg) + cfg.centre_step * (estimate if direction is None else direction)
+        centre = jnp.where(paired, moved, centre)
+    return direction, centre
+
+
 def ask(key, state: ISLState, cfg: ISLConfig) -> tuple[jax.Array, ISLState]:
     """The next population ``theta: [P, D]``: initial sampling, then the style phase."""
     theta = jax.lax.cond(
@@ -316,16 +333,7 @@ def tell(
         "best_style": best_style(index, state.generation, cfg),
         "nan_count": jnp.sum(~finite).astype(jnp.int32),
     }
-    direction, centre = state.direction, state.centre
-    paired = state.generation >= cfg.init_generations  # a style generation: its imitators were pairs
-    if cfg.pairs and (direction is not None or centre is not None):
-        estimate = _pair_estimate(theta, fitness, cfg)
-        if direction is not None:  # its pairs join the running average
-            direction = jnp.where(paired, cfg.pair_momentum * direction + (1 - cfg.pair_momentum) * estimate,
-                                  direction)
-        if centre is not None:  # the centre the pairs stood about moves along what they measured
-            moved = followed(state, cfg) + cfg.centre_step * (estimate if direction is None else direction)
-            centre = jnp.where(paired, moved, centre)
+    direction, centre = _pair_memory(state, theta, fitness, cfg)
     new_state = state.replace(
         direction=direction,
         centre=centre,

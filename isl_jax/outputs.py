@@ -234,23 +234,22 @@ def restore_checkpoint(manager, template):
     legacy = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.lo.shape, jnp.int32) if is_count(x) else x,
                           abstract, is_leaf=is_count)
 
-    def restore(step, tree):
+    def read(step, tree):
         args = ocp.args.Composite(state=ocp.args.StandardRestore(tree), meta=ocp.args.JsonRestore())
+        restored = manager.restore(step, args=args)
+        return restored["state"], restored["meta"]
+
+    def restore(step, tree):
         try:
-            restored = manager.restore(step, args=args)
-            return restored["state"], restored["meta"]
-        except Exception:  # noqa: BLE001
+            return read(step, tree)
+        except Exception as err:  # noqa: BLE001
             # A checkpoint from before a field that a run leaves None (e.g. ISLState.direction with its option
             # off) has no entry for it, where a newer one records the None: read it without those fields.
-            args = ocp.args.Composite(state=ocp.args.StandardRestore(_without_none(tree)),
-                                      meta=ocp.args.JsonRestore())
             try:
-                restored = manager.restore(step, args=args)
+                state, meta = read(step, _without_none(tree))
             except Exception:  # noqa: BLE001 - the first error is the one to report
-                pass
-            else:
-                return _with_none(tree, restored["state"]), restored["meta"]
-            raise
+                raise err from None
+            return _with_none(tree, state), meta
 
     _quiet_abandoned_reads()  # before the first read: a failing one's siblings report at once
     damaged = []

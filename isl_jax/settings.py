@@ -20,17 +20,15 @@ class SettingsError(ValueError):
     its message as one line and exits 2."""
 
 
+# Settings both presets fill with the paper's values (a task's entry may set them otherwise).
+_PAPER_SEARCH = {"pop": 10, "split": (5, 3, 2), "clip": 1.5, "p_full": 0.5, "centre_step": 0.0, "pair_top": 0,
+                 "train_horizon": 0}
+
 # The choices the paper leaves open (see docs/design.md). A preset fills every
 # such setting that is left unset; "paper" is the literal reading of the paper's text.
 PRESETS = {
     "default": {
-        "pop": 10,
-        "split": (5, 3, 2),
-        "clip": 1.5,
-        "p_full": 0.5,
-        "centre_step": 0.0,
-        "pair_top": 0,
-        "train_horizon": 0,
+        **_PAPER_SEARCH,
         "param": "fan_in",
         "hidden_gain": 1.0,
         "output_gain": 0.1,
@@ -55,13 +53,7 @@ PRESETS = {
         "test_episodes": 5,
     },
     "paper": {
-        "pop": 10,
-        "split": (5, 3, 2),
-        "clip": 1.5,
-        "p_full": 0.5,
-        "centre_step": 0.0,
-        "pair_top": 0,
-        "train_horizon": 0,
+        **_PAPER_SEARCH,
         "param": "plain",
         "hidden_gain": 1.0,
         "output_gain": 1.0,
