@@ -472,6 +472,19 @@ VARIANTS = {
        for n, top in ((4, 0), ars)},
     "OpenES": {"algo": "OpenES"},
 }
+# Ant with the controller's clock (--clock N: sin and cos of 2 pi t / N observed beside the task's state): every
+# ant cell so far stands or drifts (forward 4-330 of ~1,000), a gait being a rhythm its linear feedback has to make
+# out of the body's own motion. Periods of 10 and 20 steps (2 and 1 Hz at ant's 0.05 s a step), over the best
+# selection cell (1,144 at 6M) and the centre cell that moved most at 1M (20 pairs, 250-step episodes: forward 300).
+_ANT_CLOCK_BASES = (
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-archive-10-select-20",
+    "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-archive-10-select-20-horizon-250"
+    "-centre-plain-pop-42",
+)
+VARIANTS.update({f"{name}-clock-{c}": {**VARIANTS[name], "clock": c} for name in _ANT_CLOCK_BASES
+                 for c in ("10", "20")})
+
+
 def budget(task: str) -> int:
     """A task's budget: the paper's (``envs.SPECS``, the table the CLI and Table 1 read)."""
     import envs
@@ -587,7 +600,7 @@ RECORDED_SETTINGS = (
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
-    "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top",
+    "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
 )
 
 

@@ -176,11 +176,12 @@ def _typed(constructor, kwargs: dict) -> dict:
     return out
 
 
-def make(name: str, solver_preset: str = DEFAULT_PRESET, **kwargs):
+def make(name: str, solver_preset: str = DEFAULT_PRESET, clock: tuple = (), **kwargs):
     """A brax env on the MJX backend with the given solver preset.
 
     ``kwargs`` may hold the solver overrides ``solver`` ("newton" | "cg"), ``iterations``,
-    ``ls_iterations``, ``eulerdamp``; the rest is passed to the env's constructor.
+    ``ls_iterations``, ``eulerdamp``; the rest is passed to the env's constructor. ``clock``:
+    periods in steps of the controller's clock joined to the observation (``envs.clock.Clock``).
     """
     solver = {k: kwargs.pop(k) for k in _SOLVER_KEYS if k in kwargs}
     own = _own()
@@ -194,4 +195,9 @@ def make(name: str, solver_preset: str = DEFAULT_PRESET, **kwargs):
             env = brax_envs.get_environment(name, backend="mjx", **kwargs)
     else:
         raise UnknownEnvError(f"unknown env {name!r}; valid: {', '.join(names())}")
-    return apply_solver(env, solver_preset, **solver)
+    env = apply_solver(env, solver_preset, **solver)
+    if clock:
+        from envs.clock import Clock
+
+        env = Clock(env, tuple(clock))
+    return env

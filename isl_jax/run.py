@@ -38,9 +38,10 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def _shown(value) -> str:
-    """A preset's value as the flag takes it (hidden widths: 64,64 or linear)."""
-    return (",".join(map(str, value)) or "linear") if isinstance(value, tuple) else str(value)
+def _shown(value, name: str = "hidden") -> str:
+    """A preset's value as the flag takes it (hidden widths: 64,64 or linear; clock periods: 20 or none)."""
+    empty = "linear" if name == "hidden" else "none"
+    return (",".join(map(str, value)) or empty) if isinstance(value, tuple) else str(value)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -55,9 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
         if f.name in PRESETS["default"]:
             parts = []
             for name, values in PRESETS.items():
-                per_env = [f"{env}: {_shown(v[f.name])}" for env, v in ENV_PRESETS[name].items()
+                per_env = [f"{env}: {_shown(v[f.name], f.name)}" for env, v in ENV_PRESETS[name].items()
                            if f.name in v and v[f.name] != values[f.name]]
-                parts.append(f"{name}: {_shown(values[f.name])}" + (f" ({', '.join(per_env)})" if per_env else ""))
+                parts.append(f"{name}: {_shown(values[f.name], f.name)}" + (f" ({', '.join(per_env)})" if per_env else ""))
             default = ", ".join(parts)
         help_text = f"{f.metadata['help']} (default: {default})"
         if kind(f) == "flag":

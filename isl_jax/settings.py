@@ -22,7 +22,7 @@ class SettingsError(ValueError):
 
 # Settings both presets fill with the paper's values (a task's entry may set them otherwise).
 _PAPER_SEARCH = {"pop": 10, "split": (5, 3, 2), "clip": 1.5, "p_full": 0.5, "centre_step": 0.0, "pair_top": 0,
-                 "train_horizon": 0}
+                 "train_horizon": 0, "clock": ()}
 
 # The choices the paper leaves open (see docs/design.md). A preset fills every
 # such setting that is left unset; "paper" is the literal reading of the paper's text.
@@ -259,6 +259,11 @@ class Settings:
         None, "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
         "--final-select, --eval and every reported return run whole episodes", kind="int",
     )
+    clock: tuple | None = _field(
+        None, "the controller's clock: periods in steps, N,M,..; the policy observes sin and cos of 2 pi t / N "
+        "for each (t the episode's step) beside the task's observation, so it can keep a rhythm (a gait); "
+        "none: no clock (the paper)", kind="periods",
+    )
     final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
     final_select: int | None = _field(
         None, "a selection at the budget's end: every archived agent plays this many episodes (the task's own "
@@ -406,7 +411,8 @@ class Settings:
         import envs
 
         try:
-            return envs.make(self.env, solver_preset=self.solver_preset, **dict(self.env_options))
+            return envs.make(self.env, solver_preset=self.solver_preset, clock=self.resolved().clock,
+                             **dict(self.env_options))
         except envs.UnknownEnvError as err:
             raise SettingsError(str(err)) from None
         except (TypeError, ValueError) as err:
@@ -461,7 +467,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
                        "final_select": 0, "train_horizon": 0, "leaders": 1,
                        "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
-                       "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0}
+                       "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": ()}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (
@@ -518,6 +524,18 @@ def parse_hidden(text) -> tuple:
     if isinstance(text, (list, tuple)) and not text:
         return ()
     return parse_ints(text)
+
+
+def parse_periods(text) -> tuple:
+    """Clock periods: comma-separated integers >= 2 (steps), or none (no clock)."""
+    if isinstance(text, str) and text.strip().lower() in ("none", ""):
+        return ()
+    if isinstance(text, (list, tuple)) and not text:
+        return ()
+    periods = parse_ints(text)
+    if any(p < 2 for p in periods):
+        raise SettingsError(f"clock periods must be integers >= 2 (steps), got {text!r}")
+    return periods
 
 
 def parse_split(text) -> tuple:
@@ -620,7 +638,7 @@ def kind(f: dataclasses.Field) -> str:
     return "int"
 
 
-PARSERS = {"bool": parse_bool, "ints": parse_ints, "hidden": parse_hidden, "split": parse_split,
+PARSERS = {"bool": parse_bool, "ints": parse_ints, "hidden": parse_hidden, "split": parse_split, "periods": parse_periods,
            "options": parse_options, "float": parse_float}
 
 
