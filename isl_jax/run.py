@@ -58,7 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
             for name, values in PRESETS.items():
                 per_env = [f"{env}: {_shown(v[f.name], f.name)}" for env, v in ENV_PRESETS[name].items()
                            if f.name in v and v[f.name] != values[f.name]]
-                parts.append(f"{name}: {_shown(values[f.name], f.name)}" + (f" ({', '.join(per_env)})" if per_env else ""))
+                shown = f"{name}: {_shown(values[f.name], f.name)}"
+                parts.append(shown + (f" ({', '.join(per_env)})" if per_env else ""))
             default = ", ".join(parts)
         help_text = f"{f.metadata['help']} (default: {default})"
         if kind(f) == "flag":

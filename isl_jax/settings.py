@@ -638,8 +638,8 @@ def kind(f: dataclasses.Field) -> str:
     return "int"
 
 
-PARSERS = {"bool": parse_bool, "ints": parse_ints, "hidden": parse_hidden, "split": parse_split, "periods": parse_periods,
-           "options": parse_options, "float": parse_float}
+PARSERS = {"bool": parse_bool, "ints": parse_ints, "hidden": parse_hidden, "split": parse_split,
+           "periods": parse_periods, "options": parse_options, "float": parse_float}
 
 
 def coerce(f: dataclasses.Field, value):
