@@ -327,6 +327,8 @@ class Settings:
         if self.train_horizon is not None and (not isinstance(self.train_horizon, int)
                                                or isinstance(self.train_horizon, bool) or self.train_horizon < 0):
             raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {self.train_horizon!r}")
+        if self.clock is not None and any(not isinstance(p, int) or isinstance(p, bool) or p < 2 for p in self.clock):
+            raise SettingsError(f"clock periods must be integers >= 2 (steps), got {self.clock!r}")
         if not (math.isfinite(self.fall_penalty) and self.fall_penalty >= 0):
             raise SettingsError(f"fall_penalty must be a finite number >= 0, got {self.fall_penalty}")
         if not (math.isfinite(self.action_std) and self.action_std >= 0):
