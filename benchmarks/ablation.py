@@ -483,6 +483,13 @@ _ANT_CLOCK_BASES = (
 )
 VARIANTS.update({f"{name}-clock-{c}": {**VARIANTS[name], "clock": c} for name in _ANT_CLOCK_BASES
                  for c in ("10", "20")})
+# Neither clock helped at 1M (centre 909 against 972, selection 926 against the base's archive). The centre cell of
+# 20 pairs at 6M (1,206, forward 483) plateaus from 3M on (archived 164 at 3M, 178 at 6M); its policies walk at
+# ~0.6 m/s, jump out of the healthy range at the start from some states (z > 1 after 25 steps) and from others stop
+# after ~250 steps, which training's 250-step episodes never see. Twice ARS's step (alpha 0.03: E 1.2), with
+# 250-step and 500-step episodes.
+VARIANTS.update({f"{_ANT_CLOCK_BASES[1].replace('horizon-250', f'horizon-{h}')}-step-0.03": {
+    **VARIANTS[_ANT_CLOCK_BASES[1]], "train_horizon": h, "centre_step": 0.03 / 0.025} for h in (250, 500)})
 
 
 def budget(task: str) -> int:
