@@ -490,6 +490,13 @@ VARIANTS.update({f"{name}-clock-{c}": {**VARIANTS[name], "clock": c} for name in
 # 250-step and 500-step episodes.
 VARIANTS.update({f"{_ANT_CLOCK_BASES[1].replace('horizon-250', f'horizon-{h}')}-step-0.03": {
     **VARIANTS[_ANT_CLOCK_BASES[1]], "train_horizon": h, "centre_step": 0.03 / 0.025} for h in (250, 500)})
+# The same step with 10 pairs (top 5, P 22: twice the generations), and with the clock of 20 steps (a gait that stops
+# cannot stop with a rhythm to follow).
+_ANT_STEP = f"{_ANT_CLOCK_BASES[1]}-step-0.03"
+VARIANTS.update({
+    _ANT_STEP.replace("pop-42", "pop-22"): {**VARIANTS[_ANT_STEP], "pop": 22, "split": "1,20,1", "pair_top": 5},
+    f"{_ANT_STEP}-clock-20": {**VARIANTS[_ANT_STEP], "clock": "20"},
+})
 
 
 def budget(task: str) -> int:
