@@ -497,6 +497,9 @@ VARIANTS.update({
     _ANT_STEP.replace("pop-42", "pop-22"): {**VARIANTS[_ANT_STEP], "pop": 22, "split": "1,20,1", "pair_top": 5},
     f"{_ANT_STEP}-clock-20": {**VARIANTS[_ANT_STEP], "clock": "20"},
 })
+# Twice the step learns slower from the start (archived 20-22 at 0.2-0.4M with 10 or 20 pairs, against 31-61): half
+# ARS's step instead (alpha 0.0075: E 0.3).
+VARIANTS[f"{_ANT_CLOCK_BASES[1]}-step-0.0075"] = {**VARIANTS[_ANT_CLOCK_BASES[1]], "centre_step": 0.0075 / 0.025}
 
 
 def budget(task: str) -> int:
