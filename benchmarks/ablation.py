@@ -45,8 +45,9 @@ _HALFCHEETAH = {**_LINEAR_IMITATE_03_TESTS_1, **_BEFORE_CENTRE, "alpha_max": 2.0
 # Walker2d's best screened cell (shift 0.95, gain 0.03), the base of its later screens.
 _WALKER = {**_BEST_HOPPER, **_BEFORE_CENTRE, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False,
            "output_gain": 0.03}
-# Ant's best screened cell (gain 0.01, alpha_max 2).
-_ANT = {**_BEST_HOPPER, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01}
+# Ant's best screened cell (gain 0.01, alpha_max 2), with what ant's entry sets since its centre cell as it was before.
+_ANT = {**_BEST_HOPPER, **_BEFORE_CENTRE, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01,
+        "archive_size": 5, "final_select": 0}
 
 # The cells the pair-step variants (--pair-step) start from: walker2d's, ant's and halfcheetah's, by name.
 _HOPPER_ENTRY = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False}

@@ -5,9 +5,9 @@ import json
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax.flatten_util import ravel_pytree
 import pytest
 import test_shaping as shaping
+from jax.flatten_util import ravel_pytree
 
 import envs
 from isl_jax import rollout, run
