@@ -170,10 +170,17 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     assert (smaller.pop_size, smaller.split, smaller.pair_top, smaller.centre_step) == (10, (1, 8, 1), 3, 1.2)
     with pytest.raises(ValueError, match=r"pair_top \(30\) must be <= the pairs' count \(4\)"):  # one line, exit 2
         Settings(env="walker2d", pop=10, split=(1, 8, 1)).resolved().isl_config()
-    for env in ("reacher", "ant"):  # the other tasks keep the MLP, five tests, alpha_max 0.1
-        other = Settings(env=env).resolved()
-        assert (other.reward_shift, other.hidden, other.test_episodes, other.alpha_max) == (0.0, (64, 64), 5, 0.1)
-        assert other.paired_shift is True
+    # Ant's entry: the centre over 20 pairs (the best 10), the shift of 0.9, the selection and 250-step episodes.
+    ant = Settings(env="ant").resolved()
+    assert (ant.pop, ant.split, ant.centre_step, ant.pair_top, ant.reward_shift, ant.train_horizon) == (
+        42, (1, 40, 1), 0.6, 10, 0.9, 250)
+    assert (ant.archive_size, ant.final_select, ant.hidden, ant.param, ant.imitate_high) == (
+        10, 20, (), "plain", 0.0433)
+    assert ant.isl_config().train_env_steps == 6_000_000 - 10 * 20 * 1000
+    assert Settings(env="ant", preset="paper").resolved().hidden == (64, 64)
+    other = Settings(env="reacher").resolved()  # reacher keeps the MLP, five tests, alpha_max 0.1
+    assert (other.reward_shift, other.hidden, other.test_episodes, other.alpha_max) == (0.0, (64, 64), 5, 0.1)
+    assert other.paired_shift is True
     # The population, its split, the clamp and p_full are preset fields too (10, 5,3,2, 1.5, 0.5 in both presets).
     for preset in ("default", "paper"):
         plain = Settings(env="reacher", preset=preset).resolved()
