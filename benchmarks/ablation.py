@@ -501,6 +501,17 @@ VARIANTS.update({
 # Twice the step learns slower from the start (archived 20-22 at 0.2-0.4M with 10 or 20 pairs, against 31-61): half
 # ARS's step instead (alpha 0.0075: E 0.3).
 VARIANTS[f"{_ANT_CLOCK_BASES[1]}-step-0.0075"] = {**VARIANTS[_ANT_CLOCK_BASES[1]], "centre_step": 0.0075 / 0.025}
+# Around ant's entry (the centre cell of 20 pairs above) at 1M x 3: ARS's shift of 1; twice the noise at the same step
+# (+-0.0866: nu 0.05, E 0.3); 40 pairs, the best 20 (P 82); episodes of 100 or 500 steps; a small MLP.
+_ANT_ENTRY = _ANT_CLOCK_BASES[1]
+VARIANTS.update({f"{_ANT_ENTRY}-{suffix}": {**VARIANTS[_ANT_ENTRY], **change} for suffix, change in (
+    ("shift-1", {"reward_shift": 1.0}),
+    ("noise-0.05", {"imitate_low": -0.0866, "imitate_high": 0.0866, "centre_step": 0.015 / 0.05}),
+    ("pop-82", {"pop": 82, "split": "1,80,1", "pair_top": 20}),
+    ("horizon-100", {"train_horizon": 100}),
+    ("horizon-500", {"train_horizon": 500}),
+    ("hidden-16", {"hidden": "16,16"}),
+)})
 
 
 def budget(task: str) -> int:
