@@ -75,8 +75,13 @@ def moments_init(size: int):
 
 
 def moments_add(moments, obs: jax.Array, shift: jax.Array, weight: jax.Array):
+    """Add ``obs`` with ``weight`` (0: not counted). A step not counted, or one whose observation is
+    not finite (an env stepped on past its end may diverge), adds exactly nothing: 0 x NaN would
+    make the running statistics, and every later normalised observation, NaN."""
     count, s1, s2 = moments
-    d = obs - shift
+    use = (weight > 0) & jnp.all(jnp.isfinite(obs))
+    weight = jnp.where(use, weight, 0.0)
+    d = jnp.where(use, obs - shift, 0.0)
     return count + weight, s1 + weight * d, s2 + weight * d * d
 
 

@@ -86,3 +86,31 @@ def test_common_keys_give_every_training_row_the_same_episode():
     assert len({tuple(k) for k in np.asarray(keys[3:])} | {tuple(np.asarray(keys[0]))}) == 3
     plain = jax.random.key_data(rollout.agent_keys(jax.random.key(0), 5, cfg.replace(common_keys=False)))
     assert len({tuple(k) for k in np.asarray(plain)}) == 5
+
+
+class _DivergesAfterItsEnd(toy.ToyEnv):
+    """The toy env whose observations turn NaN once the episode is over (a physics engine stepped on
+    past a fall may diverge): the steps after ``done`` are never counted, so nothing changes."""
+
+    def step(self, state, action):
+        out = super().step(state, action)
+        return out.replace(obs=jnp.where(state.done > 0, jnp.nan, out.obs))
+
+
+def test_observations_after_an_episodes_end_never_reach_the_statistics():
+    cfg = rollout.RolloutConfig(episode_length=10, normalize_obs=True, noise="none", exit_check=5)
+    policy = rollout.policy_for(toy.ToyEnv(), cfg)
+    theta = 0.1 * jax.random.normal(jax.random.key(1), (7, policy.dim))
+    key, start = jax.random.key(2), normalizer.init(toy.OBS)
+    plain = jax.jit(rollout.fitness_fn(toy.ToyEnv(), cfg))(key, theta, obs_stats=start)
+    diverging = jax.jit(rollout.fitness_fn(_DivergesAfterItsEnd(), cfg))(key, theta, obs_stats=start)
+    assert np.isnan(np.asarray(jax.jit(lambda: _DivergesAfterItsEnd().step(
+        _DivergesAfterItsEnd().step(toy.ToyEnv().reset(key), jnp.zeros(2)).replace(done=jnp.ones(())),
+        jnp.zeros(2)))().obs)).all()  # the stub does diverge
+    for a, b in zip(jax.tree.leaves(plain), jax.tree.leaves(diverging), strict=True):
+        np.testing.assert_array_equal(a, b)
+    # A non-finite observation of a counted step is left out as well.
+    moments = normalizer.moments_add(normalizer.moments_init(2), jnp.array([1.0, 2.0]), jnp.zeros(2), jnp.ones(()))
+    moments = normalizer.moments_add(moments, jnp.array([jnp.nan, 5.0]), jnp.zeros(2), jnp.ones(()))
+    stats = normalizer.moments_stats(moments, jnp.zeros(2))
+    assert float(stats.count) == 1 and np.array_equal(stats.mean, [1.0, 2.0])
