@@ -422,7 +422,8 @@ class Settings:
         import envs
 
         try:
-            return envs.make(self.env, solver_preset=self.solver_preset, clock=self.resolved().clock,
+            clock = self.resolved().clock
+            return envs.make(self.env, solver_preset=self.solver_preset, **({"clock": clock} if clock else {}),
                              **dict(self.env_options))
         except envs.UnknownEnvError as err:
             raise SettingsError(str(err)) from None
