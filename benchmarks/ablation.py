@@ -482,6 +482,7 @@ _ANT_CLOCK_BASES = (
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-archive-10-select-20-horizon-250"
     "-centre-plain-pop-42",
 )
+_ANT_ENTRY = _ANT_CLOCK_BASES[1]  # ant's default entry since its 6M cell
 VARIANTS.update({f"{name}-clock-{c}": {**VARIANTS[name], "clock": c} for name in _ANT_CLOCK_BASES
                  for c in ("10", "20")})
 # Neither clock helped at 1M (centre 909 against 972, selection 926 against the base's archive). The centre cell of
@@ -489,21 +490,20 @@ VARIANTS.update({f"{name}-clock-{c}": {**VARIANTS[name], "clock": c} for name in
 # ~0.6 m/s, jump out of the healthy range at the start from some states (z > 1 after 25 steps) and from others stop
 # after ~250 steps, which training's 250-step episodes never see. Twice ARS's step (alpha 0.03: E 1.2), with
 # 250-step and 500-step episodes.
-VARIANTS.update({f"{_ANT_CLOCK_BASES[1].replace('horizon-250', f'horizon-{h}')}-step-0.03": {
-    **VARIANTS[_ANT_CLOCK_BASES[1]], "train_horizon": h, "centre_step": 0.03 / 0.025} for h in (250, 500)})
+VARIANTS.update({f"{_ANT_ENTRY.replace('horizon-250', f'horizon-{h}')}-step-0.03": {
+    **VARIANTS[_ANT_ENTRY], "train_horizon": h, "centre_step": 0.03 / 0.025} for h in (250, 500)})
 # The same step with 10 pairs (top 5, P 22: twice the generations), and with the clock of 20 steps (a gait that stops
 # cannot stop with a rhythm to follow).
-_ANT_STEP = f"{_ANT_CLOCK_BASES[1]}-step-0.03"
+_ANT_STEP = f"{_ANT_ENTRY}-step-0.03"
 VARIANTS.update({
     _ANT_STEP.replace("pop-42", "pop-22"): {**VARIANTS[_ANT_STEP], "pop": 22, "split": "1,20,1", "pair_top": 5},
     f"{_ANT_STEP}-clock-20": {**VARIANTS[_ANT_STEP], "clock": "20"},
 })
 # Twice the step learns slower from the start (archived 20-22 at 0.2-0.4M with 10 or 20 pairs, against 31-61): half
 # ARS's step instead (alpha 0.0075: E 0.3).
-VARIANTS[f"{_ANT_CLOCK_BASES[1]}-step-0.0075"] = {**VARIANTS[_ANT_CLOCK_BASES[1]], "centre_step": 0.0075 / 0.025}
+VARIANTS[f"{_ANT_ENTRY}-step-0.0075"] = {**VARIANTS[_ANT_ENTRY], "centre_step": 0.0075 / 0.025}
 # Around ant's entry (the centre cell of 20 pairs above) at 1M x 3: ARS's shift of 1; twice the noise at the same step
 # (+-0.0866: nu 0.05, E 0.3); 40 pairs, the best 20 (P 82); episodes of 100 or 500 steps; a small MLP.
-_ANT_ENTRY = _ANT_CLOCK_BASES[1]
 VARIANTS.update({f"{_ANT_ENTRY}-{suffix}": {**VARIANTS[_ANT_ENTRY], **change} for suffix, change in (
     ("shift-1", {"reward_shift": 1.0}),
     ("noise-0.05", {"imitate_low": -0.0866, "imitate_high": 0.0866, "centre_step": 0.015 / 0.05}),

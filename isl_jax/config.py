@@ -105,25 +105,7 @@ class ISLConfig:
     pair_top: int = 0
 
     def __post_init__(self):
-        split = tuple(self.split)
-        if len(split) != 3:
-            raise ConfigError(f"split must have 3 entries (learn, imitate, self-study), got {split}")
-        if not _is_int(self.pop_size) or self.pop_size <= 0:
-            raise ConfigError(f"pop_size must be a positive integer, got {self.pop_size!r}")
-        if all(_is_int(s) for s in split):
-            counts = tuple(int(s) for s in split)
-        elif all(isinstance(s, (int, float)) for s in split) and math.isclose(sum(split), 1.0):
-            counts = _fractions_to_counts(split, self.pop_size)
-        else:
-            raise ConfigError(
-                f"split must be 3 counts summing to pop_size or 3 fractions summing to 1, got {split}"
-            )
-        if any(c < 0 for c in counts):
-            raise ConfigError(f"split counts must be >= 0, got {counts}")
-        if sum(counts) != self.pop_size:
-            raise ConfigError(
-                f"split {counts} sums to {sum(counts)}, not pop_size {self.pop_size}"
-            )
+        counts = self._split_counts()
         object.__setattr__(self, "split", counts)
         for name in ("alpha_max", "alpha_min", "beta", "clip", "init_scale", "p_full"):
             value = getattr(self, name)
@@ -186,6 +168,29 @@ class ISLConfig:
         if self.train_env_steps is not None and (not _is_int(self.train_env_steps)
                                                  or not 0 < self.train_env_steps <= self.max_env_steps):
             raise ConfigError(f"train_env_steps must be an integer in (0, max_env_steps], got {self.train_env_steps!r}")
+
+    def _split_counts(self) -> tuple:
+        """``split`` as three counts summing to ``pop_size`` (fractions summing to 1 rounded to counts)."""
+        split = tuple(self.split)
+        if len(split) != 3:
+            raise ConfigError(f"split must have 3 entries (learn, imitate, self-study), got {split}")
+        if not _is_int(self.pop_size) or self.pop_size <= 0:
+            raise ConfigError(f"pop_size must be a positive integer, got {self.pop_size!r}")
+        if all(_is_int(s) for s in split):
+            counts = tuple(int(s) for s in split)
+        elif all(isinstance(s, (int, float)) for s in split) and math.isclose(sum(split), 1.0):
+            counts = _fractions_to_counts(split, self.pop_size)
+        else:
+            raise ConfigError(
+                f"split must be 3 counts summing to pop_size or 3 fractions summing to 1, got {split}"
+            )
+        if any(c < 0 for c in counts):
+            raise ConfigError(f"split counts must be >= 0, got {counts}")
+        if sum(counts) != self.pop_size:
+            raise ConfigError(
+                f"split {counts} sums to {sum(counts)}, not pop_size {self.pop_size}"
+            )
+        return counts
 
     def _check_pairs(self, counts: tuple) -> None:
         """The pair-step options: their ranges, and a split they can run with."""

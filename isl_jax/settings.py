@@ -529,25 +529,23 @@ def parse_ints(text) -> tuple:
     return tuple(parse_int(p) for p in parts)
 
 
-def parse_hidden(text) -> tuple:
-    """Hidden layer widths: comma-separated integers, or linear / none (no hidden layer)."""
-    if isinstance(text, str) and text.strip().lower() in ("linear", "none", ""):
+def _ints_or_none(text, none_words: tuple) -> tuple:
+    """Comma-separated integers, or () for one of ``none_words`` or an empty list."""
+    if isinstance(text, str) and text.strip().lower() in none_words:
         return ()
     if isinstance(text, (list, tuple)) and not text:
         return ()
     return parse_ints(text)
 
 
+def parse_hidden(text) -> tuple:
+    """Hidden layer widths: comma-separated integers, or linear / none (no hidden layer)."""
+    return _ints_or_none(text, ("linear", "none", ""))
+
+
 def parse_periods(text) -> tuple:
-    """Clock periods: comma-separated integers >= 2 (steps), or none (no clock)."""
-    if isinstance(text, str) and text.strip().lower() in ("none", ""):
-        return ()
-    if isinstance(text, (list, tuple)) and not text:
-        return ()
-    periods = parse_ints(text)
-    if any(p < 2 for p in periods):
-        raise SettingsError(f"clock periods must be integers >= 2 (steps), got {text!r}")
-    return periods
+    """Clock periods: comma-separated integers (steps; ``Settings`` checks they are >= 2), or none."""
+    return _ints_or_none(text, ("none", ""))
 
 
 def parse_split(text) -> tuple:

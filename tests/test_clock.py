@@ -64,11 +64,7 @@ def test_clock_settings_parse_reach_the_env_and_refuse_bad_periods():
 
 def test_the_cli_trains_with_a_clock_saves_it_and_resumes_bit_for_bit(tmp_path, capsys):
     args = [*shaping.BASE, "--clock", "10"]
-    shaping._cli(capsys, *args, "--out", str(tmp_path / "a"))
-    (a,) = (tmp_path / "a").iterdir()
-    shaping._cli(capsys, *args, "--time-limit", "1e-6", "--out", str(tmp_path / "b"))
-    (b,) = (tmp_path / "b").iterdir()
-    shaping._cli(capsys, "--resume", str(b), "--time-limit", "100")
+    a, b = shaping._straight_and_resumed(capsys, tmp_path, *args)
     assert shaping._rows(a) == shaping._rows(b)
     assert json.loads((a / "config.json").read_text())["settings"]["clock"] == [10]
     shaping._cli(capsys, *shaping.BASE, "--out", str(tmp_path / "c"))

@@ -126,6 +126,16 @@ def _cli(capsys, *args) -> str:
     return capsys.readouterr().out
 
 
+def _straight_and_resumed(capsys, tmp_path, *args):
+    """The run of ``args`` straight through (folder a) and cut at its first chunk, then resumed (folder b)."""
+    _cli(capsys, *args, "--out", str(tmp_path / "a"))
+    (a,) = (tmp_path / "a").iterdir()
+    _cli(capsys, *args, "--time-limit", "1e-6", "--out", str(tmp_path / "b"))
+    (b,) = (tmp_path / "b").iterdir()
+    _cli(capsys, "--resume", str(b), "--time-limit", "100")
+    return a, b
+
+
 def _rows(run):
     rows = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines()]
     return [{k: v for k, v in r.items() if k != "wall_time"} for r in rows]
@@ -192,11 +202,7 @@ def test_a_scheduled_shift_is_the_rollout_at_that_shift_and_moves_with_the_budge
 def test_a_scheduled_run_scores_each_generation_at_its_progress_and_resumes_bit_for_bit(tmp_path, capsys):
     args = [*BASE, "--reward-shift-end", "1.5", "--fall-penalty", "3", "--pair-step", "0.5", "--pair-agents", "2",
             "--pair-momentum", "0.5", "--centre-step", "0.5", "--pair-top", "1"]
-    _cli(capsys, *args, "--out", str(tmp_path / "a"))
-    (a,) = (tmp_path / "a").iterdir()
-    _cli(capsys, *args, "--time-limit", "1e-6", "--out", str(tmp_path / "b"))
-    (b,) = (tmp_path / "b").iterdir()
-    _cli(capsys, "--resume", str(b), "--time-limit", "100")
+    a, b = _straight_and_resumed(capsys, tmp_path, *args)
     rows = _rows(a)
     assert rows == _rows(b)
     settings = json.loads((a / "config.json").read_text())["settings"]

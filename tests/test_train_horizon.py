@@ -53,11 +53,7 @@ BASE = [*shaping.BASE, "--train-horizon", "40", "--init-scale", "0.3"]
 
 
 def test_a_run_with_a_horizon_reports_whole_episodes_and_resumes_bit_for_bit(tmp_path, capsys):
-    shaping._cli(capsys, *BASE, "--out", str(tmp_path / "a"))
-    (a,) = (tmp_path / "a").iterdir()
-    shaping._cli(capsys, *BASE, "--time-limit", "1e-6", "--out", str(tmp_path / "b"))
-    (b,) = (tmp_path / "b").iterdir()
-    shaping._cli(capsys, "--resume", str(b), "--time-limit", "100")
+    a, b = shaping._straight_and_resumed(capsys, tmp_path, *BASE)
     assert shaping._rows(a) == shaping._rows(b)
     saved = json.loads((a / "config.json").read_text())["settings"]
     assert saved["train_horizon"] == 40 and saved["episode_length"] == 100
