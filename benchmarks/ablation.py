@@ -512,6 +512,12 @@ VARIANTS.update({f"{_ANT_ENTRY}-{suffix}": {**VARIANTS[_ANT_ENTRY], **change} fo
     ("horizon-500", {"train_horizon": 500}),
     ("hidden-16", {"hidden": "16,16"}),
 )})
+# Every one of those screened at or below the entry (docs/locomotion.md). The entry's policies score ~1,500 a
+# 1,000 steps at the pace of their first 250 (archived ~150 a 250-step episode, shaped), yet 1,206 whole: some stop or
+# fall after the 250 steps training sees. Training and test episodes growing from 250 steps to the whole 1,000 over
+# the budget (--train-horizon-end): the early generations rank gaits as cheaply as the entry's, the late ones see
+# the episode the evaluation plays.
+VARIANTS[f"{_ANT_ENTRY}-horizon-to-1000"] = {**VARIANTS[_ANT_ENTRY], "train_horizon_end": 1000}
 
 
 def budget(task: str) -> int:
@@ -630,6 +636,7 @@ RECORDED_SETTINGS = (
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
+    "train_horizon_end",
 )
 
 
@@ -751,7 +758,10 @@ def _other(st: dict) -> str:
     if st.get("imitate_noise") not in (None, "relative"):
         out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b)"
                    + (" · layer RMS)" if st["imitate_noise"] == "layer" else ")"))
-    if st.get("train_horizon"):
+    if st.get("train_horizon_end"):
+        out.append(f"training and test episodes cut at {st.get('train_horizon') or st.get('episode_length')} steps "
+                   f"at the start, {st['train_horizon_end']} at the end of the budget")
+    elif st.get("train_horizon"):
         out.append(f"training and test episodes cut at {st['train_horizon']} steps")
     if st.get("fall_penalty"):
         out.append(f"a fall costs {st['fall_penalty']:g}")

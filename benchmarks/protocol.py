@@ -54,7 +54,8 @@ def summarise(task, run_parent: Path, wall_s: float, concurrent: int) -> dict:
     per_s = min(s["generations"]) / s["run_seconds"]
     # The fewest generations the budget allows: every episode (P agents + T tests + T re-tests) to its limit.
     episodes = cfg["settings"].get("episodes") or 1
-    horizon = cfg["settings"].get("train_horizon") or cfg["settings"]["episode_length"]
+    horizon = max(cfg["settings"].get("train_horizon") or cfg["settings"]["episode_length"],
+                  cfg["settings"].get("train_horizon_end") or 0)
     per_gen = steps_per_generation(ISLConfig(**cfg["isl_config"]), horizon, episodes)
     full_gens = budget / per_gen
     return {

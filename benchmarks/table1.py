@@ -300,8 +300,8 @@ def _pop_setup(task, algo, budget, seeds, quick):
     # ISL's default policy and rollout, one training episode per agent; ARS its own policy (linear,
     # from zeros, normalised observations, deterministic) and training shift, in the same rollout.
     rcfg = settings.rollout_config().replace(episodes=1)
-    if rcfg.reward_shift_end is not None:
-        raise ValueError(f"{task}: EA, OpenES and ARS take a constant training shift, not a scheduled one")
+    if rcfg.reward_shift_end is not None or rcfg.train_horizon_end:
+        raise ValueError(f"{task}: EA, OpenES and ARS take a constant training shift and horizon, not a scheduled one")
     hp = ars_hparams(task, quick) if algo == "ARS" else None
     if algo == "ARS":
         # theta is the weight matrix itself (ARS's steps and noise are in weight units).

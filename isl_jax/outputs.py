@@ -43,6 +43,8 @@ def metric_rows(metrics: dict, wall_time: float) -> list[dict]:
         row.update({k: _clean(m[k][g, s]) for k in METRIC_KEYS})
         if "reward_shift" in m:  # a scheduled shift (``RolloutConfig.reward_shift_end``)
             row["reward_shift"] = round(float(m["reward_shift"][g, s]), 6)
+        if "train_horizon" in m:  # a horizon that moves (``RolloutConfig.train_horizon_end``)
+            row["train_horizon"] = int(m["train_horizon"][g, s])
         row["best_style"] = STYLE_NAMES[int(m["best_style"][g, s])]
         row["wall_time"] = round(wall_time, 3)
         rows.append(row)

@@ -66,6 +66,11 @@ class RolloutConfig:
     # Training and test (selection) episodes end after this many steps; 0: ``episode_length``.
     # Reported evaluations (``true_reward``) always run the whole ``episode_length``.
     train_horizon: int = 0
+    # A horizon that moves over the run: training and test episodes end after a number of steps that
+    # moves linearly from the horizon above (``train_horizon``, else ``episode_length``) at the start of
+    # the env-step budget to this at its end (``horizon_at``); 0 keeps it constant. The compiled loop
+    # runs the longer of the two; a generation's episodes stop at its horizon (``play``'s ``limit``).
+    train_horizon_end: int = 0
     # Training fitness shaping: a training or test episode that the task ends before its horizon (a
     # fall) scores this much less, so a lunge that falls no longer outscores a gait that keeps going.
     # Reported returns (``true_reward``) carry no penalty.
@@ -78,6 +83,11 @@ class RolloutConfig:
             raise ValueError(
                 f"train_horizon must be an integer in [0, episode_length {self.episode_length}], "
                 f"got {self.train_horizon!r}"
+            )
+        end = self.train_horizon_end
+        if not isinstance(end, int) or isinstance(end, bool) or not 0 <= end <= self.episode_length:
+            raise ValueError(
+                f"train_horizon_end must be an integer in [0, episode_length {self.episode_length}], got {end!r}"
             )
         if self.exit_check is not None and (not isinstance(self.exit_check, int) or self.exit_check <= 0):
             raise ValueError(f"exit_check must be a positive integer or None, got {self.exit_check!r}")
@@ -110,8 +120,9 @@ class RolloutConfig:
 
     @property
     def horizon(self) -> int:
-        """The steps an episode of these settings runs at most (``train_horizon``, else the episode limit)."""
-        return self.train_horizon or self.episode_length
+        """The steps an episode of these settings runs at most (``train_horizon``, else the episode limit;
+        with ``train_horizon_end`` the longer of the two ends)."""
+        return max(self.train_horizon or self.episode_length, self.train_horizon_end)
 
 
 def policy_for(env, cfg: RolloutConfig) -> Policy:
@@ -144,7 +155,7 @@ def reward_terms(metrics: dict) -> tuple:
 
 
 def play(key, env, act, length: int, *, exit_check: int | None = None, unroll: int = 1, reward_shift: float = 0.0,
-         terms: bool = False, last_metrics: bool = False, watch=None, trace=None, skip=None) -> Episode:
+         terms: bool = False, last_metrics: bool = False, watch=None, trace=None, skip=None, limit=None) -> Episode:
     """The one episode loop every evaluator runs (training, tests, the final evaluation, replay,
     the benchmarks' baselines). ``k_reset, k_act = split(key)``; the env is reset from ``k_reset``
     and step t acts with ``act(fold_in(k_act, t), obs)``, so the action noise at step t does not
@@ -154,7 +165,9 @@ def play(key, env, act, length: int, *, exit_check: int | None = None, unroll: i
     ``update(acc, obs, alive)`` sees every observation acted on. ``trace(state, action)``: a
     pytree recorded at every step (the whole horizon: not with ``exit_check``). ``skip``: a bool
     scalar; True plays no step (return 0, steps 0): with ``exit_check`` a vmapped batch's loop
-    then waits only for the episodes that are played."""
+    then waits only for the episodes that are played. ``limit``: an int scalar (traced) <= ``length``,
+    the episode ends after that many steps (the loop still compiles ``length``; with ``exit_check``
+    it stops at the first block boundary past the limit)."""
     k_reset, k_act = jax.random.split(key)
     state = start = env.reset(k_reset)
     blocked = exit_check is not None and exit_check < length
@@ -169,6 +182,8 @@ def play(key, env, act, length: int, *, exit_check: int | None = None, unroll: i
         alive = ~done
         if blocked:  # the last block may overrun the episode limit
             alive = alive & (t < length)
+        if limit is not None:
+            alive = alive & (t < limit)
         if watch_update is not None:
             acc = watch_update(acc, state.obs, alive)
         action = act(jax.random.fold_in(k_act, t), state.obs)
@@ -191,7 +206,8 @@ def play(key, env, act, length: int, *, exit_check: int | None = None, unroll: i
 
         def cond(carry):
             inner, t0 = carry
-            return (t0 < length) & ~inner[3]
+            end = length if limit is None else jnp.minimum(length, limit)
+            return (t0 < end) & ~inner[3]
 
         def run_block(carry):
             inner, t0 = carry
@@ -219,12 +235,12 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=
 
 def episode_obs(
     key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=None, obs_stats=None, terms: bool = False,
-    skip=None,
+    skip=None, limit=None,
 ):
     """``episode`` that also returns the ObsStats of the observations the policy acted on (none
     for a test episode). With ``obs_stats`` the policy sees them normalised by those statistics.
     ``terms``: also return the episode's sum of each reward term (``reward_terms``), a dict.
-    ``skip``: see ``play``."""
+    ``skip``, ``limit``: see ``play``."""
     deterministic = cfg.deterministic if test is None or cfg.deterministic else test
     counted = ~jnp.asarray(deterministic if test is None else test | cfg.deterministic, bool)
     obs_size = policy.observation_size
@@ -238,10 +254,10 @@ def episode_obs(
         watch = (normalizer.moments_init(obs_size), update)
     out = play(key, env, agent_act(policy, flat, deterministic, obs_stats), cfg.horizon,
                exit_check=cfg.exit_check, unroll=cfg.unroll, reward_shift=cfg.reward_shift, terms=terms, watch=watch,
-               skip=skip)
+               skip=skip, limit=limit)
     ret = out.ret
     if cfg.fall_penalty:  # the episode ended before its horizon: the task terminated it
-        ret = ret - cfg.fall_penalty * (out.steps < cfg.horizon)
+        ret = ret - cfg.fall_penalty * (out.steps < (cfg.horizon if limit is None else limit))
     moments = out.watched if cfg.normalize_obs else normalizer.moments_init(obs_size)
     result = (ret, out.steps, normalizer.moments_stats(moments, shift))
     return (*result, out.terms) if terms else result
@@ -261,13 +277,14 @@ def agent_keys(key, n: int, cfg: RolloutConfig, test_mask: jax.Array | None = No
 
 
 def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None, obs_stats=None,
-             skip=None):
+             skip=None, limit=None):
     """Returns and true step counts of every agent: ``theta: [P, D] -> ([P], [P])``.
     ``test_mask: [P]`` bool marks test episodes (mean action) batched with training ones.
     With ``cfg.normalize_obs`` also the pooled ObsStats of the training episodes. ``skip``: a
-    bool scalar, True plays no episode (every return and step count 0; a finished seed's call)."""
+    bool scalar, True plays no episode (every return and step count 0; a finished seed's call).
+    ``limit``: an int scalar, every episode ends after that many steps (``horizon_at``)."""
     keys = agent_keys(key, theta.shape[0], cfg, test_mask)
-    out = evaluate_keys(keys, theta, env, cfg, test_mask, obs_stats, skip=skip)
+    out = evaluate_keys(keys, theta, env, cfg, test_mask, obs_stats, skip=skip, limit=limit)
     if not cfg.normalize_obs:
         return out
     returns, steps, stats = out
@@ -276,7 +293,7 @@ def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Arra
 
 def evaluate_keys(
     keys: jax.Array, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None, obs_stats=None,
-    terms: bool = False, skip=None,
+    terms: bool = False, skip=None, limit=None,
 ):
     """``evaluate`` with one key per agent (``keys: [P]``): what a device shard runs. With
     ``cfg.normalize_obs`` the third output holds every row's ObsStats (``[P]`` leaves).
@@ -292,10 +309,10 @@ def evaluate_keys(
 
     def run(key, flat, test=None):
         if cfg.episodes == 1:
-            return episode_obs(key, flat, env, policy, cfg, test, stats, terms, skip)
-        rets, steps, obs = jax.vmap(lambda k: episode_obs(k, flat, env, policy, cfg, test, stats, skip=skip))(
-            jax.random.split(key, cfg.episodes)
-        )
+            return episode_obs(key, flat, env, policy, cfg, test, stats, terms, skip, limit)
+        rets, steps, obs = jax.vmap(
+            lambda k: episode_obs(k, flat, env, policy, cfg, test, stats, skip=skip, limit=limit)
+        )(jax.random.split(key, cfg.episodes))
         return jnp.mean(rets), jnp.sum(steps), normalizer.merge_batch(obs)
 
     args = (keys, theta) if test_mask is None else (keys, theta, test_mask)
@@ -325,7 +342,8 @@ def test_cfg(cfg: RolloutConfig) -> RolloutConfig:
 def true_reward(cfg: RolloutConfig) -> RolloutConfig:
     """The settings of a reported evaluation: test episodes of the whole episode limit, scored by
     the task's own reward."""
-    return test_cfg(cfg).replace(reward_shift=0.0, reward_shift_end=None, train_horizon=0, fall_penalty=0.0)
+    return test_cfg(cfg).replace(reward_shift=0.0, reward_shift_end=None, train_horizon=0, train_horizon_end=0,
+                                 fall_penalty=0.0)
 
 
 def shift_at(cfg: RolloutConfig, progress) -> jax.Array:
@@ -335,6 +353,15 @@ def shift_at(cfg: RolloutConfig, progress) -> jax.Array:
         return jnp.asarray(cfg.reward_shift, jnp.float32)
     p = jnp.clip(jnp.asarray(progress, jnp.float32), 0.0, 1.0)
     return cfg.reward_shift + (cfg.reward_shift_end - cfg.reward_shift) * p
+
+
+def horizon_at(cfg: RolloutConfig, progress) -> jax.Array:
+    """The training and test episodes' horizon at budget ``progress`` (env steps / budget, clipped
+    to [0, 1]) with ``train_horizon_end``: from ``train_horizon`` (else the episode limit) moving
+    linearly to ``train_horizon_end``, rounded to a step (an int32 scalar)."""
+    start = cfg.train_horizon or cfg.episode_length
+    p = jnp.clip(jnp.asarray(progress, jnp.float32), 0.0, 1.0)
+    return jnp.round(start + (cfg.train_horizon_end - start) * p).astype(jnp.int32)
 
 
 def reshift(fn, extra, episodes: int):

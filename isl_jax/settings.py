@@ -268,6 +268,11 @@ class Settings:
         None, "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
         "--final-select, --eval and every reported return run whole episodes", kind="int",
     )
+    train_horizon_end: int = _field(
+        0, "a horizon that moves over the run: training and test episodes end after a number of steps moving "
+        "linearly from --train-horizon (0: the episode limit) at the start of the env-step budget to this at its "
+        "end (0: constant)"
+    )
     clock: tuple | None = _field(
         None, "the controller's clock: periods in steps, N,M,..; the policy observes sin and cos of 2 pi t / N "
         "for each (t the episode's step) beside the task's observation, so it can keep a rhythm (a gait); "
@@ -336,6 +341,10 @@ class Settings:
         if self.train_horizon is not None and (not isinstance(self.train_horizon, int)
                                                or isinstance(self.train_horizon, bool) or self.train_horizon < 0):
             raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {self.train_horizon!r}")
+        if (not isinstance(self.train_horizon_end, int) or isinstance(self.train_horizon_end, bool)
+                or self.train_horizon_end < 0):
+            raise SettingsError(f"train_horizon_end must be a non-negative integer (0: off), got "
+                                f"{self.train_horizon_end!r}")
         if self.clock is not None and any(not isinstance(p, int) or isinstance(p, bool) or p < 2 for p in self.clock):
             raise SettingsError(f"clock periods must be integers >= 2 (steps), got {self.clock!r}")
         if not (math.isfinite(self.fall_penalty) and self.fall_penalty >= 0):
@@ -386,9 +395,10 @@ class Settings:
             episode_length=self.episode_length or spec.episode_length,
             **preset,
         )
-        if out.train_horizon > out.episode_length:
-            raise SettingsError(f"train_horizon {out.train_horizon} is longer than the episode limit "
-                                f"{out.episode_length}")
+        for name in ("train_horizon", "train_horizon_end"):
+            if getattr(out, name) > out.episode_length:
+                raise SettingsError(f"{name} {getattr(out, name)} is longer than the episode limit "
+                                    f"{out.episode_length}")
         return out
 
     def isl_config(self) -> ISLConfig:
@@ -477,7 +487,7 @@ def _config(cls, settings: Settings, names: dict, **fixed):
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
-                       "final_select": 0, "train_horizon": 0, "leaders": 1,
+                       "final_select": 0, "train_horizon": 0, "train_horizon_end": 0, "leaders": 1,
                        "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
                        "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": ()}
 

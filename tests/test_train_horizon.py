@@ -6,6 +6,7 @@ import json
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 import test_shaping as shaping
 
 import isl_jax as isl
@@ -72,3 +73,65 @@ def test_a_horizon_longer_than_the_episode_or_negative_is_a_one_line_error(capsy
         assert run.main(["--env", "point", "--train-horizon", value]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "train_horizon" in err[0]
+
+
+def test_a_limit_ends_each_episode_where_that_horizon_would():
+    theta, key = jnp.concatenate([_small(), shaping._population(4)]), jax.random.key(5)
+    for exit_check in (None, 50, 7):  # one scan; blocks past the limit; a limit inside a block
+        cfg = RCFG.replace(exit_check=exit_check, reward_shift=0.25, fall_penalty=2.0)
+        moving = jax.jit(lambda k, t, h: rollout.fitness_fn(ENV, cfg.replace(train_horizon_end=100))(k, t, limit=h))
+        for horizon in (30, 64):
+            cut = jax.jit(rollout.fitness_fn(ENV, cfg.replace(train_horizon=horizon)))(key, theta)
+            got = moving(key, theta, jnp.int32(horizon))
+            for a, b in zip(jax.tree.leaves(got), jax.tree.leaves(cut), strict=True):
+                np.testing.assert_array_equal(a, b)
+            assert int(got[1].max()) == horizon
+
+
+def test_a_moving_horizon_goes_from_the_start_to_the_end_with_the_budget():
+    cfg = RCFG.replace(train_horizon=20, train_horizon_end=100)
+    assert cfg.horizon == 100  # the compiled loop's length: the longer end
+    assert [int(rollout.horizon_at(cfg, p)) for p in (0.0, 0.5, 0.26, 2.0)] == [20, 60, 41, 100]
+    shrinking = RCFG.replace(train_horizon_end=40)  # from the episode limit down
+    assert shrinking.horizon == 100 and int(rollout.horizon_at(shrinking, 0.25)) == 85
+    assert rollout.true_reward(cfg).train_horizon_end == 0 and rollout.true_reward(cfg).horizon == 100
+    for bad in (-1, 101, 2.5, True):
+        with pytest.raises(ValueError, match="train_horizon_end"):
+            RCFG.replace(train_horizon_end=bad)
+
+
+MOVING = [*shaping.BASE, "--train-horizon", "20", "--train-horizon-end", "60", "--init-scale", "0.3"]
+
+
+def test_a_run_with_a_moving_horizon_cuts_each_generation_at_its_progress_and_resumes_bit_for_bit(tmp_path, capsys):
+    a, b = shaping._straight_and_resumed(capsys, tmp_path, *MOVING)
+    rows = shaping._rows(a)
+    assert rows == shaping._rows(b)
+    assert json.loads((a / "config.json").read_text())["settings"]["train_horizon_end"] == 60
+    by_seed = {}
+    for r in rows:
+        by_seed.setdefault(r["seed"], []).append(r)
+    for seq in by_seed.values():
+        assert seq[0]["train_horizon"] == 20 and seq[-1]["train_horizon"] > 50
+        for before, r in zip(seq, seq[1:], strict=False):
+            assert r["train_horizon"] == round(20 + 40 * min(before["env_steps"] / 12000, 1.0))
+            # population, tests and re-tests (2 each), no episode past this generation's horizon
+            assert r["env_steps"] - before["env_steps"] <= (6 + 2 * 2) * r["train_horizon"]
+    summary = json.loads((a / "summary.json").read_text())
+    assert "moving to 60" in summary["best_test_return_note"] and summary["final_eval"]["length"]["mean"] > 60
+    # A horizon that does not move is the constant one: the same run, generation for generation.
+    runs = {}
+    for name, extra in (("fixed", ["--train-horizon-end", "40"]), ("constant", [])):
+        shaping._cli(capsys, *BASE, *extra, "--out", str(tmp_path / name))
+        (runs[name],) = (tmp_path / name).iterdir()
+    fixed = shaping._rows(runs["fixed"])
+    assert {r["train_horizon"] for r in fixed} == {40}
+    assert [{k: v for k, v in r.items() if k != "train_horizon"} for r in fixed] == shaping._rows(runs["constant"])
+
+
+def test_a_moving_horizon_past_the_episode_is_a_one_line_error(capsys):
+    for value in ("101", "-1"):
+        capsys.readouterr()
+        assert run.main(["--env", "point", "--train-horizon-end", value]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "train_horizon_end" in err[0]
