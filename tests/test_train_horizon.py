@@ -79,10 +79,10 @@ def test_a_limit_ends_each_episode_where_that_horizon_would():
     theta, key = jnp.concatenate([_small(), shaping._population(4)]), jax.random.key(5)
     for exit_check in (None, 50, 7):  # one scan; blocks past the limit; a limit inside a block
         cfg = RCFG.replace(exit_check=exit_check, reward_shift=0.25, fall_penalty=2.0)
-        moving = jax.jit(lambda k, t, h: rollout.fitness_fn(ENV, cfg.replace(train_horizon_end=100))(k, t, limit=h))
+        moving = jax.jit(rollout.fitness_fn(ENV, cfg.replace(train_horizon_end=100)))
         for horizon in (30, 64):
             cut = jax.jit(rollout.fitness_fn(ENV, cfg.replace(train_horizon=horizon)))(key, theta)
-            got = moving(key, theta, jnp.int32(horizon))
+            got = moving(key, theta, limit=jnp.int32(horizon))
             for a, b in zip(jax.tree.leaves(got), jax.tree.leaves(cut), strict=True):
                 np.testing.assert_array_equal(a, b)
             assert int(got[1].max()) == horizon
