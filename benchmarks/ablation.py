@@ -518,6 +518,8 @@ VARIANTS.update({f"{_ANT_ENTRY}-{suffix}": {**VARIANTS[_ANT_ENTRY], **change} fo
 # the budget (--train-horizon-end): the early generations rank gaits as cheaply as the entry's, the late ones see
 # the episode the evaluation plays.
 VARIANTS[f"{_ANT_ENTRY}-horizon-to-1000"] = {**VARIANTS[_ANT_ENTRY], "train_horizon_end": 1000}
+# With the clock of 20 steps as well (a rhythm that the longer episodes can hold).
+VARIANTS[f"{_ANT_ENTRY}-horizon-to-1000-clock-20"] = {**VARIANTS[f"{_ANT_ENTRY}-horizon-to-1000"], "clock": "20"}
 # A 16-16 MLP screened lower (940 at 1M, forward 107). The centre's step from a running average of its pairs'
 # estimates (--pair-momentum 0.9: the same mean step, the noise of a generation's 20 pairs averaged over ~19
 # generations' worth), at ARS's step and twice it.
