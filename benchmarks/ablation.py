@@ -520,6 +520,11 @@ VARIANTS.update({f"{_ANT_ENTRY}-{suffix}": {**VARIANTS[_ANT_ENTRY], **change} fo
 VARIANTS[f"{_ANT_ENTRY}-horizon-to-1000"] = {**VARIANTS[_ANT_ENTRY], "train_horizon_end": 1000}
 # With the clock of 20 steps as well (a rhythm that the longer episodes can hold).
 VARIANTS[f"{_ANT_ENTRY}-horizon-to-1000-clock-20"] = {**VARIANTS[f"{_ANT_ENTRY}-horizon-to-1000"], "clock": "20"}
+# The entry's archived score plateaus from 3M on at a constant step and noise, as SGD's loss does at a constant rate:
+# the imitation range (ARS's noise, and with it the centre's step, E x the pairs' noise) narrowing with the learning
+# step's schedule (--imitate-schedule alpha: slowly at first, to ~0 at the budget's end), alone and with the horizon.
+VARIANTS.update({f"{name}-anneal": {**VARIANTS[name], "imitate_schedule": "alpha"}
+                 for name in (_ANT_ENTRY, f"{_ANT_ENTRY}-horizon-to-1000")})
 # A 16-16 MLP screened lower (940 at 1M, forward 107). The centre's step from a running average of its pairs'
 # estimates (--pair-momentum 0.9: the same mean step, the noise of a generation's 20 pairs averaged over ~19
 # generations' worth), at ARS's step and twice it.
