@@ -287,6 +287,14 @@ def isl_summary(rec: dict) -> dict:
 # EA (evosax SimpleGA) and OpenES: jitted chunks, checkpointed.
 
 
+def ars_rollout(rcfg, hp: dict):
+    """ARS's rollout from ISL's: its own policy (theta the weight matrix of a linear policy, so ARS's
+    steps and noise are in weight units; observation normalisation; the mean action), its own shift
+    and whole episodes (ISL's training horizon is ISL's, not ARS's protocol)."""
+    return rcfg.replace(hidden=(), param="plain", output_gain=1.0, normalize_obs=True, noise="none",
+                        reward_shift=hp["reward_shift"], train_horizon=0, train_horizon_end=0)
+
+
 def _pop_setup(task, algo, budget, seeds, quick):
     import evosax.algorithms as ea
     import jax
@@ -300,13 +308,11 @@ def _pop_setup(task, algo, budget, seeds, quick):
     # ISL's default policy and rollout, one training episode per agent; ARS its own policy (linear,
     # from zeros, normalised observations, deterministic) and training shift, in the same rollout.
     rcfg = settings.rollout_config().replace(episodes=1)
-    if rcfg.reward_shift_end is not None or rcfg.train_horizon_end:
-        raise ValueError(f"{task}: EA, OpenES and ARS take a constant training shift and horizon, not a scheduled one")
+    if rcfg.reward_shift_end is not None:
+        raise ValueError(f"{task}: EA, OpenES and ARS take a constant training shift, not a scheduled one")
     hp = ars_hparams(task, quick) if algo == "ARS" else None
     if algo == "ARS":
-        # theta is the weight matrix itself (ARS's steps and noise are in weight units).
-        rcfg = rcfg.replace(hidden=(), param="plain", output_gain=1.0, normalize_obs=True, noise="none",
-                            reward_shift=hp["reward_shift"])
+        rcfg = ars_rollout(rcfg, hp)
     env = settings.make_env()
     policy = rollout.policy_for(env, rcfg)
     fit = rollout.fitness_fn(env, rcfg)
@@ -340,7 +346,9 @@ def _pop_setup(task, algo, budget, seeds, quick):
         active = c["steps"] < budget
         # A seed past its budget plays no episode: vmapped beside it, the others' early exit then
         # waits only for their own episodes (their numbers are the same either way).
-        out = fit(k_eval, x, obs_stats=c["stats"] if rcfg.normalize_obs else None, skip=~active)
+        # ISL's moving horizon (``--train-horizon-end``), at this seed's budget progress, as ISL's runs have it.
+        limit = {"limit": rollout.horizon_at(rcfg, c["steps"] / budget)} if rcfg.train_horizon_end else {}
+        out = fit(k_eval, x, obs_stats=c["stats"] if rcfg.normalize_obs else None, skip=~active, **limit)
         returns, used = out[0], out[1]
         stats = normalizer.merge(c["stats"], out[2]) if rcfg.normalize_obs else c["stats"]  # (unused then)
         returns = jnp.where(jnp.isfinite(returns), returns, -jnp.inf)

@@ -360,3 +360,31 @@ def test_a_population_cell_saved_with_another_policy_starts_again(tmp_path):
                                    "leaves": [x * 0 + 1e3 for x in saved["leaves"]]}))
     again = table1.run_population("point", "ARS", budget, 2, tmp_path, 1e9, True)
     assert again["final_eval"]["per_seed_mean"] == fresh["final_eval"]["per_seed_mean"]
+
+
+def test_ars_plays_whole_episodes_and_ea_plays_isls_moving_horizon(monkeypatch):
+    """ARS keeps its own protocol (whole episodes) whatever ISL's training horizon; EA and OpenES act
+    with ISL's rollout, a moving horizon included: each generation's episodes end at the horizon of
+    its seed's budget progress."""
+    import jax
+    import jax.numpy as jnp
+
+    from isl_jax import rollout
+    from isl_jax.settings import Settings
+
+    cut = rollout.RolloutConfig(episode_length=50, train_horizon=20, train_horizon_end=40)
+    ars = table1.ars_rollout(cut, table1.ars_hparams("point", True))
+    assert (ars.train_horizon, ars.train_horizon_end, ars.horizon, ars.hidden) == (0, 0, 50, ())
+    real = Settings.rollout_config
+    monkeypatch.setattr(Settings, "rollout_config",
+                        lambda self, **kw: real(self, **kw).replace(train_horizon=20, train_horizon_end=40))
+    budget = 10**6
+    _, rcfg, _, init, gen, _, _, pop = table1._pop_setup("point", "EA", budget, 1, True)
+    step = jax.jit(jax.vmap(lambda c: gen(c, None)[0]))
+    carry = jax.vmap(init)(jax.random.key(0)[None])
+    # Small weights: every agent stays in the square, so each episode runs to its horizon.
+    carry = dict(carry, es=carry["es"].replace(population=0.01 * carry["es"].population))
+    for progress, horizon in ((0.0, 20), (0.5, 30), (1.0 - 1e-7, 40)):
+        start = dict(carry, steps=jnp.full((1,), int(progress * budget), jnp.int32))
+        after = step(start)
+        assert int(after["steps"][0] - start["steps"][0]) == pop * horizon
