@@ -28,8 +28,8 @@ definition, issue I's default (64-64 tanh, ``fan_in`` parameterisation, output g
 observation normalisation, deterministic training episodes, common start states per generation),
 and start from theta ~ N(0, 1). Every episode an algorithm runs to choose its returned policy counts
 against its budget (ISL's test episodes; EA's and OpenES's training episodes); the harness's curve
-points count for nobody. ARS acts with its own policy (linear from zeros, observation normalisation)
-and the ARS paper's per-task settings and training shift (``ARS_HPARAMS``), in the same rollout.
+points count for nobody. ARS acts with its own policy (linear from zeros, observation normalisation),
+whole episodes and the ARS paper's per-task settings and training shift (``ARS_HPARAMS``), in the same rollout.
 PPO and SAC are brax's trainers with brax's published hyperparameters and networks; DDPG is
 ``benchmarks/baselines/ddpg.py``.
 """
