@@ -195,19 +195,30 @@ def ran_column_settings(task: str, algo: str, rec: dict, quick: bool = False) ->
 # What EA and OpenES take from ISL's default settings (their policy and training fitness), with the
 # values cells recorded before a setting was listed ran with.
 POP_POLICY = {"param": None, "output_gain": None, "normalize_obs": None, "common_keys": None,
-              "hidden": [64, 64], "reward_shift": 0.0}
+              "hidden": [64, 64], "reward_shift": 0.0, "clock": []}
 
 
-def _policy_of(rcfg) -> dict:
-    """The ``POP_POLICY`` entries of a rollout config, as a record lists them."""
-    return {k: list(getattr(rcfg, k)) if k == "hidden" else getattr(rcfg, k) for k in POP_POLICY}
+def _policy_of(rcfg, clock=()) -> dict:
+    """The ``POP_POLICY`` entries of a rollout config and the controller's clock, as a record lists them."""
+    out = {k: list(getattr(rcfg, k)) if k == "hidden" else getattr(rcfg, k) for k in POP_POLICY if k != "clock"}
+    return {**out, "clock": list(clock)}
+
+
+def _pop_settings_today(task: str, algo: str, quick: bool):
+    """The settings a population cell takes from ISL's: ISL's own for EA and OpenES; ARS's without the
+    controller's clock (ARS acts with its own policy of the task's observation alone)."""
+    import dataclasses
+
+    from isl_jax.settings import Settings
+
+    settings = Settings(env=task, episode_length=50 if quick else None).resolved()
+    return dataclasses.replace(settings, clock=()) if algo == "ARS" else settings
 
 
 def pop_policy(task: str, quick: bool = False) -> dict:
     """The policy definition and training fitness EA and OpenES run on ``task`` today: ISL's."""
-    from isl_jax.settings import Settings
-
-    return _policy_of(Settings(env=task, episode_length=50 if quick else None).resolved().rollout_config())
+    settings = _pop_settings_today(task, "EA", quick)
+    return _policy_of(settings.rollout_config(), settings.clock)
 
 
 def _as_ran(listed: dict, today: dict) -> dict:
@@ -302,10 +313,9 @@ def _pop_setup(task, algo, budget, seeds, quick):
     import optax
 
     from isl_jax import normalizer, rollout
-    from isl_jax.settings import Settings
 
-    settings = Settings(env=task, episode_length=50 if quick else None).resolved()
-    # ISL's default policy and rollout, one training episode per agent; ARS its own policy (linear,
+    settings = _pop_settings_today(task, algo, quick)
+    # ISL's default policy and rollout (its clock too), one training episode per agent; ARS its own policy (linear,
     # from zeros, normalised observations, deterministic) and training shift, in the same rollout.
     rcfg = settings.rollout_config().replace(episodes=1)
     if rcfg.reward_shift_end is not None:
@@ -400,7 +410,7 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
     chunk = max(1, gens_total // 20)
     keys = jax.vmap(lambda i: jax.random.fold_in(jax.random.key(0), i))(jnp.arange(seeds))
     carry = jax.vmap(init)(keys)
-    policy = _policy_of(rcfg)
+    policy = _policy_of(rcfg, _pop_settings_today(task, algo, quick).clock)
     saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0, "budget": budget, "policy": policy}
     if ckpt.is_file():
         old = pickle.loads(ckpt.read_bytes())
