@@ -530,6 +530,14 @@ VARIANTS.update({f"{name}-anneal": {**VARIANTS[name], "imitate_schedule": "alpha
 # generations' worth), at ARS's step and twice it.
 VARIANTS.update({f"{_ANT_ENTRY}-mom-0.9{suffix}": {**VARIANTS[_ANT_ENTRY], "pair_momentum": 0.9, **change}
                  for suffix, change in (("", {}), ("-step-0.03", {"centre_step": 0.03 / 0.025}))})
+# At 6M x 5 the clock of 20 steps (1,341, forward 579) beat the entry (1,206) and became ant's entry; the growing
+# horizon (1,177), momentum (841 at 1M) and the MLP (940 at 1M) did not. Around the clock's entry: the annealed
+# imitation range (999 against 972 at 1M without the clock: more steps upright) and a clock of two periods.
+_ANT_CLOCK_ENTRY = f"{_ANT_ENTRY}-clock-20"
+VARIANTS.update({
+    f"{_ANT_CLOCK_ENTRY}-anneal": {**VARIANTS[_ANT_CLOCK_ENTRY], "imitate_schedule": "alpha"},
+    f"{_ANT_ENTRY}-clock-10-20": {**VARIANTS[_ANT_ENTRY], "clock": "10,20"},
+})
 
 
 def budget(task: str) -> int:
