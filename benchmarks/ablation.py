@@ -785,6 +785,8 @@ def _other(st: dict) -> str:
         out.append(f"training and test episodes cut at {st['train_horizon']} steps")
     if st.get("fall_penalty"):
         out.append(f"a fall costs {st['fall_penalty']:g}")
+    if st.get("clock"):
+        out.append(f"a clock of {', '.join(str(p) for p in st['clock'])} steps (sin, cos)")
     if st.get("beta") not in (None, 1.5):
         out.append(f"Lévy β {st['beta']:g}")
     if st.get("leaders") not in (None, 1):
