@@ -339,13 +339,10 @@ class Settings:
         if self.final_select is not None and (not isinstance(self.final_select, int)
                                               or isinstance(self.final_select, bool) or self.final_select < 0):
             raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
-        if self.train_horizon is not None and (not isinstance(self.train_horizon, int)
-                                               or isinstance(self.train_horizon, bool) or self.train_horizon < 0):
-            raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {self.train_horizon!r}")
-        if (not isinstance(self.train_horizon_end, int) or isinstance(self.train_horizon_end, bool)
-                or self.train_horizon_end < 0):
-            raise SettingsError(f"train_horizon_end must be a non-negative integer (0: off), got "
-                                f"{self.train_horizon_end!r}")
+        for name in ("train_horizon", "train_horizon_end"):
+            value = getattr(self, name)
+            if value is not None and (not isinstance(value, int) or isinstance(value, bool) or value < 0):
+                raise SettingsError(f"{name} must be a non-negative integer (0: off), got {value!r}")
         if self.clock is not None and any(not isinstance(p, int) or isinstance(p, bool) or p < 2 for p in self.clock):
             raise SettingsError(f"clock periods must be integers >= 2 (steps), got {self.clock!r}")
         if not (math.isfinite(self.fall_penalty) and self.fall_penalty >= 0):

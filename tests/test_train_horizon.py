@@ -67,12 +67,13 @@ def test_a_run_with_a_horizon_reports_whole_episodes_and_resumes_bit_for_bit(tmp
     assert shaping._rows(c) != shaping._rows(a)
 
 
-def test_a_horizon_longer_than_the_episode_or_negative_is_a_one_line_error(capsys):
+@pytest.mark.parametrize("name", ["train_horizon", "train_horizon_end"])
+def test_a_horizon_longer_than_the_episode_or_negative_is_a_one_line_error(capsys, name):
     for value in ("101", "-1"):
         capsys.readouterr()
-        assert run.main(["--env", "point", "--train-horizon", value]) == 2
+        assert run.main(["--env", "point", "--" + name.replace("_", "-"), value]) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and "train_horizon" in err[0]
+        assert len(err) == 1 and name in err[0]
 
 
 def test_a_limit_ends_each_episode_where_that_horizon_would():
@@ -127,11 +128,3 @@ def test_a_run_with_a_moving_horizon_cuts_each_generation_at_its_progress_and_re
     fixed = shaping._rows(runs["fixed"])
     assert {r["train_horizon"] for r in fixed} == {40}
     assert [{k: v for k, v in r.items() if k != "train_horizon"} for r in fixed] == shaping._rows(runs["constant"])
-
-
-def test_a_moving_horizon_past_the_episode_is_a_one_line_error(capsys):
-    for value in ("101", "-1"):
-        capsys.readouterr()
-        assert run.main(["--env", "point", "--train-horizon-end", value]) == 2
-        err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and "train_horizon_end" in err[0]
