@@ -538,6 +538,9 @@ VARIANTS.update({
     f"{_ANT_CLOCK_ENTRY}-anneal": {**VARIANTS[_ANT_CLOCK_ENTRY], "imitate_schedule": "alpha"},
     f"{_ANT_ENTRY}-clock-10-20": {**VARIANTS[_ANT_ENTRY], "clock": "10,20"},
 })
+# The clock of 10 steps (2 Hz) passed the 20's archived score from 2M on (172 against 143 at 2M, 238 against 185 at
+# 4M, shaped): a faster rhythm, a faster gait. A period of 7 steps (~2.9 Hz).
+VARIANTS[f"{_ANT_ENTRY}-clock-7"] = {**VARIANTS[_ANT_ENTRY], "clock": "7"}
 
 
 def budget(task: str) -> int:
