@@ -539,8 +539,10 @@ VARIANTS.update({
     f"{_ANT_ENTRY}-clock-10-20": {**VARIANTS[_ANT_ENTRY], "clock": "10,20"},
 })
 # The clock of 10 steps (2 Hz) passed the 20's archived score from 2M on (172 against 143 at 2M, 238 against 185 at
-# 4M, shaped): a faster rhythm, a faster gait. A period of 7 steps (~2.9 Hz).
-VARIANTS[f"{_ANT_ENTRY}-clock-7"] = {**VARIANTS[_ANT_ENTRY], "clock": "7"}
+# 4M, shaped): a faster rhythm, a faster gait. Periods of 7 and 5 steps (~2.9 and 4 Hz),
+# and 5 and 10 together.
+VARIANTS.update({f"{_ANT_ENTRY}-clock-{c.replace(',', '-')}": {**VARIANTS[_ANT_ENTRY], "clock": c}
+                 for c in ("7", "5", "5,10")})
 
 
 def budget(task: str) -> int:
