@@ -543,6 +543,13 @@ VARIANTS.update({
 # and 5 and 10 together.
 VARIANTS.update({f"{_ANT_ENTRY}-clock-{c.replace(',', '-')}": {**VARIANTS[_ANT_ENTRY], "clock": c}
                  for c in ("7", "5", "5,10")})
+# The 10-step clock at 6M (1,436, forward 839, 820 steps an episode): its ants that do not finish flip over on their
+# backs within their first 30 steps (3 of 40 fresh episodes of the run's best policy; the rest walk all 1,000 steps).
+# A training or test episode that ends before its horizon scored 300 lower (--fall-penalty; a flip costs the
+# 250-step fitness ~200 already, out of ~240 for a walk).
+_ANT_CLOCK_10 = f"{_ANT_ENTRY}-clock-10"
+VARIANTS.update({f"{_ANT_CLOCK_10}-fall-{x}": {**VARIANTS[_ANT_CLOCK_10], "fall_penalty": float(x)}
+                 for x in (300, 1000)})
 
 
 def budget(task: str) -> int:
