@@ -1,6 +1,7 @@
-"""What each seed's returned policy does on a planar task (halfcheetah, hopper, walker2d): its torso's pitch
-and forward speed over fresh episodes (the final evaluation's keys, mean action), so that a slow return
-reads as a slow upright gait, a flip (running on its back) or a fall.
+"""What each seed's returned policy does on a locomotion task: its torso's tilt and forward speed over fresh
+episodes (the final evaluation's keys, mean action), so that a slow return reads as a slow upright gait, a flip
+(running on its back) or a fall; and for the episodes the task ends early, when they end and whether on the back.
+Planar tasks (halfcheetah, hopper, walker2d) tilt by their pitch; ant by the angle of its torso's up axis.
 
     python -m benchmarks.gait --run RUN_DIR --out results/gait-<env>-<device>.json
 """
@@ -19,6 +20,13 @@ from isl_jax import rollout, train
 from isl_jax import run as cli
 
 PLANAR = ("halfcheetah", "hopper", "walker2d")  # q[0] the root's x, q[2] its pitch (rooty)
+FREE = ("ant",)  # a free joint: q[0:3] the torso's position, q[3:7] its orientation (w, x, y, z)
+
+
+def tilt(q):
+    """The torso's angle from upright (rad; > pi/2 on its back): planar tasks' pitch, a free body's up axis."""
+    x, y = q[4], q[5]
+    return jax.numpy.arccos(jax.numpy.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0))
 
 
 def main(argv=None) -> int:
@@ -29,8 +37,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     settings, env, trainer, carry = cli.load_run(Path(args.run))
-    if settings.env not in PLANAR:
-        raise SystemExit(f"gait: {settings.env} is not a planar task ({', '.join(PLANAR)})")
+    if settings.env not in PLANAR + FREE:
+        raise SystemExit(f"gait: {settings.env} is not a locomotion task ({', '.join(PLANAR + FREE)})")
+    angle = (lambda q: jax.numpy.abs(q[2])) if settings.env in PLANAR else tilt
     archive = carry.isl.archive
     seeds = archive.test_fitness.shape[0]
     cfg, policy = rollout.true_reward(trainer.rollout_cfg), trainer.policy
@@ -40,7 +49,8 @@ def main(argv=None) -> int:
         act = rollout.agent_act(policy, theta, True, stats if cfg.normalize_obs else None)
 
         def one(k):
-            ep = rollout.play(k, env, act, length, trace=lambda s, _: (s.pipeline_state.q[2], s.pipeline_state.qd[0]))
+            pose = lambda s, _: (angle(s.pipeline_state.q), s.pipeline_state.qd[0])  # noqa: E731
+            ep = rollout.play(k, env, act, length, trace=pose)
             return ep.ret, ep.steps, ep.trace
 
         return jax.vmap(one)(rollout.agent_keys(key, args.episodes, cfg))
@@ -55,18 +65,27 @@ def main(argv=None) -> int:
         window[:, : args.skip] = False
         mean = lambda x, w=window: float((x * w).sum() / max(w.sum(), 1))  # noqa: E731
         per_episode = (speed[s] * window).sum(1) / np.maximum(window.sum(1), 1)
+        early = steps[s] < length
+        last = pitch[s][np.arange(args.episodes), np.maximum(steps[s], 1) - 1]  # the tilt at each episode's end
         per_seed.append({"return": float(returns[s].mean()), "length": float(steps[s].mean()),
-                         "pitch_mean": mean(pitch[s]), "flipped_share": mean(np.abs(pitch[s]) > math.pi / 2),
-                         "speed_mean": mean(speed[s]), "speed_per_episode_std": float(per_episode.std())})
+                         "tilt_mean": mean(pitch[s]), "flipped_share": mean(pitch[s] > math.pi / 2),
+                         "speed_mean": mean(speed[s]), "speed_per_episode_std": float(per_episode.std()),
+                         "ended_early": int(early.sum()),
+                         "ended_early_on_back": int((early & (last > math.pi / 2)).sum()),
+                         "ended_early_steps": [int(x) for x in steps[s][early]]})
     result = {"run": str(args.run), "env": settings.env, "device": jax.devices()[0].platform,
               "episodes": args.episodes, "skip": args.skip, "per_seed": per_seed,
               "note": "each seed's returned policy on episodes from the final evaluation's per-seed keys, mean action; "
-                      "pitch: the root's rotation about y (rad, 0 upright, |pitch| > pi/2 on its back); speed: the "
-                      "root's x velocity (m/s); both averaged over the alive steps after the first `skip`"}
+                      "tilt: the torso's angle from upright (rad; planar tasks: |pitch|, the root's rotation about y; "
+                      "ant: the angle of the torso's up axis from the world's; > pi/2 on its back); speed: the "
+                      "root's x velocity (m/s); both averaged over the alive steps after the first `skip`; "
+                      "ended_early: episodes the task ended before their length, ended_early_on_back: of them, "
+                      "those on the torso's back at the last step, ended_early_steps: their lengths"}
     Path(args.out).write_text(json.dumps(result, indent=1))
     for s, r in enumerate(per_seed):
-        print(s, f"return {r['return']:.0f}, length {r['length']:.0f}, pitch {r['pitch_mean']:.2f} rad, "
-              f"on its back {r['flipped_share']:.0%}, speed {r['speed_mean']:.2f} m/s")
+        print(s, f"return {r['return']:.0f}, length {r['length']:.0f}, tilt {r['tilt_mean']:.2f} rad, "
+              f"on its back {r['flipped_share']:.0%}, speed {r['speed_mean']:.2f} m/s, ended early "
+              f"{r['ended_early']} ({r['ended_early_on_back']} on the back)")
     return 0
 
 
