@@ -72,7 +72,9 @@ def main(argv=None) -> int:
                          "speed_mean": mean(speed[s]), "speed_per_episode_std": float(per_episode.std()),
                          "ended_early": int(early.sum()),
                          "ended_early_on_back": int((early & (last > math.pi / 2)).sum()),
-                         "ended_early_steps": [int(x) for x in steps[s][early]]})
+                         "ended_early_steps": [int(x) for x in steps[s][early]],
+                         "return_full_length": float(returns[s][~early].mean()) if (~early).any() else None,
+                         "return_ended_early": float(returns[s][early].mean()) if early.any() else None})
     result = {"run": str(args.run), "env": settings.env, "device": jax.devices()[0].platform,
               "episodes": args.episodes, "skip": args.skip, "per_seed": per_seed,
               "note": "each seed's returned policy on episodes from the final evaluation's per-seed keys, mean action; "
@@ -80,7 +82,9 @@ def main(argv=None) -> int:
                       "ant: the angle of the torso's up axis from the world's; > pi/2 on its back); speed: the "
                       "root's x velocity (m/s); both averaged over the alive steps after the first `skip`; "
                       "ended_early: episodes the task ended before their length, ended_early_on_back: of them, "
-                      "those on the torso's back at the last step, ended_early_steps: their lengths"}
+                      "those on the torso's back at the last step, ended_early_steps: their lengths; "
+                      "return_full_length and return_ended_early: the mean return of the episodes that ran their "
+                      "length and of the others"}
     Path(args.out).write_text(json.dumps(result, indent=1))
     for s, r in enumerate(per_seed):
         print(s, f"return {r['return']:.0f}, length {r['length']:.0f}, tilt {r['tilt_mean']:.2f} rad, "
