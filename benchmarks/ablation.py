@@ -550,6 +550,14 @@ VARIANTS.update({f"{_ANT_ENTRY}-clock-{c.replace(',', '-')}": {**VARIANTS[_ANT_E
 _ANT_CLOCK_10 = f"{_ANT_ENTRY}-clock-10"
 VARIANTS.update({f"{_ANT_CLOCK_10}-fall-{x}": {**VARIANTS[_ANT_CLOCK_10], "fall_penalty": float(x)}
                  for x in (300, 1000)})
+# The penalty of 300 slowed learning from the start (archived 69 at 2M against 172; the population's mean fitness
+# below 0: most of its 20 pairs fall) and was stopped. The 10-step clock's archived score still climbs at 6M (217 at
+# 4M, 276 at 5.9M, shaped) where the 20-step one's is flat from 3M on: the budget limits it. More progress a step:
+# the centre's step at 0.025 (E 1.0, 1.67 x ARS's 0.015), or 150-step episodes (~1.6 x the generations).
+VARIANTS.update({f"{_ANT_CLOCK_10}-{suffix}": {**VARIANTS[_ANT_CLOCK_10], **change} for suffix, change in (
+    ("step-0.025", {"centre_step": 0.025 / 0.025}),
+    ("horizon-150", {"train_horizon": 150}),
+)})
 
 
 def budget(task: str) -> int:
