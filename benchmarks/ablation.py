@@ -558,6 +558,8 @@ VARIANTS.update({f"{_ANT_CLOCK_10}-{suffix}": {**VARIANTS[_ANT_CLOCK_10], **chan
     ("step-0.025", {"centre_step": 0.025 / 0.025}),
     ("horizon-150", {"train_horizon": 150}),
 )})
+# The larger step left the first policies falling (seed 0: 0.26M steps in 100 generations against 0.73M, archived
+# ~22 against 97) and was stopped at 0.36M.
 
 
 def budget(task: str) -> int:
