@@ -482,7 +482,7 @@ _ANT_CLOCK_BASES = (
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-archive-10-select-20-horizon-250"
     "-centre-plain-pop-42",
 )
-_ANT_ENTRY = _ANT_CLOCK_BASES[1]  # ant's default entry from its 6M cell to the clock's (f"{_ANT_ENTRY}-clock-20")
+_ANT_ENTRY = _ANT_CLOCK_BASES[1]  # ant's default entry from its 6M cell to the clocks' (-clock-20, then -clock-10)
 VARIANTS.update({f"{name}-clock-{c}": {**VARIANTS[name], "clock": c} for name in _ANT_CLOCK_BASES
                  for c in ("10", "20")})
 # Neither clock helped at 1M (centre 909 against 972, selection 926 against the base's archive). The centre cell of

@@ -171,9 +171,9 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     with pytest.raises(ValueError, match=r"pair_top \(30\) must be <= the pairs' count \(4\)"):  # one line, exit 2
         Settings(env="walker2d", pop=10, split=(1, 8, 1)).resolved().isl_config()
     # Ant's entry: the centre over 20 pairs (the best 10), the shift of 0.9, the selection, 250-step episodes and
-    # a clock of 20 steps; a flag takes the clock off, and the paper's preset has none.
+    # a clock of 10 steps; a flag takes the clock off, and the paper's preset has none.
     ant = Settings(env="ant").resolved()
-    assert ant.clock == (20,) and Settings(env="ant", clock=()).resolved().clock == ()
+    assert ant.clock == (10,) and Settings(env="ant", clock=()).resolved().clock == ()
     assert Settings(env="ant", preset="paper").resolved().clock == ()
     assert Settings(env="hopper").resolved().clock == ()
     assert (ant.pop, ant.split, ant.centre_step, ant.pair_top, ant.reward_shift, ant.train_horizon) == (

@@ -111,13 +111,13 @@ def test_ea_and_openes_cells_run_again_once_the_policy_they_take_from_isl_change
     assert table1.current_cell(today, "hopper", "EA") is not None
     # Ant's controller has a clock: a cell that acted without it (listing none) runs again; ARS, with its own
     # policy of the task's observation alone, plays without it.
-    assert table1.pop_policy("ant")["clock"] == [20] and table1.pop_policy("hopper")["clock"] == []
+    assert table1.pop_policy("ant")["clock"] == [10] and table1.pop_policy("hopper")["clock"] == []
     unclocked = {k: v for k, v in table1.pop_policy("ant").items() if k != "clock"}
     assert table1.current_cell({"cells": {"ant": {"EA": {**cell, "settings": unclocked}}}}, "ant", "EA") is None
     assert table1.current_cell({"cells": {"ant": {"EA": {**cell, "settings": table1.pop_policy("ant")}}}},
                                "ant", "EA") is not None
     assert table1._pop_settings_today("ant", "ARS", False).clock == ()
-    assert table1._pop_settings_today("ant", "OpenES", False).clock == (20,)
+    assert table1._pop_settings_today("ant", "OpenES", False).clock == (10,)
 
 
 def test_table1_refuses_unknown_names(capsys):
