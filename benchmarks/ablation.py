@@ -538,18 +538,16 @@ VARIANTS.update({
     f"{_ANT_CLOCK_ENTRY}-anneal": {**VARIANTS[_ANT_CLOCK_ENTRY], "imitate_schedule": "alpha"},
     f"{_ANT_ENTRY}-clock-10-20": {**VARIANTS[_ANT_ENTRY], "clock": "10,20"},
 })
-# The clock of 10 steps (2 Hz) passed the 20's archived score from 2M on (172 against 143 at 2M, 238 against 185 at
-# 4M, shaped): a faster rhythm, a faster gait. Periods of 7 and 5 steps (~2.9 and 4 Hz),
-# and 5 and 10 together.
+# The clock of 10 steps (2 Hz) passed the 20's archived score from 2M on (172 against 143 at 2M, 217 against 185 at
+# 4M, shaped): a faster rhythm, a faster gait. A period of 7 steps (~2.9 Hz), and 5 and 10 together.
 VARIANTS.update({f"{_ANT_ENTRY}-clock-{c.replace(',', '-')}": {**VARIANTS[_ANT_ENTRY], "clock": c}
-                 for c in ("7", "5", "5,10")})
-# The 10-step clock at 6M (1,436, forward 839, 820 steps an episode): its ants that do not finish flip over on their
-# backs within their first 30 steps (3 of 40 fresh episodes of the run's best policy; the rest walk all 1,000 steps).
+                 for c in ("7", "5,10")})
+# The 10-step clock at 6M (1,436, forward 839, 820 steps an episode): 35 of its 200 episodes in
+# gait-ant-clock-10-cpu.json end early, 28 within their first 40 steps (thrown up or onto the back).
 # A training or test episode that ends before its horizon scored 300 lower (--fall-penalty; a flip costs the
 # 250-step fitness ~200 already, out of ~240 for a walk).
 _ANT_CLOCK_10 = f"{_ANT_ENTRY}-clock-10"
-VARIANTS.update({f"{_ANT_CLOCK_10}-fall-{x}": {**VARIANTS[_ANT_CLOCK_10], "fall_penalty": float(x)}
-                 for x in (300, 1000)})
+VARIANTS[f"{_ANT_CLOCK_10}-fall-300"] = {**VARIANTS[_ANT_CLOCK_10], "fall_penalty": 300.0}
 # The penalty of 300 slowed learning from the start (archived 69 at 2M against 172; the population's mean fitness
 # below 0: most of its 20 pairs fall) and was stopped. The 10-step clock's archived score still climbs at 6M (217 at
 # 4M, 276 at 5.9M, shaped) where the 20-step one's is flat from 3M on: the budget limits it. More progress a step:

@@ -14,6 +14,7 @@ import math
 from pathlib import Path
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from isl_jax import rollout, train
@@ -24,9 +25,9 @@ FREE = ("ant",)  # a free joint: q[0:3] the torso's position, q[3:7] its orienta
 
 
 def tilt(q):
-    """The torso's angle from upright (rad; > pi/2 on its back): planar tasks' pitch, a free body's up axis."""
+    """A free body's angle from upright (rad; > pi/2 on its back): its up axis against the world's."""
     x, y = q[4], q[5]
-    return jax.numpy.arccos(jax.numpy.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0))
+    return jnp.arccos(jnp.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0))
 
 
 def main(argv=None) -> int:
@@ -39,7 +40,7 @@ def main(argv=None) -> int:
     settings, env, trainer, carry = cli.load_run(Path(args.run))
     if settings.env not in PLANAR + FREE:
         raise SystemExit(f"gait: {settings.env} is not a locomotion task ({', '.join(PLANAR + FREE)})")
-    angle = (lambda q: jax.numpy.abs(q[2])) if settings.env in PLANAR else tilt
+    angle = (lambda q: jnp.abs(q[2])) if settings.env in PLANAR else tilt
     archive = carry.isl.archive
     seeds = archive.test_fitness.shape[0]
     cfg, policy = rollout.true_reward(trainer.rollout_cfg), trainer.policy
@@ -56,9 +57,9 @@ def main(argv=None) -> int:
         return jax.vmap(one)(rollout.agent_keys(key, args.episodes, cfg))
 
     stats = jax.tree.map(lambda x: x[:, 0], archive.context)
-    returns, steps, (pitch, speed) = jax.jit(jax.vmap(seed_episodes))(
+    returns, steps, (tilts, speed) = jax.jit(jax.vmap(seed_episodes))(
         archive.theta[:, 0], stats, train.eval_keys(settings.seed, seeds))
-    returns, steps, pitch, speed = (np.asarray(x) for x in (returns, steps, pitch, speed))
+    returns, steps, tilts, speed = (np.asarray(x) for x in (returns, steps, tilts, speed))
     per_seed = []
     for s in range(seeds):
         window = np.arange(length)[None] < steps[s][:, None]  # alive steps only
@@ -66,9 +67,9 @@ def main(argv=None) -> int:
         mean = lambda x, w=window: float((x * w).sum() / max(w.sum(), 1))  # noqa: E731
         per_episode = (speed[s] * window).sum(1) / np.maximum(window.sum(1), 1)
         early = steps[s] < length
-        last = pitch[s][np.arange(args.episodes), np.maximum(steps[s], 1) - 1]  # the tilt at each episode's end
+        last = tilts[s][np.arange(args.episodes), np.maximum(steps[s], 1) - 1]  # the tilt at each episode's end
         per_seed.append({"return": float(returns[s].mean()), "length": float(steps[s].mean()),
-                         "tilt_mean": mean(pitch[s]), "flipped_share": mean(pitch[s] > math.pi / 2),
+                         "tilt_mean": mean(tilts[s]), "flipped_share": mean(tilts[s] > math.pi / 2),
                          "speed_mean": mean(speed[s]), "speed_per_episode_std": float(per_episode.std()),
                          "ended_early": int(early.sum()),
                          "ended_early_on_back": int((early & (last > math.pi / 2)).sum()),
