@@ -558,6 +558,17 @@ VARIANTS.update({f"{_ANT_CLOCK_10}-{suffix}": {**VARIANTS[_ANT_CLOCK_10], **chan
 )})
 # The larger step left the first policies falling (seed 0: 0.26M steps in 100 generations against 0.73M, archived
 # ~22 against 97) and was stopped at 0.36M.
+# Its full-length episodes walk at a steady 1.0-1.25 m/s from the first 250 steps to the last (no drift over the
+# episode) and ~14% end in their first 40 steps: 2,000 needs both faster gaits and fewer early ends. Around the
+# 10-step clock: every pair's difference in the estimate (top 20 of 20: ARS's V1, less noise from a few pairs);
+# a fall penalty small beside a walk's 250-step score (50); a step between 0.015 and the 0.025 that broke the first
+# generations (0.02); more of the healthy reward kept (shift 0.8: standing up pays more against speed).
+VARIANTS.update({f"{_ANT_CLOCK_10}-{suffix}": {**VARIANTS[_ANT_CLOCK_10], **change} for suffix, change in (
+    ("top-20", {"pair_top": 20}),
+    ("fall-50", {"fall_penalty": 50.0}),
+    ("step-0.02", {"centre_step": 0.02 / 0.025}),
+    ("shift-0.8", {"reward_shift": 0.8}),
+)})
 
 
 def budget(task: str) -> int:
