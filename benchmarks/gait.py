@@ -1,9 +1,11 @@
 """What each seed's returned policy does on a locomotion task: its torso's tilt and forward speed over fresh
 episodes (the final evaluation's keys, mean action), so that a slow return reads as a slow upright gait, a flip
-(running on its back) or a fall; and for the episodes the task ends early, when they end and whether on the back.
-Planar tasks (halfcheetah, hopper, walker2d) tilt by their pitch; ant by the angle of its torso's up axis.
+(running on its back) or a fall; and for the episodes the task ends early, when they end, whether on the back and
+how high the body started. Planar tasks (halfcheetah, hopper, walker2d) tilt by their pitch; ant by the angle of its
+torso's up axis. ``--zero`` plays zero actions on the same episodes instead: what the task's resets do to a body that
+does nothing (on ant some resets throw it out of its healthy height within a few steps).
 
-    python -m benchmarks.gait --run RUN_DIR --out results/gait-<env>-<device>.json
+    python -m benchmarks.gait --run RUN_DIR --out results/gait-<env>-<device>.json [--zero]
 """
 
 from __future__ import annotations
@@ -36,11 +38,13 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--skip", type=int, default=200, help="steps left out at each episode's start")
     ap.add_argument("--out", required=True)
+    ap.add_argument("--zero", action="store_true", help="zero actions instead of the policy, on the same episodes")
     args = ap.parse_args(argv)
     settings, env, trainer, carry = cli.load_run(Path(args.run))
     if settings.env not in PLANAR + FREE:
         raise SystemExit(f"gait: {settings.env} is not a locomotion task ({', '.join(PLANAR + FREE)})")
     angle = (lambda q: jnp.abs(q[2])) if settings.env in PLANAR else tilt
+    height = 1 if settings.env in PLANAR else 2  # the root's z (planar: rootz, q[1]; ant: the torso's, q[2])
     archive = carry.isl.archive
     seeds = archive.test_fitness.shape[0]
     cfg, policy = rollout.true_reward(trainer.rollout_cfg), trainer.policy
@@ -48,18 +52,20 @@ def main(argv=None) -> int:
 
     def seed_episodes(theta, stats, key):
         act = rollout.agent_act(policy, theta, True, stats if cfg.normalize_obs else None)
+        if args.zero:
+            act = lambda key, obs: jnp.zeros((env.action_size,))  # noqa: E731
 
         def one(k):
             pose = lambda s, _: (angle(s.pipeline_state.q), s.pipeline_state.qd[0])  # noqa: E731
             ep = rollout.play(k, env, act, length, trace=pose)
-            return ep.ret, ep.steps, ep.trace
+            return ep.ret, ep.steps, (ep.start.pipeline_state.q[height], ep.trace)
 
         return jax.vmap(one)(rollout.agent_keys(key, args.episodes, cfg))
 
     stats = jax.tree.map(lambda x: x[:, 0], archive.context)
-    returns, steps, (tilts, speed) = jax.jit(jax.vmap(seed_episodes))(
+    returns, steps, (start_z, (tilts, speed)) = jax.jit(jax.vmap(seed_episodes))(
         archive.theta[:, 0], stats, train.eval_keys(settings.seed, seeds))
-    returns, steps, tilts, speed = (np.asarray(x) for x in (returns, steps, tilts, speed))
+    returns, steps, start_z, tilts, speed = (np.asarray(x) for x in (returns, steps, start_z, tilts, speed))
     per_seed = []
     for s in range(seeds):
         window = np.arange(length)[None] < steps[s][:, None]  # alive steps only
@@ -75,17 +81,22 @@ def main(argv=None) -> int:
                          "ended_early_on_back": int((early & (last > math.pi / 2)).sum()),
                          "ended_early_steps": [int(x) for x in steps[s][early]],
                          "return_full_length": float(returns[s][~early].mean()) if (~early).any() else None,
-                         "return_ended_early": float(returns[s][early].mean()) if early.any() else None})
+                         "return_ended_early": float(returns[s][early].mean()) if early.any() else None,
+                         "start_height_full_length": float(start_z[s][~early].mean()) if (~early).any() else None,
+                         "start_height_ended_early": float(start_z[s][early].mean()) if early.any() else None})
     result = {"run": str(args.run), "env": settings.env, "device": jax.devices()[0].platform,
-              "episodes": args.episodes, "skip": args.skip, "per_seed": per_seed,
-              "note": "each seed's returned policy on episodes from the final evaluation's per-seed keys, mean action; "
+              "episodes": args.episodes, "skip": args.skip, "actions": "zero" if args.zero else "policy",
+              "per_seed": per_seed,
+              "note": ("zero actions (--zero)" if args.zero else "each seed's returned policy, mean action") +
+                      " on episodes from the final evaluation's per-seed keys; "
                       "tilt: the torso's angle from upright (rad; planar tasks: |pitch|, the root's rotation about y; "
                       "ant: the angle of the torso's up axis from the world's; > pi/2 on its back); speed: the "
                       "root's x velocity (m/s); both averaged over the alive steps after the first `skip`; "
                       "ended_early: episodes the task ended before their length, ended_early_on_back: of them, "
                       "those on the torso's back at the last step, ended_early_steps: their lengths; "
                       "return_full_length and return_ended_early: the mean return of the episodes that ran their "
-                      "length and of the others"}
+                      "length and of the others; start_height_*: the root's height at reset (ant: the torso's z), "
+                      "their mean"}
     Path(args.out).write_text(json.dumps(result, indent=1))
     for s, r in enumerate(per_seed):
         print(s, f"return {r['return']:.0f}, length {r['length']:.0f}, tilt {r['tilt_mean']:.2f} rad, "
