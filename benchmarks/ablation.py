@@ -569,6 +569,12 @@ VARIANTS.update({f"{_ANT_CLOCK_10}-{suffix}": {**VARIANTS[_ANT_CLOCK_10], **chan
     ("step-0.02", {"centre_step": 0.02 / 0.025}),
     ("shift-0.8", {"reward_shift": 0.8}),
 )})
+# The early ends are the task's resets: zero actions on the same 200 episodes end 30 of them within 48 steps
+# (gait-ant-zero-cpu.json; those that end started low, torso at z ~0.48 against ~0.56), the returned policies 35.
+# So the gait's speed is what is left to gain. The agent each generation tests for the archive (and so the
+# returned policy) is the fittest of 42 one-episode scores, a perturbed agent; ARS returns its centre, free of
+# the pairs' noise: the centre tested instead (--test-centre).
+VARIANTS[f"{_ANT_CLOCK_10}-test-centre"] = {**VARIANTS[_ANT_CLOCK_10], "test_centre": True}
 
 
 def budget(task: str) -> int:
@@ -687,7 +693,7 @@ RECORDED_SETTINGS = (
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
-    "train_horizon_end",
+    "train_horizon_end", "test_centre",
 )
 
 
@@ -831,6 +837,8 @@ def _other(st: dict) -> str:
     if st.get("centre_step"):
         out.append(f"styles follow a centre moved by {st['centre_step']:.3g} x its pairs' estimate"
                    + (f" (top {st['pair_top']})" if st.get("pair_top") else ""))
+    if st.get("test_centre"):
+        out.append("the centre tested for the archive")
     if st.get("final_select"):
         out.append(f"final selection over {st['final_select']} episodes per archived agent")
     if st.get("env_options"):

@@ -103,6 +103,10 @@ class ISLConfig:
     # With pairs: only the ``pair_top`` pairs with the highest max(f+, f-) enter the estimate (ARS's top
     # directions b); 0: all of them.
     pair_top: int = 0
+    # With ``centre_step``: the agent each generation tests for the archive is the centre after its move (the
+    # policy ARS returns) instead of the generation's fittest by training fitness (the largest of P one-episode
+    # scores, the luckiest as much as the best). The sampling generations test their fittest as without it.
+    test_centre: bool = False
 
     def __post_init__(self):
         counts = self._split_counts()
@@ -149,13 +153,17 @@ class ISLConfig:
             raise ConfigError(
                 f"imitate_noise must be one of {', '.join(IMITATE_NOISES)}, got {self.imitate_noise!r}"
             )
-        for name in ("test_overlap", "retest", "paired_tests", "paired_shift"):
+        for name in ("test_overlap", "retest", "paired_tests", "paired_shift", "test_centre"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.paired_tests and not self.retest:
             raise ConfigError("paired_tests compares the generation's best with the re-tested best: it needs retest")
         if not self.paired_shift and not self.paired_tests:
             raise ConfigError("paired_shift=False changes how paired tests re-score the archive: it needs paired_tests")
+        if self.test_centre and not self.centre_step:
+            raise ConfigError("test_centre tests the centre that --centre-step moves: it needs centre_step > 0")
+        if self.test_centre and self.test_overlap:
+            raise ConfigError("test_centre tests this generation's centre: it does not work with test_overlap")
         if self.paired_tests and self.test_overlap:
             raise ConfigError("paired_tests needs the tests in a call of their own: it does not work with test_overlap")
         for name in ("test_episodes", "init_generations", "max_env_steps", "archive_size", "leaders"):

@@ -192,6 +192,16 @@ def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.
     return styles.pair_direction(theta[rows], sanitize(fitness[rows]), cfg.pair_top)
 
 
+def test_agent(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
+    """The agent a generation tests for the archive: its fittest by training fitness, or with
+    ``cfg.test_centre`` after a style generation the centre as it moved after it (``_pair_memory``)."""
+    fittest = theta[jnp.argmax(sanitize(fitness))]
+    if not cfg.test_centre:
+        return fittest
+    _, centre = _pair_memory(state, theta, fitness, cfg)
+    return jnp.where(state.generation >= cfg.init_generations, centre, fittest)
+
+
 def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig):
     """``(direction, centre)`` after a generation: its pairs' estimate joins the running average
     (``pair_momentum``) and the centre they stood about moves along it (``centre_step``); both as they
@@ -285,6 +295,7 @@ def tell(
     retest_fitness: jax.Array | None = None,
     retest_steps: jax.Array | None = None,
     context=None,
+    tested: jax.Array | None = None,
 ) -> tuple[ISLState, dict]:
     """Record an evaluated generation. ``test_fitness: [T]`` are the test returns of the
     generation's best (``argmax(sanitize(fitness))``); their mean goes into the archive.
@@ -292,14 +303,15 @@ def tell(
     generation's best (ignored in the first generation, when there is none).
     With ``cfg.retest``, ``retest_fitness: [T]`` are fresh test returns of the archive's best
     (ignored while the archive is empty). ``context``: stored beside the tested agent (and the
-    re-tested best); default: the archive's own (``{}``)."""
+    re-tested best); default: the archive's own (``{}``). ``tested``: the agent the test returns
+    scored where it is not the generation's best (``cfg.test_centre``: see ``test_agent``)."""
     clean = sanitize(fitness)
     index = jnp.argmax(clean)
     finite = jnp.isfinite(fitness)
     if cfg.test_overlap:
         tested, valid = state.pending, state.has_pending
     else:
-        tested, valid = theta[index], jnp.ones((), bool)
+        tested, valid = (theta[index] if tested is None else tested), jnp.ones((), bool)
     if context is None:
         context = jax.tree.map(lambda x: x[0], state.archive.context)
     archive = state.archive
@@ -385,7 +397,7 @@ def step(
     else:
         out = fitness_fn(k_eval, theta)
         fitness, steps = out[0], out[1]
-        best = theta[jnp.argmax(sanitize(fitness))]
+        best = test_agent(state, theta, fitness, cfg)
         test_fn = fitness_fn if test_fn is None else test_fn
         if cfg.paired_tests:
             # One batched call, the key shared by both halves: episode i of the newcomer and of the
@@ -402,7 +414,8 @@ def step(
     if cfg.retest:
         retest = {"retest_fitness": test_fitness[tests:], "retest_steps": test_steps[tests:]}
     state, metrics = tell(
-        state, theta, fitness, steps, test_fitness[:tests], test_steps[:tests], cfg, context=context, **retest
+        state, theta, fitness, steps, test_fitness[:tests], test_steps[:tests], cfg, context=context,
+        tested=None if cfg.test_overlap else best, **retest
     )
     return (state, metrics, out[2]) if has_aux else (state, metrics)
 

@@ -253,6 +253,10 @@ class Settings:
         None, "with --pair-step or --centre-step: only the N pairs with the highest max(f+, f-) enter the "
         "estimate (ARS's top directions); 0: all", kind="int",
     )
+    test_centre: bool = _field(
+        False, "with --centre-step: each generation tests the centre after its move (the policy ARS returns) for "
+        "the archive instead of the generation's fittest by training fitness (true/false)", kind="bool"
+    )
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
         "shift; an alive bonus of this size no longer pays for standing); reported returns use the true reward",
@@ -488,7 +492,8 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
                        "final_select": 0, "train_horizon": 0, "train_horizon_end": 0, "leaders": 1,
                        "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
-                       "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": ()}
+                       "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
+                       "test_centre": False}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

@@ -526,6 +526,23 @@ def test_centre_step_moves_the_followed_centre_by_the_pairs_estimate():
     assert value(end) > value(start) + 300  # (about -1,270 to -790)
 
 
+def test_test_centre_archives_the_centre_after_its_move():
+    """With test_centre each style generation tests the centre as it moved after it (not the fittest agent);
+    the sampling generation tests its fittest, as without it."""
+    cfg = _cfg(split=(2, 6, 2), centre_step=0.7, imitate_noise="absolute", imitate_low=-0.1, imitate_high=0.1,
+               p_full=1.0, clip=100.0, archive_size=5, test_centre=True)
+    holds = lambda state, row: bool(np.any(np.all(np.asarray(state.archive.theta) == np.asarray(row), axis=1)))  # noqa: E731
+    state = isl.step(jax.random.key(1), isl.init(jax.random.key(0), D, cfg), sphere, cfg)[0]
+    assert holds(state, state.theta[int(jnp.argmax(state.fitness))])
+    plain = state
+    for key in (2, 3, 4):
+        state, metrics = isl.step(jax.random.key(key), state, sphere, cfg)
+        assert holds(state, state.centre) and not holds(state, state.theta[int(jnp.argmax(state.fitness))])
+        assert float(metrics["test_fitness"]) == pytest.approx(float(sphere(None, state.centre[None])[0][0]))
+        plain = isl.step(jax.random.key(key), plain, sphere, cfg.replace(test_centre=False))[0]
+        assert holds(plain, plain.theta[int(jnp.argmax(plain.fitness))]) and not holds(plain, plain.centre)
+
+
 @pytest.mark.parametrize(("kw", "match"), [
     ({"centre_step": -1.0}, "centre_step must be a finite number >= 0"),
     ({"centre_step": float("inf")}, "centre_step must be a finite number >= 0"),
@@ -533,6 +550,10 @@ def test_centre_step_moves_the_followed_centre_by_the_pairs_estimate():
     ({"pair_top": 1}, "pair_top picks among the imitation pairs: it needs pair_step or centre_step"),
     ({"pair_top": -1}, "pair_top must be an integer >= 0"),
     ({"centre_step": 1.0, "split": (4, 4, 2), "pair_top": 3}, r"pair_top \(3\) must be <= the pairs' count \(2\)"),
+    ({"test_centre": True}, "test_centre tests the centre that --centre-step moves: it needs centre_step > 0"),
+    ({"centre_step": 1.0, "split": (4, 4, 2), "test_centre": True, "test_overlap": True},
+     "test_centre tests this generation's centre: it does not work with test_overlap"),
+    ({"test_centre": 1}, "test_centre must be True or False"),
 ])
 def test_centre_step_config_errors(kw, match):
     with pytest.raises(isl.ConfigError, match=match):
