@@ -575,6 +575,10 @@ VARIANTS.update({f"{_ANT_CLOCK_10}-{suffix}": {**VARIANTS[_ANT_CLOCK_10], **chan
 # returned policy) is the fittest of 42 one-episode scores, a perturbed agent; ARS returns its centre, free of
 # the pairs' noise: the centre tested instead (--test-centre).
 VARIANTS[f"{_ANT_CLOCK_10}-test-centre"] = {**VARIANTS[_ANT_CLOCK_10], "test_centre": True}
+# Every pair in the estimate and the centre tested, together: ARS's top directions keep the pairs with the
+# highest return, which leaves out the pairs whose shared reset starts low (both ends score little), the only
+# ones that measure how to survive such a start.
+VARIANTS[f"{_ANT_CLOCK_10}-top-20-test-centre"] = {**VARIANTS[_ANT_CLOCK_10], "pair_top": 20, "test_centre": True}
 
 
 def budget(task: str) -> int:
