@@ -22,7 +22,7 @@ class SettingsError(ValueError):
 
 # Settings both presets fill with the paper's values (a task's entry may set them otherwise).
 _PAPER_SEARCH = {"pop": 10, "split": (5, 3, 2), "clip": 1.5, "p_full": 0.5, "centre_step": 0.0, "pair_top": 0,
-                 "train_horizon": 0, "clock": ()}
+                 "train_horizon": 0, "clock": (), "test_centre": False}
 
 # The choices the paper leaves open (see docs/design.md). A preset fills every
 # such setting that is left unset; "paper" is the literal reading of the paper's text.
@@ -253,9 +253,10 @@ class Settings:
         None, "with --pair-step or --centre-step: only the N pairs with the highest max(f+, f-) enter the "
         "estimate (ARS's top directions); 0: all", kind="int",
     )
-    test_centre: bool = _field(
-        False, "with --centre-step: each generation tests the centre after its move (the policy ARS returns) for "
-        "the archive instead of the generation's fittest by training fitness (true/false)", kind="bool"
+    test_centre: bool | None = _field(
+        None, "with --centre-step: each generation tests the centre after its move (the policy ARS returns) for "
+        "the archive instead of the generation's fittest by training fitness (true/false; unset: false, the "
+        "paper's, unless the task's entry sets it)", kind="bool"
     )
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
