@@ -47,7 +47,8 @@ _WALKER = {**_BEST_HOPPER, **_BEFORE_CENTRE, "reward_shift": 0.95, "alpha_max": 
            "output_gain": 0.03}
 # Ant's best screened cell (gain 0.01, alpha_max 2), with what ant's entry sets since its centre cell as it was before.
 _ANT = {**_BEST_HOPPER, **_BEFORE_CENTRE, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01,
-        "archive_size": 5, "final_select": 0, "clock": "none"}  # the entry's clock came last
+        "archive_size": 5, "final_select": 0, "clock": "none", "test_centre": False}  # the entry's clock and
+# its centre tested came last
 
 # The cells the pair-step variants (--pair-step) start from: walker2d's, ant's and halfcheetah's, by name.
 _HOPPER_ENTRY = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False}
@@ -482,7 +483,8 @@ _ANT_CLOCK_BASES = (
     "shift-0.9-linear-imitate-0.3-tests-1-alpha-2-own-retests-out-gain-0.01-archive-10-select-20-horizon-250"
     "-centre-plain-pop-42",
 )
-_ANT_ENTRY = _ANT_CLOCK_BASES[1]  # ant's default entry from its 6M cell to the clocks' (-clock-20, then -clock-10)
+# Ant's entry from its 6M cell on to the clocks' (-clock-20, -clock-10, then -clock-10-top-20-test-centre).
+_ANT_ENTRY = _ANT_CLOCK_BASES[1]
 VARIANTS.update({f"{name}-clock-{c}": {**VARIANTS[name], "clock": c} for name in _ANT_CLOCK_BASES
                  for c in ("10", "20")})
 # Neither clock helped at 1M (centre 909 against 972, selection 926 against the base's archive). The centre cell of

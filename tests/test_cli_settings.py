@@ -170,14 +170,18 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     assert (smaller.pop_size, smaller.split, smaller.pair_top, smaller.centre_step) == (10, (1, 8, 1), 3, 1.2)
     with pytest.raises(ValueError, match=r"pair_top \(30\) must be <= the pairs' count \(4\)"):  # one line, exit 2
         Settings(env="walker2d", pop=10, split=(1, 8, 1)).resolved().isl_config()
-    # Ant's entry: the centre over 20 pairs (the best 10), the shift of 0.9, the selection, 250-step episodes and
-    # a clock of 10 steps; a flag takes the clock off, and the paper's preset has none.
+    # Ant's entry: the centre over 20 pairs (all in the estimate) and tested for the archive, the shift of 0.9, the
+    # selection, 250-step episodes and a clock of 10 steps; a flag takes the clock off, and the paper's preset has none.
     ant = Settings(env="ant").resolved()
     assert ant.clock == (10,) and Settings(env="ant", clock=()).resolved().clock == ()
     assert Settings(env="ant", preset="paper").resolved().clock == ()
     assert Settings(env="hopper").resolved().clock == ()
     assert (ant.pop, ant.split, ant.centre_step, ant.pair_top, ant.reward_shift, ant.train_horizon) == (
-        42, (1, 40, 1), 0.6, 10, 0.9, 250)
+        42, (1, 40, 1), 0.6, 20, 0.9, 250)
+    assert ant.test_centre is True and ant.isl_config().test_centre is True
+    assert Settings(env="ant", test_centre=False).resolved().test_centre is False
+    assert Settings(env="ant", preset="paper").resolved().test_centre is False
+    assert Settings(env="walker2d").resolved().test_centre is False
     assert (ant.archive_size, ant.final_select, ant.hidden, ant.param, ant.imitate_high) == (
         10, 20, (), "plain", 0.0433)
     assert ant.isl_config().train_env_steps == 6_000_000 - 10 * 20 * 1000
