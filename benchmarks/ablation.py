@@ -581,6 +581,10 @@ VARIANTS[f"{_ANT_CLOCK_10}-test-centre"] = {**VARIANTS[_ANT_CLOCK_10], "test_cen
 # highest return, which leaves out the pairs whose shared reset starts low (both ends score little), the only
 # ones that measure how to survive such a start.
 VARIANTS[f"{_ANT_CLOCK_10}-top-20-test-centre"] = {**VARIANTS[_ANT_CLOCK_10], "pair_top": 20, "test_centre": True}
+# That cell (1,618, ant's entry since) with twice the pairs, all of them in the estimate (40, P 82: half the
+# generations, each step measured by twice the directions; ARS's ant takes 60).
+_ANT_TC = f"{_ANT_CLOCK_10}-top-20-test-centre"
+VARIANTS[f"{_ANT_TC}-pop-82"] = {**VARIANTS[_ANT_TC], "pop": 82, "split": "1,80,1", "pair_top": 40}
 
 
 def budget(task: str) -> int:
