@@ -45,10 +45,10 @@ _HALFCHEETAH = {**_LINEAR_IMITATE_03_TESTS_1, **_BEFORE_CENTRE, "alpha_max": 2.0
 # Walker2d's best screened cell (shift 0.95, gain 0.03), the base of its later screens.
 _WALKER = {**_BEST_HOPPER, **_BEFORE_CENTRE, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False,
            "output_gain": 0.03}
-# Ant's best screened cell (gain 0.01, alpha_max 2), with what ant's entry sets since its centre cell as it was before.
+# Ant's best screened cell (gain 0.01, alpha_max 2), with what ant's entry sets since its centre cell as it was before
+# (its clock and the centre tested came last).
 _ANT = {**_BEST_HOPPER, **_BEFORE_CENTRE, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01,
-        "archive_size": 5, "final_select": 0, "clock": "none", "test_centre": False}  # the entry's clock and
-# its centre tested came last
+        "archive_size": 5, "final_select": 0, "clock": "none", "test_centre": False}
 
 # The cells the pair-step variants (--pair-step) start from: walker2d's, ant's and halfcheetah's, by name.
 _HOPPER_ENTRY = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False}
@@ -561,15 +561,12 @@ VARIANTS.update({f"{_ANT_CLOCK_10}-{suffix}": {**VARIANTS[_ANT_CLOCK_10], **chan
 # The larger step left the first policies falling (seed 0: 0.26M steps in 100 generations against 0.73M, archived
 # ~22 against 97) and was stopped at 0.36M.
 # Its full-length episodes walk at a steady 1.0-1.25 m/s from the first 250 steps to the last (no drift over the
-# episode) and ~14% end in their first 40 steps: 2,000 needs both faster gaits and fewer early ends. Around the
-# 10-step clock: every pair's difference in the estimate (top 20 of 20: ARS's V1, less noise from a few pairs);
-# a fall penalty small beside a walk's 250-step score (50); a step between 0.015 and the 0.025 that broke the first
-# generations (0.02); more of the healthy reward kept (shift 0.8: standing up pays more against speed).
+# episode) and ~14% end in their first 40 steps. Around the 10-step clock: every pair's difference in the
+# estimate (top 20 of 20: ARS's V1, less noise from a few pairs); a step between 0.015 and the 0.025 that broke the
+# first generations (0.02).
 VARIANTS.update({f"{_ANT_CLOCK_10}-{suffix}": {**VARIANTS[_ANT_CLOCK_10], **change} for suffix, change in (
     ("top-20", {"pair_top": 20}),
-    ("fall-50", {"fall_penalty": 50.0}),
     ("step-0.02", {"centre_step": 0.02 / 0.025}),
-    ("shift-0.8", {"reward_shift": 0.8}),
 )})
 # The early ends are the task's resets: zero actions on the same 200 episodes end 30 of them within 48 steps
 # (gait-ant-zero-cpu.json; those that end started low, torso at z ~0.48 against ~0.56), the returned policies 35.
