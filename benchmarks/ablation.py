@@ -582,6 +582,15 @@ VARIANTS[f"{_ANT_CLOCK_10}-top-20-test-centre"] = {**VARIANTS[_ANT_CLOCK_10], "p
 # generations, each step measured by twice the directions; ARS's ant takes 60).
 _ANT_TC = f"{_ANT_CLOCK_10}-top-20-test-centre"
 VARIANTS[f"{_ANT_TC}-pop-82"] = {**VARIANTS[_ANT_TC], "pop": 82, "split": "1,80,1", "pair_top": 40}
+# At 3.5M it trailed the entry (archived 195 against 238, shaped): twice the pairs at ARS's step take half the
+# generations. Walker2d's entry pairs them with twice the step (E 1.2, 0.03: the 40 pairs' estimate is less noisy,
+# so a larger step stays stable); here with all 40 pairs in the estimate. And the entry's imitation range (and with
+# it the centre's step) narrowing with the learning step's schedule (--imitate-schedule alpha; 999 against 972 at
+# 1M on the entry without the clock): coarse steps while the gait forms, fine ones once it walks.
+VARIANTS.update({
+    f"{_ANT_TC}-pop-82-step-0.03": {**VARIANTS[f"{_ANT_TC}-pop-82"], "centre_step": 0.03 / 0.025},
+    f"{_ANT_TC}-anneal": {**VARIANTS[_ANT_TC], "imitate_schedule": "alpha"},
+})
 
 
 def budget(task: str) -> int:
