@@ -591,6 +591,12 @@ VARIANTS.update({
     f"{_ANT_TC}-pop-82-step-0.03": {**VARIANTS[f"{_ANT_TC}-pop-82"], "centre_step": 0.03 / 0.025},
     f"{_ANT_TC}-anneal": {**VARIANTS[_ANT_TC], "imitate_schedule": "alpha"},
 })
+# Between ARS's step and the 0.02 that left the first policies falling (E 0.7); 30 pairs at a step between the
+# entry's and the 40 pairs' (E 0.9).
+VARIANTS.update({f"{_ANT_TC}-{suffix}": {**VARIANTS[_ANT_TC], **change} for suffix, change in (
+    ("step-0.0175", {"centre_step": 0.0175 / 0.025}),
+    ("pop-62-step-0.0225", {"pop": 62, "split": "1,60,1", "pair_top": 30, "centre_step": 0.0225 / 0.025}),
+)})
 
 
 def budget(task: str) -> int:
