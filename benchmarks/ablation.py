@@ -48,7 +48,8 @@ _WALKER = {**_BEST_HOPPER, **_BEFORE_CENTRE, "reward_shift": 0.95, "alpha_max": 
 # Ant's best screened cell (gain 0.01, alpha_max 2), with what ant's entry sets since its centre cell as it was before
 # (its clock and the centre tested came last).
 _ANT = {**_BEST_HOPPER, **_BEFORE_CENTRE, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01,
-        "archive_size": 5, "final_select": 0, "clock": "none", "test_centre": False}
+        "archive_size": 5, "final_select": 0, "clock": "none", "test_centre": False, "pair_starts": False,
+        "pair_std": "all"}
 
 # The cells the pair-step variants (--pair-step) start from: walker2d's, ant's and halfcheetah's, by name.
 _HOPPER_ENTRY = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False}
@@ -597,6 +598,15 @@ VARIANTS.update({f"{_ANT_TC}-{suffix}": {**VARIANTS[_ANT_TC], **change} for suff
     ("step-0.0175", {"centre_step": 0.0175 / 0.025}),
     ("pop-62-step-0.0225", {"pop": 62, "split": "1,60,1", "pair_top": 30, "centre_step": 0.0225 / 0.025}),
 )})
+# Every agent of a generation meets one start state (common keys), and ~15% of ant's resets throw the torso out
+# of its healthy range within 40 steps whatever it does (gait-ant-zero-cpu.json): in those generations every
+# pair's difference is noise, which the division by the fitnesses' std scales up to a whole step in a random
+# direction (seed 0 of the entry, generation 480 at 4.1M: the fittest of 42 scored 9, the mean -5); in the others
+# the estimate is the gradient on that one start state. Each pair on a start state of its own (--pair-starts;
+# both its agents the same one, so a pair's difference still measures only its direction) averages the estimate
+# over 20 start states; dividing by the spread about each pair's mean (--pair-std pairs) keeps the step as large as
+# with one start state (the std of all 40 would count how the starts differ, thrown ones most).
+VARIANTS[f"{_ANT_TC}-pair-starts"] = {**VARIANTS[_ANT_TC], "pair_starts": True, "pair_std": "pairs"}
 
 
 def budget(task: str) -> int:
@@ -715,7 +725,7 @@ RECORDED_SETTINGS = (
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
-    "train_horizon_end", "test_centre",
+    "train_horizon_end", "test_centre", "pair_starts", "pair_std",
 )
 
 
@@ -861,6 +871,10 @@ def _other(st: dict) -> str:
                    + (f" (top {st['pair_top']})" if st.get("pair_top") else ""))
     if st.get("test_centre"):
         out.append("the centre tested for the archive")
+    if st.get("pair_starts"):
+        out.append("each pair its own start state")
+    if st.get("pair_std") == "pairs":
+        out.append("the estimate divided by the spread about each pair's mean")
     if st.get("final_select"):
         out.append(f"final selection over {st['final_select']} episodes per archived agent")
     if st.get("env_options"):

@@ -13,6 +13,7 @@ SCHEDULES = ("cos_p2", "cos2")
 LEARNERS = ("own", "ranked")
 IMITATE_SCHEDULES = ("constant", "alpha")
 IMITATE_NOISES = ("relative", "layer", "absolute")
+PAIR_STDS = ("all", "pairs")
 
 
 class ConfigError(ValueError):
@@ -107,6 +108,11 @@ class ISLConfig:
     # policy ARS returns) instead of the generation's fittest by training fitness (the largest of P one-episode
     # scores, the luckiest as much as the best). The sampling generations test their fittest as without it.
     test_centre: bool = False
+    # The fitness spread the pairs' estimate is divided by (``styles.pair_direction``): "all", the std of the
+    # 2m fitnesses (ARS's sigma_R); "pairs", their std about each pair's own mean (the RMS of the half
+    # differences), which leaves out how the pairs' start states differ (``Settings.pair_starts``): the step
+    # is then the same whether the pairs share one start state or each meets its own.
+    pair_std: str = "all"
 
     def __post_init__(self):
         counts = self._split_counts()
@@ -160,6 +166,8 @@ class ISLConfig:
             raise ConfigError("paired_tests compares the generation's best with the re-tested best: it needs retest")
         if not self.paired_shift and not self.paired_tests:
             raise ConfigError("paired_shift=False changes how paired tests re-score the archive: it needs paired_tests")
+        if self.pair_std not in PAIR_STDS:
+            raise ConfigError(f"pair_std must be one of {', '.join(PAIR_STDS)}, got {self.pair_std!r}")
         if self.test_centre and not self.centre_step:
             raise ConfigError("test_centre tests the centre that --centre-step moves: it needs centre_step > 0")
         if self.test_centre and self.test_overlap:

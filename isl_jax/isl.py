@@ -15,7 +15,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from isl_jax import params, styles
-from isl_jax.config import ISLConfig
+from isl_jax.config import ConfigError, ISLConfig
 from isl_jax.count import Count
 from isl_jax.levy import alpha_schedule
 
@@ -189,7 +189,18 @@ def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.
     """The ascent direction measured by a generation's imitation pairs (``styles.pair_direction``)."""
     n_learn, n_imitate, _ = cfg.split
     rows = slice(n_learn, n_learn + n_imitate)
-    return styles.pair_direction(theta[rows], sanitize(fitness[rows]), cfg.pair_top)
+    return styles.pair_direction(theta[rows], sanitize(fitness[rows]), cfg.pair_top, cfg.pair_std)
+
+
+def pair_groups(cfg: ISLConfig) -> tuple:
+    """Each row's start-state group in a generation (``RolloutConfig.key_groups``, ``--pair-starts``):
+    imitation pair j (rows ``n_learn + j`` and ``n_learn + j + m``, as ``imitate(antithetic=True)``
+    lays them out) is group j + 1; the learners and self-study agents share group 0."""
+    if not cfg.pairs:
+        raise ConfigError("pair groups need antithetic imitation pairs: pair_step > 0 or centre_step > 0")
+    n_learn, n_imitate, n_self = cfg.split
+    pairs = tuple(range(1, n_imitate // 2 + 1))
+    return (0,) * n_learn + pairs + pairs + (0,) * n_self
 
 
 def test_agent(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:

@@ -51,6 +51,9 @@ class RolloutConfig:
     action_std: float = 0.0
     # Selection noise: every agent of a fitness call meets the same episode keys; episodes per agent.
     common_keys: bool = False
+    # With ``common_keys``: each training row's group (``isl.pair_groups``); rows of one group share their
+    # episode keys, groups differ. (): one group, every row the same keys. Rows past its end are group 0.
+    key_groups: tuple = ()
     episodes: int = 1
     # Observation normalisation by running statistics of the training episodes' observations.
     normalize_obs: bool = False
@@ -265,12 +268,17 @@ def episode_obs(
 
 def agent_keys(key, n: int, cfg: RolloutConfig, test_mask: jax.Array | None = None) -> jax.Array:
     """One key per agent row of a fitness call: ``split(key, n)``; with ``cfg.common_keys`` every
-    training row gets the same key (test rows, which act with the mean, keep distinct ones)."""
+    training row gets the same key, or with ``cfg.key_groups`` that of its group (test rows, which act
+    with the mean, keep distinct ones)."""
     keys = jax.random.split(key, n)
     if not cfg.common_keys or cfg.deterministic:
         return keys
     common = jax.random.fold_in(key, n)
-    same = jnp.broadcast_to(common, keys.shape)
+    if cfg.key_groups:
+        groups = (tuple(cfg.key_groups) + (0,) * n)[:n]
+        same = jax.random.split(common, max(groups) + 1)[jnp.asarray(groups)]
+    else:
+        same = jnp.broadcast_to(common, keys.shape)
     if test_mask is None:
         return same
     return jnp.where(test_mask.reshape((n,) + (1,) * (keys.ndim - 1)), keys, same)

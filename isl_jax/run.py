@@ -155,6 +155,7 @@ def _main(argv) -> int:
         check_env(settings.env)
         settings = settings.resolved()
         settings.isl_config()  # its own validation, before anything compiles
+        settings.rollout_config()
         # Built here when options are given, so that one the task refuses is a one-line error.
         env = settings.make_env() if settings.env_options else None
         from isl_jax import sharding

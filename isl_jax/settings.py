@@ -22,7 +22,7 @@ class SettingsError(ValueError):
 
 # Settings both presets fill with the paper's values (a task's entry may set them otherwise).
 _PAPER_SEARCH = {"pop": 10, "split": (5, 3, 2), "clip": 1.5, "p_full": 0.5, "centre_step": 0.0, "pair_top": 0,
-                 "train_horizon": 0, "clock": (), "test_centre": False}
+                 "train_horizon": 0, "clock": (), "test_centre": False, "pair_starts": False, "pair_std": "all"}
 
 # The choices the paper leaves open (see docs/design.md). A preset fills every
 # such setting that is left unset; "paper" is the literal reading of the paper's text.
@@ -259,6 +259,16 @@ class Settings:
         "the archive instead of the generation's fittest by training fitness (true/false; unset: false, the "
         "paper's, unless the task's entry sets it)", kind="bool"
     )
+    pair_starts: bool | None = _field(
+        None, "with --centre-step or --pair-step and common keys: each antithetic imitation pair meets a start "
+        "state of its own (its two agents the same one) instead of one start state for the whole generation "
+        "(true/false; unset: false)", kind="bool"
+    )
+    pair_std: str | None = _field(
+        None, "the fitness spread the pairs' estimate is divided by: all (the std of every pair's two fitnesses, "
+        "ARS's) or pairs (their std about each pair's own mean, which leaves out how the pairs' start states "
+        "differ); unset: all", kind="str"
+    )
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
         "shift; an alive bonus of this size no longer pays for standing); reported returns use the true reward",
@@ -381,6 +391,10 @@ class Settings:
             raise SettingsError(
                 f"unknown imitate_schedule {self.imitate_schedule!r}; valid: {', '.join(IMITATE_SCHEDULES)}"
             )
+        from isl_jax.config import PAIR_STDS
+
+        if self.pair_std is not None and self.pair_std not in PAIR_STDS:
+            raise SettingsError(f"unknown pair_std {self.pair_std!r}; valid: {', '.join(PAIR_STDS)}")
         if self.learners is not None and self.learners not in LEARNERS:
             raise SettingsError(f"unknown learners {self.learners!r}; valid: {', '.join(LEARNERS)}")
 
@@ -429,7 +443,19 @@ class Settings:
         from isl_jax.rollout import RolloutConfig
 
         s = self.resolved()
-        return _config(RolloutConfig, s, ROLLOUT_NAMES, deterministic=deterministic, exit_check=s.exit_check or None)
+        groups = ()
+        if s.pair_starts:
+            from isl_jax import isl
+
+            cfg = s.isl_config()
+            if not cfg.pairs:
+                raise SettingsError("pair_starts gives each imitation pair its own start state: it needs "
+                                    "--centre-step or --pair-step")
+            if not s.common_keys:
+                raise SettingsError("pair_starts shares a start state within each pair: it needs --common-keys true")
+            groups = isl.pair_groups(cfg)
+        return _config(RolloutConfig, s, ROLLOUT_NAMES, deterministic=deterministic, exit_check=s.exit_check or None,
+                       key_groups=groups)
 
     def make_env(self):
         """The task these settings name, built with their solver preset and ``env_options``;
@@ -495,7 +521,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "final_select": 0, "train_horizon": 0, "train_horizon_end": 0, "leaders": 1,
                        "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
                        "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
-                       "test_centre": False}
+                       "test_centre": False, "pair_starts": False, "pair_std": "all"}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

@@ -48,13 +48,15 @@ def imitate(
     return jnp.where(mask, changed, best)
 
 
-def pair_direction(theta: jax.Array, fitness: jax.Array, top: int = 0) -> jax.Array:
+def pair_direction(theta: jax.Array, fitness: jax.Array, top: int = 0, spread: str = "all") -> jax.Array:
     """The ascent direction that antithetic pairs measure (ARS's update, Mania et al. 2018):
     ``sum_i (f+_i - f-_i) (theta+_i - theta-_i) / 2 / (m * std(f))`` over the ``m`` pairs of
     ``theta: [2m, D]`` (rows ``i`` and ``i + m`` a pair, as ``imitate(antithetic=True)`` draws
     them) with fitness ``f: [2m]``. A pair with a non-finite fitness counts zero; all equal: zero.
     ``top > 0``: only the ``top`` pairs with the highest ``max(f+, f-)`` count (ARS's b), the sum
-    divided by ``top`` and the std taken over theirs."""
+    divided by ``top`` and the std taken over theirs. ``spread="pairs"``: the std about each pair's own
+    mean instead, ``sqrt(mean_i ((f+_i - f-_i) / 2)^2)`` over the counted pairs, which leaves out how the
+    pairs' start states differ."""
     m = theta.shape[0] // 2
     finite = jnp.isfinite(fitness)
     ok = finite[:m] & finite[m:]
@@ -65,7 +67,10 @@ def pair_direction(theta: jax.Array, fitness: jax.Array, top: int = 0) -> jax.Ar
         count = top
     f = jnp.where(finite, fitness, 0.0)
     diff = jnp.where(ok, f[:m] - f[m:], 0.0)
-    std = jnp.std(f, where=jnp.concatenate([ok, ok]))  # NaN with no finite pair: then zero below
+    if spread == "pairs":
+        std = jnp.sqrt(jnp.sum(jnp.square(diff / 2)) / jnp.maximum(jnp.sum(ok), 1))
+    else:
+        std = jnp.std(f, where=jnp.concatenate([ok, ok]))  # NaN with no finite pair: then zero below
     half = (theta[:m] - theta[m:]) / 2
     return jnp.where(std > 0, diff @ half / (count * jnp.maximum(std, 1e-12)), 0.0)
 
