@@ -182,6 +182,17 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     assert Settings(env="ant", test_centre=False).resolved().test_centre is False
     assert Settings(env="ant", preset="paper").resolved().test_centre is False
     assert Settings(env="walker2d").resolved().test_centre is False
+    # One start state a generation unless --pair-starts, which needs the pairs and common keys (one line, exit 2).
+    assert ant.rollout_config().key_groups == () and ant.isl_config().pair_std == "all"
+    starts = Settings(env="ant", pair_starts=True, pair_std="pairs").resolved()
+    assert starts.rollout_config().key_groups == (0, *range(1, 21), *range(1, 21), 0)
+    assert starts.isl_config().pair_std == "pairs"
+    with pytest.raises(ValueError, match="needs --centre-step or --pair-step"):
+        Settings(env="hopper", pair_starts=True).rollout_config()
+    with pytest.raises(ValueError, match="needs --common-keys true"):
+        Settings(env="ant", pair_starts=True, common_keys=False).rollout_config()
+    with pytest.raises(ValueError, match="unknown pair_std 'x'; valid: all, pairs"):
+        Settings(env="ant", pair_std="x")
     assert (ant.archive_size, ant.final_select, ant.hidden, ant.param, ant.imitate_high) == (
         10, 20, (), "plain", 0.0433)
     assert ant.isl_config().train_env_steps == 6_000_000 - 10 * 20 * 1000

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 import isl_jax as isl
+from isl_jax import isl as isl_core
+from isl_jax import rollout as isl_rollout
 from isl_jax.count import Count
 from isl_jax.isl import STYLE_IMITATE, STYLE_LEARN, STYLE_SELF_STUDY, best_style
 
@@ -558,3 +560,44 @@ def test_test_centre_archives_the_centre_after_its_move():
 def test_centre_step_config_errors(kw, match):
     with pytest.raises(isl.ConfigError, match=match):
         _cfg(**kw)
+
+
+def test_pair_std_pairs_divides_by_the_spread_about_each_pairs_mean():
+    theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [-1.0, 0.0], [0.0, -2.0]])  # pairs (0, 2), (1, 3)
+    fitness = jnp.array([3.0, 1.0, -1.0, 2.0])  # differences 4 and -1: half differences 2 and -0.5
+    spread = float(np.sqrt((2.0**2 + 0.5**2) / 2))
+    np.testing.assert_allclose(isl.styles.pair_direction(theta, fitness, spread="pairs"),
+                               [4 / (2 * spread), -1 * 2 / (2 * spread)], rtol=1e-6)
+    # A start state of its own for each pair moves both its fitnesses alike: the "pairs" estimate does not
+    # change; the std of all four ("all", ARS's) counts the offset and shrinks the step.
+    offset = fitness + jnp.array([100.0, -50.0, 100.0, -50.0])
+    np.testing.assert_allclose(isl.styles.pair_direction(theta, offset, spread="pairs"),
+                               isl.styles.pair_direction(theta, fitness, spread="pairs"), rtol=1e-6)
+    assert float(jnp.linalg.norm(isl.styles.pair_direction(theta, offset))) < 0.1 * float(
+        jnp.linalg.norm(isl.styles.pair_direction(theta, fitness)))
+    np.testing.assert_array_equal(isl.styles.pair_direction(theta, jnp.ones(4), spread="pairs"), [0.0, 0.0])
+    # The config carries it to the centre's estimate; an unknown name is refused.
+    cfg = _cfg(pop_size=8, split=(2, 4, 2), centre_step=1.0, clip=100.0, pair_std="pairs")
+    rows = jnp.concatenate([jnp.zeros((2, 2)), theta, jnp.zeros((2, 2))])
+    estimate = isl_core._pair_estimate(rows, jnp.concatenate([jnp.zeros(2), offset, jnp.zeros(2)]), cfg)
+    np.testing.assert_allclose(estimate, isl.styles.pair_direction(theta, fitness, spread="pairs"), rtol=1e-6)
+    with pytest.raises(isl.ConfigError, match="pair_std must be one of all, pairs"):
+        _cfg(pair_std="mean")
+
+
+def test_pair_groups_give_each_antithetic_pair_a_start_state_of_its_own():
+    cfg = _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0)
+    assert isl_core.pair_groups(cfg) == (0, 1, 2, 3, 1, 2, 3, 0)  # imitators: rows 1..3 and their partners 4..6
+    with pytest.raises(isl.ConfigError, match="need antithetic imitation pairs"):
+        isl_core.pair_groups(_cfg(pop_size=10, split=(4, 4, 2)))
+    rcfg = isl_rollout.RolloutConfig(common_keys=True, key_groups=isl_core.pair_groups(cfg))
+    mask = jnp.arange(10) >= 8  # two test rows appended
+    drawn = isl_rollout.agent_keys(jax.random.key(0), 10, rcfg, mask)
+    keys = [tuple(k) for k in np.asarray(jax.random.key_data(drawn))]
+    assert keys[1] == keys[4] and keys[2] == keys[5] and keys[3] == keys[6]  # a pair shares its start state
+    assert len({keys[0], keys[1], keys[2], keys[3]}) == 4  # pairs and the other rows each their own
+    assert keys[0] == keys[7]  # the learner and the self-study agent share group 0's
+    assert len(set(keys[8:]) | {keys[0]}) == 3  # test rows keep distinct keys
+    # The same groups without common keys, or in a test call, leave every row its own key.
+    plain = isl_rollout.agent_keys(jax.random.key(0), 8, rcfg.replace(common_keys=False))
+    assert len({tuple(k) for k in np.asarray(jax.random.key_data(plain))}) == 8

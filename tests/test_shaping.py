@@ -201,14 +201,15 @@ def test_a_scheduled_shift_is_the_rollout_at_that_shift_and_moves_with_the_budge
 
 def test_a_scheduled_run_scores_each_generation_at_its_progress_and_resumes_bit_for_bit(tmp_path, capsys):
     args = [*BASE, "--reward-shift-end", "1.5", "--fall-penalty", "3", "--pair-step", "0.5", "--pair-agents", "2",
-            "--pair-momentum", "0.5", "--centre-step", "0.5", "--pair-top", "1", "--test-centre", "true"]
+            "--pair-momentum", "0.5", "--centre-step", "0.5", "--pair-top", "1", "--test-centre", "true",
+            "--pair-starts", "true", "--pair-std", "pairs"]
     a, b = _straight_and_resumed(capsys, tmp_path, *args)
     rows = _rows(a)
     assert rows == _rows(b)
     settings = json.loads((a / "config.json").read_text())["settings"]
     assert (settings["reward_shift_end"], settings["fall_penalty"], settings["pair_step"],
             settings["pair_momentum"], settings["centre_step"], settings["pair_top"]) == (1.5, 3.0, 0.5, 0.5, 0.5, 1)
-    assert settings["test_centre"] is True
+    assert settings["test_centre"] is True and (settings["pair_starts"], settings["pair_std"]) == (True, "pairs")
     assert "pair_step" in {r["best_style"] for r in rows}
     assert "3 less for an episode that fell" in json.loads((a / "summary.json").read_text())["best_test_return_note"]
     # Each generation's shift: 0.5 moving to 1.5 with the env steps spent before it.
