@@ -607,6 +607,14 @@ VARIANTS.update({f"{_ANT_TC}-{suffix}": {**VARIANTS[_ANT_TC], **change} for suff
 # over 20 start states; dividing by the spread about each pair's mean (--pair-std pairs) keeps the step as large as
 # with one start state (the std of all 40 would count how the starts differ, thrown ones most).
 VARIANTS[f"{_ANT_TC}-pair-starts"] = {**VARIANTS[_ANT_TC], "pair_starts": True, "pair_std": "pairs"}
+# Each of the two alone (start states of their own scaled by ARS's std of all 40; one start state scaled by the
+# spread about each pair's mean, which with one start state differs from it by the pairs' sums alone), and both with
+# the annealed imitation range.
+VARIANTS.update({
+    f"{_ANT_TC}-pair-starts-std-all": {**VARIANTS[_ANT_TC], "pair_starts": True, "pair_std": "all"},
+    f"{_ANT_TC}-pair-std": {**VARIANTS[_ANT_TC], "pair_std": "pairs"},
+    f"{_ANT_TC}-pair-starts-anneal": {**VARIANTS[f"{_ANT_TC}-pair-starts"], "imitate_schedule": "alpha"},
+})
 
 
 def budget(task: str) -> int:
