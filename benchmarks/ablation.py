@@ -615,6 +615,14 @@ VARIANTS.update({
     f"{_ANT_TC}-pair-std": {**VARIANTS[_ANT_TC], "pair_std": "pairs"},
     f"{_ANT_TC}-pair-starts-anneal": {**VARIANTS[f"{_ANT_TC}-pair-starts"], "imitate_schedule": "alpha"},
 })
+# The annealed imitation range ran ahead of the entry from 3M on (archived 320 against 250 at 4.5M, shaped), as the
+# range narrowed (alpha's cos(pi/2 p^2): 0.92 of the range at half the budget, 0.63 at 3/4). Narrowing earlier
+# (--alpha-schedule cos2, cos(pi/2 p)^2: 0.5 at half the budget, 0.15 at 3/4); and the 40 pairs at twice the step,
+# annealed (larger steps while the gait forms, small ones after).
+VARIANTS.update({
+    f"{_ANT_TC}-anneal-cos2": {**VARIANTS[f"{_ANT_TC}-anneal"], "alpha_schedule": "cos2"},
+    f"{_ANT_TC}-pop-82-step-0.03-anneal": {**VARIANTS[f"{_ANT_TC}-pop-82-step-0.03"], "imitate_schedule": "alpha"},
+})
 
 
 def budget(task: str) -> int:
@@ -733,7 +741,7 @@ RECORDED_SETTINGS = (
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
-    "train_horizon_end", "test_centre", "pair_starts", "pair_std",
+    "train_horizon_end", "test_centre", "pair_starts", "pair_std", "alpha_schedule",
 )
 
 
@@ -879,6 +887,8 @@ def _other(st: dict) -> str:
                    + (f" (top {st['pair_top']})" if st.get("pair_top") else ""))
     if st.get("test_centre"):
         out.append("the centre tested for the archive")
+    if st.get("alpha_schedule") not in (None, "cos_p2"):
+        out.append(f"α schedule {st['alpha_schedule']}")
     if st.get("pair_starts"):
         out.append("each pair its own start state")
     if st.get("pair_std") == "pairs":
