@@ -182,6 +182,11 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     assert Settings(env="ant", test_centre=False).resolved().test_centre is False
     assert Settings(env="ant", preset="paper").resolved().test_centre is False
     assert Settings(env="walker2d").resolved().test_centre is False
+    # Its imitation range narrows with alpha's schedule; a flag keeps it constant, as the paper's preset does.
+    assert ant.imitate_schedule == "alpha" and ant.isl_config().imitate_schedule == "alpha"
+    assert Settings(env="ant", imitate_schedule="constant").resolved().isl_config().imitate_schedule == "constant"
+    assert Settings(env="ant", preset="paper").resolved().imitate_schedule == "constant"
+    assert Settings(env="walker2d").resolved().imitate_schedule == "constant"
     # One start state a generation unless --pair-starts, which needs the pairs and common keys (one line, exit 2).
     assert ant.rollout_config().key_groups == () and ant.isl_config().pair_std == "all"
     starts = Settings(env="ant", pair_starts=True, pair_std="pairs").resolved()
