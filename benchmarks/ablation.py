@@ -49,7 +49,7 @@ _WALKER = {**_BEST_HOPPER, **_BEFORE_CENTRE, "reward_shift": 0.95, "alpha_max": 
 # (its clock and the centre tested came last).
 _ANT = {**_BEST_HOPPER, **_BEFORE_CENTRE, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01,
         "archive_size": 5, "final_select": 0, "clock": "none", "test_centre": False, "pair_starts": False,
-        "pair_std": "all", "imitate_schedule": "constant"}
+        "pair_std": "all", "imitate_schedule": "constant", "alpha_schedule": "cos_p2"}
 
 # The cells the pair-step variants (--pair-step) start from: walker2d's, ant's and halfcheetah's, by name.
 _HOPPER_ENTRY = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False}

@@ -22,7 +22,8 @@ class SettingsError(ValueError):
 
 # Settings both presets fill with the paper's values (a task's entry may set them otherwise).
 _PAPER_SEARCH = {"pop": 10, "split": (5, 3, 2), "clip": 1.5, "p_full": 0.5, "centre_step": 0.0, "pair_top": 0,
-                 "train_horizon": 0, "clock": (), "test_centre": False, "pair_starts": False, "pair_std": "all"}
+                 "train_horizon": 0, "clock": (), "test_centre": False, "pair_starts": False, "pair_std": "all",
+                 "alpha_schedule": "cos_p2"}
 
 # The choices the paper leaves open (see docs/design.md). A preset fills every
 # such setting that is left unset; "paper" is the literal reading of the paper's text.
@@ -170,7 +171,10 @@ class Settings:
     activation: str = _field("tanh", "hidden activation: tanh, relu or elu")
     alpha_max: float | None = _field(None, "largest Levy step size (Eq. 10)", kind="float")
     alpha_min: float = _field(0.01, "smallest Levy step size (Eq. 10)")
-    alpha_schedule: str = _field("cos_p2", "Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2")
+    alpha_schedule: str | None = _field(
+        None, "Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2 (unset: cos_p2 unless the task's entry "
+        "sets it)", kind="str"
+    )
     clip: float | None = _field(None, "clamp factor on best's per-layer bounds", kind="float")
     p_full: float | None = _field(
         None, "imitation: probability of perturbing every parameter", kind="float"
@@ -522,7 +526,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "final_select": 0, "train_horizon": 0, "train_horizon_end": 0, "leaders": 1,
                        "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
                        "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
-                       "test_centre": False, "pair_starts": False, "pair_std": "all"}
+                       "test_centre": False, "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2"}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (
