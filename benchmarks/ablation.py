@@ -617,6 +617,7 @@ VARIANTS.update({
 })
 # At 6M x 5 each pair on its own start state gave 1,503 (forward 778: upright longer, slower), below the entry's
 # 1,618; the annealed range 1,756 (forward 1,064), ant's entry since.
+# Narrowing earlier (cos2) gave 1,686, below cos_p2's 1,756.
 # The annealed imitation range ran ahead of the entry from 3M on (archived 320 against 250 at 4.5M, shaped), as the
 # range narrowed (alpha's cos(pi/2 p^2): 0.92 of the range at half the budget, 0.63 at 3/4). Narrowing earlier
 # (--alpha-schedule cos2, cos(pi/2 p)^2: 0.5 at half the budget, 0.15 at 3/4); and the 40 pairs at twice the step,
