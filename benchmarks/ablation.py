@@ -592,12 +592,6 @@ VARIANTS.update({
     f"{_ANT_TC}-pop-82-step-0.03": {**VARIANTS[f"{_ANT_TC}-pop-82"], "centre_step": 0.03 / 0.025},
     f"{_ANT_TC}-anneal": {**VARIANTS[_ANT_TC], "imitate_schedule": "alpha"},
 })
-# Between ARS's step and the 0.02 that left the first policies falling (E 0.7); 30 pairs at a step between the
-# entry's and the 40 pairs' (E 0.9).
-VARIANTS.update({f"{_ANT_TC}-{suffix}": {**VARIANTS[_ANT_TC], **change} for suffix, change in (
-    ("step-0.0175", {"centre_step": 0.0175 / 0.025}),
-    ("pop-62-step-0.0225", {"pop": 62, "split": "1,60,1", "pair_top": 30, "centre_step": 0.0225 / 0.025}),
-)})
 # Every agent of a generation meets one start state (common keys), and ~15% of ant's resets throw the torso out
 # of its healthy range within 40 steps whatever it does (gait-ant-zero-cpu.json): in those generations every
 # pair's difference is noise, which the division by the fitnesses' std scales up to a whole step in a random
@@ -607,17 +601,8 @@ VARIANTS.update({f"{_ANT_TC}-{suffix}": {**VARIANTS[_ANT_TC], **change} for suff
 # over 20 start states; dividing by the spread about each pair's mean (--pair-std pairs) keeps the step as large as
 # with one start state (the std of all 40 would count how the starts differ, thrown ones most).
 VARIANTS[f"{_ANT_TC}-pair-starts"] = {**VARIANTS[_ANT_TC], "pair_starts": True, "pair_std": "pairs"}
-# Each of the two alone (start states of their own scaled by ARS's std of all 40; one start state scaled by the
-# spread about each pair's mean, which with one start state differs from it by the pairs' sums alone), and both with
-# the annealed imitation range.
-VARIANTS.update({
-    f"{_ANT_TC}-pair-starts-std-all": {**VARIANTS[_ANT_TC], "pair_starts": True, "pair_std": "all"},
-    f"{_ANT_TC}-pair-std": {**VARIANTS[_ANT_TC], "pair_std": "pairs"},
-    f"{_ANT_TC}-pair-starts-anneal": {**VARIANTS[f"{_ANT_TC}-pair-starts"], "imitate_schedule": "alpha"},
-})
 # At 6M x 5 each pair on its own start state gave 1,503 (forward 778: upright longer, slower), below the entry's
 # 1,618; the annealed range 1,756 (forward 1,064), ant's entry since.
-# Narrowing earlier (cos2) gave 1,686, below cos_p2's 1,756.
 # The annealed imitation range ran ahead of the entry from 3M on (archived 320 against 250 at 4.5M, shaped), as the
 # range narrowed (alpha's cos(pi/2 p^2): 0.92 of the range at half the budget, 0.63 at 3/4). Narrowing earlier
 # (--alpha-schedule cos2, cos(pi/2 p)^2: 0.5 at half the budget, 0.15 at 3/4); and the 40 pairs at twice the step,
@@ -626,6 +611,8 @@ VARIANTS.update({
     f"{_ANT_TC}-anneal-cos2": {**VARIANTS[f"{_ANT_TC}-anneal"], "alpha_schedule": "cos2"},
     f"{_ANT_TC}-pop-82-step-0.03-anneal": {**VARIANTS[f"{_ANT_TC}-pop-82-step-0.03"], "imitate_schedule": "alpha"},
 })
+# Narrowing earlier (cos2) gave 1,686, below cos_p2's 1,756; the 40 pairs at twice the step, annealed, 1,851
+# (forward 1,185), the best ant cell.
 
 
 def budget(task: str) -> int:
