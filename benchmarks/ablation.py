@@ -613,6 +613,16 @@ VARIANTS.update({
 })
 # Narrowing earlier (cos2) gave 1,686, below cos_p2's 1,756; the 40 pairs at twice the step, annealed, 1,851
 # (forward 1,185), the best ant cell.
+# Around that cell, one change each: 60 pairs (P 122, ARS's ant directions, every pair in the estimate: a third
+# fewer generations, each step measured by more directions); the step at E 1.5 (0.0375: annealing shrinks it
+# late, so a larger start may form the gait sooner); both together.
+_ANT_P82A = f"{_ANT_TC}-pop-82-step-0.03-anneal"
+VARIANTS.update({
+    f"{_ANT_P82A}-pop-122": {**VARIANTS[_ANT_P82A], "pop": 122, "split": "1,120,1", "pair_top": 60},
+    f"{_ANT_P82A}-step-0.0375": {**VARIANTS[_ANT_P82A], "centre_step": 0.0375 / 0.025},
+    f"{_ANT_P82A}-pop-122-step-0.0375": {**VARIANTS[_ANT_P82A], "pop": 122, "split": "1,120,1", "pair_top": 60,
+                                          "centre_step": 0.0375 / 0.025},
+})
 
 
 def budget(task: str) -> int:
