@@ -117,18 +117,19 @@ ENV_PRESETS = {
         # self-study agent beside the pairs (P 82); the training fitness less 0.95 a step, one test episode,
         # own re-tests. Selection alone (every earlier entry) found lunges that fall or standing. Full budget,
         # 5 seeds: 2,621, against 935 for the entries above and 2,377 for ARS (docs/locomotion.md).
-        # Ant: walker2d's centre with 20 antithetic pairs, all of them in the estimate (ARS's ant step 0.015 and noise
-        # 0.025: E 0.6, imitation +-0.0433, P 42), the centre tested for the archive (--test-centre), the imitation
+        # Ant: walker2d's centre with its 40 antithetic pairs, all of them in the estimate, at its step 1.2 (ARS's
+        # noise 0.025: imitation +-0.0433, P 82), the centre tested for the archive (--test-centre), the imitation
         # range (and with it the centre's step) narrowing with the learning step's schedule (--imitate-schedule
         # alpha), the training fitness less 0.9 a step, the learners' step up to 2, halfcheetah's archive of 10, final
         # selection and 250-step training episodes, and a clock of 10 steps (the policy observes sin and cos of
-        # 2 pi t / 10). Full budget, 5 seeds: 1,756 (forward 1,064), against 1,618 with a constant range, 1,557 with
-        # the best 10 pairs, 1,436 testing the fittest agent instead, 1,341 with a 20-step clock, 1,206 without one,
-        # 1,045 for the entries above and ARS's 1,320 (docs/locomotion.md).
+        # 2 pi t / 10). Full budget, 5 seeds: 1,851 (forward 1,185), against 1,756 with 20 pairs at ARS's ant step
+        # (0.015, E 0.6), 1,618 with a constant range, 1,557 with the best 10 of 20 pairs, 1,436 testing the fittest
+        # agent instead, 1,341 with a 20-step clock, 1,206 without one, 1,045 for the entries above and ARS's 1,320
+        # (docs/locomotion.md).
         "ant": {"reward_shift": 0.9, "hidden": (), "imitate_low": -0.0433, "imitate_high": 0.0433, "test_episodes": 1,
                 "alpha_max": 2.0, "paired_shift": False, "archive_size": 10, "final_select": 20, "train_horizon": 250,
-                "param": "plain", "output_gain": 1.0, "init_scale": 0.01, "pop": 42, "split": (1, 40, 1),
-                "centre_step": 0.6, "pair_top": 20, "imitate_noise": "absolute", "p_full": 1.0, "clip": 100.0,
+                "param": "plain", "output_gain": 1.0, "init_scale": 0.01, "pop": 82, "split": (1, 80, 1),
+                "centre_step": 1.2, "pair_top": 40, "imitate_noise": "absolute", "p_full": 1.0, "clip": 100.0,
                 "clock": (10,), "test_centre": True, "imitate_schedule": "alpha"},
         "walker2d": {"reward_shift": 0.95, "hidden": (), "imitate_low": -0.0433, "imitate_high": 0.0433,
                      "test_episodes": 1, "alpha_max": 1.0, "paired_shift": False, "param": "plain",

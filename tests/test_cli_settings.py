@@ -170,14 +170,14 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     assert (smaller.pop_size, smaller.split, smaller.pair_top, smaller.centre_step) == (10, (1, 8, 1), 3, 1.2)
     with pytest.raises(ValueError, match=r"pair_top \(30\) must be <= the pairs' count \(4\)"):  # one line, exit 2
         Settings(env="walker2d", pop=10, split=(1, 8, 1)).resolved().isl_config()
-    # Ant's entry: the centre over 20 pairs (all in the estimate) and tested for the archive, the shift of 0.9, the
+    # Ant's entry: the centre over 40 pairs (all in the estimate) and tested for the archive, the shift of 0.9, the
     # selection, 250-step episodes and a clock of 10 steps; a flag takes the clock off, and the paper's preset has none.
     ant = Settings(env="ant").resolved()
     assert ant.clock == (10,) and Settings(env="ant", clock=()).resolved().clock == ()
     assert Settings(env="ant", preset="paper").resolved().clock == ()
     assert Settings(env="hopper").resolved().clock == ()
     assert (ant.pop, ant.split, ant.centre_step, ant.pair_top, ant.reward_shift, ant.train_horizon) == (
-        42, (1, 40, 1), 0.6, 20, 0.9, 250)
+        82, (1, 80, 1), 1.2, 40, 0.9, 250)
     assert ant.test_centre is True and ant.isl_config().test_centre is True
     assert Settings(env="ant", test_centre=False).resolved().test_centre is False
     assert Settings(env="ant", preset="paper").resolved().test_centre is False
@@ -190,7 +190,7 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     # One start state a generation unless --pair-starts, which needs the pairs and common keys (one line, exit 2).
     assert ant.rollout_config().key_groups == () and ant.isl_config().pair_std == "all"
     starts = Settings(env="ant", pair_starts=True, pair_std="pairs").resolved()
-    assert starts.rollout_config().key_groups == (0, *range(1, 21), *range(1, 21), 0)
+    assert starts.rollout_config().key_groups == (0, *range(1, 41), *range(1, 41), 0)
     assert starts.isl_config().pair_std == "pairs"
     with pytest.raises(ValueError, match="needs --centre-step or --pair-step"):
         Settings(env="hopper", pair_starts=True).rollout_config()
