@@ -623,6 +623,11 @@ VARIANTS.update({
     f"{_ANT_P82A}-pop-122-step-0.0375": {**VARIANTS[_ANT_P82A], "pop": 122, "split": "1,120,1", "pair_top": 60,
                                           "centre_step": 0.0375 / 0.025},
 })
+# 60 pairs trailed at 3.5M (archived 219 against 271, shaped) and was stopped. In the P-82 cell's generations after
+# 2M the population's mean fitness sits far below its fittest (medians 120-187 against 210-308 a seed, shaped):
+# some agents fall, and a pair with a faller makes most of the estimate. Its fitnesses as centred ranks (--pair-std
+# ranks, OpenES's shaping): each pair's difference at most one rank span.
+VARIANTS[f"{_ANT_P82A}-ranks"] = {**VARIANTS[_ANT_P82A], "pair_std": "ranks"}
 
 
 def budget(task: str) -> int:
@@ -893,6 +898,8 @@ def _other(st: dict) -> str:
         out.append("each pair its own start state")
     if st.get("pair_std") == "pairs":
         out.append("the estimate divided by the spread about each pair's mean")
+    if st.get("pair_std") == "ranks":
+        out.append("the pairs' fitnesses as centred ranks")
     if st.get("final_select"):
         out.append(f"final selection over {st['final_select']} episodes per archived agent")
     if st.get("env_options"):

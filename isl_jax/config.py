@@ -13,7 +13,7 @@ SCHEDULES = ("cos_p2", "cos2")
 LEARNERS = ("own", "ranked")
 IMITATE_SCHEDULES = ("constant", "alpha")
 IMITATE_NOISES = ("relative", "layer", "absolute")
-PAIR_STDS = ("all", "pairs")
+PAIR_STDS = ("all", "pairs", "ranks")
 
 
 class ConfigError(ValueError):

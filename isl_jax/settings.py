@@ -272,8 +272,9 @@ class Settings:
     )
     pair_std: str | None = _field(
         None, "the fitness spread the pairs' estimate is divided by: all (the std of every pair's two fitnesses, "
-        "ARS's) or pairs (their std about each pair's own mean, which leaves out how the pairs' start states "
-        "differ); unset: all", kind="str"
+        "ARS's), pairs (their std about each pair's own mean, which leaves out how the pairs' start states "
+        "differ) or ranks (the fitnesses' centred ranks in their place, then as all: OpenES's shaping); "
+        "unset: all", kind="str"
     )
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "

@@ -196,7 +196,7 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
         Settings(env="hopper", pair_starts=True).rollout_config()
     with pytest.raises(ValueError, match="needs --common-keys true"):
         Settings(env="ant", pair_starts=True, common_keys=False).rollout_config()
-    with pytest.raises(ValueError, match="unknown pair_std 'x'; valid: all, pairs"):
+    with pytest.raises(ValueError, match="unknown pair_std 'x'; valid: all, pairs, ranks"):
         Settings(env="ant", pair_std="x")
     assert (ant.archive_size, ant.final_select, ant.hidden, ant.param, ant.imitate_high) == (
         10, 20, (), "plain", 0.0433)

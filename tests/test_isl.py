@@ -581,8 +581,31 @@ def test_pair_std_pairs_divides_by_the_spread_about_each_pairs_mean():
     rows = jnp.concatenate([jnp.zeros((2, 2)), theta, jnp.zeros((2, 2))])
     estimate = isl_core._pair_estimate(rows, jnp.concatenate([jnp.zeros(2), offset, jnp.zeros(2)]), cfg)
     np.testing.assert_allclose(estimate, isl.styles.pair_direction(theta, fitness, spread="pairs"), rtol=1e-6)
-    with pytest.raises(isl.ConfigError, match="pair_std must be one of all, pairs"):
+    with pytest.raises(isl.ConfigError, match="pair_std must be one of all, pairs, ranks"):
         _cfg(pair_std="mean")
+
+
+def test_pair_std_ranks_takes_the_fitnesses_centred_ranks():
+    theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [0.0, 0.0], [-1.0, 0.0], [0.0, -2.0], [0.0, 0.0]])  # pairs (i, i + 3)
+    fitness = jnp.array([3.0, 1.0, 2.0, -1.0, 2.0, 2.0])
+    ranks = isl.styles.centred_ranks(fitness, jnp.ones(6, bool))
+    np.testing.assert_allclose(ranks, [0.5, -0.3, 0.1, -0.5, 0.1, 0.1], rtol=1e-6)  # the three 2s share rank 2
+    direction = isl.styles.pair_direction(theta, fitness, spread="ranks")
+    np.testing.assert_allclose(direction, isl.styles.pair_direction(theta, ranks), rtol=1e-6)
+    # Any increasing transform of the fitnesses leaves it unchanged (the raw estimate follows the largest gap).
+    np.testing.assert_allclose(isl.styles.pair_direction(theta, jnp.exp(fitness), spread="ranks"), direction,
+                               rtol=1e-6)
+    raw = isl.styles.pair_direction(theta, fitness)
+    assert not np.allclose(isl.styles.pair_direction(theta, jnp.exp(fitness)), raw)
+    # One pair whose agent falls (-1000) weighs as one rank step, not the whole estimate.
+    fell = fitness.at[4].set(-1000.0)
+    raw, ranked = (isl.styles.pair_direction(theta, fell, spread=s) for s in ("all", "ranks"))
+    assert abs(float(raw[1])) > 10 * abs(float(raw[0])) and abs(float(ranked[1])) < 3 * abs(float(ranked[0]))
+    # A pair left out (non-finite) gets no rank and counts zero; all equal: zero.
+    np.testing.assert_array_equal(isl.styles.centred_ranks(fitness, jnp.array([1, 0, 0, 0, 0, 0], bool)),
+                                  jnp.zeros(6))
+    np.testing.assert_array_equal(isl.styles.pair_direction(theta, jnp.ones(6), spread="ranks"), [0.0, 0.0])
+    assert _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0, pair_std="ranks").pair_std == "ranks"
 
 
 def test_pair_groups_give_each_antithetic_pair_a_start_state_of_its_own():
