@@ -3,9 +3,12 @@ episodes (the final evaluation's keys, mean action), so that a slow return reads
 (running on its back) or a fall; and for the episodes the task ends early, when they end, whether on the back and
 how high the body started. Planar tasks (halfcheetah, hopper, walker2d) tilt by their pitch; ant by the angle of its
 torso's up axis. ``--zero`` plays zero actions on the same episodes instead: what the task's resets do to a body that
-does nothing (on ant some resets throw it out of its healthy height within a few steps).
+does nothing (on ant some resets throw it out of its healthy height within a few steps). ``--perturb R`` asks whether
+a policy nearby could do better from those resets: N policies theta + U(-R, R) (ISL's absolute imitation noise) play
+the first ``--horizon`` steps of the same episodes; per seed, how many of the episodes the returned policy ends by
+then each one saves, and how many of the others it ends.
 
-    python -m benchmarks.gait --run RUN_DIR --out results/gait-<env>-<device>.json [--zero]
+    python -m benchmarks.gait --run RUN_DIR --out results/gait-<env>-<device>.json [--zero | --perturb R]
 """
 
 from __future__ import annotations
@@ -39,6 +42,11 @@ def main(argv=None) -> int:
     ap.add_argument("--skip", type=int, default=200, help="steps left out at each episode's start")
     ap.add_argument("--out", required=True)
     ap.add_argument("--zero", action="store_true", help="zero actions instead of the policy, on the same episodes")
+    ap.add_argument("--seed", type=int, default=0, help="the perturbations' key, with --perturb")
+    ap.add_argument("--perturb", type=float, default=0.0,
+                    help="R > 0: the early ends against N policies theta + U(-R, R) over the first --horizon steps")
+    ap.add_argument("--perturbations", type=int, default=32, help="N, with --perturb")
+    ap.add_argument("--horizon", type=int, default=60, help="steps played, with --perturb")
     args = ap.parse_args(argv)
     settings, env, trainer, carry = cli.load_run(Path(args.run))
     if settings.env not in PLANAR + FREE:
@@ -63,6 +71,8 @@ def main(argv=None) -> int:
         return jax.vmap(one)(rollout.agent_keys(key, args.episodes, cfg))
 
     stats = jax.tree.map(lambda x: x[:, 0], archive.context)
+    if args.perturb > 0:
+        return perturbed(args, settings, env, policy, cfg, archive.theta[:, 0], stats, seeds)
     returns, steps, (start_z, (tilts, speed)) = jax.jit(jax.vmap(seed_episodes))(
         archive.theta[:, 0], stats, train.eval_keys(settings.seed, seeds))
     returns, steps, start_z, tilts, speed = (np.asarray(x) for x in (returns, steps, start_z, tilts, speed))
@@ -102,6 +112,47 @@ def main(argv=None) -> int:
         print(s, f"return {r['return']:.0f}, length {r['length']:.0f}, tilt {r['tilt_mean']:.2f} rad, "
               f"on its back {r['flipped_share']:.0%}, speed {r['speed_mean']:.2f} m/s, ended early "
               f"{r['ended_early']} ({r['ended_early_on_back']} on the back)")
+    return 0
+
+
+def perturbed(args, settings, env, policy, cfg, theta, stats, seeds) -> int:
+    """``--perturb``: the returned policy and N policies around it over the first ``horizon`` steps of the same
+    episodes (the final evaluation's keys): which episodes each ends by then."""
+    n, horizon = args.perturbations, args.horizon
+
+    def lengths(th, st, key):
+        act = rollout.agent_act(policy, th, True, st if cfg.normalize_obs else None)
+        return jax.vmap(lambda k: rollout.play(k, env, act, horizon).steps)(rollout.agent_keys(key, args.episodes, cfg))
+
+    def seed_lengths(th, st, key):
+        noise = jax.random.uniform(jax.random.key(args.seed), (n, th.shape[0]), minval=-args.perturb,
+                                   maxval=args.perturb)
+        both = jnp.concatenate([th[None], th[None] + noise])
+        return jax.vmap(lengths, in_axes=(0, None, None))(both, st, key)
+
+    steps = np.asarray(jax.jit(jax.vmap(seed_lengths))(theta, stats, train.eval_keys(settings.seed, seeds)))
+    per_seed = []
+    for s in range(seeds):
+        ended = steps[s] < horizon  # [1 + n, episodes]
+        saved = (ended[0] & ~ended[1:]).sum(1)
+        ends = (~ended[0] & ended[1:]).sum(1)
+        per_seed.append({"ended": int(ended[0].sum()), "saved_mean": float(saved.mean()), "saved_max": int(saved.max()),
+                         "ends_mean": float(ends.mean()), "net_mean": float((saved - ends).mean()),
+                         "net_max": int((saved - ends).max()),
+                         "saved_by_any": int((ended[0] & ~ended[1:].all(0)).sum())})
+        r = per_seed[-1]
+        print(s, f"ended within {horizon} steps: {r['ended']} of {args.episodes}; a perturbed policy saves "
+              f"{r['saved_mean']:.1f} of them (at most {r['saved_max']}) and ends {r['ends_mean']:.1f} of the others")
+    result = {"run": str(args.run), "env": settings.env, "device": jax.devices()[0].platform,
+              "episodes": args.episodes, "horizon": horizon, "perturb": args.perturb, "perturbations": n,
+              "noise_seed": args.seed, "per_seed": per_seed,
+              "note": ("each seed's returned policy (mean action) and N policies theta + U(-R, R) on its theta, over "
+                       "the first `horizon` steps of episodes from the final evaluation's per-seed keys; ended: the "
+                       "episodes the returned policy ends within them; saved: of those, the ones a perturbed policy "
+                       "plays through (mean and max over the N), saved_by_any: those some perturbed policy plays "
+                       "through; ends: the returned policy's other episodes a perturbed policy ends; "
+                       "net: saved - ends")}
+    Path(args.out).write_text(json.dumps(result, indent=1))
     return 0
 
 
