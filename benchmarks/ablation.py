@@ -628,6 +628,14 @@ VARIANTS.update({
 # some agents fall, and a pair with a faller makes most of the estimate. Its fitnesses as centred ranks (--pair-std
 # ranks, OpenES's shaping): each pair's difference at most one rank span.
 VARIANTS[f"{_ANT_P82A}-ranks"] = {**VARIANTS[_ANT_P82A], "pair_std": "ranks"}
+# Policies around the P-82 cell's returned ones save ~2 of the 11-15 episodes in 100 that end in their first 60
+# steps and end ~4 others (gait-ant-p82-perturb-cpu.json): the early ends stay. Two test episodes for the centre
+# (the archive's scores, from which the final selection draws, less at the mercy of one start state); and ranks
+# with each pair on a start state of its own (a pair on a reset that throws the body differs by at most a rank span).
+VARIANTS.update({
+    f"{_ANT_P82A}-tests-2": {**VARIANTS[_ANT_P82A], "test_episodes": 2},
+    f"{_ANT_P82A}-ranks-pair-starts": {**VARIANTS[_ANT_P82A], "pair_std": "ranks", "pair_starts": True},
+})
 
 
 def budget(task: str) -> int:
