@@ -623,7 +623,8 @@ VARIANTS.update({
     f"{_ANT_P82A}-pop-122-step-0.0375": {**VARIANTS[_ANT_P82A], "pop": 122, "split": "1,120,1", "pair_top": 60,
                                           "centre_step": 0.0375 / 0.025},
 })
-# 60 pairs trailed at 3.5M (archived 219 against 271, shaped) and was stopped. In the P-82 cell's generations after
+# 60 pairs trailed at 3.5M (archived 219 against 271, shaped) and was stopped; E 1.5 gave 1,801 +- 287 (two seeds
+# above 2,100, two below 1,610), below E 1.2's 1,851. In the P-82 cell's generations after
 # 2M the population's mean fitness sits far below its fittest (medians 120-187 against 210-308 a seed, shaped):
 # some agents fall, and a pair with a faller makes most of the estimate. Its fitnesses as centred ranks (--pair-std
 # ranks, OpenES's shaping): each pair's difference at most one rank span.
