@@ -629,6 +629,8 @@ VARIANTS.update({
 # some agents fall, and a pair with a faller makes most of the estimate. Its fitnesses as centred ranks (--pair-std
 # ranks, OpenES's shaping): each pair's difference at most one rank span.
 VARIANTS[f"{_ANT_P82A}-ranks"] = {**VARIANTS[_ANT_P82A], "pair_std": "ranks"}
+# Ranks, 6M x 5: 1,862 +- 65 (forward 1,241 against 1,185, survive 804 against 845): faster and down sooner, level
+# with the raw fitnesses' 1,851; its archived score ran ahead from 3M (423 against 348 at 5.5M, shaped).
 # Policies around the P-82 cell's returned ones save ~2 of the 11-15 episodes in 100 that end in their first 60
 # steps and end ~4 others (gait-ant-p82-perturb-cpu.json): the early ends stay. Two test episodes for the centre
 # (the archive's scores, from which the final selection draws, less at the mercy of one start state); and ranks
