@@ -632,8 +632,9 @@ VARIANTS[f"{_ANT_P82A}-ranks"] = {**VARIANTS[_ANT_P82A], "pair_std": "ranks"}
 # Ranks, 6M x 5: 1,862 +- 65 (forward 1,241 against 1,185, survive 804 against 845): faster and down sooner, level
 # with the raw fitnesses' 1,851; its archived score ran ahead from 3M (423 against 348 at 5.5M, shaped).
 # Its gait (gait-ant-p82-ranks-cpu.json against gait-ant-p82-cpu.json, 40 episodes a seed): 22 of 200 episodes fall
-# between steps 100 and 850 against 8, beyond the 250 steps that training sees; full-length episodes 2,176-2,483 a
-# seed against 2,020-2,445. Ranks with training and test episodes growing from 250 to 500 steps over the budget.
+# after their first 60 steps (at 101-844, most beyond the 250 steps that training sees) against 8; full-length
+# episodes 2,176-2,483 a seed against 2,020-2,445. Ranks with training and test episodes growing from 250 to 500
+# steps over the budget.
 VARIANTS[f"{_ANT_P82A}-ranks-horizon-to-500"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "train_horizon_end": 500}
 # Policies around the P-82 cell's returned ones save ~2 of the 11-15 episodes in 100 that end in their first 60
 # steps and end ~4 others (gait-ant-p82-perturb-cpu.json): the early ends stay. Two test episodes for the centre
