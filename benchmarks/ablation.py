@@ -644,6 +644,7 @@ VARIANTS.update({
     f"{_ANT_P82A}-tests-2": {**VARIANTS[_ANT_P82A], "test_episodes": 2},
     f"{_ANT_P82A}-ranks-pair-starts": {**VARIANTS[_ANT_P82A], "pair_std": "ranks", "pair_starts": True},
 })
+# Two test episodes gave 1,808 +- 244 (1,444-2,069 a seed), below one episode's 1,851.
 
 
 def budget(task: str) -> int:
