@@ -615,13 +615,11 @@ VARIANTS.update({
 # (forward 1,185), the best ant cell.
 # Around that cell, one change each: 60 pairs (P 122, ARS's ant directions, every pair in the estimate: a third
 # fewer generations, each step measured by more directions); the step at E 1.5 (0.0375: annealing shrinks it
-# late, so a larger start may form the gait sooner); both together.
+# late, so a larger start may form the gait sooner).
 _ANT_P82A = f"{_ANT_TC}-pop-82-step-0.03-anneal"
 VARIANTS.update({
     f"{_ANT_P82A}-pop-122": {**VARIANTS[_ANT_P82A], "pop": 122, "split": "1,120,1", "pair_top": 60},
     f"{_ANT_P82A}-step-0.0375": {**VARIANTS[_ANT_P82A], "centre_step": 0.0375 / 0.025},
-    f"{_ANT_P82A}-pop-122-step-0.0375": {**VARIANTS[_ANT_P82A], "pop": 122, "split": "1,120,1", "pair_top": 60,
-                                          "centre_step": 0.0375 / 0.025},
 })
 # 60 pairs trailed at 3.5M (archived 219 against 271, shaped) and was stopped; E 1.5 gave 1,801 +- 287 (two seeds
 # above 2,100, two below 1,610), below E 1.2's 1,851. In the P-82 cell's generations after
@@ -642,7 +640,7 @@ VARIANTS[f"{_ANT_P82A}-ranks-horizon-to-500"] = {**VARIANTS[f"{_ANT_P82A}-ranks"
 # with each pair on a start state of its own (a pair on a reset that throws the body differs by at most a rank span).
 VARIANTS.update({
     f"{_ANT_P82A}-tests-2": {**VARIANTS[_ANT_P82A], "test_episodes": 2},
-    f"{_ANT_P82A}-ranks-pair-starts": {**VARIANTS[_ANT_P82A], "pair_std": "ranks", "pair_starts": True},
+    f"{_ANT_P82A}-ranks-pair-starts": {**VARIANTS[f"{_ANT_P82A}-ranks"], "pair_starts": True},
 })
 # Two test episodes gave 1,808 +- 244 (1,444-2,069 a seed), below one episode's 1,851.
 
