@@ -643,6 +643,16 @@ VARIANTS.update({
     f"{_ANT_P82A}-ranks-pair-starts": {**VARIANTS[f"{_ANT_P82A}-ranks"], "pair_starts": True},
 })
 # Two test episodes gave 1,808 +- 244 (1,444-2,069 a seed), below one episode's 1,851.
+# The training fitness pays 0.1 a step for staying up (shift 0.9) where the true reward pays 1: once the gait has
+# formed, a fall late in an episode costs the evaluation ~10 times what it costs training. The shift falling from
+# 0.9 to 0.5 over the budget (--reward-shift-end; walker2d's lunges, the same idea): the early generations find the
+# gait as the entry does, the late ones pay more and more for staying up. With ranks alone, and with the growing
+# horizon as well.
+VARIANTS.update({
+    f"{_ANT_P82A}-ranks-shift-to-0.5": {**VARIANTS[f"{_ANT_P82A}-ranks"], "reward_shift_end": 0.5},
+    f"{_ANT_P82A}-ranks-horizon-to-500-shift-to-0.5": {**VARIANTS[f"{_ANT_P82A}-ranks-horizon-to-500"],
+                                                       "reward_shift_end": 0.5},
+})
 
 
 def budget(task: str) -> int:
