@@ -652,6 +652,9 @@ VARIANTS.update({
 # 804): upright longer, slower (fewer generations). E 1.5 without ranks put two seeds above 2,100 and two below
 # 1,610; ranks, whose seeds lie within 1,752-1,932, with the same larger step.
 VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "centre_step": 0.0375 / 0.025}
+# And with the falling shift (below) as well.
+VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375-shift-to-0.5"] = {**VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"],
+                                                            "reward_shift_end": 0.5}
 VARIANTS.update({
     f"{_ANT_P82A}-ranks-shift-to-0.5": {**VARIANTS[f"{_ANT_P82A}-ranks"], "reward_shift_end": 0.5},
     f"{_ANT_P82A}-ranks-horizon-to-500-shift-to-0.5": {**VARIANTS[f"{_ANT_P82A}-ranks-horizon-to-500"],
