@@ -648,19 +648,17 @@ VARIANTS.update({
 # 0.9 to 0.5 over the budget (--reward-shift-end; walker2d's lunges, the same idea): the early generations find the
 # gait as the entry does, the late ones pay more and more for staying up. With ranks alone, and with the growing
 # horizon as well.
-# Ranks with the growing horizon gave 1,734 +- 144 (forward 1,041, survive 838 against the ranked cell's 1,241 and
-# 804): upright longer, slower (fewer generations). E 1.5 without ranks put two seeds above 2,100 and two below
-# 1,610; ranks, whose seeds lie within 1,752-1,932, with the same larger step.
-VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "centre_step": 0.0375 / 0.025}
-# And with the falling shift (below) as well.
-VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375-shift-to-0.5"] = {**VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"],
-                                                            "reward_shift_end": 0.5}
 VARIANTS.update({
     f"{_ANT_P82A}-ranks-shift-to-0.5": {**VARIANTS[f"{_ANT_P82A}-ranks"], "reward_shift_end": 0.5},
     f"{_ANT_P82A}-ranks-horizon-to-500-shift-to-0.5": {**VARIANTS[f"{_ANT_P82A}-ranks-horizon-to-500"],
                                                        "reward_shift_end": 0.5},
 })
-
+# Ranks with the growing horizon gave 1,734 +- 144 (forward 1,041, survive 838 against the ranked cell's 1,241 and
+# 804): upright longer, slower (fewer generations). E 1.5 without ranks put two seeds above 2,100 and two below
+# 1,610; ranks, whose seeds lie within 1,752-1,932, with the same larger step, alone and with the falling shift.
+VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "centre_step": 0.0375 / 0.025}
+VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375-shift-to-0.5"] = {**VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"],
+                                                            "reward_shift_end": 0.5}
 
 def budget(task: str) -> int:
     """A task's budget: the paper's (``envs.SPECS``, the table the CLI and Table 1 read)."""
