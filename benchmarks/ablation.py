@@ -660,6 +660,7 @@ VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], 
 VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375-shift-to-0.5"] = {**VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"],
                                                             "reward_shift_end": 0.5}
 
+
 def budget(task: str) -> int:
     """A task's budget: the paper's (``envs.SPECS``, the table the CLI and Table 1 read)."""
     import envs
