@@ -659,6 +659,11 @@ VARIANTS.update({
 VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "centre_step": 0.0375 / 0.025}
 VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375-shift-to-0.5"] = {**VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"],
                                                             "reward_shift_end": 0.5}
+# The falling shift gave 1,732 +- 194 (forward 1,022, survive 841): upright longer and slower, as the horizon. The
+# ranked cell's centre still gains late in the run while the annealed range (and with it the step) shrinks to ~0
+# (its test scores' median over 35 generations, seed by seed, up 25-40 over its last 1.2M steps, shaped): the range
+# narrowing to 30% of its width and no further (--alpha-min 0.6, alpha_max 2: alpha(t) / alpha_max >= 0.3).
+VARIANTS[f"{_ANT_P82A}-ranks-floor-0.3"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "alpha_min": 0.6}
 
 
 def budget(task: str) -> int:
@@ -777,7 +782,7 @@ RECORDED_SETTINGS = (
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
-    "train_horizon_end", "test_centre", "pair_starts", "pair_std", "alpha_schedule",
+    "train_horizon_end", "test_centre", "pair_starts", "pair_std", "alpha_schedule", "alpha_min",
 )
 
 
@@ -882,6 +887,8 @@ def _other(st: dict) -> str:
         out.append("split " + ",".join(f"{x:g}" for x in st["split"]))
     if st.get("alpha_max") not in (None, 0.1):
         out.append(f"α_max {st['alpha_max']:g}")
+    if st.get("alpha_min") not in (None, 0.01):
+        out.append(f"α_min {st['alpha_min']:g}")
     if st.get("test_episodes") not in (None, 5):
         out.append(f"{st['test_episodes']} test episodes")
     if st.get("activation") not in (None, "tanh"):
