@@ -665,7 +665,7 @@ VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375-shift-to-0.5"] = {**VARIANTS[f"{_ANT_P8
 # narrowing to 30% of its width and no further (--alpha-min 0.6, alpha_max 2: alpha(t) / alpha_max >= 0.3).
 VARIANTS[f"{_ANT_P82A}-ranks-floor-0.3"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "alpha_min": 0.6}
 # Ranks at E 1.5 gave 1,733 +- 136 (forward 1,138, survive 793), below E 1.2's 1,862 (it trailed from 2M on: archived
-# 290 against 325 at 4M, shaped). In the ranked cell's last 35 generations its population's mean fitness sits far
+# 290 against 325 at 4M, shaped). In the ranked cell's last 35 generations its population's mean fitness sits
 # below its centre's test score (medians 282-350 against 311-425 a seed, shaped): the perturbed agents at +-0.0433
 # fall or stray where the centre walks. Half the noise at the same step (imitation +-0.0217, ARS's nu 0.0125, E 2.4:
 # the centre's step 0.03 as before): the pairs measure the gait the centre has.
