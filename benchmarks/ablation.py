@@ -671,6 +671,7 @@ VARIANTS[f"{_ANT_P82A}-ranks-floor-0.3"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "a
 # the centre's step 0.03 as before): the pairs measure the gait the centre has.
 VARIANTS[f"{_ANT_P82A}-ranks-noise-0.0125"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "imitate_low": -0.0217,
                                                "imitate_high": 0.0217, "centre_step": 2.4}
+# Half the noise trailed from the start (archived 132 against 170 at 1.5M, shaped) and was stopped there.
 
 
 def budget(task: str) -> int:
