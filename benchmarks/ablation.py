@@ -672,6 +672,7 @@ VARIANTS[f"{_ANT_P82A}-ranks-floor-0.3"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "a
 VARIANTS[f"{_ANT_P82A}-ranks-noise-0.0125"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "imitate_low": -0.0217,
                                                "imitate_high": 0.0217, "centre_step": 2.4}
 # Half the noise trailed from the start (archived 132 against 170 at 1.5M, shaped) and was stopped there.
+# The range floored at 30% gave 1,703 +- 243 (forward 1,008, survive 824): larger late steps do not help either.
 
 
 def budget(task: str) -> int:
