@@ -646,29 +646,22 @@ VARIANTS.update({
 # The training fitness pays 0.1 a step for staying up (shift 0.9) where the true reward pays 1: once the gait has
 # formed, a fall late in an episode costs the evaluation ~10 times what it costs training. The shift falling from
 # 0.9 to 0.5 over the budget (--reward-shift-end; walker2d's lunges, the same idea): the early generations find the
-# gait as the entry does, the late ones pay more and more for staying up. With ranks alone, and with the growing
-# horizon as well.
-VARIANTS.update({
-    f"{_ANT_P82A}-ranks-shift-to-0.5": {**VARIANTS[f"{_ANT_P82A}-ranks"], "reward_shift_end": 0.5},
-    f"{_ANT_P82A}-ranks-horizon-to-500-shift-to-0.5": {**VARIANTS[f"{_ANT_P82A}-ranks-horizon-to-500"],
-                                                       "reward_shift_end": 0.5},
-})
+# gait as the entry does, the late ones pay more and more for staying up.
+VARIANTS[f"{_ANT_P82A}-ranks-shift-to-0.5"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "reward_shift_end": 0.5}
 # Ranks with the growing horizon gave 1,734 +- 144 (forward 1,041, survive 838 against the ranked cell's 1,241 and
 # 804): upright longer, slower (fewer generations). E 1.5 without ranks put two seeds above 2,100 and two below
-# 1,610; ranks, whose seeds lie within 1,752-1,932, with the same larger step, alone and with the falling shift.
+# 1,610; ranks, whose seeds lie within 1,752-1,932, with the same larger step.
 VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "centre_step": 0.0375 / 0.025}
-VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375-shift-to-0.5"] = {**VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"],
-                                                            "reward_shift_end": 0.5}
 # The falling shift gave 1,732 +- 194 (forward 1,022, survive 841): upright longer and slower, as the horizon. The
-# ranked cell's centre still gains late in the run while the annealed range (and with it the step) shrinks to ~0
-# (its test scores' median over 35 generations, seed by seed, up 25-40 over its last 1.2M steps, shaped): the range
-# narrowing to 30% of its width and no further (--alpha-min 0.6, alpha_max 2: alpha(t) / alpha_max >= 0.3).
+# ranked cell's archived score still climbs late in the run (371 at 5M, 384 at 5.5M, shaped) while the annealed
+# range (and with it the step) shrinks to ~0: the range narrowing to 30% of its width and no further (--alpha-min
+# 0.6, alpha_max 2: alpha(t) / alpha_max >= 0.3).
 VARIANTS[f"{_ANT_P82A}-ranks-floor-0.3"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "alpha_min": 0.6}
 # Ranks at E 1.5 gave 1,733 +- 136 (forward 1,138, survive 793), below E 1.2's 1,862 (it trailed from 2M on: archived
-# 290 against 325 at 4M, shaped). In the ranked cell's last 35 generations its population's mean fitness sits
-# below its centre's test score (medians 282-350 against 311-425 a seed, shaped): the perturbed agents at +-0.0433
-# fall or stray where the centre walks. Half the noise at the same step (imitation +-0.0217, ARS's nu 0.0125, E 2.4:
-# the centre's step 0.03 as before): the pairs measure the gait the centre has.
+# 290 against 325 at 4M, shaped). Late in the ranked cell's run its population's mean fitness sits below its centre's
+# test score (shaped): the perturbed agents at +-0.0433 fall or stray where the centre walks. Half the noise at the
+# same step (imitation +-0.0217, ARS's nu 0.0125, E 2.4: the centre's step 0.03 as before): the pairs measure the
+# gait the centre has.
 VARIANTS[f"{_ANT_P82A}-ranks-noise-0.0125"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "imitate_low": -0.0217,
                                                "imitate_high": 0.0217, "centre_step": 2.4}
 # Half the noise trailed from the start (archived 132 against 170 at 1.5M, shaped) and was stopped there.
