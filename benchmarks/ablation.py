@@ -653,18 +653,18 @@ VARIANTS[f"{_ANT_P82A}-ranks-shift-to-0.5"] = {**VARIANTS[f"{_ANT_P82A}-ranks"],
 # 1,610; ranks, whose seeds lie within 1,752-1,932, with the same larger step.
 VARIANTS[f"{_ANT_P82A}-ranks-step-0.0375"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "centre_step": 0.0375 / 0.025}
 # The falling shift gave 1,732 +- 194 (forward 1,022, survive 841): upright longer and slower, as the horizon. The
-# ranked cell's archived score still climbs late in the run (371 at 5M, 384 at 5.5M, shaped) while the annealed
+# ranked cell's archived score still climbs late in the run (392 at 5M, 402 at 5.5M, shaped) while the annealed
 # range (and with it the step) shrinks to ~0: the range narrowing to 30% of its width and no further (--alpha-min
 # 0.6, alpha_max 2: alpha(t) / alpha_max >= 0.3).
 VARIANTS[f"{_ANT_P82A}-ranks-floor-0.3"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "alpha_min": 0.6}
 # Ranks at E 1.5 gave 1,733 +- 136 (forward 1,138, survive 793), below E 1.2's 1,862 (it trailed from 2M on: archived
-# 290 against 325 at 4M, shaped). Late in the ranked cell's run its population's mean fitness sits below its centre's
+# 303 against 332 at 4M, shaped). Late in the ranked cell's run its population's mean fitness sits below its centre's
 # test score (shaped): the perturbed agents at +-0.0433 fall or stray where the centre walks. Half the noise at the
 # same step (imitation +-0.0217, ARS's nu 0.0125, E 2.4: the centre's step 0.03 as before): the pairs measure the
 # gait the centre has.
 VARIANTS[f"{_ANT_P82A}-ranks-noise-0.0125"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "imitate_low": -0.0217,
                                                "imitate_high": 0.0217, "centre_step": 2.4}
-# Half the noise trailed from the start (archived 132 against 170 at 1.5M, shaped) and was stopped there.
+# Half the noise trailed from the start (archived 124 against 142 at 1.3M, shaped) and was stopped there.
 # The range floored at 30% gave 1,703 +- 243 (forward 1,008, survive 824): larger late steps do not help either.
 
 
