@@ -666,6 +666,12 @@ VARIANTS[f"{_ANT_P82A}-ranks-noise-0.0125"] = {**VARIANTS[f"{_ANT_P82A}-ranks"],
                                                "imitate_high": 0.0217, "centre_step": 2.4}
 # Half the noise trailed from the start (archived 124 against 142 at 1.3M, shaped) and was stopped there.
 # The range floored at 30% gave 1,703 +- 243 (forward 1,008, survive 824): larger late steps do not help either.
+# The ranked cell's seeds lie within 1,752-1,932 and every one-change cell around it within 1,703-1,862 (5 seeds,
+# standard errors 30-110): the larger steps (E 1.5, the floor) lost, and ranks' normalisation divides by the ranks'
+# spread, so E 1.2 there is a larger step than with the raw fitnesses' long tail of fallers. Smaller steps with
+# ranks: E 1.0 (0.025, ARS's noise) and E 0.9.
+VARIANTS.update({f"{_ANT_P82A}-ranks-step-{s}": {**VARIANTS[f"{_ANT_P82A}-ranks"], "centre_step": e}
+                 for s, e in (("0.025", 1.0), ("0.0225", 0.9))})
 
 
 def budget(task: str) -> int:
