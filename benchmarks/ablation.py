@@ -676,6 +676,16 @@ VARIANTS.update({f"{_ANT_P82A}-ranks-step-{s}": {**VARIANTS[f"{_ANT_P82A}-ranks"
 # ranks keep its fallers' pairs to a rank span each.
 VARIANTS[f"{_ANT_P82A}-ranks-pop-122"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pop": 122, "split": "1,120,1",
                                           "pair_top": 60}
+# The ranked cell's returned policies end 22 of 200 episodes after their first 60 steps (gait-ant-p82-ranks-cpu.json,
+# most beyond the 250 steps that training and tests see) where the raw fitnesses' end 8: ~15% of the episodes end
+# within 60 steps on a body thrown by its reset whatever it does (30 of 200 for zero actions and for the ranked
+# policies alike), the late falls are what a policy can still save. The horizon growing from 250 to 500 over the
+# whole budget kept the ant up (survive 838) but slowed the gait (fewer generations while it forms). Growing it only
+# over the last fifth of the budget (--train-horizon-from 0.8, to the whole 1,000 steps): the gait forms as in the
+# ranked cell, and the last generations (small annealed steps; the archived score gains ~4% over the last 1M steps)
+# and the tests that fill the archive see the whole episode.
+VARIANTS[f"{_ANT_P82A}-ranks-horizon-late"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "train_horizon_end": 1000,
+                                               "train_horizon_from": 0.8}
 
 
 def budget(task: str) -> int:
@@ -795,6 +805,7 @@ RECORDED_SETTINGS = (
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
     "train_horizon_end", "test_centre", "pair_starts", "pair_std", "alpha_schedule", "alpha_min",
+    "train_horizon_from",
 )
 
 
@@ -919,8 +930,9 @@ def _other(st: dict) -> str:
         out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b)"
                    + (" · layer RMS)" if st["imitate_noise"] == "layer" else ")"))
     if st.get("train_horizon_end"):
+        start = f", moving from {st['train_horizon_from']:.0%} of it" if st.get("train_horizon_from") else ""
         out.append(f"training and test episodes cut at {st.get('train_horizon') or st.get('episode_length')} steps "
-                   f"at the start, {st['train_horizon_end']} at the end of the budget")
+                   f"at the start, {st['train_horizon_end']} at the end of the budget{start}")
     elif st.get("train_horizon"):
         out.append(f"training and test episodes cut at {st['train_horizon']} steps")
     if st.get("fall_penalty"):

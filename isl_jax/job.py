@@ -210,7 +210,8 @@ def finish(job: Job, carry, stopped: str) -> dict:
         + (f"; shaped: the reward less {shift} a step" if shift else "")
         + (f"; shaped: {rcfg.fall_penalty:g} less for an episode that fell" if rcfg.fall_penalty else "")
         + (f"; over episodes of {rcfg.train_horizon or rcfg.episode_length} steps moving to {rcfg.train_horizon_end} "
-           "over the budget, as they stood when it was tested" if rcfg.train_horizon_end else "") + ")",
+           + (f"from {rcfg.train_horizon_from:.0%} of " if rcfg.train_horizon_from else "over ")
+           + "the budget, as they stood when it was tested" if rcfg.train_horizon_end else "") + ")",
         **({} if job.selection is None else {
             "best_test_return_note": f"each seed's returned policy's mean over the final selection's "
             f"{job.selection['episodes']} episodes (the task's own reward)",

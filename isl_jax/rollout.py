@@ -74,6 +74,9 @@ class RolloutConfig:
     # the env-step budget to this at its end (``horizon_at``); 0 keeps it constant. The compiled loop
     # runs the longer of the two; a generation's episodes stop at its horizon (``play``'s ``limit``).
     train_horizon_end: int = 0
+    # With ``train_horizon_end``: the share of the budget after which the horizon starts moving (0: from
+    # the start; 0.8: constant for the first 80%, then moving linearly to ``train_horizon_end`` at the end).
+    train_horizon_from: float = 0.0
     # Training fitness shaping: a training or test episode that the task ends before its horizon (a
     # fall) scores this much less, so a lunge that falls no longer outscores a gait that keeps going.
     # Reported returns (``true_reward``) carry no penalty.
@@ -92,6 +95,9 @@ class RolloutConfig:
             raise ValueError(
                 f"train_horizon_end must be an integer in [0, episode_length {self.episode_length}], got {end!r}"
             )
+        start = self.train_horizon_from
+        if isinstance(start, bool) or not isinstance(start, (int, float)) or not 0.0 <= start < 1.0:
+            raise ValueError(f"train_horizon_from must be a number in [0, 1), got {start!r}")
         if self.exit_check is not None and (not isinstance(self.exit_check, int) or self.exit_check <= 0):
             raise ValueError(f"exit_check must be a positive integer or None, got {self.exit_check!r}")
         if self.chunk_size is not None and (
@@ -351,6 +357,7 @@ def true_reward(cfg: RolloutConfig) -> RolloutConfig:
     """The settings of a reported evaluation: test episodes of the whole episode limit, scored by
     the task's own reward."""
     return test_cfg(cfg).replace(reward_shift=0.0, reward_shift_end=None, train_horizon=0, train_horizon_end=0,
+                                 train_horizon_from=0.0,
                                  fall_penalty=0.0)
 
 
@@ -366,9 +373,13 @@ def shift_at(cfg: RolloutConfig, progress) -> jax.Array:
 def horizon_at(cfg: RolloutConfig, progress) -> jax.Array:
     """The training and test episodes' horizon at budget ``progress`` (env steps / budget, clipped
     to [0, 1]) with ``train_horizon_end``: from ``train_horizon`` (else the episode limit) moving
-    linearly to ``train_horizon_end``, rounded to a step (an int32 scalar)."""
+    linearly to ``train_horizon_end``, rounded to a step (an int32 scalar); with ``train_horizon_from``
+    F it stays at ``train_horizon`` up to progress F and moves over the rest of the budget."""
     start = cfg.train_horizon or cfg.episode_length
-    p = jnp.clip(jnp.asarray(progress, jnp.float32), 0.0, 1.0)
+    p = jnp.asarray(progress, jnp.float32)
+    if cfg.train_horizon_from:
+        p = (p - cfg.train_horizon_from) / (1.0 - cfg.train_horizon_from)
+    p = jnp.clip(p, 0.0, 1.0)
     return jnp.round(start + (cfg.train_horizon_end - start) * p).astype(jnp.int32)
 
 

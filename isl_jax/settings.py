@@ -298,6 +298,11 @@ class Settings:
         "linearly from --train-horizon (0: the episode limit) at the start of the env-step budget to this at its "
         "end (0: constant)"
     )
+    train_horizon_from: float = _field(
+        0.0, "with --train-horizon-end: the share of the budget after which the horizon starts moving (0: from the "
+        "start; 0.8: --train-horizon for the first 0.8 of it, then moving linearly to --train-horizon-end over the "
+        "rest)"
+    )
     clock: tuple | None = _field(
         None, "the controller's clock: periods in steps, N,M,..; the policy observes sin and cos of 2 pi t / N "
         "for each (t the episode's step) beside the task's observation, so it can keep a rhythm (a gait); "
@@ -367,6 +372,8 @@ class Settings:
             value = getattr(self, name)
             if value is not None and (not isinstance(value, int) or isinstance(value, bool) or value < 0):
                 raise SettingsError(f"{name} must be a non-negative integer (0: off), got {value!r}")
+        if isinstance(self.train_horizon_from, bool) or not 0.0 <= self.train_horizon_from < 1.0:
+            raise SettingsError(f"train_horizon_from must be a number in [0, 1), got {self.train_horizon_from!r}")
         if self.clock is not None and any(not isinstance(p, int) or isinstance(p, bool) or p < 2 for p in self.clock):
             raise SettingsError(f"clock periods must be integers >= 2 (steps), got {self.clock!r}")
         if not (math.isfinite(self.fall_penalty) and self.fall_penalty >= 0):
@@ -526,7 +533,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
                        "final_select": 0, "train_horizon": 0, "train_horizon_end": 0, "leaders": 1,
-                       "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
+                       "train_horizon_from": 0.0, "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
                        "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
                        "test_centre": False, "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2"}
 

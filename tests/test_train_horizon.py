@@ -128,3 +128,32 @@ def test_a_run_with_a_moving_horizon_cuts_each_generation_at_its_progress_and_re
     fixed = shaping._rows(runs["fixed"])
     assert {r["train_horizon"] for r in fixed} == {40}
     assert [{k: v for k, v in r.items() if k != "train_horizon"} for r in fixed] == shaping._rows(runs["constant"])
+
+
+def test_a_horizon_moving_from_a_share_of_the_budget_stays_until_then():
+    cfg = RCFG.replace(train_horizon=20, train_horizon_end=100, train_horizon_from=0.5)
+    assert [int(rollout.horizon_at(cfg, p)) for p in (0.0, 0.3, 0.5, 0.75, 1.0, 2.0)] == [20, 20, 20, 60, 100, 100]
+    assert rollout.true_reward(cfg).train_horizon_from == 0.0
+    for bad in (-0.1, 1.0, 2, True, "0.5"):
+        with pytest.raises(ValueError, match="train_horizon_from"):
+            RCFG.replace(train_horizon_from=bad)
+
+
+def test_a_run_with_a_late_moving_horizon_keeps_the_start_until_its_share(tmp_path, capsys):
+    shaping._cli(capsys, *MOVING, "--train-horizon-from", "0.5", "--out", str(tmp_path / "late"))
+    (late,) = (tmp_path / "late").iterdir()
+    assert json.loads((late / "config.json").read_text())["settings"]["train_horizon_from"] == 0.5
+    by_seed = {}
+    for r in shaping._rows(late):
+        by_seed.setdefault(r["seed"], []).append(r)
+    for seq in by_seed.values():
+        for before, r in zip(seq, seq[1:], strict=False):
+            p = min(max((before["env_steps"] / 12000 - 0.5) / 0.5, 0.0), 1.0)
+            assert r["train_horizon"] == round(20 + 40 * p)
+        assert {r["train_horizon"] for r in seq[: len(seq) // 3]} == {20} and seq[-1]["train_horizon"] > 40
+    assert "from 50% of the budget" in json.loads((late / "summary.json").read_text())["best_test_return_note"]
+    for value in ("1", "-0.5"):
+        capsys.readouterr()
+        assert run.main(["--env", "point", "--train-horizon-from", value]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "train_horizon_from" in err[0]
