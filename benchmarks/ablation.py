@@ -672,6 +672,8 @@ VARIANTS[f"{_ANT_P82A}-ranks-noise-0.0125"] = {**VARIANTS[f"{_ANT_P82A}-ranks"],
 # ranks: E 1.0 (0.025, ARS's noise), E 0.9 and E 0.8.
 VARIANTS.update({f"{_ANT_P82A}-ranks-step-{s}": {**VARIANTS[f"{_ANT_P82A}-ranks"], "centre_step": e}
                  for s, e in (("0.025", 1.0), ("0.0225", 0.9), ("0.02", 0.8))})
+# E 0.9 trailed the ranked cell (archived 163 against 202 at 2M, 244 against 269 at 3M, shaped) and was stopped at
+# 3.0M (resumable) for the cell below.
 # And ranks with 60 pairs (P 122, every pair in the estimate): without ranks it trailed (a third fewer generations);
 # ranks keep its fallers' pairs to a rank span each.
 VARIANTS[f"{_ANT_P82A}-ranks-pop-122"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pop": 122, "split": "1,120,1",
