@@ -688,6 +688,9 @@ VARIANTS[f"{_ANT_P82A}-ranks-pop-122"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pop
 # and the tests that fill the archive see the whole episode.
 VARIANTS[f"{_ANT_P82A}-ranks-horizon-late"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "train_horizon_end": 1000,
                                                "train_horizon_from": 0.8}
+# The same late horizon at E 1.0 (level with E 1.2 through 3.5M: archived 275 against ~300, shaped).
+VARIANTS[f"{_ANT_P82A}-ranks-step-0.025-horizon-late"] = {**VARIANTS[f"{_ANT_P82A}-ranks-step-0.025"],
+                                                          "train_horizon_end": 1000, "train_horizon_from": 0.8}
 
 
 def budget(task: str) -> int:
