@@ -688,9 +688,12 @@ VARIANTS[f"{_ANT_P82A}-ranks-pop-122"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pop
 # and the tests that fill the archive see the whole episode.
 VARIANTS[f"{_ANT_P82A}-ranks-horizon-late"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "train_horizon_end": 1000,
                                                "train_horizon_from": 0.8}
-# The same late horizon at E 1.0 (level with E 1.2 through 3.5M: archived 275 against ~300, shaped).
-VARIANTS[f"{_ANT_P82A}-ranks-step-0.025-horizon-late"] = {**VARIANTS[f"{_ANT_P82A}-ranks-step-0.025"],
-                                                          "train_horizon_end": 1000, "train_horizon_from": 0.8}
+# E 1.0 gave 1,754 +- 179 (forward 1,102, survive 802, ctrl -150), below E 1.2's 1,862: both smaller steps lost.
+# From 0.8 the longer episodes come while the annealed step is small (alpha / alpha_max 0.46 at 0.8, 0.2 at 0.93):
+# they fill the archive more than they teach the gait. Growing from 0.6 on (0.84 of the step there): the falls
+# after 250 steps are seen while the steps still move the gait, at the cost of fewer late generations.
+VARIANTS[f"{_ANT_P82A}-ranks-horizon-from-0.6"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "train_horizon_end": 1000,
+                                                   "train_horizon_from": 0.6}
 
 
 def budget(task: str) -> int:
