@@ -689,7 +689,7 @@ VARIANTS[f"{_ANT_P82A}-ranks-pop-122"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pop
 VARIANTS[f"{_ANT_P82A}-ranks-horizon-late"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "train_horizon_end": 1000,
                                                "train_horizon_from": 0.8}
 # The late horizon (its settings the ranked cell's until 4.8M) was stopped at 5.2M (resumable; archived 339 at 4.8M
-# against the ranked cell's ~360, shaped, before its tests grew longer).
+# against the ranked cell's 355, shaped, before its tests grew longer).
 # E 1.0 gave 1,754 +- 179 (forward 1,102, survive 802, ctrl -150), below E 1.2's 1,862: both smaller steps lost.
 # From 0.8 the longer episodes come while the annealed step is small (alpha / alpha_max 0.46 at 0.8, 0.2 at 0.93):
 # they fill the archive more than they teach the gait. Growing from 0.6 on (0.84 of the step there): the falls
