@@ -669,15 +669,11 @@ VARIANTS[f"{_ANT_P82A}-ranks-noise-0.0125"] = {**VARIANTS[f"{_ANT_P82A}-ranks"],
 # The ranked cell's seeds lie within 1,752-1,932 and every one-change cell around it within 1,703-1,862 (5 seeds,
 # standard errors 30-110): the larger steps (E 1.5, the floor) lost, and ranks' normalisation divides by the ranks'
 # spread, so E 1.2 there is a larger step than with the raw fitnesses' long tail of fallers. Smaller steps with
-# ranks: E 1.0 (0.025, ARS's noise), E 0.9 and E 0.8.
+# ranks: E 1.0 (0.025, ARS's noise) and E 0.9.
 VARIANTS.update({f"{_ANT_P82A}-ranks-step-{s}": {**VARIANTS[f"{_ANT_P82A}-ranks"], "centre_step": e}
-                 for s, e in (("0.025", 1.0), ("0.0225", 0.9), ("0.02", 0.8))})
+                 for s, e in (("0.025", 1.0), ("0.0225", 0.9))})
 # E 0.9 trailed the ranked cell (archived 163 against 202 at 2M, 244 against 269 at 3M, shaped) and was stopped at
 # 3.0M (resumable) for the cell below.
-# And ranks with 60 pairs (P 122, every pair in the estimate): without ranks it trailed (a third fewer generations);
-# ranks keep its fallers' pairs to a rank span each.
-VARIANTS[f"{_ANT_P82A}-ranks-pop-122"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pop": 122, "split": "1,120,1",
-                                          "pair_top": 60}
 # The ranked cell's returned policies end 22 of 200 episodes after their first 60 steps (gait-ant-p82-ranks-cpu.json,
 # most beyond the 250 steps that training and tests see) where the raw fitnesses' end 8: ~15% of the episodes end
 # within 60 steps on a body thrown by its reset whatever it does (30 of 200 for zero actions and for the ranked
