@@ -692,6 +692,18 @@ VARIANTS[f"{_ANT_P82A}-ranks-horizon-late"] = {**VARIANTS[f"{_ANT_P82A}-ranks"],
 # after 250 steps are seen while the steps still move the gait, at the cost of fewer late generations.
 VARIANTS[f"{_ANT_P82A}-ranks-horizon-from-0.6"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "train_horizon_end": 1000,
                                                    "train_horizon_from": 0.6}
+# The raw fitnesses' policies fall late less often (8 of 200 against ranks' 22): the late horizon without ranks;
+# and ranks with the horizon growing from 0.4 of the budget.
+VARIANTS.update({
+    f"{_ANT_P82A}-horizon-late": {**VARIANTS[_ANT_P82A], "train_horizon_end": 1000, "train_horizon_from": 0.8},
+    f"{_ANT_P82A}-ranks-horizon-from-0.4": {**VARIANTS[f"{_ANT_P82A}-ranks"], "train_horizon_end": 1000,
+                                            "train_horizon_from": 0.4},
+})
+# Ranks walk faster (forward 1,241 against 1,185) and the raw fitnesses fall less (8 late falls in 200 against 22):
+# ranks while the gait forms, the raw fitnesses from 0.6 of the budget on (--pair-std-late all --pair-std-from 0.6;
+# a pair with a faller then weighs what the fall costs).
+VARIANTS[f"{_ANT_P82A}-ranks-to-raw-0.6"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pair_std_late": "all",
+                                             "pair_std_from": 0.6}
 
 
 def budget(task: str) -> int:
@@ -811,7 +823,7 @@ RECORDED_SETTINGS = (
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
     "train_horizon_end", "test_centre", "pair_starts", "pair_std", "alpha_schedule", "alpha_min",
-    "train_horizon_from",
+    "train_horizon_from", "pair_std_late", "pair_std_from",
 )
 
 
@@ -968,6 +980,9 @@ def _other(st: dict) -> str:
         out.append("the estimate divided by the spread about each pair's mean")
     if st.get("pair_std") == "ranks":
         out.append("the pairs' fitnesses as centred ranks")
+    if st.get("pair_std_late"):
+        late = {"all": "raw", "pairs": "divided by the spread about each pair's mean", "ranks": "as centred ranks"}
+        out.append(f"the pairs' fitnesses {late[st['pair_std_late']]} from {st['pair_std_from']:.0%} of the budget")
     if st.get("final_select"):
         out.append(f"final selection over {st['final_select']} episodes per archived agent")
     if st.get("env_options"):

@@ -113,6 +113,11 @@ class ISLConfig:
     # differences), which leaves out how the pairs' start states differ (``Settings.pair_starts``): the step
     # is then the same whether the pairs share one start state or each meets its own.
     pair_std: str = "all"
+    # From budget progress ``pair_std_from`` on, the pairs' estimate divides by this spread instead ("": no
+    # switch): e.g. ranks while the gait forms (a faller weighs one rank span), the raw fitnesses after (a
+    # fall weighs what it costs).
+    pair_std_late: str = ""
+    pair_std_from: float = 0.0
 
     def __post_init__(self):
         counts = self._split_counts()
@@ -168,6 +173,14 @@ class ISLConfig:
             raise ConfigError("paired_shift=False changes how paired tests re-score the archive: it needs paired_tests")
         if self.pair_std not in PAIR_STDS:
             raise ConfigError(f"pair_std must be one of {', '.join(PAIR_STDS)}, got {self.pair_std!r}")
+        if self.pair_std_late and self.pair_std_late not in PAIR_STDS:
+            raise ConfigError(f"pair_std_late must be one of {', '.join(PAIR_STDS)}, got {self.pair_std_late!r}")
+        start = self.pair_std_from
+        if isinstance(start, bool) or not isinstance(start, (int, float)) or not 0.0 <= start < 1.0:
+            raise ConfigError(f"pair_std_from must be a number in [0, 1), got {start!r}")
+        if bool(self.pair_std_late) != (start > 0):
+            raise ConfigError("pair_std_late and pair_std_from go together: the spread from that share of the "
+                              "budget on")
         if self.test_centre and not self.centre_step:
             raise ConfigError("test_centre tests the centre that --centre-step moves: it needs centre_step > 0")
         if self.test_centre and self.test_overlap:

@@ -169,7 +169,8 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     is_best = jnp.all(learners == best, axis=1, keepdims=True)
     learned = jnp.where(is_best, imitate(k_reseed, best, n_learn), learned)
     if cfg.pair_step > 0:  # the last learners step along the last generation's pairs (after the first style generation)
-        direction = _pair_estimate(state.theta, state.fitness, cfg) if state.direction is None else state.direction
+        direction = (_pair_estimate(state.theta, state.fitness, cfg, progress(state, cfg)) if state.direction is None
+                     else state.direction)
         strides = cfg.pair_step * jnp.arange(1, cfg.pair_agents + 1, dtype=best.dtype)
         stepped = best + strides[:, None] * direction
         has_pairs = state.generation > cfg.init_generations
@@ -185,11 +186,17 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     return styles.clamp(new, best, state.layer_sizes, cfg.clip)
 
 
-def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
-    """The ascent direction measured by a generation's imitation pairs (``styles.pair_direction``)."""
+def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, p=0.0) -> jax.Array:
+    """The ascent direction measured by a generation's imitation pairs (``styles.pair_direction``), its
+    spread ``cfg.pair_std`` (with ``cfg.pair_std_late``: that one from budget progress ``pair_std_from``)."""
     n_learn, n_imitate, _ = cfg.split
     rows = slice(n_learn, n_learn + n_imitate)
-    return styles.pair_direction(theta[rows], sanitize(fitness[rows]), cfg.pair_top, cfg.pair_std)
+    f = sanitize(fitness[rows])
+    estimate = styles.pair_direction(theta[rows], f, cfg.pair_top, cfg.pair_std)
+    if cfg.pair_std_late:
+        late = styles.pair_direction(theta[rows], f, cfg.pair_top, cfg.pair_std_late)
+        estimate = jnp.where(jnp.asarray(p) >= cfg.pair_std_from, late, estimate)
+    return estimate
 
 
 def pair_groups(cfg: ISLConfig) -> tuple:
@@ -221,7 +228,7 @@ def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISL
     if direction is None and centre is None:
         return direction, centre
     paired = state.generation >= cfg.init_generations  # a style generation: its imitators were pairs
-    estimate = _pair_estimate(theta, fitness, cfg)
+    estimate = _pair_estimate(theta, fitness, cfg, progress(state, cfg))
     if direction is not None:
         direction = jnp.where(paired, cfg.pair_momentum * direction + (1 - cfg.pair_momentum) * estimate, direction)
     if centre is not None:

@@ -276,6 +276,14 @@ class Settings:
         "differ) or ranks (the fitnesses' centred ranks in their place, then as all: OpenES's shaping); "
         "unset: all", kind="str"
     )
+    pair_std_late: str = _field(
+        "", "with --pair-std-from: the spread the pairs' estimate is divided by from that share of the budget on "
+        "(all, pairs or ranks; e.g. ranks while the gait forms, all after; empty: --pair-std throughout)"
+    )
+    pair_std_from: float = _field(
+        0.0, "with --pair-std-late: the share of the budget after which the pairs' spread is --pair-std-late "
+        "(in (0, 1); 0: no switch)"
+    )
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
         "shift; an alive bonus of this size no longer pays for standing); reported returns use the true reward",
@@ -409,6 +417,13 @@ class Settings:
 
         if self.pair_std is not None and self.pair_std not in PAIR_STDS:
             raise SettingsError(f"unknown pair_std {self.pair_std!r}; valid: {', '.join(PAIR_STDS)}")
+        if self.pair_std_late and self.pair_std_late not in PAIR_STDS:
+            raise SettingsError(f"unknown pair_std_late {self.pair_std_late!r}; valid: {', '.join(PAIR_STDS)}")
+        if isinstance(self.pair_std_from, bool) or not 0.0 <= self.pair_std_from < 1.0:
+            raise SettingsError(f"pair_std_from must be a number in [0, 1), got {self.pair_std_from!r}")
+        if bool(self.pair_std_late) != (self.pair_std_from > 0):
+            raise SettingsError("pair_std_late and pair_std_from go together: the pairs' spread from that share of "
+                                "the budget on")
         if self.learners is not None and self.learners not in LEARNERS:
             raise SettingsError(f"unknown learners {self.learners!r}; valid: {', '.join(LEARNERS)}")
 
@@ -535,7 +550,8 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "final_select": 0, "train_horizon": 0, "train_horizon_end": 0, "leaders": 1,
                        "train_horizon_from": 0.0, "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
                        "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
-                       "test_centre": False, "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2"}
+                       "test_centre": False, "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2",
+                       "pair_std_late": "", "pair_std_from": 0.0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

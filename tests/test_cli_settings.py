@@ -198,6 +198,15 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
         Settings(env="ant", pair_starts=True, common_keys=False).rollout_config()
     with pytest.raises(ValueError, match="unknown pair_std 'x'; valid: all, pairs, ranks"):
         Settings(env="ant", pair_std="x")
+    # A late spread reaches the optimiser with its switching point; one without the other is refused.
+    late = Settings(env="ant", pair_std="ranks", pair_std_late="all", pair_std_from=0.6).resolved().isl_config()
+    assert (late.pair_std, late.pair_std_late, late.pair_std_from) == ("ranks", "all", 0.6)
+    assert (ant.isl_config().pair_std_late, ant.isl_config().pair_std_from) == ("", 0.0)
+    for kw, match in (({"pair_std_late": "all"}, "go together"), ({"pair_std_from": 0.5}, "go together"),
+                      ({"pair_std_late": "x", "pair_std_from": 0.5}, "unknown pair_std_late 'x'"),
+                      ({"pair_std_late": "all", "pair_std_from": 1.0}, r"pair_std_from must be a number in \[0, 1\)")):
+        with pytest.raises(ValueError, match=match):
+            Settings(env="ant", **kw)
     assert (ant.archive_size, ant.final_select, ant.hidden, ant.param, ant.imitate_high) == (
         10, 20, (), "plain", 0.0433)
     assert ant.isl_config().train_env_steps == 6_000_000 - 10 * 20 * 1000

@@ -608,6 +608,31 @@ def test_pair_std_ranks_takes_the_fitnesses_centred_ranks():
     assert _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0, pair_std="ranks").pair_std == "ranks"
 
 
+def test_pair_std_late_takes_over_from_its_share_of_the_budget():
+    theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [0.0, 0.0], [-1.0, 0.0], [0.0, -2.0], [0.0, 0.0]])
+    fitness = jnp.array([3.0, 1.0, 2.0, -1.0, -1000.0, 2.0])  # pair 1's second agent falls
+    cfg = _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0, pair_std="ranks", pair_std_late="all",
+               pair_std_from=0.6)
+    rows, f = jnp.concatenate([jnp.zeros((1, 2)), theta, jnp.zeros((1, 2))]), jnp.concatenate([
+        jnp.zeros(1), fitness, jnp.zeros(1)])
+    ranked, raw = (isl.styles.pair_direction(theta, fitness, spread=s) for s in ("ranks", "all"))
+    assert not np.allclose(ranked, raw)
+    for p, want in ((0.0, ranked), (0.59, ranked), (0.6, raw), (1.0, raw)):
+        np.testing.assert_allclose(isl_core._pair_estimate(rows, f, cfg, p), want, rtol=1e-6)
+    # Through the centre's memory: the state's own budget progress picks the spread.
+    state = isl.init(jax.random.key(0), 2, cfg)
+    state = state.replace(generation=jnp.asarray(cfg.init_generations), theta=rows, fitness=f)
+    for steps, want in ((0, ranked), (int(0.7 * cfg.max_env_steps), raw)):
+        at = state.replace(env_steps=Count.of(steps))
+        _, centre = isl_core._pair_memory(at, rows, f, cfg)
+        np.testing.assert_allclose(centre - isl_core.followed(at, cfg), cfg.centre_step * want, rtol=1e-5)
+    for kw, match in (({"pair_std_late": "all"}, "go together"), ({"pair_std_from": 0.5}, "go together"),
+                      ({"pair_std_late": "mean", "pair_std_from": 0.5}, "pair_std_late must be one of"),
+                      ({"pair_std_late": "all", "pair_std_from": 1.0}, r"pair_std_from must be a number")):
+        with pytest.raises(isl.ConfigError, match=match):
+            _cfg(**kw)
+
+
 def test_pair_groups_give_each_antithetic_pair_a_start_state_of_its_own():
     cfg = _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0)
     assert isl_core.pair_groups(cfg) == (0, 1, 2, 3, 1, 2, 3, 0)  # imitators: rows 1..3 and their partners 4..6
