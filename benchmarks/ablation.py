@@ -684,8 +684,10 @@ VARIANTS.update({f"{_ANT_P82A}-ranks-step-{s}": {**VARIANTS[f"{_ANT_P82A}-ranks"
 # and the tests that fill the archive see the whole episode.
 VARIANTS[f"{_ANT_P82A}-ranks-horizon-late"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "train_horizon_end": 1000,
                                                "train_horizon_from": 0.8}
-# The late horizon (its settings the ranked cell's until 4.8M) was stopped at 5.2M (resumable; archived 339 at 4.8M
-# against the ranked cell's 355, shaped, before its tests grew longer).
+# The late horizon (its settings the ranked cell's until 4.8M) gave 1,846 +- 248 (1,548-2,203 a seed; forward 1,170,
+# survive 830): its policies fall late in 9 of 200 episodes against the ranked cell's 22 (gait-ant-p82-ranks-late-
+# cpu.json), but two seeds walk slower (full-length episodes 1,894 and 1,951 against 2,176-2,287) and the early ends
+# stay (34 of 200 within 60 steps).
 # E 1.0 gave 1,754 +- 179 (forward 1,102, survive 802, ctrl -150), below E 1.2's 1,862: both smaller steps lost.
 # From 0.8 the longer episodes come while the annealed step is small (alpha / alpha_max 0.46 at 0.8, 0.2 at 0.93):
 # they fill the archive more than they teach the gait. Growing from 0.6 on (0.84 of the step there): the falls

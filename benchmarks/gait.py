@@ -6,9 +6,13 @@ torso's up axis. ``--zero`` plays zero actions on the same episodes instead: wha
 does nothing (on ant some resets throw it out of its healthy height within a few steps). ``--perturb R`` asks whether
 a policy nearby could do better from those resets: N policies theta + U(-R, R) (ISL's absolute imitation noise) play
 the first ``--horizon`` steps of the same episodes; per seed, how many of the episodes the returned policy ends by
-then each one saves, and how many of the others it ends.
+then each one saves, and how many of the others it ends. ``--open-loop N`` asks whether any actions at all could:
+on the episodes zero actions end within ``--horizon`` steps, N random action sequences (each step's action
+uniform in [-A, A] for each joint, A uniform in [0, 1] per sequence) from the same resets; how many of those
+episodes at least one sequence plays through, and the share of sequences that do.
 
-    python -m benchmarks.gait --run RUN_DIR --out results/gait-<env>-<device>.json [--zero | --perturb R]
+    python -m benchmarks.gait --run RUN_DIR --out results/gait-<env>-<device>.json [--zero | --perturb R |
+        --open-loop N]
 """
 
 from __future__ import annotations
@@ -46,7 +50,9 @@ def main(argv=None) -> int:
     ap.add_argument("--perturb", type=float, default=0.0,
                     help="R > 0: the early ends against N policies theta + U(-R, R) over the first --horizon steps")
     ap.add_argument("--perturbations", type=int, default=32, help="N, with --perturb")
-    ap.add_argument("--horizon", type=int, default=60, help="steps played, with --perturb")
+    ap.add_argument("--horizon", type=int, default=60, help="steps played, with --perturb or --open-loop")
+    ap.add_argument("--open-loop", type=int, default=0,
+                    help="N > 0: N random action sequences on the episodes zero actions end within --horizon steps")
     args = ap.parse_args(argv)
     settings, env, trainer, carry = cli.load_run(Path(args.run))
     if settings.env not in PLANAR + FREE:
@@ -73,6 +79,8 @@ def main(argv=None) -> int:
     stats = jax.tree.map(lambda x: x[:, 0], archive.context)
     if args.perturb > 0:
         return perturbed(args, settings, env, policy, cfg, archive.theta[:, 0], stats, seeds)
+    if args.open_loop > 0:
+        return open_loop(args, settings, env, cfg, seeds)
     returns, steps, (start_z, (tilts, speed)) = jax.jit(jax.vmap(seed_episodes))(
         archive.theta[:, 0], stats, train.eval_keys(settings.seed, seeds))
     returns, steps, start_z, tilts, speed = (np.asarray(x) for x in (returns, steps, start_z, tilts, speed))
@@ -153,6 +161,50 @@ def perturbed(args, settings, env, policy, cfg, theta, stats, seeds) -> int:
                        "through; ends: the returned policy's other episodes a perturbed policy ends; "
                        "net: saved - ends")}
     Path(args.out).write_text(json.dumps(result, indent=1))
+    return 0
+
+
+def open_loop(args, settings, env, cfg, seeds) -> int:
+    """``--open-loop``: on the episodes (the final evaluation's keys) that zero actions end within ``horizon``
+    steps, N random action sequences from the same resets: which of those episodes some sequence plays through."""
+    n, horizon = args.open_loop, args.horizon
+    amplitude = jax.random.uniform(jax.random.key(args.seed), (n,))
+
+    def noise(j, amp):  # sequence j: each step's action from its step key, folded with j
+        return lambda key, obs: amp * jax.random.uniform(jax.random.fold_in(key, j), (env.action_size,),
+                                                         minval=-1.0, maxval=1.0)
+
+    def episode(key):
+        zero = rollout.play(key, env, lambda k, obs: jnp.zeros((env.action_size,)), horizon).steps
+        tried = jax.vmap(lambda j, a: rollout.play(key, env, noise(j, a), horizon).steps)(jnp.arange(n), amplitude)
+        return zero, tried
+
+    zero, tried = jax.jit(jax.vmap(lambda key: jax.vmap(episode)(rollout.agent_keys(key, args.episodes, cfg))))(
+        train.eval_keys(settings.seed, seeds))
+    zero, tried = np.asarray(zero), np.asarray(tried)  # [seeds, episodes], [seeds, episodes, n]
+    per_seed = []
+    for s in range(seeds):
+        ended = zero[s] < horizon
+        through = tried[s][ended] >= horizon  # [ended episodes, n]
+        per_seed.append({"ended": int(ended.sum()), "saved_by_any": int(through.any(1).sum()),
+                         "share_through": [float(x) for x in through.mean(1)],
+                         "share_through_amplitude_above_half": float(through[:, amplitude > 0.5].mean())
+                         if ended.any() else None})
+        r = per_seed[-1]
+        print(s, f"zero actions end {r['ended']} of {args.episodes} within {horizon} steps; some random sequence "
+              f"plays {r['saved_by_any']} of them through")
+    ended = sum(r["ended"] for r in per_seed)
+    saved = sum(r["saved_by_any"] for r in per_seed)
+    result = {"run": str(args.run), "env": settings.env, "device": jax.devices()[0].platform,
+              "episodes": args.episodes, "horizon": horizon, "sequences": n, "noise_seed": args.seed,
+              "ended": ended, "saved_by_any": saved, "per_seed": per_seed,
+              "note": ("episodes from the final evaluation's per-seed keys; ended: those zero actions end within "
+                       "`horizon` steps; each of N sequences acts uniformly in [-A, A] per joint and step (A uniform "
+                       "in [0, 1] per sequence) from the same reset; saved_by_any: ended episodes at least one "
+                       "sequence plays through `horizon` steps; share_through: per ended episode, the share of "
+                       "sequences that do")}
+    Path(args.out).write_text(json.dumps(result, indent=1))
+    print(f"all seeds: some random sequence plays {saved} of the {ended} early ends through {horizon} steps")
     return 0
 
 
