@@ -710,11 +710,11 @@ VARIANTS[f"{_ANT_P82A}-ranks-to-raw-0.6"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "
 # The early ends are not the reset's alone: on the episodes zero actions end within 100 steps (30 of 200 on the final
 # evaluation's keys), some of 64 random action sequences plays 19 through (gait-ant-open-loop-cpu.json; 9% of the
 # sequences on average). On the final evaluation's 100 episodes a seed zero actions run 853, 872, 882, 853 and 845
-# steps on average (gait-ant-zero-100-cpu.json); the ranked cell's policies 783-840, every cell's but one within
-# ~20 steps of zero's or below: they save no more throws than doing nothing. The one is each pair on a start state of
-# its own (1,503: slow, forward 778), whose seeds 1 and 4 run 907 and 935 steps against zero's 872 and 845: with one
-# start state a generation, a throw reaches every agent of 15% of the generations (all fall, the ranks say little);
-# with one a pair, every generation has thrown pairs whose agent that stays up decides the pair.
+# steps on average (gait-ant-zero-100-cpu.json); the ranked cell's policies 783-840, and every cell's seeds but one
+# at most 47 steps longer than zero's (most shorter): they save few throws if any. The one is seed 4 of each pair on
+# a start state of its own (1,503: slow, forward 778), 935 steps against zero's 845: with one start state a
+# generation, a throw reaches every agent of 15% of the generations (all fall, the ranks say little); with one a
+# pair, every generation has thrown pairs whose agent that stays up decides the pair.
 
 
 def budget(task: str) -> int:
