@@ -714,7 +714,11 @@ VARIANTS[f"{_ANT_P82A}-ranks-to-raw-0.6"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "
 # at most 47 steps longer than zero's (most shorter): they save few throws if any. The one is seed 4 of each pair on
 # a start state of its own (1,503: slow, forward 778), 935 steps against zero's 845: with one start state a
 # generation, a throw reaches every agent of 15% of the generations (all fall, the ranks say little); with one a
-# pair, every generation has thrown pairs whose agent that stays up decides the pair.
+# pair, every generation has thrown pairs whose agent that stays up decides the pair. Ranks with half the pairs
+# on start states of their own (--pair-starts-share 0.5), the other half on the generation's: the gait's estimate
+# from the shared start as before, a throw in some pair of every generation.
+VARIANTS[f"{_ANT_P82A}-ranks-pair-starts-half"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pair_starts": True,
+                                                   "pair_starts_share": 0.5}
 
 
 def budget(task: str) -> int:
@@ -834,7 +838,7 @@ RECORDED_SETTINGS = (
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
     "train_horizon_end", "test_centre", "pair_starts", "pair_std", "alpha_schedule", "alpha_min",
-    "train_horizon_from", "pair_std_late", "pair_std_from",
+    "train_horizon_from", "pair_std_late", "pair_std_from", "pair_starts_share",
 )
 
 
@@ -986,7 +990,9 @@ def _other(st: dict) -> str:
     if st.get("alpha_schedule") not in (None, "cos_p2"):
         out.append(f"α schedule {st['alpha_schedule']}")
     if st.get("pair_starts"):
-        out.append("each pair its own start state")
+        share = st.get("pair_starts_share") or 1.0
+        out.append("each pair its own start state" if share >= 1
+                   else f"{share:.0%} of the pairs their own start states")
     if st.get("pair_std") == "pairs":
         out.append("the estimate divided by the spread about each pair's mean")
     if st.get("pair_std") == "ranks":

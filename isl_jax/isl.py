@@ -199,14 +199,17 @@ def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, p=0.0) 
     return estimate
 
 
-def pair_groups(cfg: ISLConfig) -> tuple:
+def pair_groups(cfg: ISLConfig, share: float = 1.0) -> tuple:
     """Each row's start-state group in a generation (``RolloutConfig.key_groups``, ``--pair-starts``):
     imitation pair j (rows ``n_learn + j`` and ``n_learn + j + m``, as ``imitate(antithetic=True)``
-    lays them out) is group j + 1; the learners and self-study agents share group 0."""
+    lays them out) is group j + 1; the learners and self-study agents share group 0. ``share`` < 1: only
+    the last ``round(share * m)`` pairs get groups of their own, the others join group 0."""
     if not cfg.pairs:
         raise ConfigError("pair groups need antithetic imitation pairs: pair_step > 0 or centre_step > 0")
     n_learn, n_imitate, n_self = cfg.split
-    pairs = tuple(range(1, n_imitate // 2 + 1))
+    m = n_imitate // 2
+    own = round(share * m)
+    pairs = (0,) * (m - own) + tuple(range(1, own + 1))
     return (0,) * n_learn + pairs + pairs + (0,) * n_self
 
 

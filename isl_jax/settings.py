@@ -270,6 +270,10 @@ class Settings:
         "state of its own (its two agents the same one) instead of one start state for the whole generation "
         "(true/false; unset: false)", kind="bool"
     )
+    pair_starts_share: float = _field(
+        1.0, "with --pair-starts: the share of the pairs that meet start states of their own (rounded to pairs; "
+        "the others share the generation's one with the learners; 1: every pair)"
+    )
     pair_std: str | None = _field(
         None, "the fitness spread the pairs' estimate is divided by: all (the std of every pair's two fitnesses, "
         "ARS's), pairs (their std about each pair's own mean, which leaves out how the pairs' start states "
@@ -417,6 +421,8 @@ class Settings:
 
         if self.pair_std is not None and self.pair_std not in PAIR_STDS:
             raise SettingsError(f"unknown pair_std {self.pair_std!r}; valid: {', '.join(PAIR_STDS)}")
+        if isinstance(self.pair_starts_share, bool) or not 0.0 < self.pair_starts_share <= 1.0:
+            raise SettingsError(f"pair_starts_share must be a number in (0, 1], got {self.pair_starts_share!r}")
         if self.pair_std_late and self.pair_std_late not in PAIR_STDS:
             raise SettingsError(f"unknown pair_std_late {self.pair_std_late!r}; valid: {', '.join(PAIR_STDS)}")
         if isinstance(self.pair_std_from, bool) or not 0.0 <= self.pair_std_from < 1.0:
@@ -473,6 +479,9 @@ class Settings:
 
         s = self.resolved()
         groups = ()
+        if s.pair_starts_share < 1.0 and not s.pair_starts:
+            raise SettingsError("pair_starts_share is the share of the pairs with start states of their own: it needs "
+                                "--pair-starts true")
         if s.pair_starts:
             from isl_jax import isl
 
@@ -482,7 +491,7 @@ class Settings:
                                     "--centre-step or --pair-step")
             if not s.common_keys:
                 raise SettingsError("pair_starts shares a start state within each pair: it needs --common-keys true")
-            groups = isl.pair_groups(cfg)
+            groups = isl.pair_groups(cfg, s.pair_starts_share)
         return _config(RolloutConfig, s, ROLLOUT_NAMES, deterministic=deterministic, exit_check=s.exit_check or None,
                        key_groups=groups)
 
@@ -551,7 +560,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "train_horizon_from": 0.0, "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
                        "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
                        "test_centre": False, "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2",
-                       "pair_std_late": "", "pair_std_from": 0.0}
+                       "pair_std_late": "", "pair_std_from": 0.0, "pair_starts_share": 1.0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

@@ -192,6 +192,12 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     starts = Settings(env="ant", pair_starts=True, pair_std="pairs").resolved()
     assert starts.rollout_config().key_groups == (0, *range(1, 41), *range(1, 41), 0)
     assert starts.isl_config().pair_std == "pairs"
+    half = Settings(env="ant", pair_starts=True, pair_starts_share=0.5).resolved().rollout_config().key_groups
+    assert half == (0, *(0,) * 20, *range(1, 21), *(0,) * 20, *range(1, 21), 0)
+    with pytest.raises(ValueError, match="needs --pair-starts true"):
+        Settings(env="ant", pair_starts_share=0.5).rollout_config()
+    with pytest.raises(ValueError, match=r"pair_starts_share must be a number in \(0, 1\]"):
+        Settings(env="ant", pair_starts=True, pair_starts_share=0.0)
     with pytest.raises(ValueError, match="needs --centre-step or --pair-step"):
         Settings(env="hopper", pair_starts=True).rollout_config()
     with pytest.raises(ValueError, match="needs --common-keys true"):

@@ -636,6 +636,9 @@ def test_pair_std_late_takes_over_from_its_share_of_the_budget():
 def test_pair_groups_give_each_antithetic_pair_a_start_state_of_its_own():
     cfg = _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0)
     assert isl_core.pair_groups(cfg) == (0, 1, 2, 3, 1, 2, 3, 0)  # imitators: rows 1..3 and their partners 4..6
+    # A share of the pairs: the last round(share * m) get their own, the others join the learners' group 0.
+    assert isl_core.pair_groups(cfg, 2 / 3) == (0, 0, 1, 2, 0, 1, 2, 0)
+    assert isl_core.pair_groups(cfg, 0.3) == (0, 0, 0, 1, 0, 0, 1, 0)
     with pytest.raises(isl.ConfigError, match="need antithetic imitation pairs"):
         isl_core.pair_groups(_cfg(pop_size=10, split=(4, 4, 2)))
     rcfg = isl_rollout.RolloutConfig(common_keys=True, key_groups=isl_core.pair_groups(cfg))
