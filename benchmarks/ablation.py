@@ -714,7 +714,14 @@ VARIANTS[f"{_ANT_P82A}-ranks-to-raw-0.6"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "
 # at most 47 steps longer than zero's (most shorter): they save few throws if any. The one is seed 4 of each pair on
 # a start state of its own (1,503: slow, forward 778), 935 steps against zero's 845: with one start state a
 # generation, a throw reaches every agent of 15% of the generations (all fall, the ranks say little); with one a
-# pair, every generation has thrown pairs whose agent that stays up decides the pair. Ranks with half the pairs
+# pair, every generation has thrown pairs whose agent that stays up decides the pair. Ranks with the pairs' own
+# start states (the cell above, resumed from 0.1M) gave 1,911 +- 109 (2,032, 1,716, 1,979, 1,944, 1,882 a seed;
+# forward 1,237, survive 837), the best ant cell, ahead of the ranked cell's archived score from 0.5M to 4M (233
+# against 202 at 2M, shaped); its seeds run 82 steps shorter to 34 longer than zero actions: few throws saved. Its
+# gait (gait-ant-p82-ranks-pair-starts-cpu.json): 5 of 200 episodes fall after their first 60 steps (the ranked
+# cell's 22), 28 end within them (30), full-length episodes 2,103-2,500 a seed: fast and up late; the throws are
+# what is left.
+# Ranks with half the pairs
 # on start states of their own (--pair-starts-share 0.5), the other half on the generation's: the gait's estimate
 # from the shared start as before, a throw in some pair of every generation.
 VARIANTS[f"{_ANT_P82A}-ranks-pair-starts-half"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pair_starts": True,
