@@ -726,6 +726,7 @@ VARIANTS[f"{_ANT_P82A}-ranks-to-raw-0.6"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "
 # from the shared start as before, a throw in some pair of every generation.
 VARIANTS[f"{_ANT_P82A}-ranks-pair-starts-half"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pair_starts": True,
                                                    "pair_starts_share": 0.5}
+# Half the pairs on their own gave 1,780 +- 159 (forward 1,079, survive 842), below both (it trailed from 2M on).
 
 
 def budget(task: str) -> int:
