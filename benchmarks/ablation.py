@@ -694,13 +694,6 @@ VARIANTS[f"{_ANT_P82A}-ranks-horizon-late"] = {**VARIANTS[f"{_ANT_P82A}-ranks"],
 # after 250 steps are seen while the steps still move the gait, at the cost of fewer late generations.
 VARIANTS[f"{_ANT_P82A}-ranks-horizon-from-0.6"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "train_horizon_end": 1000,
                                                    "train_horizon_from": 0.6}
-# The raw fitnesses' policies fall late less often (8 of 200 against ranks' 22): the late horizon without ranks;
-# and ranks with the horizon growing from 0.4 of the budget.
-VARIANTS.update({
-    f"{_ANT_P82A}-horizon-late": {**VARIANTS[_ANT_P82A], "train_horizon_end": 1000, "train_horizon_from": 0.8},
-    f"{_ANT_P82A}-ranks-horizon-from-0.4": {**VARIANTS[f"{_ANT_P82A}-ranks"], "train_horizon_end": 1000,
-                                            "train_horizon_from": 0.4},
-})
 # Ranks walk faster (forward 1,241 against 1,185) and the raw fitnesses fall less (8 late falls in 200 against 22):
 # ranks while the gait forms, the raw fitnesses from 0.6 of the budget on (--pair-std-late all --pair-std-from 0.6;
 # a pair with a faller then weighs what the fall costs).
