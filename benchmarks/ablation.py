@@ -720,6 +720,18 @@ VARIANTS[f"{_ANT_P82A}-ranks-to-raw-0.6"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "
 VARIANTS[f"{_ANT_P82A}-ranks-pair-starts-half"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pair_starts": True,
                                                    "pair_starts_share": 0.5}
 # Half the pairs on their own gave 1,780 +- 159 (forward 1,079, survive 842), below both (it trailed from 2M on).
+# Around the pairs' own start states, the best cell: the same settings on five other seeds (base seed 5: is 1,911 its
+# mean, or one sample of ~1,850's?); ranks while the gait forms and the raw fitnesses from 0.6 on, with the pairs'
+# own starts (a faller's pair weighs what the fall costs, late); 60 pairs (ARS's ant directions: the estimate
+# averaged over 60 start states, a third fewer generations); and a hidden layer of 16 (a reflex on the resets that
+# throw the body, which a linear map of the observation may not hold).
+_ANT_PS = f"{_ANT_P82A}-ranks-pair-starts"
+VARIANTS.update({f"{_ANT_PS}-{suffix}": {**VARIANTS[_ANT_PS], **change} for suffix, change in (
+    ("seed-5", {"seed": 5}),
+    ("to-raw-0.6", {"pair_std_late": "all", "pair_std_from": 0.6}),
+    ("pop-122", {"pop": 122, "split": "1,120,1", "pair_top": 60}),
+    ("hidden-16", {"hidden": "16"}),
+)})
 
 
 def budget(task: str) -> int:
