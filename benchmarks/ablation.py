@@ -724,14 +724,23 @@ VARIANTS[f"{_ANT_P82A}-ranks-pair-starts-half"] = {**VARIANTS[f"{_ANT_P82A}-rank
 # mean, or one sample of ~1,850's?); ranks while the gait forms and the raw fitnesses from 0.6 on, with the pairs'
 # own starts (a faller's pair weighs what the fall costs, late); 60 pairs (ARS's ant directions: the estimate
 # averaged over 60 start states, a third fewer generations); and a hidden layer of 16 (a reflex on the resets that
-# throw the body, which a linear map of the observation may not hold).
+# throw the body, which a linear map of the observation may not hold). With them, on the H100 as well (the
+# GPU was lent): a clock of 8 steps (2.5 Hz), the late horizon, and a shift of 0.95.
 _ANT_PS = f"{_ANT_P82A}-ranks-pair-starts"
 VARIANTS.update({f"{_ANT_PS}-{suffix}": {**VARIANTS[_ANT_PS], **change} for suffix, change in (
     ("seed-5", {"seed": 5}),
     ("to-raw-0.6", {"pair_std_late": "all", "pair_std_from": 0.6}),
     ("pop-122", {"pop": 122, "split": "1,120,1", "pair_top": 60}),
     ("hidden-16", {"hidden": "16"}),
+    ("clock-8", {"clock": "8"}),
+    ("horizon-late", {"train_horizon_end": 1000, "train_horizon_from": 0.8}),
+    ("shift-0.95", {"reward_shift": 0.95}),
 )})
+# On the H100 (ablation-NVIDIA-H100-80GB-HBM3.json, docs/ablation-gpu.md; another sample of each setting, not the
+# CPU's numbers): five other seeds 2,156 +- 124 (forward 1,496), the late horizon 2,002 +- 209, the 8-step clock
+# 1,979 +- 162, raw from 0.6 1,884 +- 129, shift 0.95 1,869 +- 287, 60 pairs 1,798 +- 145, the hidden layer of 16
+# 1,550 +- 97 (forward 821: slower from the first 0.5M steps); the settings' own cell, seeds 0-4, was cut at 5.0M
+# (resumable under runs/gpu).
 
 
 def budget(task: str) -> int:
