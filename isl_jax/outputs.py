@@ -231,9 +231,12 @@ def restore_checkpoint(manager, template):
     steps = sorted(manager.all_steps(), reverse=True)
     if not steps:
         raise ValueError(f"no checkpoint in {manager.directory}")
-    abstract = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), template)
+    # Each leaf restored onto the template's own devices (its sharding), whatever devices wrote it: a run saved
+    # on a GPU resumes or is evaluated on a CPU.
+    abstract = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=getattr(x, "sharding", None)),
+                            template)
     is_count = lambda x: isinstance(x, Count)  # noqa: E731
-    legacy = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.lo.shape, jnp.int32) if is_count(x) else x,
+    legacy = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.lo.shape, jnp.int32, sharding=x.lo.sharding) if is_count(x) else x,
                           abstract, is_leaf=is_count)
 
     def read(step, tree):

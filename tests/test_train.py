@@ -239,6 +239,27 @@ def test_a_checkpoint_from_before_an_optional_state_field_still_resumes(tmp_path
     np.testing.assert_array_equal(restored.isl.centre, np.arange(3.0))
 
 
+def test_a_checkpoint_written_on_another_device_restores_onto_this_one(tmp_path):
+    """A run saved on a GPU resumes (and is read by the benchmarks) on a CPU: orbax records each array's device
+    (``cuda:0``) beside it, and the restore places every array on the template's devices instead."""
+    trainer = _trainer(toy.ToyEnv())
+    carry, _ = jax.jit(trainer.chunk)(trainer.init(train.seed_keys(2, 2)))
+    manager = outputs.checkpoint_manager(tmp_path)
+    outputs.save_checkpoint(manager, 1, carry, {"chunk": 1, "elapsed": 0.0})
+    manager.close()
+    (sharding,) = tmp_path.glob("checkpoints/1/state/_sharding")
+    here = jax.devices()[0]
+    text = sharding.read_text()
+    assert f"{here.platform}:{here.id}" in text
+    sharding.write_text(text.replace(f"{here.platform}:{here.id}", "cuda:0"))  # as a GPU's run writes it
+    manager = outputs.checkpoint_manager(tmp_path)
+    restored, meta, damaged = outputs.restore_checkpoint(manager, carry)
+    manager.close()
+    assert damaged == [] and meta["chunk"] == 1
+    jax.tree.map(np.testing.assert_array_equal, restored, carry)
+    assert all(leaf.devices() == {here} for leaf in jax.tree.leaves(restored))
+
+
 def test_seeds_past_their_budget_play_no_episode_and_change_no_number():
     import envs
 
