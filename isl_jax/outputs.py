@@ -236,8 +236,9 @@ def restore_checkpoint(manager, template):
     abstract = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=getattr(x, "sharding", None)),
                             template)
     is_count = lambda x: isinstance(x, Count)  # noqa: E731
-    legacy = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.lo.shape, jnp.int32, sharding=x.lo.sharding) if is_count(x) else x,
-                          abstract, is_leaf=is_count)
+    legacy = jax.tree.map(
+        lambda x: jax.ShapeDtypeStruct(x.lo.shape, jnp.int32, sharding=x.lo.sharding) if is_count(x) else x,
+        abstract, is_leaf=is_count)
 
     def read(step, tree):
         args = ocp.args.Composite(state=ocp.args.StandardRestore(tree), meta=ocp.args.JsonRestore())
