@@ -740,7 +740,9 @@ VARIANTS.update({f"{_ANT_PS}-{suffix}": {**VARIANTS[_ANT_PS], **change} for suff
 # CPU's numbers): five other seeds 2,156 +- 124 (forward 1,496), the late horizon 2,002 +- 209, the 8-step clock
 # 1,979 +- 162, raw from 0.6 1,884 +- 129, shift 0.95 1,869 +- 287, 60 pairs 1,798 +- 145, the hidden layer of 16
 # 1,550 +- 97 (forward 821: slower from the first 0.5M steps); the settings' own cell, seeds 0-4, was cut at 5.0M
-# (resumable under runs/gpu).
+# (resumable under runs/gpu). Zero actions on seeds 5-9's final-evaluation episodes run 863, 932, 864, 873 and 863
+# steps (gait-ant-zero-100-seed-5-cpu.json) against 853-882 on seeds 0-4's: fewer throws there account for ~2% of
+# the return, the rest is a faster gait (forward 1,496 against the CPU cell's 1,237).
 
 
 def budget(task: str) -> int:
