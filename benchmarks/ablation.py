@@ -744,7 +744,7 @@ VARIANTS.update({f"{_ANT_PS}-{suffix}": {**VARIANTS[_ANT_PS], **change} for suff
 # steps (gait-ant-zero-100-seed-5-cpu.json) against 853-882 on seeds 0-4's: fewer throws there account for ~2% of
 # the return, the rest is a faster gait (forward 1,496 against the CPU cell's 1,237).
 # On the CPU the 8-step clock gave 1,698 +- 233 (1,817, 1,674, 1,709, 1,291, 1,998 a seed; forward 1,055, survive
-# 816), the H100's 1,979: one sample of 5 seeds moves by ~250 from device to device. The five other seeds on the CPU
+# 816), the H100's 1,979: one sample of 5 seeds moves by ~280 from device to device. The five other seeds on the CPU
 # (seed-5) were stopped at 2.8M, the hidden layer of 16 at 1.9M (both resumable).
 
 
