@@ -745,7 +745,8 @@ VARIANTS.update({f"{_ANT_PS}-{suffix}": {**VARIANTS[_ANT_PS], **change} for suff
 # the return, the rest is a faster gait (forward 1,496 against the CPU cell's 1,237).
 # On the CPU the 8-step clock gave 1,698 +- 233 (1,817, 1,674, 1,709, 1,291, 1,998 a seed; forward 1,055, survive
 # 816), the H100's 1,979: one sample of 5 seeds moves by ~280 from device to device. The five other seeds on the CPU
-# (seed-5) were stopped at 2.8M, the hidden layer of 16 at 1.9M (both resumable).
+# gave 1,833 +- 169 (1,662, 1,642, 1,997, 1,810, 2,057; forward 1,190, survive 832), the H100's 2,156: over 10 CPU
+# seeds the settings score ~1,870. The hidden layer of 16 was stopped at 1.9M (resumable).
 
 
 def budget(task: str) -> int:
