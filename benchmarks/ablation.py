@@ -713,10 +713,8 @@ VARIANTS[f"{_ANT_P82A}-ranks-to-raw-0.6"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "
 # against 202 at 2M, shaped); its seeds run 82 steps shorter to 34 longer than zero actions: few throws saved. Its
 # gait (gait-ant-p82-ranks-pair-starts-cpu.json): 5 of 200 episodes fall after their first 60 steps (the ranked
 # cell's 22), 28 end within them (30), full-length episodes 2,103-2,500 a seed: fast and up late; the throws are
-# what is left.
-# Ranks with half the pairs
-# on start states of their own (--pair-starts-share 0.5), the other half on the generation's: the gait's estimate
-# from the shared start as before, a throw in some pair of every generation.
+# what is left. Ranks with half the pairs on start states of their own (--pair-starts-share 0.5), the other half
+# on the generation's: the gait's estimate from the shared start as before, a throw in some pair of every generation.
 VARIANTS[f"{_ANT_P82A}-ranks-pair-starts-half"] = {**VARIANTS[f"{_ANT_P82A}-ranks"], "pair_starts": True,
                                                    "pair_starts_share": 0.5}
 # Half the pairs on their own gave 1,780 +- 159 (forward 1,079, survive 842), below both (it trailed from 2M on).
