@@ -733,6 +733,7 @@ VARIANTS.update({f"{_ANT_PS}-{suffix}": {**VARIANTS[_ANT_PS], **change} for suff
     ("clock-8", {"clock": "8"}),
     ("horizon-late", {"train_horizon_end": 1000, "train_horizon_from": 0.8}),
     ("shift-0.95", {"reward_shift": 0.95}),
+    ("drop-early-60", {"pair_drop_early": 60}),
 )})
 # On the H100 (ablation-NVIDIA-H100-80GB-HBM3.json, docs/ablation-gpu.md; another sample of each setting, not the
 # CPU's numbers): five other seeds 2,156 +- 124 (forward 1,496), the late horizon 2,002 +- 209, the 8-step clock
@@ -864,7 +865,7 @@ RECORDED_SETTINGS = (
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
     "train_horizon_end", "test_centre", "pair_starts", "pair_std", "alpha_schedule", "alpha_min",
-    "train_horizon_from", "pair_std_late", "pair_std_from", "pair_starts_share",
+    "train_horizon_from", "pair_std_late", "pair_std_from", "pair_starts_share", "pair_drop_early",
 )
 
 
@@ -1026,6 +1027,8 @@ def _other(st: dict) -> str:
     if st.get("pair_std_late"):
         late = {"all": "raw", "pairs": "divided by the spread about each pair's mean", "ranks": "as centred ranks"}
         out.append(f"the pairs' fitnesses {late[st['pair_std_late']]} from {st['pair_std_from']:.0%} of the budget")
+    if st.get("pair_drop_early"):
+        out.append(f"pairs with an agent ended before step {st['pair_drop_early']} left out of the estimate")
     if st.get("final_select"):
         out.append(f"final selection over {st['final_select']} episodes per archived agent")
     if st.get("env_options"):

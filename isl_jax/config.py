@@ -118,6 +118,10 @@ class ISLConfig:
     # fall weighs what it costs).
     pair_std_late: str = ""
     pair_std_from: float = 0.0
+    # With ``centre_step``: a pair one of whose agents' training episodes the task ended before this many
+    # steps counts zero in the estimate, which divides by the pairs that count (0: every pair counts). On ant
+    # some resets throw the body whatever a policy does, and which agent of a pair a throw spares is chance.
+    pair_drop_early: int = 0
 
     def __post_init__(self):
         counts = self._split_counts()
@@ -181,6 +185,10 @@ class ISLConfig:
         if bool(self.pair_std_late) != (start > 0):
             raise ConfigError("pair_std_late and pair_std_from go together: the spread from that share of the "
                               "budget on")
+        if not _is_int(self.pair_drop_early) or self.pair_drop_early < 0:
+            raise ConfigError(f"pair_drop_early must be an integer >= 0, got {self.pair_drop_early!r}")
+        if self.pair_drop_early and not self.centre_step:
+            raise ConfigError("pair_drop_early leaves pairs out of the centre's estimate: it needs centre_step > 0")
         if self.test_centre and not self.centre_step:
             raise ConfigError("test_centre tests the centre that --centre-step moves: it needs centre_step > 0")
         if self.test_centre and self.test_overlap:

@@ -186,15 +186,21 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     return styles.clamp(new, best, state.layer_sizes, cfg.clip)
 
 
-def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, p=0.0) -> jax.Array:
+def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, p=0.0, steps=None) -> jax.Array:
     """The ascent direction measured by a generation's imitation pairs (``styles.pair_direction``), its
-    spread ``cfg.pair_std`` (with ``cfg.pair_std_late``: that one from budget progress ``pair_std_from``)."""
+    spread ``cfg.pair_std`` (with ``cfg.pair_std_late``: that one from budget progress ``pair_std_from``).
+    With ``cfg.pair_drop_early``, ``steps: [P]`` (the agents' training steps) leave out the pairs with an
+    agent that the task ended before that many steps."""
     n_learn, n_imitate, _ = cfg.split
     rows = slice(n_learn, n_learn + n_imitate)
     f = sanitize(fitness[rows])
-    estimate = styles.pair_direction(theta[rows], f, cfg.pair_top, cfg.pair_std)
+    keep = None
+    if cfg.pair_drop_early:
+        early = steps[rows] < cfg.pair_drop_early
+        keep = ~(early[: n_imitate // 2] | early[n_imitate // 2:])
+    estimate = styles.pair_direction(theta[rows], f, cfg.pair_top, cfg.pair_std, keep)
     if cfg.pair_std_late:
-        late = styles.pair_direction(theta[rows], f, cfg.pair_top, cfg.pair_std_late)
+        late = styles.pair_direction(theta[rows], f, cfg.pair_top, cfg.pair_std_late, keep)
         estimate = jnp.where(jnp.asarray(p) >= cfg.pair_std_from, late, estimate)
     return estimate
 
@@ -213,17 +219,17 @@ def pair_groups(cfg: ISLConfig, share: float = 1.0) -> tuple:
     return (0,) * n_learn + pairs + pairs + (0,) * n_self
 
 
-def test_agent(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
+def test_agent(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, steps=None) -> jax.Array:
     """The agent a generation tests for the archive: its fittest by training fitness, or with
     ``cfg.test_centre`` after a style generation the centre as it moved after it (``_pair_memory``)."""
     fittest = theta[jnp.argmax(sanitize(fitness))]
     if not cfg.test_centre:
         return fittest
-    _, centre = _pair_memory(state, theta, fitness, cfg)
+    _, centre = _pair_memory(state, theta, fitness, cfg, steps)
     return jnp.where(state.generation >= cfg.init_generations, centre, fittest)
 
 
-def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig):
+def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, steps=None):
     """``(direction, centre)`` after a generation: its pairs' estimate joins the running average
     (``pair_momentum``) and the centre they stood about moves along it (``centre_step``); both as they
     were after a sampling generation, and None where their option is off."""
@@ -231,7 +237,7 @@ def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISL
     if direction is None and centre is None:
         return direction, centre
     paired = state.generation >= cfg.init_generations  # a style generation: its imitators were pairs
-    estimate = _pair_estimate(theta, fitness, cfg, progress(state, cfg))
+    estimate = _pair_estimate(theta, fitness, cfg, progress(state, cfg), steps)
     if direction is not None:
         direction = jnp.where(paired, cfg.pair_momentum * direction + (1 - cfg.pair_momentum) * estimate, direction)
     if centre is not None:
@@ -366,7 +372,7 @@ def tell(
         "best_style": best_style(index, state.generation, cfg),
         "nan_count": jnp.sum(~finite).astype(jnp.int32),
     }
-    direction, centre = _pair_memory(state, theta, fitness, cfg)
+    direction, centre = _pair_memory(state, theta, fitness, cfg, steps)
     new_state = state.replace(
         direction=direction,
         centre=centre,
@@ -418,7 +424,7 @@ def step(
     else:
         out = fitness_fn(k_eval, theta)
         fitness, steps = out[0], out[1]
-        best = test_agent(state, theta, fitness, cfg)
+        best = test_agent(state, theta, fitness, cfg, steps)
         test_fn = fitness_fn if test_fn is None else test_fn
         if cfg.paired_tests:
             # One batched call, the key shared by both halves: episode i of the newcomer and of the

@@ -288,6 +288,11 @@ class Settings:
         0.0, "with --pair-std-late: the share of the budget after which the pairs' spread is --pair-std-late "
         "(in (0, 1); 0: no switch)"
     )
+    pair_drop_early: int = _field(
+        0, "with --centre-step: a pair with an agent whose training episode the task ended before this many "
+        "steps counts zero in the centre's estimate (on ant, resets that throw the body, which of a pair's "
+        "agents a throw spares being chance); the estimate divides by the pairs that count; 0: every pair"
+    )
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
         "shift; an alive bonus of this size no longer pays for standing); reported returns use the true reward",
@@ -423,6 +428,8 @@ class Settings:
             raise SettingsError(f"unknown pair_std {self.pair_std!r}; valid: {', '.join(PAIR_STDS)}")
         if isinstance(self.pair_starts_share, bool) or not 0.0 < self.pair_starts_share <= 1.0:
             raise SettingsError(f"pair_starts_share must be a number in (0, 1], got {self.pair_starts_share!r}")
+        if isinstance(self.pair_drop_early, bool) or not isinstance(self.pair_drop_early, int) or self.pair_drop_early < 0:
+            raise SettingsError(f"pair_drop_early must be an integer >= 0 (steps; 0: off), got {self.pair_drop_early!r}")
         if self.pair_std_late and self.pair_std_late not in PAIR_STDS:
             raise SettingsError(f"unknown pair_std_late {self.pair_std_late!r}; valid: {', '.join(PAIR_STDS)}")
         if isinstance(self.pair_std_from, bool) or not 0.0 <= self.pair_std_from < 1.0:
@@ -560,7 +567,8 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "train_horizon_from": 0.0, "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
                        "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
                        "test_centre": False, "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2",
-                       "pair_std_late": "", "pair_std_from": 0.0, "pair_starts_share": 1.0}
+                       "pair_std_late": "", "pair_std_from": 0.0, "pair_starts_share": 1.0,
+                       "pair_drop_early": 0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

@@ -633,6 +633,38 @@ def test_pair_std_late_takes_over_from_its_share_of_the_budget():
             _cfg(**kw)
 
 
+def test_pair_drop_early_leaves_out_the_pairs_with_an_agent_ended_early():
+    theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [0.0, 0.0], [-1.0, 0.0], [0.0, -2.0], [0.0, 0.0]])  # pairs (i, i + 3)
+    fitness = jnp.array([3.0, 1.0, 2.0, -1.0, 9.0, 2.0])
+    keep = jnp.array([True, False, True])
+    # Pair 1 counts zero and the sum divides by the two that count, as with those two pairs alone.
+    alone = isl.styles.pair_direction(theta[jnp.array([0, 2, 3, 5])], fitness[jnp.array([0, 2, 3, 5])])
+    for spread in ("all", "ranks"):
+        kept = isl.styles.pair_direction(theta, fitness, spread=spread, keep=keep)
+        want = isl.styles.pair_direction(theta[jnp.array([0, 2, 3, 5])], fitness[jnp.array([0, 2, 3, 5])],
+                                         spread=spread)
+        np.testing.assert_allclose(kept, want, rtol=1e-6)
+    np.testing.assert_allclose(isl.styles.pair_direction(theta, fitness, keep=keep), alone, rtol=1e-6)
+    assert not np.allclose(isl.styles.pair_direction(theta, fitness), alone)
+    # Through the centre's estimate: the agents' training steps decide which pairs count.
+    cfg = _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0, pair_drop_early=60)
+    rows = jnp.concatenate([jnp.zeros((1, 2)), theta, jnp.zeros((1, 2))])
+    f = jnp.concatenate([jnp.zeros(1), fitness, jnp.zeros(1)])
+    steps = jnp.array([5, 250, 250, 250, 250, 59, 250, 5])  # pair 1's second agent ended at step 59
+    np.testing.assert_allclose(isl_core._pair_estimate(rows, f, cfg, 0.0, steps), alone, rtol=1e-6)
+    steps_ok = steps.at[5].set(60)  # ended at 60: counts (the learner and self-study rows never do)
+    np.testing.assert_allclose(isl_core._pair_estimate(rows, f, cfg, 0.0, steps_ok),
+                               isl.styles.pair_direction(theta, fitness), rtol=1e-6)
+    state = isl.init(jax.random.key(0), 2, cfg)
+    state = state.replace(generation=jnp.asarray(cfg.init_generations), theta=rows, fitness=f)
+    _, centre = isl_core._pair_memory(state, rows, f, cfg, steps)
+    np.testing.assert_allclose(centre - isl_core.followed(state, cfg), alone, rtol=1e-5)
+    for kw, match in (({"pair_drop_early": -1}, "pair_drop_early must be an integer >= 0"),
+                      ({"pair_drop_early": 60}, "it needs centre_step > 0")):
+        with pytest.raises(isl.ConfigError, match=match):
+            _cfg(**kw)
+
+
 def test_pair_groups_give_each_antithetic_pair_a_start_state_of_its_own():
     cfg = _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0)
     assert isl_core.pair_groups(cfg) == (0, 1, 2, 3, 1, 2, 3, 0)  # imitators: rows 1..3 and their partners 4..6
