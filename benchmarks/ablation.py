@@ -734,6 +734,9 @@ VARIANTS.update({f"{_ANT_PS}-{suffix}": {**VARIANTS[_ANT_PS], **change} for suff
     ("horizon-late", {"train_horizon_end": 1000, "train_horizon_from": 0.8}),
     ("shift-0.95", {"reward_shift": 0.95}),
     ("drop-early-60", {"pair_drop_early": 60}),
+    ("drop-early-60-seed-5", {"pair_drop_early": 60, "seed": 5}),
+    ("drop-early-30", {"pair_drop_early": 30}),
+    ("drop-early-60-horizon-late", {"pair_drop_early": 60, "train_horizon_end": 1000, "train_horizon_from": 0.8}),
 )})
 # On the H100 (ablation-NVIDIA-H100-80GB-HBM3.json, docs/ablation-gpu.md; another sample of each setting, not the
 # CPU's numbers): five other seeds 2,156 +- 124 (forward 1,496), the late horizon 2,002 +- 209, the 8-step clock
