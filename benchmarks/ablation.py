@@ -737,6 +737,11 @@ VARIANTS.update({f"{_ANT_PS}-{suffix}": {**VARIANTS[_ANT_PS], **change} for suff
     ("drop-early-60-seed-5", {"pair_drop_early": 60, "seed": 5}),
     ("drop-early-30", {"pair_drop_early": 30}),
     ("drop-early-60-horizon-late", {"pair_drop_early": 60, "train_horizon_end": 1000, "train_horizon_from": 0.8}),
+    ("mirror", {"symmetry": "mirror"}),
+    ("mirror-seed-5", {"symmetry": "mirror", "seed": 5}),
+    ("glide", {"symmetry": "glide"}),
+    ("glide-seed-5", {"symmetry": "glide", "seed": 5}),
+    ("horizon-late-seed-5", {"train_horizon_end": 1000, "train_horizon_from": 0.8, "seed": 5}),
 )})
 # On the H100 (ablation-NVIDIA-H100-80GB-HBM3.json, docs/ablation-gpu.md; another sample of each setting, not the
 # CPU's numbers): five other seeds 2,156 +- 124 (forward 1,496), the late horizon 2,002 +- 209, the 8-step clock
@@ -868,7 +873,7 @@ RECORDED_SETTINGS = (
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
     "train_horizon_end", "test_centre", "pair_starts", "pair_std", "alpha_schedule", "alpha_min",
-    "train_horizon_from", "pair_std_late", "pair_std_from", "pair_starts_share", "pair_drop_early",
+    "train_horizon_from", "pair_std_late", "pair_std_from", "pair_starts_share", "pair_drop_early", "symmetry",
 )
 
 
@@ -1030,6 +1035,9 @@ def _other(st: dict) -> str:
     if st.get("pair_std_late"):
         late = {"all": "raw", "pairs": "divided by the spread about each pair's mean", "ranks": "as centred ranks"}
         out.append(f"the pairs' fitnesses {late[st['pair_std_late']]} from {st['pair_std_from']:.0%} of the budget")
+    if st.get("symmetry"):
+        out.append({"mirror": "the left legs the mirror of the right ones", "glide": "the left legs the mirror of "
+                    "the right ones half a clock period later"}[st["symmetry"]])
     if st.get("pair_drop_early"):
         out.append(f"pairs with an agent ended before step {st['pair_drop_early']} left out of the estimate")
     if st.get("final_select"):

@@ -86,6 +86,9 @@ class Policy:
     observation_size: int
     scales: tuple = ()
     action_std: float = 0.0  # noise "none": std of the training episodes' fixed action noise
+    # ``envs.symmetry.tables``' (obs_perm, obs_sign, act_perm, act_sign), or (): the mean action is
+    # (f(x) + P_a f(P_o x)) / 2, so the policy acts on a mirrored state as the mirror of its action.
+    symmetry: tuple = ()
 
     @classmethod
     def create(
@@ -99,6 +102,7 @@ class Policy:
         hidden_gain=1.0,
         output_gain=1.0,
         action_std=0.0,
+        symmetry=(),
     ):
         if activation not in ACTIVATIONS:
             raise ValueError(f"unknown activation {activation!r}; valid: {', '.join(ACTIVATIONS)}")
@@ -112,12 +116,17 @@ class Policy:
             raise ValueError(f"action_std must be a finite number >= 0, got {action_std}")
         if any(int(h) <= 0 for h in hidden):
             raise ValueError(f"hidden sizes must be positive, got {tuple(hidden)}")
+        symmetry = tuple(tuple(t) for t in symmetry)
+        if symmetry and (len(symmetry) != 4 or len(symmetry[0]) != observation_size or len(symmetry[1]) !=
+                         observation_size or len(symmetry[2]) != action_size or len(symmetry[3]) != action_size):
+            raise ValueError(f"symmetry tables must be (obs_perm, obs_sign, act_perm, act_sign) of sizes "
+                             f"{observation_size} and {action_size}")
         module = GaussianMLP(action_size, tuple(int(h) for h in hidden), activation, noise)
         template = module.init(jax.random.key(0), jnp.zeros((observation_size,)))
         _, spec = flatten(template)
         scales = layer_scales(template, param, hidden_gain, output_gain)
         return cls(module=module, spec=spec, observation_size=observation_size, scales=scales,
-                   action_std=float(action_std))
+                   action_std=float(action_std), symmetry=symmetry)
 
     @classmethod
     def for_env(cls, env, hidden=(64, 64), activation="tanh", **options):
@@ -146,6 +155,11 @@ class Policy:
         ``deterministic``: a Python bool, or a traced bool scalar (chosen per agent under vmap).
         ``obs_stats``: normalise the observation with these statistics first (None: raw)."""
         mean, logvar = self.module.apply(params, normalizer.normalize(obs, obs_stats))
+        if self.symmetry:
+            obs_perm, obs_sign, act_perm, act_sign = (np.asarray(t) for t in self.symmetry)
+            mirrored = obs_sign.astype(np.float32) * obs[..., obs_perm]
+            other, _ = self.module.apply(params, normalizer.normalize(mirrored, obs_stats))
+            mean = 0.5 * (mean + act_sign.astype(np.float32) * other[..., act_perm])
         if deterministic is True or (logvar is None and not self.action_std):
             action = mean
         else:

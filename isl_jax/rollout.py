@@ -49,6 +49,8 @@ class RolloutConfig:
     noise: str = "state"
     # With noise "none": std of a Gaussian added to the training episodes' actions (0: none).
     action_std: float = 0.0
+    # The policy's symmetry (``envs.symmetry.tables``; ``Policy.symmetry``), or (): none.
+    symmetry: tuple = ()
     # Selection noise: every agent of a fitness call meets the same episode keys; episodes per agent.
     common_keys: bool = False
     # With ``common_keys``: each training row's group (``isl.pair_groups``); rows of one group share their
@@ -139,6 +141,7 @@ def policy_for(env, cfg: RolloutConfig) -> Policy:
     return Policy.for_env(
         env, cfg.hidden, cfg.activation, noise=cfg.noise, param=cfg.param,
         hidden_gain=cfg.hidden_gain, output_gain=cfg.output_gain, action_std=cfg.action_std,
+        symmetry=cfg.symmetry,
     )
 
 

@@ -197,6 +197,11 @@ class Settings:
         0.0, "with --noise none: std of a Gaussian added to every training episode's actions (test episodes "
         "and the final evaluation act with the mean); 0: none"
     )
+    symmetry: str = _field(
+        "", "the policy's symmetry (ant): mirror (the left legs act as the mirror image of the right ones, at "
+        "the same time: f(x) and its mirror averaged) or glide (the mirror half a clock period later: needs "
+        "one clock of an even period); empty: none"
+    )
     normalize_obs: bool | None = _field(
         None, "normalise observations by running statistics of the training episodes (true/false)", kind="bool"
     )
@@ -428,6 +433,11 @@ class Settings:
             raise SettingsError(f"unknown pair_std {self.pair_std!r}; valid: {', '.join(PAIR_STDS)}")
         if isinstance(self.pair_starts_share, bool) or not 0.0 < self.pair_starts_share <= 1.0:
             raise SettingsError(f"pair_starts_share must be a number in (0, 1], got {self.pair_starts_share!r}")
+        if self.symmetry:
+            from envs.symmetry import MODES
+
+            if self.symmetry not in MODES:
+                raise SettingsError(f"unknown symmetry {self.symmetry!r}; valid: {', '.join(MODES)} (empty: none)")
         if isinstance(self.pair_drop_early, bool) or not isinstance(self.pair_drop_early, int) or self.pair_drop_early < 0:
             raise SettingsError(f"pair_drop_early must be an integer >= 0 (steps; 0: off), got {self.pair_drop_early!r}")
         if self.pair_std_late and self.pair_std_late not in PAIR_STDS:
@@ -499,8 +509,16 @@ class Settings:
             if not s.common_keys:
                 raise SettingsError("pair_starts shares a start state within each pair: it needs --common-keys true")
             groups = isl.pair_groups(cfg, s.pair_starts_share)
+        tables = ()
+        if s.symmetry:
+            from envs import symmetry
+
+            try:
+                tables = symmetry.tables(s.env, s.symmetry, s.clock or ())
+            except ValueError as err:
+                raise SettingsError(str(err)) from None
         return _config(RolloutConfig, s, ROLLOUT_NAMES, deterministic=deterministic, exit_check=s.exit_check or None,
-                       key_groups=groups)
+                       key_groups=groups, symmetry=tables)
 
     def make_env(self):
         """The task these settings name, built with their solver preset and ``env_options``;
@@ -568,7 +586,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
                        "test_centre": False, "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2",
                        "pair_std_late": "", "pair_std_from": 0.0, "pair_starts_share": 1.0,
-                       "pair_drop_early": 0}
+                       "pair_drop_early": 0, "symmetry": ""}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (
