@@ -438,8 +438,9 @@ class Settings:
 
             if self.symmetry not in MODES:
                 raise SettingsError(f"unknown symmetry {self.symmetry!r}; valid: {', '.join(MODES)} (empty: none)")
-        if isinstance(self.pair_drop_early, bool) or not isinstance(self.pair_drop_early, int) or self.pair_drop_early < 0:
-            raise SettingsError(f"pair_drop_early must be an integer >= 0 (steps; 0: off), got {self.pair_drop_early!r}")
+        drop = self.pair_drop_early
+        if isinstance(drop, bool) or not isinstance(drop, int) or drop < 0:
+            raise SettingsError(f"pair_drop_early must be an integer >= 0 (steps; 0: off), got {drop!r}")
         if self.pair_std_late and self.pair_std_late not in PAIR_STDS:
             raise SettingsError(f"unknown pair_std_late {self.pair_std_late!r}; valid: {', '.join(PAIR_STDS)}")
         if isinstance(self.pair_std_from, bool) or not 0.0 <= self.pair_std_from < 1.0:
