@@ -754,6 +754,15 @@ VARIANTS.update({f"{_ANT_PS}-{suffix}": {**VARIANTS[_ANT_PS], **change} for suff
 # 816), the H100's 1,979: one sample of 5 seeds moves by ~280 from device to device. The five other seeds on the CPU
 # gave 1,833 +- 169 (1,662, 1,642, 1,997, 1,810, 2,057; forward 1,190, survive 832), the H100's 2,156: over 10 CPU
 # seeds the settings score ~1,870. The hidden layer of 16 was stopped at 1.9M (resumable).
+# On the H100 the settings' own cell on seeds 0-4 finished at 1,790 +- 260 (the CPU's 1,911): pair-starts scores
+# 1,790-2,156 a 5-seed sample on either device. Pairs with an agent the task ended before step 60 (30) left out of
+# the estimate (a throw spares one agent of a pair by chance, and its rank gap then outweighs the gait's):
+# 1,804 +- 161 (1,842 +- 270), on seeds 5-9 1,865 +- 133, with the late horizon 1,752: no better. The policy's
+# symmetry (--symmetry, envs/symmetry.py: the mean action averaged with the mirror of the mirrored state's, so
+# the left legs act as the mirror of the right ones; the same weights, half of what the search must find given):
+# mirror (a bound) 2,074 +- 200 on seeds 0-4, 2,159 +- 309 on 5-9; glide (the mirror half a clock period
+# later: a trot or pace) 2,155 +- 259 and 2,299 +- 114 (forward 1,583 and 1,635), +365 and +143 over the
+# settings' own cells on the same seeds and device.
 
 
 def budget(task: str) -> int:
