@@ -49,7 +49,7 @@ _WALKER = {**_BEST_HOPPER, **_BEFORE_CENTRE, "reward_shift": 0.95, "alpha_max": 
 # (its clock and the centre tested came last).
 _ANT = {**_BEST_HOPPER, **_BEFORE_CENTRE, "alpha_max": 2.0, "paired_shift": False, "output_gain": 0.01,
         "archive_size": 5, "final_select": 0, "clock": "none", "test_centre": False, "pair_starts": False,
-        "pair_std": "all", "imitate_schedule": "constant", "alpha_schedule": "cos_p2"}
+        "pair_std": "all", "imitate_schedule": "constant", "alpha_schedule": "cos_p2", "symmetry": "none"}
 
 # The cells the pair-step variants (--pair-step) start from: walker2d's, ant's and halfcheetah's, by name.
 _HOPPER_ENTRY = {**_BEST_HOPPER, "reward_shift": 0.95, "alpha_max": 1.0, "paired_shift": False}
@@ -1044,7 +1044,7 @@ def _other(st: dict) -> str:
     if st.get("pair_std_late"):
         late = {"all": "raw", "pairs": "divided by the spread about each pair's mean", "ranks": "as centred ranks"}
         out.append(f"the pairs' fitnesses {late[st['pair_std_late']]} from {st['pair_std_from']:.0%} of the budget")
-    if st.get("symmetry"):
+    if st.get("symmetry") not in (None, "", "none"):
         out.append({"mirror": "the left legs the mirror of the right ones", "glide": "the left legs the mirror of "
                     "the right ones half a clock period later"}[st["symmetry"]])
     if st.get("pair_drop_early"):

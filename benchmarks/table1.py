@@ -195,13 +195,15 @@ def ran_column_settings(task: str, algo: str, rec: dict, quick: bool = False) ->
 # What EA and OpenES take from ISL's default settings (their policy and training fitness), with the
 # values cells recorded before a setting was listed ran with.
 POP_POLICY = {"param": None, "output_gain": None, "normalize_obs": None, "common_keys": None,
-              "hidden": [64, 64], "reward_shift": 0.0, "clock": []}
+              "hidden": [64, 64], "reward_shift": 0.0, "clock": [], "symmetry": "none"}
 
 
-def _policy_of(rcfg, clock=()) -> dict:
-    """The ``POP_POLICY`` entries of a rollout config and the controller's clock, as a record lists them."""
-    out = {k: list(getattr(rcfg, k)) if k == "hidden" else getattr(rcfg, k) for k in POP_POLICY if k != "clock"}
-    return {**out, "clock": list(clock)}
+def _policy_of(rcfg, clock=(), symmetry=None) -> dict:
+    """The ``POP_POLICY`` entries of a rollout config, the controller's clock and the policy's symmetry, as a
+    record lists them."""
+    out = {k: list(getattr(rcfg, k)) if k == "hidden" else getattr(rcfg, k) for k in POP_POLICY
+           if k not in ("clock", "symmetry")}
+    return {**out, "clock": list(clock), "symmetry": symmetry or "none"}
 
 
 def _pop_settings_today(task: str, algo: str, quick: bool):
@@ -212,13 +214,13 @@ def _pop_settings_today(task: str, algo: str, quick: bool):
     from isl_jax.settings import Settings
 
     settings = Settings(env=task, episode_length=50 if quick else None).resolved()
-    return dataclasses.replace(settings, clock=()) if algo == "ARS" else settings
+    return dataclasses.replace(settings, clock=(), symmetry="none") if algo == "ARS" else settings
 
 
 def pop_policy(task: str, quick: bool = False) -> dict:
     """The policy definition and training fitness EA and OpenES run on ``task`` today: ISL's."""
     settings = _pop_settings_today(task, "EA", quick)
-    return _policy_of(settings.rollout_config(), settings.clock)
+    return _policy_of(settings.rollout_config(), settings.clock, settings.symmetry)
 
 
 def _as_ran(listed: dict, today: dict) -> dict:
@@ -410,7 +412,8 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
     chunk = max(1, gens_total // 20)
     keys = jax.vmap(lambda i: jax.random.fold_in(jax.random.key(0), i))(jnp.arange(seeds))
     carry = jax.vmap(init)(keys)
-    policy = _policy_of(rcfg, _pop_settings_today(task, algo, quick).clock)
+    today = _pop_settings_today(task, algo, quick)
+    policy = _policy_of(rcfg, today.clock, today.symmetry)
     saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0, "budget": budget, "policy": policy}
     if ckpt.is_file():
         old = pickle.loads(ckpt.read_bytes())

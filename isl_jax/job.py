@@ -183,7 +183,7 @@ def finish(job: Job, carry, stopped: str) -> dict:
             "activation": settings.activation,
             "noise": settings.noise,
             "normalize_obs": settings.normalize_obs,
-            "symmetry": settings.symmetry or "none",
+            "symmetry": settings.resolved().symmetry,
             "weights": "best_policy.msgpack holds the network's weights (theta already scaled)",
             "seed": seed,
             "archived_test_return": float(carry.isl.archive.test_fitness[seed, 0]),

@@ -125,12 +125,15 @@ ENV_PRESETS = {
         # 2 pi t / 10). Full budget, 5 seeds: 1,851 (forward 1,185), against 1,756 with 20 pairs at ARS's ant step
         # (0.015, E 0.6), 1,618 with a constant range, 1,557 with the best 10 of 20 pairs, 1,436 testing the fittest
         # agent instead, 1,341 with a 20-step clock, 1,206 without one, 1,045 for the entries above and ARS's 1,320
-        # (docs/locomotion.md).
+        # (docs/locomotion.md). Then the pairs' fitnesses as centred ranks, each pair on a start state of its own
+        # (1,911) and the policy's glide symmetry (--symmetry glide: the left legs do what the right ones did half
+        # a clock period before; on an H100 2,155 and 2,299 on seeds 0-4 and 5-9 against 1,790 and 2,156 without).
         "ant": {"reward_shift": 0.9, "hidden": (), "imitate_low": -0.0433, "imitate_high": 0.0433, "test_episodes": 1,
                 "alpha_max": 2.0, "paired_shift": False, "archive_size": 10, "final_select": 20, "train_horizon": 250,
                 "param": "plain", "output_gain": 1.0, "init_scale": 0.01, "pop": 82, "split": (1, 80, 1),
                 "centre_step": 1.2, "pair_top": 40, "imitate_noise": "absolute", "p_full": 1.0, "clip": 100.0,
-                "clock": (10,), "test_centre": True, "imitate_schedule": "alpha"},
+                "clock": (10,), "test_centre": True, "imitate_schedule": "alpha", "pair_starts": True,
+                "pair_std": "ranks", "symmetry": "glide"},
         "walker2d": {"reward_shift": 0.95, "hidden": (), "imitate_low": -0.0433, "imitate_high": 0.0433,
                      "test_episodes": 1, "alpha_max": 1.0, "paired_shift": False, "param": "plain",
                      "output_gain": 1.0, "init_scale": 0.01, "pop": 82, "split": (1, 80, 1), "centre_step": 1.2,
@@ -197,10 +200,10 @@ class Settings:
         0.0, "with --noise none: std of a Gaussian added to every training episode's actions (test episodes "
         "and the final evaluation act with the mean); 0: none"
     )
-    symmetry: str = _field(
-        "", "the policy's symmetry (ant): mirror (the left legs act as the mirror image of the right ones, at "
-        "the same time: f(x) and its mirror averaged) or glide (the mirror half a clock period later: needs "
-        "one clock of an even period); empty: none"
+    symmetry: str | None = _field(
+        None, "the policy's symmetry (ant): mirror (the left legs act as the mirror image of the right ones, at "
+        "the same time: f(x) and its mirror averaged), glide (the mirror half a clock period later: needs one "
+        "clock of an even period) or none (unset: none, the paper's, unless the task's entry sets it)", kind="str"
     )
     normalize_obs: bool | None = _field(
         None, "normalise observations by running statistics of the training episodes (true/false)", kind="bool"
@@ -433,11 +436,13 @@ class Settings:
             raise SettingsError(f"unknown pair_std {self.pair_std!r}; valid: {', '.join(PAIR_STDS)}")
         if isinstance(self.pair_starts_share, bool) or not 0.0 < self.pair_starts_share <= 1.0:
             raise SettingsError(f"pair_starts_share must be a number in (0, 1], got {self.pair_starts_share!r}")
-        if self.symmetry:
+        if self.symmetry == "":  # run folders of the option's first hours wrote none as ""
+            object.__setattr__(self, "symmetry", "none")
+        if self.symmetry is not None:
             from envs.symmetry import MODES
 
-            if self.symmetry not in MODES:
-                raise SettingsError(f"unknown symmetry {self.symmetry!r}; valid: {', '.join(MODES)} (empty: none)")
+            if self.symmetry not in (*MODES, "none"):
+                raise SettingsError(f"unknown symmetry {self.symmetry!r}; valid: {', '.join(MODES)}, none")
         drop = self.pair_drop_early
         if isinstance(drop, bool) or not isinstance(drop, int) or drop < 0:
             raise SettingsError(f"pair_drop_early must be an integer >= 0 (steps; 0: off), got {drop!r}")
@@ -467,6 +472,8 @@ class Settings:
             episode_length=self.episode_length or spec.episode_length,
             **preset,
         )
+        if out.symmetry is None:  # neither the command line nor the preset sets one: none
+            out = dataclasses.replace(out, symmetry="none")
         for name in ("train_horizon", "train_horizon_end"):
             if getattr(out, name) > out.episode_length:
                 raise SettingsError(f"{name} {getattr(out, name)} is longer than the episode limit "
@@ -511,7 +518,7 @@ class Settings:
                 raise SettingsError("pair_starts shares a start state within each pair: it needs --common-keys true")
             groups = isl.pair_groups(cfg, s.pair_starts_share)
         tables = ()
-        if s.symmetry:
+        if s.symmetry not in (None, "none"):
             from envs import symmetry
 
             try:
@@ -587,7 +594,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
                        "test_centre": False, "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2",
                        "pair_std_late": "", "pair_std_from": 0.0, "pair_starts_share": 1.0,
-                       "pair_drop_early": 0, "symmetry": ""}
+                       "pair_drop_early": 0, "symmetry": "none"}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

@@ -8,6 +8,7 @@ import toy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from envs import symmetry
 from isl_jax import job as jobs_module
 from isl_jax import run, train
 
@@ -187,15 +188,23 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     assert Settings(env="ant", imitate_schedule="constant").resolved().isl_config().imitate_schedule == "constant"
     assert Settings(env="ant", preset="paper").resolved().imitate_schedule == "constant"
     assert Settings(env="walker2d").resolved().imitate_schedule == "constant"
+    # Each pair on a start state of its own, its fitnesses as centred ranks, the glide symmetry; flags undo them.
+    assert ant.rollout_config().key_groups == (0, *range(1, 41), *range(1, 41), 0)
+    assert ant.isl_config().pair_std == "ranks" and ant.symmetry == "glide"
+    assert ant.rollout_config().symmetry == symmetry.tables("ant", "glide", (10,))
+    plain = Settings(env="ant", pair_starts=False, pair_std="all", symmetry="none").resolved()
+    assert plain.rollout_config().key_groups == () and plain.isl_config().pair_std == "all"
+    assert plain.rollout_config().symmetry == ()
+    paper = Settings(env="ant", preset="paper").resolved()
+    assert (paper.pair_starts, paper.pair_std, paper.rollout_config().symmetry) == (False, "all", ())
     # One start state a generation unless --pair-starts, which needs the pairs and common keys (one line, exit 2).
-    assert ant.rollout_config().key_groups == () and ant.isl_config().pair_std == "all"
     starts = Settings(env="ant", pair_starts=True, pair_std="pairs").resolved()
     assert starts.rollout_config().key_groups == (0, *range(1, 41), *range(1, 41), 0)
     assert starts.isl_config().pair_std == "pairs"
     half = Settings(env="ant", pair_starts=True, pair_starts_share=0.5).resolved().rollout_config().key_groups
     assert half == (0, *(0,) * 20, *range(1, 21), *(0,) * 20, *range(1, 21), 0)
     with pytest.raises(ValueError, match="needs --pair-starts true"):
-        Settings(env="ant", pair_starts_share=0.5).rollout_config()
+        Settings(env="ant", pair_starts=False, pair_starts_share=0.5).rollout_config()
     with pytest.raises(ValueError, match=r"pair_starts_share must be a number in \(0, 1\]"):
         Settings(env="ant", pair_starts=True, pair_starts_share=0.0)
     with pytest.raises(ValueError, match="needs --centre-step or --pair-step"):

@@ -76,7 +76,9 @@ def test_a_symmetric_policy_acts_on_the_mirrored_state_as_the_mirror_of_its_acti
 def test_symmetry_settings_reach_the_rollout_and_refuse_what_has_none():
     cfg = Settings(env="ant", symmetry="glide").rollout_config()
     assert cfg.symmetry == symmetry.tables("ant", "glide", (10,))
-    assert Settings(env="ant").rollout_config().symmetry == ()
+    assert Settings(env="ant", symmetry="none").rollout_config().symmetry == ()
+    assert Settings(env="ant", symmetry="").symmetry == "none"  # how the first run folders wrote none
+    assert Settings(env="ant", preset="paper").resolved().symmetry == "none"
     with pytest.raises(SettingsError, match="unknown symmetry 'left'"):
         Settings(env="ant", symmetry="left")
     with pytest.raises(SettingsError, match="ant only"):
