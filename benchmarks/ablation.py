@@ -762,7 +762,8 @@ VARIANTS.update({f"{_ANT_PS}-{suffix}": {**VARIANTS[_ANT_PS], **change} for suff
 # the left legs act as the mirror of the right ones; the same weights, half of what the search must find given):
 # mirror (a bound) 2,074 +- 200 on seeds 0-4, 2,159 +- 309 on 5-9; glide (the mirror half a clock period
 # later: a trot or pace) 2,155 +- 259 and 2,299 +- 114 (forward 1,583 and 1,635), +365 and +143 over the
-# settings' own cells on the same seeds and device.
+# settings' own cells on the same seeds and device. On the CPU glide gave 2,185.6 +- 97.4 on seeds 0-4 (2,078,
+# 2,334, 2,078, 2,230, 2,207; forward 1,503, survive 852, ctrl -170) against 1,911: ant's entry now.
 
 
 def budget(task: str) -> int:
