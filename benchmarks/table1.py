@@ -198,12 +198,12 @@ POP_POLICY = {"param": None, "output_gain": None, "normalize_obs": None, "common
               "hidden": [64, 64], "reward_shift": 0.0, "clock": [], "symmetry": "none"}
 
 
-def _policy_of(rcfg, clock=(), symmetry=None) -> dict:
+def _policy_of(rcfg, clock=(), symmetry="none") -> dict:
     """The ``POP_POLICY`` entries of a rollout config, the controller's clock and the policy's symmetry, as a
     record lists them."""
     out = {k: list(getattr(rcfg, k)) if k == "hidden" else getattr(rcfg, k) for k in POP_POLICY
            if k not in ("clock", "symmetry")}
-    return {**out, "clock": list(clock), "symmetry": symmetry or "none"}
+    return {**out, "clock": list(clock), "symmetry": symmetry}
 
 
 def _pop_settings_today(task: str, algo: str, quick: bool):

@@ -185,8 +185,6 @@ class ISLConfig:
         if bool(self.pair_std_late) != (start > 0):
             raise ConfigError("pair_std_late and pair_std_from go together: the spread from that share of the "
                               "budget on")
-        if not _is_int(self.pair_drop_early) or self.pair_drop_early < 0:
-            raise ConfigError(f"pair_drop_early must be an integer >= 0, got {self.pair_drop_early!r}")
         if self.pair_drop_early and not self.centre_step:
             raise ConfigError("pair_drop_early leaves pairs out of the centre's estimate: it needs centre_step > 0")
         if self.test_centre and not self.centre_step:
@@ -243,8 +241,9 @@ class ISLConfig:
         pairs = self.pairs
         if self.pair_momentum and not pairs:
             raise ConfigError("pair_momentum averages the pairs' estimates: it needs pair_step or centre_step > 0")
-        if not _is_int(self.pair_top) or self.pair_top < 0:
-            raise ConfigError(f"pair_top must be an integer >= 0, got {self.pair_top!r}")
+        for name in ("pair_top", "pair_drop_early"):
+            if not _is_int(getattr(self, name)) or getattr(self, name) < 0:
+                raise ConfigError(f"{name} must be an integer >= 0, got {getattr(self, name)!r}")
         if self.pair_top and not pairs:
             raise ConfigError("pair_top picks among the imitation pairs: it needs pair_step or centre_step > 0")
         if pairs and self.pair_top > counts[1] // 2:

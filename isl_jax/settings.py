@@ -436,16 +436,7 @@ class Settings:
             raise SettingsError(f"unknown pair_std {self.pair_std!r}; valid: {', '.join(PAIR_STDS)}")
         if isinstance(self.pair_starts_share, bool) or not 0.0 < self.pair_starts_share <= 1.0:
             raise SettingsError(f"pair_starts_share must be a number in (0, 1], got {self.pair_starts_share!r}")
-        if self.symmetry == "":  # run folders of the option's first hours wrote none as ""
-            object.__setattr__(self, "symmetry", "none")
-        if self.symmetry is not None:
-            from envs.symmetry import MODES
-
-            if self.symmetry not in (*MODES, "none"):
-                raise SettingsError(f"unknown symmetry {self.symmetry!r}; valid: {', '.join(MODES)}, none")
-        drop = self.pair_drop_early
-        if isinstance(drop, bool) or not isinstance(drop, int) or drop < 0:
-            raise SettingsError(f"pair_drop_early must be an integer >= 0 (steps; 0: off), got {drop!r}")
+        object.__setattr__(self, "symmetry", _symmetry_name(self.symmetry))
         if self.pair_std_late and self.pair_std_late not in PAIR_STDS:
             raise SettingsError(f"unknown pair_std_late {self.pair_std_late!r}; valid: {', '.join(PAIR_STDS)}")
         if isinstance(self.pair_std_from, bool) or not 0.0 <= self.pair_std_from < 1.0:
@@ -613,6 +604,17 @@ def differences(a: Settings, b: Settings) -> list[str]:
         if va != vb:
             out.append(f"{f.name}: {va!r} != {vb!r}")
     return out
+
+
+def _symmetry_name(value):
+    """A ``--symmetry`` value checked: None (unset), ``none`` (also as "", how the option's first run folders
+    wrote it) or one of ``envs.symmetry.MODES``."""
+    from envs.symmetry import MODES
+
+    value = "none" if value == "" else value
+    if value is not None and value not in (*MODES, "none"):
+        raise SettingsError(f"unknown symmetry {value!r}; valid: {', '.join(MODES)}, none")
+    return value
 
 
 def _positive(name, value):
