@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks import ablation
+from benchmarks import seeds as report
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -398,19 +399,24 @@ def _pop_settings(task: str, algo: str, quick: bool) -> dict:
     return {"init": "theta ~ N(0, 1)", "sigma": 0.1, "returned": "fittest agent by training return"}
 
 
-def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record_cut=False) -> dict | None:
+def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) -> list[dict] | None:
+    """The report seeds ``seed_list`` of an evosax cell, vmapped in one program, resumed from their carry;
+    their seed records, or None if cut by the time limit (the carry kept for the next call)."""
     import jax
     import jax.numpy as jnp
 
-    from isl_jax.train import device_name, eval_keys, evaluate_policies
+    from isl_jax.train import device_name, evaluate_policies
 
+    seeds = len(seed_list)
     env, rcfg, _, init, gen, returned, per_gen, pop = _pop_setup(task, algo, budget, seeds, quick)
-    folder = runs / f"{task}--{slug(algo)}"
+    folder = runs / f"{task}--{slug(algo)}--{'-'.join(map(str, seed_list))}"
     folder.mkdir(parents=True, exist_ok=True)
     ckpt = folder / "carry.pkl"
     gens_total = -(-budget // per_gen)
     chunk = max(1, gens_total // 20)
-    keys = jax.vmap(lambda i: jax.random.fold_in(jax.random.key(0), i))(jnp.arange(seeds))
+    # Seed s trains from fold_in(key(s), 0), the CLI's key for --seed s --seeds 1.
+    keys = jnp.stack([jax.random.fold_in(jax.random.key(s), 0) for s in seed_list])
+    final_keys = jnp.stack([eval_seed_key(s) for s in seed_list])
     carry = jax.vmap(init)(keys)
     today = _pop_settings_today(task, algo, quick)
     policy = _policy_of(rcfg, today.clock, today.symmetry)
@@ -428,8 +434,6 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
     t_end = time.time() + 60 * minutes
     while not bool(np.all(np.asarray(carry["steps"]) >= budget)):
         if time.time() > t_end:
-            if record_cut and saved["curve"]:
-                break  # evaluated where it got
             return None
         t = time.time()
         active = np.flatnonzero(np.asarray(carry["steps"]) < budget)
@@ -446,7 +450,7 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
         saved["run_seconds"] += time.time() - t
         theta, stats = jax.vmap(returned)(carry)
         # Curve points on start states of the final evaluation's stream, folded apart from its own.
-        point_keys = jax.vmap(lambda k: jax.random.fold_in(k, len(saved["curve"]) + 1))(eval_keys(0, seeds))
+        point_keys = jax.vmap(lambda k: jax.random.fold_in(k, len(saved["curve"]) + 1))(final_keys)
         ys = np.asarray(test(theta, point_keys, stats)).mean(1)
         saved["curve"].append([np.asarray(carry["steps"]).tolist(), ys.tolist()])
         leaves = [np.asarray(x) for x in jax.tree.leaves(carry)]
@@ -455,21 +459,26 @@ def run_population(task, algo, budget, seeds, runs: Path, minutes, quick, record
         tmp.replace(ckpt)
     theta, stats = jax.vmap(returned)(carry)
     t = time.time()
-    returns, lengths, terms = jax.jit(lambda th, st: evaluate_policies(env, rcfg, th, eval_keys(0, seeds), 100, st))(
+    returns, lengths, terms = jax.jit(lambda th, st: evaluate_policies(env, rcfg, th, final_keys, 100, st))(
         theta, stats)
     steps = np.asarray(carry["steps"]).tolist()
-    curve = {str(s): [[c[0][s], c[1][s]] for c in saved["curve"]] for s in range(seeds)}
-    return {
-        "final_eval": {**final_record(returns, lengths, terms), "seconds": time.time() - t},
-        "paper_max_test_return": [max(y for _, y in pts) for pts in curve.values()],
-        "paper_max_note": f"the best curve point ({CURVE_EPISODES} fresh episodes each, after every chunk)",
-        "env_steps": steps, "train_steps": steps, "complete": min(steps) >= budget,
-        "wall_minutes": (saved["run_seconds"] + saved["jit_seconds"]) / 60,
-        "device": device_name(),
-        "settings": {"library": "evosax", "strategy": _STRATEGY[algo], "pop": pop, **policy,
-                     **_pop_settings(task, algo, quick)},
-        "curve": {"kind": f"fresh evaluation, {CURVE_EPISODES} episodes", "points": curve},
-    }
+    seconds = time.time() - t
+    settings = {"library": "evosax", "strategy": _STRATEGY[algo], "pop": pop, **policy, **_pop_settings(task, algo, quick)}
+    out = []
+    for i, seed in enumerate(seed_list):
+        curve = [[c[0][i], c[1][i]] for c in saved["curve"]]
+        ev = seed_eval(returns[i], lengths[i], {k: v[i] for k, v in terms.items()})
+        out.append({
+            "task": task, "algo": algo, "seed": seed, "train_seeds": [seed], "budget": budget,
+            "env_steps": steps[i], "complete": steps[i] >= budget,
+            "wall_seconds": (saved["run_seconds"] + saved["jit_seconds"]) / seeds, "device": device_name(),
+            "eval": {**ev, "keys": eval_seed_note(seed), "seconds": seconds / seeds},
+            "paper_max_test_return": max(y for _, y in curve),
+            "paper_max_note": f"the best curve point ({CURVE_EPISODES} fresh episodes each, after every chunk)",
+            "settings": settings, "seeds_together": list(seed_list),
+            "curve": {"kind": f"fresh evaluation, {CURVE_EPISODES} episodes", "points": curve},
+        })
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -509,8 +518,12 @@ def _gradient_seed(env, task, algo, budget, length, seed, quick):
     """Train one seed; returns (act(obs) -> mean action, curve [(steps, return)], hyperparameters)."""
     curve = []
 
+    t0 = time.time()
+
     def progress(step, metrics):
         curve.append([int(step), float(metrics.get("eval/episode_reward", float("nan")))])
+        print(f"{task}/{algo} seed {seed}: {int(step):,} steps, eval {curve[-1][1]:.1f}, {time.time() - t0:.0f} s",
+              flush=True)
 
     if algo == "DDPG":
         from benchmarks.baselines import ddpg
@@ -550,55 +563,66 @@ def _gradient_seed(env, task, algo, budget, length, seed, quick):
     return (lambda obs: policy(obs, jax.random.key(0))[0]), curve, hp
 
 
-def run_gradient(task, algo, budget, seeds, runs: Path, minutes, quick, length,
-                 record_cut=False) -> dict | None:
-    """Seeds one after another; each finished seed (its fresh evaluation included) is kept in the
-    cell's folder, so a cut cell resumes at its first unfinished seed. A seed is started only if
-    the time left covers the last seed's measured time. With ``record_cut``, a cut cell with a
-    finished seed is recorded with the seeds it has."""
+def eval_seed_key(seed: int):
+    """The final evaluation's key of report seed ``seed``: ``train.eval_keys(seed, 1)[0]``, the CLI's for
+    ``--seed seed --seeds 1``."""
+    from isl_jax.train import eval_keys
+
+    return eval_keys(seed, 1)[0]
+
+
+def eval_seed_note(seed: int) -> str:
+    from isl_jax.train import eval_keys_note
+
+    return eval_keys_note(seed).replace("seed index i", "seed index 0").replace("), i)", "), 0)")
+
+
+def evaluate_act(env, act, key, length: int, episodes: int = 100) -> dict:
+    """``episodes`` fresh episodes of ``act(obs)`` (the mean action) from ``key``, the task's own
+    reward: a seed record's ``eval`` (returns, lengths and every reward term, per episode)."""
     import jax
 
+    from isl_jax import rollout
+
+    def one(k):
+        ep = rollout.play(k, env, lambda _, obs: act(obs), length, terms=True)
+        return ep.ret, ep.steps, ep.terms
+
+    ret, steps, terms = jax.jit(jax.vmap(one))(jax.random.split(key, episodes))
+    return seed_eval(ret, steps, terms)
+
+
+def seed_eval(returns, steps, terms) -> dict:
+    """One seed's final evaluation from its episodes (``[N]`` each): the mean and std of the return over
+    the episodes, the mean length and each reward term's mean per-episode sum."""
+    returns = np.asarray(returns, float)
+    return {"episodes": int(returns.size), "mean": float(returns.mean()), "std": float(returns.std()),
+            "length": float(np.mean(steps)), "terms": {k: float(np.mean(v)) for k, v in sorted(terms.items())}}
+
+
+def run_gradient_seed(task, algo, budget, seed, quick, length) -> dict:
+    """One report seed of a gradient method, trained and evaluated: its seed record."""
     import envs
-    from isl_jax.train import device_name, eval_keys
+    from isl_jax.train import device_name
 
     env = envs.make(task)
-    folder = runs / f"{task}--{slug(algo)}"
-    folder.mkdir(parents=True, exist_ok=True)
-    done_file = folder / "seeds.json"
-    done = json.loads(done_file.read_text()) if done_file.is_file() else []
-    done = [d for d in done if d.get("budget") == budget]  # seeds of another budget start again
-    t_end = time.time() + 60 * minutes
-    for seed in range(len(done), seeds):
-        last = done[-1]["seconds"] if done else 0.0
-        if time.time() + last > t_end:
-            if record_cut and done:
-                break
-            return None
-        t0 = time.time()
-        act, curve, hp = _gradient_seed(env, task, algo, budget, length, seed, quick)
-        train_s = time.time() - t0
-        key = eval_keys(0, seeds)[seed]
-        returns = np.asarray(jax.jit(jax.vmap(partial(_episode, env, act, length=length)))(
-            jax.random.split(key, 100)))
-        done.append({"seed": seed, "returns": returns.tolist(), "curve": curve, "seconds": train_s,
-                     "hyperparameters": hp, "env_steps": curve[-1][0] if curve else 0, "budget": budget})
-        tmp = done_file.with_suffix(".tmp")
-        tmp.write_text(json.dumps(done))
-        tmp.replace(done_file)
-    returns = np.asarray([d["returns"] for d in done])
+    t0 = time.time()
+    act, curve, hp = _gradient_seed(env, task, algo, budget, length, seed, quick)
+    train_s = time.time() - t0
+    t = time.time()
+    ev = evaluate_act(env, act, eval_seed_key(seed), length)
+    finite = [y for _, y in curve if math.isfinite(y)]
     return {
-        "final_eval": final_record(returns),
-        "paper_max_test_return": [max((y for _, y in d["curve"] if math.isfinite(y)), default=None) for d in done],
+        "task": task, "algo": algo, "seed": seed, "train_seeds": [seed], "budget": budget,
+        "env_steps": curve[-1][0] if curve else 0, "complete": True,
+        "wall_seconds": train_s, "device": device_name(),
+        "eval": {**ev, "keys": eval_seed_note(seed), "seconds": time.time() - t},
+        "paper_max_test_return": max(finite) if finite else None,
         "paper_max_note": f"the best of the trainer's evaluations ({CURVE_EPISODES} episodes each, deterministic)",
-        "env_steps": [d["env_steps"] for d in done], "train_steps": [d["env_steps"] for d in done],
-        "complete": len(done) == seeds,
-        "wall_minutes": sum(d["seconds"] for d in done) / 60,
-        "device": device_name(),
         "settings": {"library": "benchmarks/baselines/ddpg.py" if algo == "DDPG" else "brax.training",
-                     "hyperparameters": done[0]["hyperparameters"], "normalize_obs": algo != "DDPG",
+                     "hyperparameters": hp, "normalize_obs": algo != "DDPG",
                      "returned": "the final parameters, mean action"},
-        "curve": {"kind": f"the trainer's evaluations, {CURVE_EPISODES} episodes",
-                  "points": {str(d["seed"]): d["curve"] for d in done}},
+        "curve": {"kind": f"the trainer's evaluations, {CURVE_EPISODES} episodes", "points": curve},
     }
 
 
@@ -613,19 +637,69 @@ def _episode(env, act, key, *, length):
 # Cells, plan, table.
 
 
-def run_cell(task, algo, budget, seeds, runs: Path, minutes, quick, ablation_results,
-             record_cut=False) -> dict | None:
-    """One cell (all its seeds), resumed where an earlier call left it; None if cut by the time
-    (with ``record_cut``, the cell as far as it got: ``complete`` false)."""
+def run_isl_seed(task, algo, budget, seed, runs: Path, minutes, quick) -> dict | None:
+    """One report seed of an ISL column: a CLI run with ``--seed seed --seeds 1`` (resumed if its folder
+    exists); its seed record, or None if cut by the time limit."""
+    extra = [x for k, v in QUICK_ISL.items() for x in (f"--{k.replace('_', '-')}", str(v))] if quick else []
+    rec = ablation.run_isl_cell(task, f"{slug(algo)}-seed-{seed}", budget, 1, runs, minutes, extra,
+                                {**isl_column(task, algo), "seed": seed})
+    if rec is None:
+        return None
+    fe = rec["final_eval"]
+    ev = {"episodes": fe["episodes"], "mean": fe["per_seed_mean"][0], "std": fe["per_seed_std"][0],
+          "length": fe["length"]["per_seed_mean"][0] if "length" in fe else None,
+          "terms": {k: v["per_seed_mean"][0] for k, v in fe.get("terms", {}).items()}, "keys": fe.get("keys")}
+    curve = next(iter(rec.get("archived_curve", {}).values()), [])
+    return {
+        "task": task, "algo": algo, "seed": seed, "train_seeds": [seed], "budget": budget,
+        "env_steps": rec["env_steps"][0], "complete": rec.get("complete", True),
+        "wall_seconds": rec["run_seconds"] + rec["jit_seconds"], "device": rec["device"], "eval": ev,
+        "paper_max_test_return": max((y for _, y in curve), default=None),
+        "paper_max_note": "the archive's best test return over training (5 test episodes per generation)",
+        "generations": rec["generations"], "settings": rec["settings"],
+        "curve": {"kind": "archived best test return", "points": curve},
+    }
+
+
+def seed_done(folder: Path, task: str, algo: str, seed: int, budget: int, quick: bool = False) -> bool:
+    """Whether ``folder`` holds a finished record of this seed at ``budget`` steps or more, of the column's
+    settings as they stand today (an ISL column's or the policy EA and OpenES take from ISL's)."""
+    rec = report.load_seed(folder, task, algo, seed)
+    if rec is None or not rec.get("complete") or rec.get("budget", 0) < budget:
+        return False
+    if algo in ("EA", "OpenES"):
+        return _ran_pop_policy(task, rec, quick)
+    if algo in ISL_COLUMNS:
+        return ran_column_settings(task, algo, rec, quick)
+    return True
+
+
+def run_seeds(task, algo, budget, todo, folder: Path, runs: Path, minutes, quick) -> int:
+    """Run the report seeds ``todo`` of one cell, saving each finished seed's record under ``folder``;
+    the number saved. A gradient seed starts only if the time left covers the last one's measured time."""
     import envs
 
     length = 50 if quick else envs.spec(task).episode_length
-    if algo in ISL_COLUMNS:
-        rec = run_isl(task, algo, budget, seeds, runs, minutes, ablation_results, quick, record_cut)
-        return None if rec is None else isl_summary(rec)
+    t_end = time.time() + 60 * minutes
     if algo in POPULATION_ALGOS:
-        return run_population(task, algo, budget, seeds, runs, minutes, quick, record_cut)
-    return run_gradient(task, algo, budget, seeds, runs, minutes, quick, length, record_cut)
+        recs = run_population(task, algo, budget, todo, runs, minutes, quick) or []
+        for rec in recs:
+            report.save_seed(folder, rec)
+        return len(recs)
+    n, last = 0, 0.0
+    for seed in todo:
+        left = (t_end - time.time()) / 60
+        if time.time() + last > t_end or left <= 0:
+            break
+        if algo in ISL_COLUMNS:
+            rec = run_isl_seed(task, algo, budget, seed, runs, left, quick)
+        else:
+            rec = run_gradient_seed(task, algo, budget, seed, quick, length)
+        if rec is None:
+            break
+        report.save_seed(folder, rec)
+        last, n = rec["wall_seconds"], n + 1
+    return n
 
 
 def finished(cell: dict | None, budget: int, seeds: int) -> bool:
@@ -834,19 +908,17 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m benchmarks.table1", description=__doc__.splitlines()[0])
     p.add_argument("--tasks", default=",".join(TASKS))
     p.add_argument("--algos", default=",".join(ALGOS), help=f"comma-separated, of: {', '.join(ALGOS)}")
-    p.add_argument("--seeds", type=int, default=5)
+    p.add_argument("--seed", type=int, default=report.REPORT_SEEDS[0],
+                   help=f"the first report seed (report seeds: {', '.join(map(str, report.REPORT_SEEDS))})")
+    p.add_argument("--seeds", type=int, default=5, help="how many report seeds from --seed")
     p.add_argument("--budget", type=float, default=None, help="env steps per seed (default: the paper's per task)")
     p.add_argument("--time-limit", type=float, default=60.0, help="minutes for this call, all cells together")
-    p.add_argument("--cell-time-limit", type=float, default=None,
-                   help="minutes for each cell at most; a cell it cuts resumes next call, and the call goes on "
-                        "to the next cell (with --reached: once the cut cell is recorded)")
     p.add_argument("--runs", default=str(ROOT / "runs" / "table1"), help="parent of the cells' resumable state")
-    p.add_argument("--results", default=None, help="results file (default: results/table1-<device>.json)")
-    p.add_argument("--quick", action="store_true", help="2,000-step budgets, 50-step episodes, 2 seeds (smoke run)")
-    p.add_argument("--reached", action="store_true",
-                   help="record a cell cut by the time limit as far as it got (its policy evaluated, the steps "
-                        "or seeds it reached stated); a later call resumes it and records it again")
-    p.add_argument("--plan", action="store_true", help="print the cells not yet done, with projected times, exit")
+    p.add_argument("--results", default=None,
+                   help="folder of the seed records (default: results/table1/<device>; --table reads every "
+                        "device's folder under results/table1)")
+    p.add_argument("--quick", action="store_true", help="2,000-step budgets, 50-step episodes (smoke run)")
+    p.add_argument("--plan", action="store_true", help="print the seeds not yet done, exit")
     p.add_argument("--table", action="store_true", help="print the markdown table, write the curves, exit")
     p.add_argument("--readme", default=None, help="with --table: also write the table into this file's table1 markers")
     p.add_argument("--summary", default=None,
@@ -861,73 +933,53 @@ def main(argv=None) -> int:
     if bad:
         print(f"table1: error: unknown task or algorithm: {', '.join(bad)}", file=sys.stderr)
         return 2
-    if (args.seeds <= 0 or (args.budget is not None and args.budget <= 0) or args.time_limit <= 0
-            or (args.cell_time_limit is not None and args.cell_time_limit <= 0)):
-        print("table1: error: --seeds, --budget, --time-limit and --cell-time-limit must be positive",
-              file=sys.stderr)
+    if args.seeds <= 0 or (args.budget is not None and args.budget <= 0) or args.time_limit <= 0:
+        print("table1: error: --seeds, --budget and --time-limit must be positive", file=sys.stderr)
+        return 2
+    try:
+        seed_list = report.check_report(range(args.seed, args.seed + args.seeds))
+    except report.TuningSeedError as e:
+        print(f"table1: error: {e}", file=sys.stderr)
         return 2
     from isl_jax.train import device_slug
 
-    seeds = 2 if args.quick else args.seeds
     budgets = {t: 2000 if args.quick else int(args.budget or budget_for(t)) for t in tasks}
-    default = RESULTS / f"table1-{device_slug()}{'-quick' if args.quick else ''}.json"
-    path = Path(args.results) if args.results else default
-    results = ablation.load_results(path)
-    if args.plan:
-        print("\n".join(plan(results, tasks, algos, seeds, budgets, args.quick)) or "nothing left")
-        return 0
+    top = RESULTS / ("table1-quick" if args.quick else "table1")
+    folder = Path(args.results) if args.results else top / device_slug()
     if args.table:
+        results = assemble(report.load_seeds(Path(args.results) if args.results else top), args.quick)
         text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)
         text += "\n" + comparison(results, tasks, args.quick)
         print(text)
-        plot_curves(results, path.parent, path.stem, args.quick)
+        plot_curves(results, folder if args.results else top, "table1", args.quick)
         if args.readme:
             ablation.write_between_markers(Path(args.readme), "table1", text)
         if args.summary:
             ablation.write_between_markers(Path(args.summary), "results", summary(results, quick=args.quick))
         return 0
-    ablation_results = ablation.load_results(RESULTS / f"ablation-{device_slug()}.json")
+    todo = {(t, a): [s for s in seed_list if not seed_done(folder, t, a, s, budgets[t], args.quick)]
+            for t in tasks for a in algos}
+    if args.plan:
+        print("\n".join(f"{t}/{a}: seeds {', '.join(map(str, ss))} at {budgets[t]:,} steps"
+                        for (t, a), ss in todo.items() if ss) or "nothing left")
+        return 0
+    from isl_jax import cache
+
+    cache.enable()  # brax's trainers and the evosax loops compile once per shape, then load
     runs = Path(args.runs)
     t_end = time.time() + 60 * args.time_limit
-    per_cell = args.cell_time_limit is not None
-    for task in tasks:
-        for algo in algos:
-            old = current_cell(ablation.load_results(path), task, algo, args.quick)
-            if finished(old, budgets[task], seeds):
-                continue
-            minutes = (t_end - time.time()) / 60
-            if minutes < min(0.5, args.time_limit / 2):
-                print("time limit reached", flush=True)
-                return 0
-            if per_cell:
-                minutes = min(minutes, args.cell_time_limit)
-            t0 = time.time()
-            cell = run_cell(task, algo, budgets[task], seeds, runs, minutes, args.quick, ablation_results,
-                            args.reached)
-            if cell is None:
-                print(f"{task}/{algo}: cut by the time limit; resumes next call", flush=True)
-                if per_cell:
-                    continue
-                return 0
-            cell["budget"] = 2000 if args.quick else budget_for(task)  # the paper's
-            cell["run_budget"] = budgets[task]
-            fe = cell["final_eval"]
-            if not cell["complete"] and old is not None and reached(old) >= reached(cell):
-                print(f"{task}/{algo}: cut at {reached(cell):,.0f} env steps; the file's cell, with "
-                      f"{reached(old):,.0f}, stays", flush=True)
-                if per_cell:
-                    continue
-                return 0
-            ablation.save_result(path, task, algo, cell)
-            print(f"{task}/{algo}: fresh eval {fe['mean']:.2f} +- {fe['std']:.2f} ({time.time() - t0:.0f} s)"
-                  + ("" if cell["complete"] else f"; cut at {min(cell['env_steps']):,} steps per seed, recorded"),
-                  flush=True)
-            if not cell["complete"] and not per_cell:
-                return 0
-    results = ablation.load_results(path)
-    text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)
-    print(text)
-    plot_curves(results, path.parent, path.stem, args.quick)
+    for (task, algo), ss in todo.items():
+        if not ss:
+            continue
+        minutes = (t_end - time.time()) / 60
+        if minutes <= 0:
+            print("time limit reached", flush=True)
+            return 0
+        t0 = time.time()
+        n = run_seeds(task, algo, budgets[task], ss, folder, runs, minutes, args.quick)
+        left = len(ss) - n
+        print(f"{task}/{algo}: {n} seed{'s' * (n != 1)} done ({time.time() - t0:.0f} s)"
+              + (f"; {left} left, resumed next call" if left else ""), flush=True)
     return 0
 
 
