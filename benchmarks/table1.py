@@ -190,7 +190,7 @@ def ran_column_settings(task: str, algo: str, rec: dict, quick: bool = False) ->
     ran = ablation.run_settings(task, rec.get("settings", {}))
     wanted = _column_settings(task, algo, quick)
     # A preset only fills the other settings: those are compared.
-    return all(getattr(ran, k) == getattr(wanted, k) for k in ablation.RECORDED_SETTINGS if k != "preset")
+    return all(getattr(ran, k) == getattr(wanted, k) for k in ablation.RECORDED_SETTINGS if k not in ("preset", "seed"))
 
 
 # What EA and OpenES take from ISL's default settings (their policy and training fitness), with the
