@@ -25,6 +25,8 @@ import sys
 import time
 from pathlib import Path
 
+from benchmarks import seeds as report
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 
@@ -783,11 +785,19 @@ def load_results(path: Path) -> dict:
     return json.loads(path.read_text()) if path.is_file() else {"cells": {}}
 
 
+def train_seeds(record: dict) -> list[int]:
+    """The root seeds a cell's runs trained from: its CLI runs' ``--seed`` (seed index i of ``--seeds N``
+    trains from ``fold_in(key(seed), i)``, so one root serves all N), 0 for a record that lists none."""
+    return [int(record.get("settings", {}).get("seed") or 0)]
+
+
 def save_result(path: Path, task: str, variant: str, record: dict):
     """Merge one cell into the results file: re-read and replaced under a lock, so processes that
-    fill other cells of the same file at the same time lose nothing."""
+    fill other cells of the same file at the same time lose nothing. The cell lists its ``train_seeds``;
+    a cell trained from a report seed is refused (screens and ablations choose on tuning seeds only)."""
     import fcntl
 
+    record = {**record, "train_seeds": report.check_tuning(record.get("train_seeds") or train_seeds(record))}
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_name(path.name + ".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -928,10 +938,12 @@ def run_openes_cell(task, budget, seeds, runs: Path) -> dict | None:
     cut (it resumes from its folder under ``runs``)."""
     from benchmarks import table1
 
-    rec = table1.run_population(task, "OpenES", budget, seeds, runs / "openes", minutes=1e9, quick=False)
-    if rec is None:
+    recs = table1.run_population(task, "OpenES", budget, list(range(seeds)), runs / "openes", minutes=1e9,
+                                 quick=False)
+    if recs is None:
         return None
-    return {**rec, "algo": "OpenES", "run_seconds": 60 * rec["wall_minutes"], "jit_seconds": 0.0}
+    cell = table1.cell_of(recs)
+    return {**cell, "algo": "OpenES", "run_seconds": 60 * cell["wall_minutes"], "jit_seconds": 0.0}
 
 
 def reevaluate(path: Path, tasks, variants, runs: Path, seeds: int):

@@ -38,12 +38,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import pickle
 import sys
 import time
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -137,24 +135,13 @@ PAPER_MAXIMUM = {
 }
 
 
-def slug(algo: str) -> str:
-    return algo.replace(" (", "-").replace(")", "").replace(" ", "-")
+slug = report.slug
 
 
 def budget_for(task: str) -> int:
     import envs
 
     return int(envs.spec(task).max_env_steps)
-
-
-# ---------------------------------------------------------------------------------------------
-# The final evaluation's record (train.summarize_final plus its keys).
-
-
-def final_record(returns, steps=None, terms=None) -> dict:
-    from isl_jax.train import eval_keys_note, summarize_final
-
-    return {**summarize_final(returns, steps, terms), "keys": eval_keys_note(0)}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -235,78 +222,13 @@ def _ran_pop_policy(task: str, cell: dict, quick: bool = False) -> bool:
     return _as_ran(cell["settings"], today) == today
 
 
-def current_cell(results: dict, task: str, algo: str, quick: bool = False) -> dict | None:
-    """The results file's cell, unless it ran other settings than the column has today (its
-    defaults changed since: an ISL column's settings, or the policy and training fitness that EA
-    and OpenES take from ISL's): such a cell is run (or reused) again. A cell that lists no
-    settings cannot be checked and stands."""
-    cell = results.get("cells", {}).get(task, {}).get(algo)
-    if cell is None or "settings" not in cell:
-        return cell
-    if algo in ("EA", "OpenES"):
-        return cell if _ran_pop_policy(task, cell, quick) else None
-    if algo in ISL_COLUMNS and not ran_column_settings(task, algo, cell, quick):
-        return None
-    return cell
-
-
-def ablation_record(task, algo, budget, seeds, ablation_results: dict) -> tuple[str, dict] | None:
-    """An ablation cell on ``task`` that ran exactly this column's settings, budget and seeds
-    (whatever its variant's name), so that Table 1 reuses it instead of running it twice."""
-
-    def same(rec):
-        return (ran_column_settings(task, algo, rec) and rec.get("budget") == budget
-                and rec.get("complete", True) and len(rec["final_eval"]["per_seed_mean"]) == seeds)
-
-    cells = ablation_results.get("cells", {}).get(task, {})
-    first = [ABLATION_VARIANT[algo]] if algo in ABLATION_VARIANT else []
-    for variant in first + sorted(cells):
-        if variant in cells and variant != "OpenES" and same(cells[variant]):
-            return variant, cells[variant]
-    return None
-
-
-def run_isl(task, algo, budget, seeds, runs: Path, minutes, ablation_results: dict, quick: bool,
-            record_cut=False):
-    found = None if quick else ablation_record(task, algo, budget, seeds, ablation_results)
-    if found:
-        variant, rec = found
-        return {**rec, "source": f"benchmarks/results/ablation: {task}/{variant}"}
-    extra = [x for k, v in QUICK_ISL.items() for x in (f"--{k.replace('_', '-')}", str(v))] if quick else []
-    return ablation.run_isl_cell(task, slug(algo), budget, seeds, runs, minutes, extra, isl_column(task, algo),
-                                 record_cut)
-
-
-def isl_summary(rec: dict) -> dict:
-    """A Table 1 cell from an ISL run record (ablation._record's fields)."""
-    curve = rec.get("archived_curve", {})
-    maxes = [max(y for _, y in pts) for pts in curve.values()] if curve else list(rec["archived_best_test_return"])
-    return {
-        "final_eval": rec["final_eval"],
-        "paper_max_test_return": maxes,
-        "paper_max_note": "the archive's best test return over training (5 test episodes per generation)",
-        "env_steps": rec["env_steps"],
-        "train_steps": rec["train_steps"],
-        "generations": rec["generations"],
-        "wall_minutes": (rec["run_seconds"] + rec["jit_seconds"]) / 60,
-        "device": rec["device"],
-        "settings": rec["settings"],
-        "complete": rec.get("complete", True),
-        "curve": {"kind": "archived best test return", "points": curve},
-        **({"source": rec["source"]} if "source" in rec else {}),
-    }
-
-
-# ---------------------------------------------------------------------------------------------
-# EA (evosax SimpleGA) and OpenES: jitted chunks, checkpointed.
-
-
 def ars_rollout(rcfg, hp: dict):
     """ARS's rollout from ISL's: its own policy (theta the weight matrix of a linear policy, so ARS's
-    steps and noise are in weight units; observation normalisation; the mean action), its own shift
-    and whole episodes (ISL's training horizon is ISL's, not ARS's protocol)."""
+    steps and noise are in weight units; observation normalisation; the mean action), its own shift,
+    whole episodes (ISL's training horizon is ISL's, not ARS's protocol) and, as ARS runs, each rollout
+    from a start state of its own."""
     return rcfg.replace(hidden=(), param="plain", output_gain=1.0, normalize_obs=True, noise="none",
-                        reward_shift=hp["reward_shift"], train_horizon=0, train_horizon_end=0)
+                        reward_shift=hp["reward_shift"], train_horizon=0, train_horizon_end=0, common_keys=False)
 
 
 def _pop_setup(task, algo, budget, seeds, quick):
@@ -463,7 +385,8 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
         theta, stats)
     steps = np.asarray(carry["steps"]).tolist()
     seconds = time.time() - t
-    settings = {"library": "evosax", "strategy": _STRATEGY[algo], "pop": pop, **policy, **_pop_settings(task, algo, quick)}
+    settings = {"library": "evosax", "strategy": _STRATEGY[algo], "pop": pop, **policy,
+                **_pop_settings(task, algo, quick)}
     out = []
     for i, seed in enumerate(seed_list):
         curve = [[c[0][i], c[1][i]] for c in saved["curve"]]
@@ -667,11 +590,7 @@ def seed_done(folder: Path, task: str, algo: str, seed: int, budget: int, quick:
     rec = report.load_seed(folder, task, algo, seed)
     if rec is None or not rec.get("complete") or rec.get("budget", 0) < budget:
         return False
-    if algo in ("EA", "OpenES"):
-        return _ran_pop_policy(task, rec, quick)
-    if algo in ISL_COLUMNS:
-        return ran_column_settings(task, algo, rec, quick)
-    return True
+    return _current(rec, quick)
 
 
 def run_seeds(task, algo, budget, todo, folder: Path, runs: Path, minutes, quick) -> int:
@@ -702,96 +621,173 @@ def run_seeds(task, algo, budget, todo, folder: Path, runs: Path, minutes, quick
     return n
 
 
-def finished(cell: dict | None, budget: int, seeds: int) -> bool:
-    """Whether a recorded cell is done for a call asking ``budget`` steps per seed and ``seeds``
-    seeds: complete (not cut by a time limit), run at that budget or more, with as many seeds.
-    Any other cell runs (resumes) again."""
-    if cell is None or not cell.get("complete", True):
-        return False
-    return cell.get("run_budget", cell.get("budget", 0)) >= budget and len(cell["final_eval"]["per_seed_mean"]) >= seeds
+# ---------------------------------------------------------------------------------------------
+# Cells from seed records; statistics; tables.
 
 
-def reached(cell: dict) -> float:
-    """Env steps a cell's seeds reached, all together (what a partial cell is compared by)."""
-    return float(sum(cell.get("env_steps") or [0]))
+def entry_label(task: str, algo: str = "ISL") -> str:
+    """What an ISL-family column runs on ``task``, named for it: the column's name where the paper's
+    styles drive the search (the group follows its best performer); "<column> + ARS update" where a
+    centre moves by its antithetic pairs' estimate, with the share of the population each part controls."""
+    s = _column_settings(task, algo)
+    if not s.centre_step:
+        return algo
+    learn, pairs, self_study = s.split
+    return (f"{algo} + ARS update ({pairs} of {s.pop} agents antithetic pairs about a centre moved by their "
+            f"estimate; {learn} learning, {self_study} self-study)")
 
 
-def rate(cell: dict) -> float | None:
-    """Env steps per wall second of a finished cell, all its seeds together."""
-    steps = sum(cell.get("env_steps") or [0])
-    return steps / (60 * cell["wall_minutes"]) if cell.get("wall_minutes") else None
+def _current(rec: dict, quick: bool) -> bool:
+    """Whether a seed record ran its column's settings as they stand today."""
+    task, algo = rec["task"], rec["algo"]
+    if algo in ("EA", "OpenES"):
+        return _ran_pop_policy(task, rec, quick)
+    if algo in ISL_COLUMNS:
+        return ran_column_settings(task, algo, rec, quick)
+    if algo == "ARS":  # a record from the time ARS's rollouts shared one start state per iteration is another variant
+        return rec["settings"].get("common_keys") is False
+    return True
 
 
-def plan(results: dict, tasks, algos, seeds: int, budgets: dict, quick: bool = False) -> list[str]:
-    """The cells not yet in the results file, each with a projection from the measured rate of
-    the same algorithm on the same task, or on the nearest task measured (said so)."""
-    rates = {(t, a): rate(c) for t, cs in results.get("cells", {}).items() for a, c in cs.items()}
-    lines, total = [], 0.0
-    for task in tasks:
-        for algo in algos:
-            old = current_cell(results, task, algo, quick)
-            if finished(old, budgets[task], seeds):
-                continue
-            steps = seeds * budgets[task]
-            r = rates.get((task, algo))
-            source = None
-            population = ("ISL", "ISL (paper)", "ISL-large", *POPULATION_ALGOS)
-            if not r and algo in population:  # the same rollout engine on the same task
-                known = [(a, v) for (t, a), v in rates.items() if t == task and a in population and v]
-                if known:
-                    (a, r) = min(known, key=lambda av: av[1])
-                    source = f"{task}/{a}"
-            if not r:
-                known = [(t, v) for (t, a), v in rates.items() if a == algo and v]
-                if known:
-                    (t, r) = min(known, key=lambda tv: tv[1])  # the slowest measured task
-                    source = f"{t}/{algo}"
-            if r:
-                minutes = steps / r / 60
-                total += minutes
-                note = f"~{minutes:.0f} min at {r:,.0f} steps/s" + (f" (rate of {source})" if source else "")
-            else:
-                note = "no rate measured yet"
-            if old is not None:
-                note += f"; recorded so far: {reached(old):,.0f} steps"
-            lines.append(f"{task}/{algo}: {steps:,} env steps; {note}")
-    if lines and total:
-        lines.append(f"projected: {total / 60:.1f} h for the cells with a rate")
-    return lines
+def assemble(records, quick: bool = False) -> dict:
+    """Cells ``{"cells": {task: {algo: cell}}}`` from seed records: each cell its report seeds' records (one per
+    seed, the first found; records of other seeds or of a column's former settings left out)."""
+    by_cell = {}
+    for rec in records:
+        if report.is_report(rec["seed"]) and _current(rec, quick):
+            by_cell.setdefault((rec["task"], rec["algo"]), {}).setdefault(rec["seed"], rec)
+    cells = {}
+    for (task, algo), recs in by_cell.items():
+        cells.setdefault(task, {})[algo] = cell_of([recs[k] for k in sorted(recs)])
+    return {"cells": cells}
+
+
+def interval(values, level: float = 0.95) -> tuple[float, float]:
+    """The t interval of the mean of ``values`` (sample std, n - 1 degrees of freedom); nan for one value."""
+    from scipy import stats
+
+    x = np.asarray(values, float)
+    if len(x) < 2:
+        return float("nan"), float("nan")
+    half = stats.t.ppf(0.5 + level / 2, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))
+    return float(x.mean() - half), float(x.mean() + half)
+
+
+def welch(a, b) -> float:
+    """The two-sided p-value of Welch's t test of ``a``'s mean against ``b``'s (nan below two values each)."""
+    from scipy import stats
+
+    if len(a) < 2 or len(b) < 2:
+        return float("nan")
+    return float(stats.ttest_ind(np.asarray(a, float), np.asarray(b, float), equal_var=False).pvalue)
+
+
+def _spread(values) -> dict:
+    x = np.asarray(values, float)
+    return {"per_seed_mean": x.tolist(), "mean": float(x.mean()),
+            "std": float(x.std(ddof=1)) if len(x) > 1 else float("nan")}
+
+
+def cell_of(recs: list[dict]) -> dict:
+    """One cell from its seeds' records: per seed the fresh evaluation's mean; over seeds the mean, the
+    sample std (ddof 1) and the 95% t interval of the mean; the reward terms and length the same way."""
+    evs = [r["eval"] for r in recs]
+    fe = {**_spread([e["mean"] for e in evs]), "episodes": min(e["episodes"] for e in evs),
+          "ci95": interval([e["mean"] for e in evs]), "keys": [e["keys"] for e in evs]}
+    if all(e.get("length") is not None for e in evs):
+        fe["length"] = _spread([e["length"] for e in evs])
+    names = sorted(set.intersection(*(set(e.get("terms", {})) for e in evs)))
+    fe["terms"] = {k: _spread([e["terms"][k] for e in evs]) for k in names}
+    return {
+        "task": recs[0]["task"], "algo": recs[0]["algo"],
+        "final_eval": fe,
+        "train_seeds": [r["seed"] for r in recs],
+        "budget": recs[0]["budget"],
+        "env_steps": [r["env_steps"] for r in recs],
+        "complete": all(r["complete"] for r in recs),
+        "wall_minutes": sum(r["wall_seconds"] for r in recs) / 60,
+        "device": ", ".join(sorted({r["device"] for r in recs})),
+        "settings": recs[0]["settings"],
+        "paper_max_test_return": [r.get("paper_max_test_return") for r in recs],
+        "curve": {"kind": recs[0]["curve"]["kind"], "points": {str(r["seed"]): r["curve"]["points"] for r in recs}},
+    }
+
+
+def steps_due(algo: str, task: str, budget: int) -> int:
+    """The env steps a cell at ``budget`` is due: the budget, except PPO's, which is as many as brax's schedule
+    fits into it (whole training steps of its batch, ``ppo_schedule``)."""
+    if algo == "PPO":
+        return ppo_schedule(budget, PPO_HPARAMS.get(task, PPO_HPARAMS["halfcheetah"]))[0]
+    return budget
+
+
+def full(cell: dict) -> bool:
+    """At the paper's budget with all five report seeds."""
+    return (cell["complete"] and len(cell["train_seeds"]) == len(report.REPORT_SEEDS)
+            and min(cell["env_steps"]) >= steps_due(cell["algo"], cell["task"], cell["budget"]))
+
+
+def best_other(cells: dict, algo: str) -> str | None:
+    """The column with the highest mean among those outside the ISL family (for an ISL-family ``algo``)."""
+    others = {a: c for a, c in cells.items() if a not in ISL_COLUMNS}
+    return max(others, key=lambda a: others[a]["final_eval"]["mean"], default=None)
+
+
+def significantly_best(cells: dict) -> str | None:
+    """The column whose mean is highest and above every other column's by Welch's test at p < 0.05."""
+    if len(cells) < 2:
+        return None
+    order = sorted(cells, key=lambda a: -cells[a]["final_eval"]["mean"])
+    top = cells[order[0]]["final_eval"]["per_seed_mean"]
+    return order[0] if all(welch(top, cells[a]["final_eval"]["per_seed_mean"]) < 0.05 for a in order[1:]) else None
 
 
 def _fmt(x, digits=1):
-    return "—" if x is None else f"{x:.{digits}f}"
+    return "—" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:,.{digits}f}"
+
+
+def _cell_text(c: dict, bold: bool) -> str:
+    fe = c["final_eval"]
+    lo, hi = fe["ci95"]
+    text = f"{_fmt(fe['mean'])} ± {_fmt(fe['std'])}"
+    text = (f"**{text}**" if bold else text) + f" [{_fmt(lo)}, {_fmt(hi)}]"
+    notes = []
+    if (n := len(c["train_seeds"])) != len(report.REPORT_SEEDS):
+        notes.append(f"{n} seed{'s' * (n != 1)}")
+    if min(c["env_steps"]) < steps_due(c["algo"], c["task"], c["budget"]):
+        notes.append(f"{min(c['env_steps']) / 1e6:.2f}M of {c['budget'] / 1e6:g}M steps")
+    return text + (f" ({'; '.join(notes)})" if notes else "")
 
 
 def markdown(results: dict, tasks=TASKS, algos=ALGOS, quick: bool = False) -> str:
-    """Per cell: fresh-evaluation mean ± std over seeds (rank per row), the paper's max test
-    return, wall minutes, device; cells short of their budget say how far they got."""
+    """Per cell: the fresh evaluation's mean ± sample std over the report seeds and the 95% interval of the
+    mean; bold where a column is above every other of its row by Welch's test (p < 0.05). Below: each
+    ISL-family cell against the best other column, and what each cell ran on."""
     lines = ["| task | " + " | ".join(algos) + " |", "|---|" + "---|" * len(algos)]
+    tests, where = [], []
     for task in tasks:
-        # An ISL column's cell from settings it no longer has is left out (it runs again).
-        cells = {a: c for a in algos if (c := current_cell(results, task, a, quick)) is not None}
-        done = [a for a in algos if a in cells]
-        means = {a: cells[a]["final_eval"]["mean"] for a in done}
-        rank = {a: 1 + sum(m > means[a] for m in means.values()) for a in done}  # the same run: a tie
-        row = []
-        for a in algos:
-            c = cells.get(a)
-            if c is None:
-                row.append("not run")
-                continue
-            fe = c["final_eval"]
-            maxes = [m for m in c.get("paper_max_test_return", []) if m is not None]
-            text = (f"**{fe['mean']:.1f} ± {fe['std']:.1f}** ({rank[a]}); max {_fmt(max(maxes) if maxes else None)}; "
-                    f"{c['wall_minutes']:.0f} min; {_device_short(c['device'])}")
-            budget = c.get("budget")
-            if budget and (not c.get("complete", True) or c.get("run_budget", budget) < budget):
-                text += f"; {min(c.get('env_steps') or [0]) / 1e6:.2f}M of {budget / 1e6:g}M steps"
-            if (n := len(fe.get("per_seed_mean", []))) != 5:
-                text += f"; {n} seed{'s' * (n != 1)}"
-            row.append(text)
-        lines.append(f"| {task} | " + " | ".join(row) + " |")
-    return "\n".join(lines) + "\n"
+        cells = {a: c for a in algos if (c := results.get("cells", {}).get(task, {}).get(a)) is not None}
+        bold = significantly_best(cells)
+        lines.append(f"| {task} | " + " | ".join(_cell_text(cells[a], a == bold) if a in cells else "not run"
+                                                  for a in algos) + " |")
+        for a in (a for a in algos if a in ISL_COLUMNS and a in cells):
+            other = best_other(cells, a)
+            if other is not None:
+                p = welch(cells[a]["final_eval"]["per_seed_mean"], cells[other]["final_eval"]["per_seed_mean"])
+                d = cells[a]["final_eval"]["mean"] - cells[other]["final_eval"]["mean"]
+                tests.append(f"| {task} | {entry_label(task, a) if not quick else a} | {other} | {d:+,.1f} | "
+                             f"{_fmt(p, 3)} |")
+        for a, c in cells.items():
+            where.append(f"{task}/{a}: {c['device'].replace('NVIDIA ', '')}, {c['wall_minutes']:.0f} min; "
+                         f"seeds {', '.join(map(str, c['train_seeds']))}")
+    out = "\n".join(lines) + "\n"
+    if tests:
+        out += ("\n| task | ISL-family entry (what ran) | best other column | difference | Welch p |\n"
+                "|---|---|---|---|---|\n" + "\n".join(tests) + "\n")
+    if where:
+        out += "\n<details><summary>devices, wall time and seeds of each cell</summary>\n\n" + "<br>\n".join(where)
+        out += "\n</details>\n"
+    return out
 
 
 def _order(scores: dict, marked=()) -> str:
@@ -799,65 +795,44 @@ def _order(scores: dict, marked=()) -> str:
 
 
 def comparison(results: dict, tasks=TASKS, quick: bool = False) -> str:
-    """The paper's order of its five algorithms per task (its max test return) beside ours (the
-    fresh evaluation, over the cells measured; * = short of the paper's budget or seeds), and
-    ISL's wall time over the six tasks, summed from its cells (the paper protocol, cell by cell)."""
-    lines = ["| task | the paper's order (max test return; Gym) | here (fresh evaluation; brax) |", "|---|---|---|"]
+    """The paper's order of its five algorithms per task (its maximum test return, Gym: a different
+    measure) beside ours (the fresh evaluation on the report seeds; * = short of the paper's budget or seeds)."""
+    lines = ["| task | the paper's order (maximum test return; Gym) | here (fresh evaluation, report seeds; MJX) |",
+             "|---|---|---|"]
     for task in tasks:
-        cells = {a: c for a in PAPER_ALGOS if (c := current_cell(results, task, a, quick)) is not None}
-        short = [a for a, c in cells.items() if not finished(c, c.get("budget", 0), 5)]
+        cells = {a: c for a in PAPER_ALGOS if (c := results.get("cells", {}).get(task, {}).get(a)) is not None}
+        short = [a for a, c in cells.items() if not full(c)]
         ours = _order({a: c["final_eval"]["mean"] for a, c in cells.items()}, short)
         paper = _order(PAPER_MAXIMUM[task]) if task in PAPER_MAXIMUM else "—"
         lines.append(f"| {task} | {paper} | {ours or 'nothing measured yet'} |")
-    isl = {t: c for t in tasks if (c := current_cell(results, t, "ISL", quick)) is not None
-           and finished(c, c.get("budget", 0), 5)}
-    devices = sorted({_device_short(c["device"]) for c in isl.values()})
+    cells = [c for t in tasks for c in results.get("cells", {}).get(t, {}).values()]
     lines.append("")
-    lines.append(f"The paper protocol (ISL, {len(tasks)} tasks x 5 seeds, the paper's budgets): {len(isl)} of "
-                 f"{len(tasks)} tasks at the full budget"
-                 + (f", {sum(c['wall_minutes'] for c in isl.values()):.0f} min of wall time summed over them "
-                    f"({', '.join(isl)}; cell by cell, compilation included; {', '.join(devices)})" if isl else "")
-                 + ".")
-    cells = [c for t in tasks for a in ALGOS if (c := current_cell(results, t, a, quick)) is not None]
-    full = sum(finished(c, c.get("budget", 0), 5) for c in cells)
-    by_device = {}
-    for c in cells:
-        d = _device_short(c["device"])
-        by_device[d] = by_device.get(d, 0.0) + c["wall_minutes"]
-    lines.append("")
-    lines.append(f"The whole table: {len(cells)} of {len(tasks) * len(ALGOS)} cells measured, {full} of them at the "
-                 f"full budget and 5 seeds"
-                 + (", " + ", ".join(f"{m / 60:.1f} h of wall time on the {d}" for d, m in sorted(by_device.items()))
-                    + " (summed cell by cell, compilation included)" if cells else "")
-                 + ".")
+    lines.append(f"{len(cells)} of {len(tasks) * len(ALGOS)} cells measured, {sum(map(full, cells))} of them at the "
+                 f"paper's budget with the {len(report.REPORT_SEEDS)} report seeds.")
     return "\n".join(lines) + "\n"
 
 
 def summary(results: dict, tasks=TASKS, quick: bool = False) -> str:
-    """README's short results table: per task ISL's fresh evaluation (its reward terms where the
-    cell recorded them, and its budget if short of it) and the best other column of Table 1."""
-    lines = ["| task | ISL (fresh eval., 5 seeds) | what the return is made of | best other column |",
-             "|---|---|---|---|"]
+    """README's short results table: per task the entry that ran (named for what it is), its fresh evaluation
+    on the report seeds with its interval and reward terms, and the test against the best other column."""
+    lines = ["| task | entry that ran | fresh eval. (report seeds) [95% interval] | what the return is made of "
+             "| best other column | Welch p |", "|---|---|---|---|---|---|"]
     for task in tasks:
-        isl = current_cell(results, task, "ISL", quick)
-        others = {a: c for a in ALGOS if a != "ISL" and (c := current_cell(results, task, a, quick)) is not None}
+        cells = results.get("cells", {}).get(task, {})
+        isl = cells.get("ISL")
         if isl is None:
-            lines.append(f"| {task} | not run | — | — |")
+            lines.append(f"| {task} | {entry_label(task) if not quick else 'ISL'} | not run yet | — | — | — |")
             continue
         fe = isl["final_eval"]
-        terms = ", ".join(f"{k.removeprefix('reward_')} {v['mean']:.0f}" for k, v in fe.get("terms", {}).items())
+        terms = ", ".join(f"{k.removeprefix('reward_')} {v['mean']:,.0f}" for k, v in fe.get("terms", {}).items())
         if "length" in fe:
             terms = f"{terms}; {fe['length']['mean']:.0f} steps" if terms else f"{fe['length']['mean']:.0f} steps"
-        best = max(others, key=lambda a: others[a]["final_eval"]["mean"], default=None)
-        other = "—" if best is None else f"{best} {others[best]['final_eval']['mean']:.1f}"
-        if best is not None and not finished(others[best], others[best].get("budget", 0), 5):
-            other += " (short of budget or seeds)"
-        lines.append(f"| {task} | {fe['mean']:.1f} ± {fe['std']:.1f} | {terms or 'not recorded'} | {other} |")
+        other = best_other(cells, "ISL")
+        p = (welch(fe["per_seed_mean"], cells[other]["final_eval"]["per_seed_mean"]) if other else None)
+        other_text = "—" if other is None else f"{other} {cells[other]['final_eval']['mean']:,.1f}"
+        lines.append(f"| {task} | {entry_label(task) if not quick else 'ISL'} | {_cell_text(isl, False)} | "
+                     f"{terms or '—'} | {other_text} | {_fmt(p, 3)} |")
     return "\n".join(lines) + "\n"
-
-
-def _device_short(name: str) -> str:
-    return "CPU" if name.startswith("cpu") else name.split(":")[-1].replace("NVIDIA ", "")
 
 
 def plot_curves(results: dict, out_dir: Path, stem: str, quick: bool = False) -> list[Path]:
@@ -870,7 +845,7 @@ def plot_curves(results: dict, out_dir: Path, stem: str, quick: bool = False) ->
 
     paths = []
     for task in results.get("cells", {}):
-        cells = {a: c for a in ALGOS if (c := current_cell(results, task, a, quick)) is not None}
+        cells = {a: c for a in ALGOS if (c := results["cells"][task].get(a)) is not None}
         if not cells:
             continue
         fig, ax = plt.subplots(figsize=(6, 4))
@@ -893,7 +868,7 @@ def plot_curves(results: dict, out_dir: Path, stem: str, quick: bool = False) ->
                         label=None if line is not None else f"{algo} (fresh evaluation)")
         ax.set_xlabel("env steps per seed")
         ax.set_ylabel("return")
-        ax.set_title(f"{task}: curves; points = final fresh evaluation (100 episodes/seed)", fontsize=9)
+        ax.set_title(f"{task}: curves (report seeds); points = final fresh evaluation (100 episodes/seed)", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6)
         fig.tight_layout()
@@ -946,6 +921,10 @@ def main(argv=None) -> int:
     budgets = {t: 2000 if args.quick else int(args.budget or budget_for(t)) for t in tasks}
     top = RESULTS / ("table1-quick" if args.quick else "table1")
     folder = Path(args.results) if args.results else top / device_slug()
+    for f in (args.readme, args.summary):
+        if f and not Path(f).is_file():
+            print(f"table1: error: no such file: {f}", file=sys.stderr)
+            return 2
     if args.table:
         results = assemble(report.load_seeds(Path(args.results) if args.results else top), args.quick)
         text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)

@@ -1,188 +1,215 @@
 """The Table 1 harness (benchmarks/table1.py) in its quick CPU mode and its bookkeeping (no timing asserts)."""
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
-from benchmarks import table1
+from benchmarks import ablation, table1
+from benchmarks import seeds as report
+
+R = list(report.REPORT_SEEDS)
 
 
-def test_table1_quick_cells_hold_a_fresh_evaluation_and_are_not_run_twice(tmp_path, capsys):
+def _records(folder: Path, algo: str) -> list[dict]:
+    return [json.loads(p.read_text()) for p in sorted(folder.glob(f"point--{report.slug(algo)}--seed-*.json"))]
+
+
+def test_table1_quick_seeds_hold_a_fresh_evaluation_and_are_not_run_twice(tmp_path, capsys):
     """The harness's plumbing on point, the pure-JAX task (its compiles take seconds, not minutes)."""
-    out = tmp_path / "t1.json"
-    args = ["--quick", "--tasks", "point", "--algos", "ISL,OpenES", "--results", str(out),
+    out = tmp_path / "t1"
+    args = ["--quick", "--tasks", "point", "--algos", "ISL,OpenES", "--seeds", "2", "--results", str(out),
             "--runs", str(tmp_path / "runs")]
     assert table1.main(args) == 0
-    saved = json.loads(out.read_text())
     for algo in ("ISL", "OpenES"):
-        cell = saved["cells"]["point"][algo]
-        fe = cell["final_eval"]
-        assert fe["episodes"] == 100 and len(fe["per_seed_mean"]) == 2
-        assert fe["keys"].startswith("seed index i")
-        assert all(-100 < m < 0 for m in fe["per_seed_mean"])  # point's reward is a negative distance
-        assert min(cell["env_steps"]) >= 2000 == cell["budget"]
-        assert cell["curve"]["points"] and cell["device"]
+        recs = _records(out, algo)
+        assert [r["seed"] for r in recs] == R[:2] and [r["train_seeds"] for r in recs] == [[R[0]], [R[1]]]
+        for r in recs:
+            ev = r["eval"]
+            assert ev["episodes"] == 100 and -100 < ev["mean"] < 0  # point's reward is a negative distance
+            assert f"key({r['seed']})" in ev["keys"] and set(ev["terms"]) == {"reward_ctrl", "reward_distance"}
+            assert math.isclose(sum(ev["terms"].values()), ev["mean"], rel_tol=1e-4, abs_tol=1e-3)
+            assert r["env_steps"] >= 2000 == r["budget"] and r["complete"] and r["curve"]["points"] and r["device"]
     # OpenES (and EA, the same code path) acts with ISL's default policy from its N(0, 1).
-    es = saved["cells"]["point"]["OpenES"]["settings"]
+    es = _records(out, "OpenES")[0]["settings"]
     assert es["param"] == "fan_in" and es["normalize_obs"] is True and es["init"] == "theta ~ N(0, 1)"
-    # Done cells are kept: a second call runs nothing and the plan is empty.
-    before = out.read_text()
+    # Done seeds are kept: a second call runs nothing and the plan is empty.
+    before = {p.name: p.read_text() for p in out.iterdir()}
     assert table1.main(args) == 0
-    assert out.read_text() == before
+    assert {p.name: p.read_text() for p in out.iterdir()} == before
     capsys.readouterr()
     assert table1.main(args + ["--plan"]) == 0
     assert capsys.readouterr().out.strip() == "nothing left"
+    assert table1.main([*args[:6], "3", *args[7:], "--plan"]) == 0  # a third seed is left
+    left = capsys.readouterr().out.strip().splitlines()
+    assert left == [f"point/ISL: seeds {R[2]} at 2,000 steps", f"point/OpenES: seeds {R[2]} at 2,000 steps"]
     readme = tmp_path / "README.md"
     readme.write_text("x\n<!-- table1 -->\nold\n<!-- /table1 -->\ny\n")
     assert table1.main(args + ["--table", "--readme", str(readme)]) == 0
     text = readme.read_text()
-    assert "| point |" in text and "not run" not in text.split("| point |")[1].split("\n")[0]
+    row = text.split("| point |")[1].split("\n")[0]
+    assert "not run" not in row and "(2 seeds)" in row and "[" in row  # the interval
     assert "old" not in text and text.startswith("x\n") and text.endswith("y\n")
-    assert (tmp_path / "t1-point.png").read_bytes()[:4] == b"\x89PNG"
+    assert (out / "table1-point.png").read_bytes()[:4] == b"\x89PNG"
+    assert table1.main(args + ["--table", "--readme", str(tmp_path / "missing.md")]) == 2
 
 
-def test_table1_plan_projects_from_measured_rates():
-    done = {"env_steps": [1000, 1000], "wall_minutes": 1.0, "budget": 600, "final_eval": {"per_seed_mean": [0, 0]}}
-    results = {"cells": {"reacher": {"ISL": done}}}
-    lines = table1.plan(results, ["reacher", "swimmer"], ["ISL", "PPO"], 2, {"reacher": 600, "swimmer": 3000})
-    assert lines[0] == "reacher/PPO: 1,200 env steps; no rate measured yet"
-    # swimmer's ISL projected from reacher's rate: 6,000 steps at 2000/60 steps/s = 3 minutes.
-    assert lines[1].startswith("swimmer/ISL: 6,000 env steps; ~3 min") and "rate of reacher/ISL" in lines[1]
-    # A population method without a rate: the same task's ISL rate (the same rollout engine).
-    lines = table1.plan(results, ["reacher"], ["EA"], 2, {"reacher": 600})
-    assert lines[0].startswith("reacher/EA: 1,200 env steps; ~1 min") and "rate of reacher/ISL" in lines[0]
+def test_table1_refuses_a_tuning_seed_in_one_line(tmp_path, capsys):
+    base = ["--quick", "--tasks", "point", "--algos", "EA", "--results", str(tmp_path / "t1")]
+    for seeds in (["--seed", "0"], ["--seed", "5", "--seeds", "1"], ["--seed", str(R[-1]), "--seeds", "2"]):
+        assert table1.main(base + seeds) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("table1: error: seed") and "tuning seed" in err and "\n" not in err
+    assert not (tmp_path / "t1").exists()
+    # Below the harness: a seed record of a tuning seed is never written.
+    rec = {"task": "point", "algo": "EA", "seed": 3, "train_seeds": [3]}
+    with pytest.raises(report.TuningSeedError):
+        report.save_seed(tmp_path / "t1", rec)
+    assert not (tmp_path / "t1").exists()
+
+
+def test_ablations_and_screens_refuse_a_report_seed(tmp_path):
+    path = tmp_path / "ablation.json"
+    ablation.save_result(path, "point", "v", {"settings": {"seed": 5}, "final_eval": {}})
+    assert json.loads(path.read_text())["cells"]["point"]["v"]["train_seeds"] == [5]
+    ablation.save_result(path, "point", "w", {"settings": {}, "final_eval": {}})  # the CLI's default seed, 0
+    assert json.loads(path.read_text())["cells"]["point"]["w"]["train_seeds"] == [0]
+    with pytest.raises(ValueError, match="report seed"):
+        ablation.save_result(path, "point", "x", {"settings": {"seed": R[0]}, "final_eval": {}})
+    assert "x" not in json.loads(path.read_text())["cells"]["point"]
+
+
+def test_the_committed_results_keep_the_two_seed_sets_apart():
+    """Every cell of every ablation, screen or earlier table file lists its train_seeds, none of them a report
+    seed; every Table 1 seed record is a report seed's, in its device's folder."""
+    results = table1.RESULTS
+    tuning = set()
+    for path in sorted(results.glob("*.json")):
+        data = json.loads(path.read_text())
+        if not isinstance(data, dict) or "cells" not in data:
+            continue
+        for task, cells in data["cells"].items():
+            for name, cell in cells.items():
+                assert cell.get("train_seeds"), f"{path.name}: {task}/{name} lists no train_seeds"
+                tuning.update(cell["train_seeds"])
+    assert tuning and not tuning & set(R)
+    records = report.load_seeds(results / "table1")
+    assert records
+    for rec in records:
+        assert rec["train_seeds"] == [rec["seed"]] and rec["seed"] in R
+    assert not {s for r in records for s in r["train_seeds"]} & tuning
+
+
+def test_a_report_seed_gives_the_same_numbers_whatever_runs_beside_it(tmp_path):
+    """Seed s trains from key(s) and is evaluated from eval_keys(s, 1): vmapped beside another seed or alone,
+    its record's numbers are the same (so a cell's seeds may run in one process or in five)."""
+    both = table1.run_population("point", "EA", 2000, R[:2], tmp_path / "a", 1e9, True)
+    alone = table1.run_population("point", "EA", 2000, R[1:2], tmp_path / "b", 1e9, True)
+    assert both[1]["seed"] == alone[0]["seed"] == R[1]
+    np.testing.assert_allclose(both[1]["eval"]["mean"], alone[0]["eval"]["mean"], rtol=1e-5)
+    assert both[0]["eval"]["mean"] != both[1]["eval"]["mean"]
+
+
+def _rec(algo, seed, mean, task="reacher", steps=2_000_000, **kw):
+    return {"task": task, "algo": algo, "seed": seed, "train_seeds": [seed], "budget": 2_000_000,
+            "env_steps": steps, "complete": True, "wall_seconds": 60.0, "device": "cpu:cpu",
+            "eval": {"episodes": 100, "mean": mean, "std": 1.0, "length": 50.0,
+                     "terms": {"reward_a": mean - 1, "reward_b": 1.0}, "keys": f"key({seed})"},
+            "paper_max_test_return": mean, "settings": kw.pop("settings", {}),
+            "curve": {"kind": "k", "points": [[0, mean - 1], [steps, mean]]}, **kw}
+
+
+def test_a_cell_has_the_sample_std_the_interval_and_welchs_test():
+    recs = [_rec("PPO", s, m) for s, m in zip(R, [1.0, 2.0, 3.0, 4.0, 5.0], strict=True)]
+    cell = table1.cell_of(recs)
+    fe = cell["final_eval"]
+    assert fe["mean"] == 3.0 and math.isclose(fe["std"], math.sqrt(2.5))  # ddof 1
+    half = 2.7764451 * math.sqrt(2.5) / math.sqrt(5)  # t(0.975, 4)
+    np.testing.assert_allclose(fe["ci95"], [3.0 - half, 3.0 + half], rtol=1e-6)
+    assert fe["terms"]["reward_a"]["mean"] == 2.0 and fe["length"]["mean"] == 50.0
+    assert cell["train_seeds"] == R and table1.full(cell)
+    # Welch's test: equal samples p = 1; far apart p < 0.05; scipy's value for a textbook pair.
+    assert table1.welch([1, 2, 3], [1, 2, 3]) == 1.0 and table1.welch([1, 2, 3], [10, 11, 12.5]) < 0.05
+    # By hand: t = (2.5 - 6) / sqrt(1.667 / 4 + 10 / 5) = -2.251 on Welch-Satterthwaite's 5.52 degrees of
+    # freedom (the pooled test's 7 would give 0.059).
+    assert math.isclose(table1.welch([1, 2, 3, 4], [2, 4, 6, 8, 10]), 0.0691, abs_tol=5e-4)
+    # Bold only where a column is above every other by the test.
+    far = {"PPO": cell, "SAC": table1.cell_of([_rec("SAC", s, 100.0 + s % 2) for s in R])}
+    close = {"PPO": cell, "SAC": table1.cell_of([_rec("SAC", s, 3.0 + s % 2) for s in R])}
+    assert table1.significantly_best(far) == "SAC" and table1.significantly_best(close) is None
+    text = table1.markdown({"cells": {"reacher": far}}, ["reacher"], ["PPO", "SAC"])
+    assert "**100.4 ± 0.5**" in text and "**3.0" not in text
+
+
+def test_a_cell_short_of_its_budget_or_seeds_says_so():
+    short = table1.cell_of([_rec("SAC", s, 1.0, steps=500_000) for s in R[:3]])
+    assert not table1.full(short)
+    row = table1.markdown({"cells": {"reacher": {"SAC": short}}}, ["reacher"], ["SAC"]).splitlines()[2]
+    assert "3 seeds" in row and "0.50M of 2M steps" in row
+    # PPO is due what brax's schedule fits into the budget (whole training steps), no more.
+    due = table1.steps_due("PPO", "reacher", 2_000_000)
+    assert due == table1.ppo_schedule(2_000_000, table1.PPO_HPARAMS["reacher"])[0] < 2_000_000
+    assert table1.full(table1.cell_of([_rec("PPO", s, 1.0, steps=due) for s in R]))
+    assert not table1.full(table1.cell_of([_rec("SAC", s, 1.0, steps=due) for s in R]))
+
+
+def test_a_cell_takes_only_report_seeds_and_each_columns_current_settings():
+    wanted = {k: list(v) if isinstance(v, tuple) else v for k, v in _wanted_settings("hopper", "ISL").items()}
+    isl = [_rec("ISL", s, 1.0, task="hopper", settings={**wanted, "seed": s}) for s in R]
+    # Before paired tests a record's settings did not list them: such a record ran without them.
+    before = _rec("ISL (paper)", R[0], 1.0, task="hopper",
+                  settings={k: v for k, v in wanted.items() if k != "paired_tests"})
+    tuning = _rec("PPO", 0, 9.0, task="hopper")
+    cells = table1.assemble([*isl, before, tuning, _rec("PPO", R[0], 2.0, task="hopper")])["cells"]["hopper"]
+    assert set(cells) == {"ISL", "PPO"} and cells["PPO"]["train_seeds"] == [R[0]]
+    assert cells["ISL"]["train_seeds"] == R
+    # EA and OpenES act with the policy ISL's default has: a record of another one is not current.
+    ran = {"param": "fan_in", "output_gain": 0.1, "normalize_obs": True, "common_keys": True, "hidden": None,
+           "reward_shift": None}
+    assert table1.pop_policy("hopper")["hidden"] == [] and table1.pop_policy("hopper")["reward_shift"] == 0.95
+    assert not table1.assemble([_rec("EA", R[0], 1.0, task="hopper", settings=ran)])["cells"]
+    assert table1.assemble([_rec("EA", R[0], 1.0, task="hopper", settings=table1.pop_policy("hopper"))])["cells"]
+    assert table1.assemble([_rec("EA", R[0], 1.0, task="reacher", settings=ran)])["cells"]  # reacher's is that one
+    # Ant's controller has a clock; ARS, with its own policy of the task's observation alone, plays without it.
+    assert table1.pop_policy("ant")["clock"] == [10] and table1._pop_settings_today("ant", "ARS", False).clock == ()
+    # ARS as ARS runs: each rollout from its own start state; a record of the shared-start variant is another one.
+    assert not table1.assemble([_rec("ARS", R[0], 1.0, settings={"common_keys": True})])["cells"]
+    assert table1.assemble([_rec("ARS", R[0], 1.0, settings={"common_keys": False})])["cells"]
+
+
+def test_ars_rollouts_each_start_from_a_state_of_their_own():
+    from isl_jax import rollout
+
+    cfg = rollout.RolloutConfig(episode_length=50, common_keys=True)
+    ars = table1.ars_rollout(cfg, table1.ars_hparams("hopper"))
+    assert ars.common_keys is False
+    import jax
+
+    keys = rollout.agent_keys(jax.random.key(0), 4, ars)
+    assert len({tuple(np.asarray(jax.random.key_data(k)).tolist()) for k in keys}) == 4
+
+
+def test_rows_are_named_for_what_ran():
+    """A column is called ISL only where the group follows its best performer; an entry moving a centre by its
+    pairs' estimate is named so, with the share of the population each part controls."""
+    assert table1.entry_label("hopper") == "ISL"
+    label = table1.entry_label("walker2d")
+    assert label.startswith("ISL + ARS update (80 of 82 agents antithetic pairs")
+    assert "1 learning, 1 self-study" in label
+    assert table1.entry_label("hopper", "ISL (paper)") == "ISL (paper)"
 
 
 def _wanted_settings(task: str, algo: str) -> dict:
     """The settings an ablation record lists (``ablation._record``), as the column runs them."""
-    from benchmarks import ablation
-
     resolved = table1._column_settings(task, algo)
     return {k: getattr(resolved, k) for k in ablation.RECORDED_SETTINGS}
-
-
-def test_table1_reuses_an_ablation_cell_only_when_it_ran_the_same_settings():
-    from benchmarks import ablation
-
-    wanted = {k: list(v) if isinstance(v, tuple) else v for k, v in _wanted_settings("hopper", "ISL").items()}
-    record = {"settings": {**wanted, "env_options": None}, "budget": 4_000_000,
-              "final_eval": {"per_seed_mean": [1.0] * 5}}
-    results = {"cells": {"hopper": {"some-variant": record}}}
-    assert table1.ablation_record("hopper", "ISL", 4_000_000, 5, results)[0] == "some-variant"
-    assert table1.ablation_record("hopper", "ISL", 4_000_000, 3, results) is None  # other seeds
-    assert table1.ablation_record("hopper", "ISL", 1_000_000, 5, results) is None  # other budget
-    other = {**record, "settings": {**wanted, "imitate_high": 0.2}}
-    assert table1.ablation_record("hopper", "ISL", 4_000_000, 5, {"cells": {"hopper": {"v": other}}}) is None
-    assert table1.ablation_record("hopper", "ISL (paper)", 4_000_000, 5, results) is None
-    # An older record lists fewer settings: the missing ones are its preset's.
-    old = {**record, "settings": {k: v for k, v in wanted.items() if k not in ("archive_size", "p_full")}}
-    assert table1.ablation_record("hopper", "ISL", 4_000_000, 5, {"cells": {"hopper": {"v": old}}})
-    assert set(wanted) <= set(ablation.RECORDED_SETTINGS)
-
-
-def test_table1_runs_an_isl_cell_again_once_its_column_settings_changed():
-    wanted = {k: list(v) if isinstance(v, tuple) else v for k, v in _wanted_settings("hopper", "ISL").items()}
-    cell = {"settings": wanted, "final_eval": {"mean": 1.0, "std": 0.0, "per_seed_mean": [1.0] * 5}, "budget": 10}
-    # Before paired tests a cell's settings did not list them: such a cell ran without them.
-    before = {"settings": {k: v for k, v in wanted.items() if k != "paired_tests"}, "final_eval": cell["final_eval"]}
-    ea = {"final_eval": cell["final_eval"]}
-    results = {"cells": {"hopper": {"ISL": cell, "ISL (paper)": before, "EA": ea}}}
-    assert table1.current_cell(results, "hopper", "ISL") is cell
-    assert table1.current_cell({"cells": {"hopper": {"ISL": before}}}, "hopper", "ISL") is None
-    assert table1.current_cell(results, "hopper", "ISL (paper)") is None  # the paper's settings differ
-    assert table1.current_cell(results, "hopper", "EA") is ea  # other columns have no ISL settings
-    assert "hopper/ISL:" not in "\n".join(table1.plan(results, ["hopper"], ["ISL"], 5, {"hopper": 10}))
-    assert "| hopper | not run |" in table1.markdown({"cells": {"hopper": {"ISL": before}}}, ["hopper"], ["ISL"])
-    assert table1.plot_curves({"cells": {"hopper": {"ISL": before}}}, Path("."), "unused") == []  # no curve either
-
-
-def test_ea_and_openes_cells_run_again_once_the_policy_they_take_from_isl_changed():
-    # A cell recorded before hidden and reward_shift were listed ran the 64-64 MLP on the true reward.
-    ran = {"param": "fan_in", "output_gain": 0.1, "normalize_obs": True, "common_keys": True, "hidden": None,
-           "reward_shift": None}
-    cell = {"settings": ran, "final_eval": {"mean": 1.0, "std": 0.0, "per_seed_mean": [1.0] * 5}}
-    results = {"cells": {"reacher": {"EA": cell}, "hopper": {"EA": cell, "OpenES": cell}}}
-    assert table1.current_cell(results, "reacher", "EA") is cell  # reacher's default policy is that one
-    assert table1.pop_policy("hopper")["hidden"] == [] and table1.pop_policy("hopper")["reward_shift"] == 0.95
-    assert table1.current_cell(results, "hopper", "EA") is None  # hopper's is linear, shifted by 0.95
-    assert table1.current_cell(results, "hopper", "OpenES") is None
-    today = {"cells": {"hopper": {"EA": {**cell, "settings": table1.pop_policy("hopper")}}}}
-    assert table1.current_cell(today, "hopper", "EA") is not None
-    # Ant's controller has a clock: a cell that acted without it (listing none) runs again; ARS, with its own
-    # policy of the task's observation alone, plays without it.
-    assert table1.pop_policy("ant")["clock"] == [10] and table1.pop_policy("hopper")["clock"] == []
-    unclocked = {k: v for k, v in table1.pop_policy("ant").items() if k != "clock"}
-    assert table1.current_cell({"cells": {"ant": {"EA": {**cell, "settings": unclocked}}}}, "ant", "EA") is None
-    assert table1.current_cell({"cells": {"ant": {"EA": {**cell, "settings": table1.pop_policy("ant")}}}},
-                               "ant", "EA") is not None
-    assert table1._pop_settings_today("ant", "ARS", False).clock == ()
-    assert table1._pop_settings_today("ant", "OpenES", False).clock == (10,)
 
 
 def test_table1_refuses_unknown_names(capsys):
     assert table1.main(["--algos", "ISL,A2C"]) == 2
     assert "A2C" in capsys.readouterr().err
-
-
-def test_table1_records_a_cut_cell_as_far_as_it_got_and_resumes_it(tmp_path, capsys):
-    """--reached: an ISL cell cut by the time limit (after its first chunk) is recorded with its
-    fresh evaluation and the steps it reached, shown short of its budget; a later call resumes it."""
-    out = tmp_path / "t1.json"
-    args = ["--quick", "--tasks", "point", "--algos", "ISL", "--results", str(out), "--runs", str(tmp_path / "runs")]
-    assert table1.main(args + ["--time-limit", "0.0001", "--reached"]) == 0
-    cell = json.loads(out.read_text())["cells"]["point"]["ISL"]
-    assert cell["complete"] is False and cell["budget"] == cell["run_budget"] == 2000
-    assert 0 < min(cell["env_steps"]) < 2000 and cell["final_eval"]["episodes"] == 100
-    results = json.loads(out.read_text())
-    assert not table1.finished(cell, 2000, 2)
-    assert "M of 0.002M steps" in table1.markdown(results, ["point"], ["ISL"], quick=True)
-    assert "recorded so far" in "\n".join(table1.plan(results, ["point"], ["ISL"], 2, {"point": 2000}, quick=True))
-    assert table1.main(args) == 0  # resumed from the cut run's checkpoint, to the budget
-    done = json.loads(out.read_text())["cells"]["point"]["ISL"]
-    assert done["complete"] is True and min(done["env_steps"]) >= 2000
-    assert done["generations"][0] > cell["generations"][0]
-    assert "M of" not in table1.markdown(json.loads(out.read_text()), ["point"], ["ISL"], quick=True)
-    # The same cell at another budget is a new run beside the first, not the first one's record.
-    from benchmarks import ablation
-
-    rec = ablation.run_isl_cell("point", "ISL", 1000, 2, tmp_path / "runs", 5, ["--episode-length", "50",
-                                "--test-episodes", "2"], {})
-    assert 1000 <= min(rec["env_steps"]) < min(done["env_steps"])
-    assert len(list((tmp_path / "runs").glob("point--ISL/*/config.json"))) == 2
-    # And at other settings (a default that moved on) too: the finished folder of the old ones is not its record.
-    other = ablation.run_isl_cell("point", "ISL", 1000, 2, tmp_path / "runs", 5, ["--episode-length", "50",
-                                  "--test-episodes", "2"], {"alpha_max": 0.5})
-    assert other["settings"]["alpha_max"] == 0.5 and rec["settings"]["alpha_max"] != 0.5
-    assert len(list((tmp_path / "runs").glob("point--ISL/*/config.json"))) == 3
-
-
-def test_table1_cell_time_limit_records_each_cut_cell_and_goes_on_to_the_next(tmp_path, capsys):
-    """--cell-time-limit with --reached: every cell gets its share, is recorded as far as it got
-    and the call goes on; without --reached a cut cell is left for the next call, also going on."""
-    out = tmp_path / "t1.json"
-    args = ["--quick", "--tasks", "point", "--algos", "ISL,OpenES", "--results", str(out),
-            "--runs", str(tmp_path / "runs"), "--cell-time-limit", "0.0001"]
-    assert table1.main(args + ["--reached"]) == 0
-    cells = json.loads(out.read_text())["cells"]["point"]
-    for algo in ("ISL", "OpenES"):
-        assert cells[algo]["complete"] is False and 0 < min(cells[algo]["env_steps"]) < 2000
-    capsys.readouterr()
-    assert table1.main(args) == 0  # not recorded again, but both cells were tried
-    printed = capsys.readouterr().out
-    assert printed.count("cut by the time limit; resumes next call") == 2
-    assert table1.main(["--cell-time-limit", "0"]) == 2
-
-
-def test_table1_a_cell_run_at_a_smaller_budget_says_so_and_is_not_done_for_the_full_one():
-    fe = {"mean": -5.0, "std": 0.1, "per_seed_mean": [-5.0] * 5}
-    cell = {"final_eval": fe, "env_steps": [500_000] * 5, "budget": 2_000_000, "run_budget": 500_000,
-            "complete": True, "wall_minutes": 3.0, "device": "cpu:cpu"}
-    assert table1.finished(cell, 500_000, 5) and not table1.finished(cell, 2_000_000, 5)
-    assert not table1.finished(cell, 500_000, 6)  # fewer seeds than asked
-    assert "0.50M of 2M steps" in table1.markdown({"cells": {"reacher": {"SAC": cell}}}, ["reacher"], ["SAC"])
-    old = {k: v for k, v in cell.items() if k not in ("run_budget", "complete")}  # a record before these fields
-    assert table1.finished({**old, "budget": 2_000_000}, 2_000_000, 5)
 
 
 def test_ppo_schedule_keeps_brax_ppo_within_the_budget():
@@ -198,14 +225,16 @@ def test_ppo_schedule_keeps_brax_ppo_within_the_budget():
     assert table1.ppo_schedule(100, hp) == (s, 2)  # below one training step: one
 
 
-def test_table1_gradient_cell_runs_within_its_budget(tmp_path):
-    out = tmp_path / "t1.json"
-    args = ["--quick", "--tasks", "point", "--algos", "PPO", "--results", str(out), "--runs", str(tmp_path / "runs")]
+def test_table1_gradient_seed_runs_within_its_budget(tmp_path):
+    out = tmp_path / "t1"
+    args = ["--quick", "--tasks", "point", "--algos", "PPO", "--seeds", "2", "--results", str(out),
+            "--runs", str(tmp_path / "runs")]
     assert table1.main(args) == 0
-    cell = json.loads(out.read_text())["cells"]["point"]["PPO"]
-    assert cell["complete"] and len(cell["final_eval"]["per_seed_mean"]) == 2 and cell["final_eval"]["episodes"] == 100
-    assert cell["settings"]["library"] == "brax.training"
-    assert all(0 < n <= 2000 for n in cell["env_steps"])
+    recs = _records(out, "PPO")
+    assert [r["seed"] for r in recs] == R[:2] and all(r["eval"]["episodes"] == 100 for r in recs)
+    assert recs[0]["settings"]["library"] == "brax.training" and recs[0]["eval"]["mean"] != recs[1]["eval"]["mean"]
+    assert all(0 < r["env_steps"] <= 2000 for r in recs)
+    assert set(recs[0]["eval"]["terms"]) == {"reward_ctrl", "reward_distance"}
 
 
 def test_ars_is_v2t_with_the_papers_settings_and_its_column_runs_seeds_at_once(tmp_path):
@@ -230,10 +259,11 @@ def test_ars_is_v2t_with_the_papers_settings_and_its_column_runs_seeds_at_once(t
     want = 0.5 / (2 * sigma) * ((r_plus[top] - r_minus[top])[:, None] * delta[top]).sum(0)
     np.testing.assert_allclose(np.asarray(state.mean), want, rtol=1e-5)
     # The column: evosax's ARS over vmapped seeds in the population harness, fresh evaluation with terms.
-    out = tmp_path / "t1.json"
-    args = ["--quick", "--tasks", "point", "--algos", "ARS", "--results", str(out), "--runs", str(tmp_path / "runs")]
+    out = tmp_path / "t1"
+    args = ["--quick", "--tasks", "point", "--algos", "ARS", "--seeds", "2", "--results", str(out),
+            "--runs", str(tmp_path / "runs")]
     assert table1.main(args) == 0
-    cell = json.loads(out.read_text())["cells"]["point"]["ARS"]
+    cell = table1.cell_of(_records(out, "ARS"))
     fe = cell["final_eval"]
     assert cell["complete"] and len(fe["per_seed_mean"]) == 2 and fe["episodes"] == 100
     assert all(n >= 2000 for n in cell["env_steps"])
@@ -241,7 +271,7 @@ def test_ars_is_v2t_with_the_papers_settings_and_its_column_runs_seeds_at_once(t
     assert s["library"] == "evosax" and s["strategy"] == "ARS" and s["hidden"] == [] and s["normalize_obs"] is True
     assert s["param"] == "plain" and s["output_gain"] == 1.0  # theta is the weight matrix
     hp = s["hyperparameters"]
-    assert s["pop"] == 4 and (hp["number_of_directions"], hp["top_directions"]) == (2, 1)
+    assert s["pop"] == 4 and (hp["number_of_directions"], hp["top_directions"]) == (2, 1) and s["common_keys"] is False
     # The reward terms of the fresh evaluation sum to its return.
     total = sum(np.asarray(t["per_seed_mean"]) for t in fe["terms"].values())
     np.testing.assert_allclose(total, fe["per_seed_mean"], rtol=1e-4, atol=1e-3)
@@ -253,30 +283,12 @@ def test_table1_population_cells_act_without_normalisation_where_the_default_has
     from isl_jax import settings
 
     monkeypatch.setitem(settings.ENV_PRESETS["default"], "point", {"normalize_obs": False})
-    out = tmp_path / "t1.json"
-    assert table1.main(["--quick", "--tasks", "point", "--algos", "EA", "--results", str(out),
+    out = tmp_path / "t1"
+    assert table1.main(["--quick", "--tasks", "point", "--algos", "EA", "--seeds", "1", "--results", str(out),
                         "--runs", str(tmp_path / "runs")]) == 0
-    cell = json.loads(out.read_text())["cells"]["point"]["EA"]
-    assert cell["settings"]["normalize_obs"] is False and cell["complete"]
-    assert cell["final_eval"]["episodes"] == 100 and all(-100 < m < 0 for m in cell["final_eval"]["per_seed_mean"])
-
-
-def test_table1_comparison_orders_the_papers_algorithms_and_sums_isls_protocol_time():
-    fe = {"mean": -5.0, "std": 0.1, "per_seed_mean": [-5.0] * 5}
-    isl = {"final_eval": fe, "env_steps": [2_000_000] * 5, "budget": 2_000_000, "complete": True,
-           "wall_minutes": 9.0, "device": "cpu:cpu"}
-    ea = {**isl, "final_eval": {**fe, "mean": -7.0}, "complete": False, "env_steps": [1_000_000] * 5}
-    ppo = {**isl, "final_eval": {**fe, "mean": -6.0}}
-    results = {"cells": {"reacher": {"ISL": isl, "EA": ea, "PPO": ppo, "OpenES": {**isl, "final_eval": fe}}}}
-    text = table1.comparison(results, ["reacher", "swimmer"])
-    rows = {line.split(" | ")[0].strip("| "): line for line in text.splitlines() if line.startswith("| ")}
-    # The paper's own order, and ours over its five algorithms only (OpenES is not one), * = short.
-    assert rows["reacher"].endswith("| ISL > PPO > DDPG > EA > SAC | ISL > PPO > EA* |")
-    assert rows["swimmer"].endswith("| nothing measured yet |")
-    assert "1 of 2 tasks at the full budget, 9 min of wall time summed over them (reacher;" in text
-    # The whole table: every column counts (OpenES too), wall time summed per device.
-    assert f"The whole table: 4 of {2 * len(table1.ALGOS)} cells measured, 3 of them at the full budget" in text
-    assert "0.6 h of wall time on the CPU (summed" in text
+    (rec,) = _records(out, "EA")
+    assert rec["settings"]["normalize_obs"] is False and rec["complete"]
+    assert rec["eval"]["episodes"] == 100 and -100 < rec["eval"]["mean"] < 0
 
 
 def _spy_steps_played(monkeypatch) -> list:
@@ -335,8 +347,8 @@ def test_a_population_cell_runs_the_seeds_short_of_the_budget_alone_and_keeps_th
     import jax
 
     budget = 2000
-    assert table1.run_population("point", "ARS", budget, 2, tmp_path, 1e9, True) is not None
-    ckpt = tmp_path / "point--ARS" / "carry.pkl"
+    assert table1.run_population("point", "ARS", budget, R[:2], tmp_path, 1e9, True) is not None
+    ckpt = tmp_path / f"point--ARS--{R[0]}-{R[1]}" / "carry.pkl"
     saved = pickle.loads(ckpt.read_bytes())
     _, _, _, init, _, _, _, _ = table1._pop_setup("point", "ARS", budget, 2, True)
     names = [jax.tree_util.keystr(p) for p, _ in jax.tree_util.tree_flatten_with_path(init(jax.random.key(0)))[0]]
@@ -344,8 +356,9 @@ def test_a_population_cell_runs_the_seeds_short_of_the_budget_alone_and_keeps_th
     saved["leaves"][steps][1] = 0
     ckpt.write_bytes(pickle.dumps(saved))
     played = _spy_steps_played(monkeypatch)
-    rec = table1.run_population("point", "ARS", budget, 2, tmp_path, 1e9, True)
-    assert rec["complete"] and rec["env_steps"][0] == saved["leaves"][steps][0] and rec["env_steps"][1] >= budget
+    recs = table1.run_population("point", "ARS", budget, R[:2], tmp_path, 1e9, True)
+    assert all(r["complete"] for r in recs)
+    assert recs[0]["env_steps"] == saved["leaves"][steps][0] and recs[1]["env_steps"] >= budget
     jax.effects_barrier()
     assert played and min(sum(played, [])) > 0
     after = pickle.loads(ckpt.read_bytes())["leaves"]
@@ -361,14 +374,14 @@ def test_a_population_cell_saved_with_another_policy_starts_again(tmp_path):
     import pickle
 
     budget = 2000
-    fresh = table1.run_population("point", "ARS", budget, 2, tmp_path / "fresh", 1e9, True)
-    assert table1.run_population("point", "ARS", budget, 2, tmp_path, 1e9, True) is not None
-    ckpt = tmp_path / "point--ARS" / "carry.pkl"
+    fresh = table1.run_population("point", "ARS", budget, R[:2], tmp_path / "fresh", 1e9, True)
+    assert table1.run_population("point", "ARS", budget, R[:2], tmp_path, 1e9, True) is not None
+    ckpt = tmp_path / f"point--ARS--{R[0]}-{R[1]}" / "carry.pkl"
     saved = pickle.loads(ckpt.read_bytes())
     ckpt.write_bytes(pickle.dumps({**saved, "policy": {**saved["policy"], "hidden": [7]},
                                    "leaves": [x * 0 + 1e3 for x in saved["leaves"]]}))
-    again = table1.run_population("point", "ARS", budget, 2, tmp_path, 1e9, True)
-    assert again["final_eval"]["per_seed_mean"] == fresh["final_eval"]["per_seed_mean"]
+    again = table1.run_population("point", "ARS", budget, R[:2], tmp_path, 1e9, True)
+    assert [r["eval"]["mean"] for r in again] == [r["eval"]["mean"] for r in fresh]
 
 
 def test_ars_plays_whole_episodes_and_ea_plays_isls_moving_horizon(monkeypatch):
