@@ -64,6 +64,9 @@ _PAIR_BASES = (
 VARIANTS = {
     "default": {},
     "paper": {"preset": "paper"},
+    # Issue U's first screen (the entries that follow a centre): the group follows its best performer, a learner
+    # or self-study agent that leads its generation becoming the centre.
+    "follows": {"centre_follows": True},
     # The default before the learning style took the ranked agents and imitation a narrow range.
     "own-imitate-1": {"learners": "own", "imitate_low": -1.0, "imitate_high": 1.0},
     # Parameterisation and scale.
@@ -892,7 +895,7 @@ RECORDED_SETTINGS = (
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
-    "train_horizon_end", "test_centre", "pair_starts", "pair_std", "alpha_schedule", "alpha_min",
+    "train_horizon_end", "test_centre", "centre_follows", "pair_starts", "pair_std", "alpha_schedule", "alpha_min",
     "train_horizon_from", "pair_std_late", "pair_std_from", "pair_starts_share", "pair_drop_early", "symmetry",
 )
 
@@ -1044,6 +1047,8 @@ def _other(st: dict) -> str:
                    + (f" (top {st['pair_top']})" if st.get("pair_top") else ""))
     if st.get("test_centre"):
         out.append("the centre tested for the archive")
+    if st.get("centre_follows"):
+        out.append("the centre jumps to a learner or self-study agent that is the generation's fittest")
     if st.get("alpha_schedule") not in (None, "cos_p2"):
         out.append(f"α schedule {st['alpha_schedule']}")
     if st.get("pair_starts"):

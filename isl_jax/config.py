@@ -108,6 +108,10 @@ class ISLConfig:
     # policy ARS returns) instead of the generation's fittest by training fitness (the largest of P one-episode
     # scores, the luckiest as much as the best). The sampling generations test their fittest as without it.
     test_centre: bool = False
+    # With ``centre_step``: the group follows its best performer. After a style generation whose fittest agent
+    # (by training fitness) is one of ISL's own style agents, a learner or a self-study agent, not one of the
+    # pairs, the centre jumps to that agent instead of moving by the pairs' estimate.
+    centre_follows: bool = False
     # The fitness spread the pairs' estimate is divided by (``styles.pair_direction``): "all", the std of the
     # 2m fitnesses (ARS's sigma_R); "pairs", their std about each pair's own mean (the RMS of the half
     # differences), which leaves out how the pairs' start states differ (``Settings.pair_starts``): the step
@@ -168,7 +172,7 @@ class ISLConfig:
             raise ConfigError(
                 f"imitate_noise must be one of {', '.join(IMITATE_NOISES)}, got {self.imitate_noise!r}"
             )
-        for name in ("test_overlap", "retest", "paired_tests", "paired_shift", "test_centre"):
+        for name in ("test_overlap", "retest", "paired_tests", "paired_shift", "test_centre", "centre_follows"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.paired_tests and not self.retest:
@@ -189,6 +193,8 @@ class ISLConfig:
             raise ConfigError("pair_drop_early leaves pairs out of the centre's estimate: it needs centre_step > 0")
         if self.test_centre and not self.centre_step:
             raise ConfigError("test_centre tests the centre that --centre-step moves: it needs centre_step > 0")
+        if self.centre_follows and not self.centre_step:
+            raise ConfigError("centre_follows moves the centre that --centre-step keeps: it needs centre_step > 0")
         if self.test_centre and self.test_overlap:
             raise ConfigError("test_centre tests this generation's centre: it does not work with test_overlap")
         if self.paired_tests and self.test_overlap:

@@ -229,6 +229,14 @@ def test_agent(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLCo
     return jnp.where(state.generation >= cfg.init_generations, centre, fittest)
 
 
+def style_leads(fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
+    """Whether a generation's fittest agent (by training fitness) is a learner or a self-study agent, not one
+    of the imitation pairs."""
+    n_learn, n_imitate, _ = cfg.split
+    i = jnp.argmax(sanitize(fitness))
+    return (i < n_learn) | (i >= n_learn + n_imitate)
+
+
 def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, steps=None):
     """``(direction, centre)`` after a generation: its pairs' estimate joins the running average
     (``pair_momentum``) and the centre they stood about moves along it (``centre_step``); both as they
@@ -242,6 +250,8 @@ def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISL
         direction = jnp.where(paired, cfg.pair_momentum * direction + (1 - cfg.pair_momentum) * estimate, direction)
     if centre is not None:
         moved = followed(state, cfg) + cfg.centre_step * (estimate if direction is None else direction)
+        if cfg.centre_follows:
+            moved = jnp.where(style_leads(fitness, cfg), theta[jnp.argmax(sanitize(fitness))], moved)
         centre = jnp.where(paired, moved, centre)
     return direction, centre
 

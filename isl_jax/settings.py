@@ -22,8 +22,8 @@ class SettingsError(ValueError):
 
 # Settings both presets fill with the paper's values (a task's entry may set them otherwise).
 _PAPER_SEARCH = {"pop": 10, "split": (5, 3, 2), "clip": 1.5, "p_full": 0.5, "centre_step": 0.0, "pair_top": 0,
-                 "train_horizon": 0, "clock": (), "test_centre": False, "pair_starts": False, "pair_std": "all",
-                 "alpha_schedule": "cos_p2"}
+                 "train_horizon": 0, "clock": (), "test_centre": False, "centre_follows": False, "pair_starts": False,
+                 "pair_std": "all", "alpha_schedule": "cos_p2"}
 
 # The choices the paper leaves open (see docs/design.md). A preset fills every
 # such setting that is left unset; "paper" is the literal reading of the paper's text.
@@ -272,6 +272,11 @@ class Settings:
         None, "with --centre-step: each generation tests the centre after its move (the policy ARS returns) for "
         "the archive instead of the generation's fittest by training fitness (true/false; unset: false, the "
         "paper's, unless the task's entry sets it)", kind="bool"
+    )
+    centre_follows: bool | None = _field(
+        None, "with --centre-step: the group follows its best performer: after a generation whose fittest agent is "
+        "a learner or a self-study agent (not one of the pairs), the centre jumps to it instead of moving by the "
+        "pairs' estimate (true/false; unset: false)", kind="bool"
     )
     pair_starts: bool | None = _field(
         None, "with --centre-step or --pair-step and common keys: each antithetic imitation pair meets a start "
@@ -583,7 +588,8 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "final_select": 0, "train_horizon": 0, "train_horizon_end": 0, "leaders": 1,
                        "train_horizon_from": 0.0, "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
                        "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
-                       "test_centre": False, "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2",
+                       "test_centre": False, "centre_follows": False, "pair_starts": False, "pair_std": "all",
+                       "alpha_schedule": "cos_p2",
                        "pair_std_late": "", "pair_std_from": 0.0, "pair_starts_share": 1.0,
                        "pair_drop_early": 0, "symmetry": "none"}
 
