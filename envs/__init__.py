@@ -186,15 +186,15 @@ def make(name: str, solver_preset: str = DEFAULT_PRESET, clock: tuple = (), **kw
     solver = {k: kwargs.pop(k) for k in _SOLVER_KEYS if k in kwargs}
     own = _own()
     brax_envs = _brax_envs()
-    if name in own:
-        env = own[name](**_typed(own[name], kwargs))
-    elif name in brax_envs._envs:
-        kwargs = _typed(brax_envs._envs[name], kwargs)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            env = brax_envs.get_environment(name, backend="mjx", **kwargs)
-    else:
+    if name not in own and name not in brax_envs._envs:
         raise UnknownEnvError(f"unknown env {name!r}; valid: {', '.join(names())}")
+    # brax's model loader warns on every load that brax is not maintained (ours load through it too).
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        if name in own:
+            env = own[name](**_typed(own[name], kwargs))
+        else:
+            env = brax_envs.get_environment(name, backend="mjx", **_typed(brax_envs._envs[name], kwargs))
     env = apply_solver(env, solver_preset, **solver)
     if clock:
         from envs.clock import Clock

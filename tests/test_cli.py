@@ -367,6 +367,16 @@ def bad_input_runs(tmp_path_factory):
     return root, json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+def test_an_env_option_the_task_refuses_is_one_line(tmp_path):
+    """Refused by the task's own constructor, after brax's model loader ran: its warning is no second line."""
+    proc = subprocess.run([sys.executable, "-m", "isl_jax.run", "--env", "ur3_pick_place", "--env-options",
+                           "near1=abc", "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    lines = [ln for ln in proc.stderr.strip().splitlines() if "warp" not in ln]  # MJX's optional Warp backend
+    assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+    assert lines[0] == "isl_jax.run: error: env_options 'near1=abc' for ur3_pick_place: could not convert string " \
+                       "to float: 'abc'"
+
+
 @pytest.mark.parametrize("case", range(len(BAD_INPUT)), ids=[m for _, m in BAD_INPUT])
 def test_bad_input_is_one_line_and_exit_code_2(case, bad_input_runs):
     root, report = bad_input_runs
