@@ -955,7 +955,11 @@ def main(argv=None) -> int:
             print("time limit reached", flush=True)
             return 0
         t0 = time.time()
-        n = run_seeds(task, algo, budgets[task], ss, folder, runs, minutes, args.quick)
+        try:
+            n = run_seeds(task, algo, budgets[task], ss, folder, runs, minutes, args.quick)
+        except ablation.CellInterrupted as err:  # an ISL seed's CLI run stopped by a signal, its checkpoint saved
+            print(f"table1: {err}", file=sys.stderr)
+            return ablation.EXIT_INTERRUPTED
         left = len(ss) - n
         print(f"{task}/{algo}: {n} seed{'s' * (n != 1)} done ({time.time() - t0:.0f} s)"
               + (f"; {left} left, resumed next call" if left else ""), flush=True)
