@@ -1,27 +1,25 @@
 """The paper's Table 1, side by side: ISL vs PPO, SAC, DDPG and EA (+ ISL (paper), ISL-large, OpenES, ARS).
 
 Every algorithm runs on the same MJX envs (``envs.make``, the same solver preset and episode
-length), with the paper's step budgets and 5 seeds. A cell is one task x algorithm; its headline is
-the **fresh evaluation** of every seed's returned policy (100 episodes per seed on the start
-states of ``train.eval_keys``, which no training uses, mean action), mean +- std over seeds. The
-paper's statistic, the maximum test return seen during training, stands beside it, labelled so.
+length), with the paper's step budgets, on the **report seeds** of ``benchmarks/seeds.py`` only (the
+harness refuses any other). A cell is one task x algorithm, its seeds one record each
+(``benchmarks/results/table1/<device>/<task>--<algo>--seed-<s>.json``, written as each seed finishes);
+a seed's headline is the **fresh evaluation** of its returned policy (100 episodes on the start states
+of ``train.eval_keys(s, 1)``, which no training uses, mean action, the true reward and its terms). A
+cell is its seeds' records: mean +- sample std over seeds, the 95% interval of the mean, and Welch's
+test against the best column outside the ISL family. The paper's statistic, the maximum test return
+seen during training, is kept in each record, labelled so.
 
-Cells are resumable jobs. ISL cells are CLI runs (``python -m isl_jax.run``, run folders under
-``--runs``, cut by ``--time-limit`` and resumed from their last checkpoint); EA, OpenES and ARS
-(evosax's, seeds vmapped) run in jitted chunks and checkpoint their carry after each; PPO, SAC and
-DDPG keep each finished seed and restart an unfinished one. Results merge into
-``benchmarks/results/table1-<device>.json`` as each cell finishes; ``--plan`` prints what is left
-with its projected time from measured rates. With
-``--reached``, a cell cut by the time limit is recorded as far as it got (the policy it has,
-evaluated like a finished one; ``complete`` false, the steps or seeds reached stated in the table)
-and resumed by the next call; ``--budget`` below the paper's is stated the same way.
+Seeds are resumable jobs: ISL seeds are CLI runs (``python -m isl_jax.run --seed s --seeds 1``, run
+folders under ``--runs``, cut by ``--time-limit`` and resumed from their last checkpoint); EA, OpenES and
+ARS (evosax's, the asked seeds vmapped) run in jitted chunks and checkpoint their carry after each; a PPO,
+SAC or DDPG seed restarts if cut.
 
     python -m benchmarks.table1 --tasks reacher --algos ISL,EA,OpenES --time-limit 60
     python -m benchmarks.table1 --plan
-    python -m benchmarks.table1 --tasks reacher --algos SAC --budget 5e5 --reached   # where the full one won't fit
-    python -m benchmarks.table1 --reached --time-limit 120 --cell-time-limit 8  # every cell some way, resumed later
+    python -m benchmarks.table1 --tasks hopper --algos SAC --seed 1002 --seeds 1    # one seed (one process each)
     python -m benchmarks.table1 --table --readme docs/table1.md --summary README.md   # tables and curves
-    python -m benchmarks.table1 --quick --tasks reacher       # small budgets, 2 seeds (CPU smoke)
+    python -m benchmarks.table1 --quick --tasks point --seeds 2                   # small budgets (CPU smoke)
 
 Fairness (docs/table1.md): the population methods (ISL, EA, OpenES) act with one policy
 definition, issue I's default (64-64 tanh, ``fan_in`` parameterisation, output gain 0.1,
@@ -62,8 +60,6 @@ ISL_COLUMNS = {
     "ISL (paper)": {"preset": "paper"},
     "ISL-large": {"pop": POP_LARGE, "split": "0.5,0.3,0.2"},
 }
-# The same ISL runs the ablation makes (benchmarks/ablation.py): reused, not run twice.
-ABLATION_VARIANT = {"ISL": "default", "ISL (paper)": "paper"}
 CURVE_EPISODES = 10  # fresh episodes per curve point of EA and OpenES (counted for nobody)
 
 # brax's published hyperparameters (brax/notebooks/training.ipynb, "train_fn" per env).
@@ -547,17 +543,6 @@ def run_gradient_seed(task, algo, budget, seed, quick, length) -> dict:
                      "returned": "the final parameters, mean action"},
         "curve": {"kind": f"the trainer's evaluations, {CURVE_EPISODES} episodes", "points": curve},
     }
-
-
-def _episode(env, act, key, *, length):
-    """One episode of ``act(obs)`` from ``key`` (``rollout.play``: keys split as ISL's): its return."""
-    from isl_jax import rollout
-
-    return rollout.play(key, env, lambda _, obs: act(obs), length).ret
-
-
-# ---------------------------------------------------------------------------------------------
-# Cells, plan, table.
 
 
 def run_isl_seed(task, algo, budget, seed, runs: Path, minutes, quick) -> dict | None:
