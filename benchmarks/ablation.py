@@ -67,6 +67,12 @@ VARIANTS = {
     # Issue U's first screen (the entries that follow a centre): the group follows its best performer, a learner
     # or self-study agent that leads its generation becoming the centre.
     "follows": {"centre_follows": True},
+    # ... with nine learners and nine self-study agents of the 82 (walker2d) or 66 (halfcheetah), so that they
+    # lead more often; and the control without them, all agents in the same pairs ("the entry less ISL's agents").
+    "follows-styles-9": {"centre_follows": True, "split": "9,64,9"},
+    "follows-styles-9-p66": {"centre_follows": True, "split": "9,48,9"},
+    "no-styles-80": {"pop": 80, "split": "0,80,0"},
+    "no-styles-64": {"pop": 64, "split": "0,64,0"},
     # The default before the learning style took the ranked agents and imitation a narrow range.
     "own-imitate-1": {"learners": "own", "imitate_low": -1.0, "imitate_high": 1.0},
     # Parameterisation and scale.

@@ -100,10 +100,23 @@ def restore(job: Job, manager, carry, warn=print):
     return carry
 
 
-def compile_chunk(trainer: train.Trainer, carry):
-    """``trainer.chunk`` compiled for ``carry``'s shapes (and shardings), and the seconds it took."""
+def compile_chunk(trainer: train.Trainer, carry, sequential: bool | None = None):
+    """``trainer.chunk`` compiled for ``carry``'s shapes (and shardings), and the seconds it took.
+
+    ``sequential`` (default: on a CPU, with several seeds and no mesh): compiled for one seed, and each call
+    advances the first seed short of its budget alone (``train.one_seed_at_a_time``). A CPU gains nothing
+    from batching seeds, and a vmapped batch runs every seed's episode loop until the longest episode of
+    any seed ends."""
     t0 = time.time()
-    donate = (0,) if jax.default_backend() != "cpu" else ()
+    cpu = jax.default_backend() == "cpu"
+    seeds = int(carry.isl.generation.shape[0])
+    if sequential is None:
+        sequential = cpu and seeds > 1 and trainer.mesh is None
+    if sequential:
+        one = jax.tree.map(lambda x: x[:1], carry)
+        compiled = jax.jit(trainer.chunk).lower(one).compile()
+        return train.one_seed_at_a_time(compiled, trainer.cfg), time.time() - t0
+    donate = (0,) if not cpu else ()
     # On a mesh the carry stays replicated from chunk to chunk (the rollout shards the agents
     # inside), so every chunk is called with the shardings it was compiled for.
     out = {} if trainer.mesh is None else {"out_shardings": sharding.replicated(trainer.mesh)}

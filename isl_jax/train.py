@@ -325,6 +325,24 @@ def device_slug(name: str | None = None) -> str:
     return (name or device_name()).split(":")[-1].replace(" ", "-")
 
 
+def one_seed_at_a_time(chunk_one, cfg: ISLConfig):
+    """A chunk function for a carry of S seeds from ``chunk_one``, a chunk compiled for one: each call runs
+    the first seed short of its budget alone (the others unchanged, their metrics rows inactive), so the
+    seeds run one after another with the numbers each has alone. Metrics are ``[K, S]`` as ``Trainer.chunk``'s."""
+
+    def chunk(carry: TrainState):
+        short = np.asarray(jax.device_get(carry.isl.env_steps < cfg.training_steps))
+        i = int(np.argmax(short))
+        part, metrics = chunk_one(jax.tree.map(lambda x: x[i:i + 1], carry))
+        carry = jax.tree.map(lambda x, y: x.at[i:i + 1].set(y), carry, part)
+        seeds = short.shape[0]
+        metrics = jax.tree.map(
+            lambda m: jnp.zeros(m.shape[:1] + (seeds,) + m.shape[2:], m.dtype).at[:, i:i + 1].set(m), metrics)
+        return carry, metrics
+
+    return chunk
+
+
 def fit(chunk, carry: TrainState, cfg: ISLConfig, on_chunk=None, stop=None) -> tuple[TrainState, str]:
     """The host loop: ``chunk(carry) -> (carry, metrics)`` (compiled) until every seed has spent
     its budget. After each chunk, ``on_chunk(carry, metrics, seconds)`` (log, checkpoint,

@@ -97,7 +97,10 @@ def test_a_run_with_a_final_selection_returns_its_pick_and_resumes_bit_for_bit(t
     shaping._cli(capsys, *shaping.BASE, "--out", str(tmp_path / "plain"))
     (plain,) = (tmp_path / "plain").iterdir()
     rows, plain_rows = shaping._rows(a), shaping._rows(plain)
-    assert len(rows) < len(plain_rows) and rows == plain_rows[:len(rows)]
+    assert len(rows) < len(plain_rows)
+    for seed in (0, 1):  # seed by seed (on a CPU the seeds run one after another)
+        mine, theirs = ([r for r in rs if r["seed"] == seed] for rs in (rows, plain_rows))
+        assert mine and len(mine) < len(theirs) and mine == theirs[:len(mine)]
 
     # Cut before the end, resumed: the same run, the same selection.
     shaping._cli(capsys, *BASE, "--time-limit", "1e-6", "--out", str(tmp_path / "b"))

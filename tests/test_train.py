@@ -286,3 +286,31 @@ def test_seeds_past_their_budget_play_no_episode_and_change_no_number():
     assert mixed, "no chunk ran with one seed finished and another not"
     for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True):
         np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+
+
+def test_seeds_one_after_another_give_each_seed_the_numbers_of_the_batch():
+    """On a CPU the job runs seeds one after another (``one_seed_at_a_time``): the final carry is the one the
+    vmapped batch reaches, and every (generation, seed) row of the metrics is logged once."""
+    import envs
+    from isl_jax import job
+
+    env = envs.make("point")
+    rcfg = rollout.RolloutConfig(episode_length=60, exit_check=10, noise="none", normalize_obs=True, common_keys=True)
+    cfg = isl.ISLConfig(pop_size=4, split=(2, 1, 1), test_episodes=1, max_env_steps=1_500, retest=True)
+    trainer = train.make_trainer(env, cfg, rcfg, generations_per_chunk=4)
+    runs = {}
+    for sequential in (True, False):
+        carry = trainer.init(train.seed_keys(3, 3))
+        chunk, _ = job.compile_chunk(trainer, carry, sequential)
+        rows = []
+        carry, why = train.fit(chunk, carry, cfg, lambda c, m, s, rows=rows: rows.extend(outputs.metric_rows(m, 0.0)))
+        runs[sequential] = (carry, rows, why)
+    (a, rows_a, why), (b, rows_b, _) = runs[True], runs[False]
+    assert why == "budget"
+    for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True):
+        np.testing.assert_allclose(np.asarray(x, float), np.asarray(y, float), rtol=1e-5, atol=1e-6)
+    key = lambda r: (r["seed"], r["generation"])  # noqa: E731
+    assert sorted(map(key, rows_a)) == sorted(map(key, rows_b)) and len(set(map(key, rows_a))) == len(rows_a)
+    # Seed by seed: the first seed is done before the second starts.
+    order = [r["seed"] for r in rows_a]
+    assert order == sorted(order)
