@@ -84,50 +84,17 @@ PRESETS = {
 # Per-task entries of a preset, where a task needs other choices (the evidence: docs/ablation.md).
 ENV_PRESETS = {
     "default": {
-        # None of the departures from the paper helps swimmer, whose gait is one travelling wave.
+        # The entries' history (what each setting gave, on tuning seeds): docs/locomotion.md, "The entries".
         "swimmer": dict(PRESETS["paper"]),
-        # Reacher's start states (the target's place) differ far more than the locomotion tasks':
-        # an agent's fitness is the mean of three episodes.
         "reacher": {"episodes": 3},
-        # Hopper's healthy reward pays 1 a step for standing still: the training fitness subtracts 0.95
-        # of it (ARS's shift; with 0.9, standing's 100 an episode held one seed in five), the policy is
-        # linear, imitation changes best by up to 30%, one test episode a generation (start states
-        # differ by 0.005), the learners' step up to 1, and a re-test moves the best's own score only
-        # (with the shift, one unlucky pairing took the whole archive down). Full budget, 5 seeds:
-        # 2,885 against 1,070 for the entries above (docs/locomotion.md).
         "hopper": {"reward_shift": 0.95, "hidden": (), "imitate_low": -0.3, "imitate_high": 0.3,
                    "test_episodes": 1, "alpha_max": 1.0, "paired_shift": False},
-        # Halfcheetah (no alive bonus, so no shift): walker2d's centre below with ARS's halfcheetah settings (32
-        # pairs, the best 4, step 0.02 / noise 0.03: imitation +-0.052, P 66), the learners' step up to 2, own
-        # re-tests, one test episode; an archive of 10 and a final selection by 20 episodes an agent (its
-        # policies run fast from most start states and go nowhere from some, and one test episode cannot
-        # tell them apart); training and test episodes cut at 250 steps (it never falls and its return is
-        # its speed summed, so a quarter episode ranks gaits for a quarter of the steps). Full budget, 5
-        # seeds: 3,486, against 2,892 for the same selection and horizon without the centre, 2,440 with
-        # whole episodes as well, ARS's 2,810 and 1,334 for the entries above (docs/locomotion.md).
+        # halfcheetah, ant and walker2d: "ISL + ARS update" (all agents but two in antithetic pairs about a centre).
         "halfcheetah": {"hidden": (), "imitate_low": -0.052, "imitate_high": 0.052, "test_episodes": 1,
                         "alpha_max": 2.0, "paired_shift": False, "archive_size": 10, "final_select": 20,
                         "train_horizon": 250, "param": "plain", "output_gain": 1.0, "init_scale": 0.01,
                         "pop": 66, "split": (1, 64, 1), "centre_step": 0.02 / 0.03, "pair_top": 4,
                         "imitate_noise": "absolute", "p_full": 1.0, "clip": 100.0},
-        # Walker2d: ARS's update as the group's move (--centre-step): the styles follow a centre that moves,
-        # every generation, by 1.2 x what its 40 antithetic imitation pairs measured (the 30 best; ARS's
-        # directions, step 0.03 and noise 0.025 for walker2d), imitation an absolute +-0.0433 (std 0.025) on
-        # every weight of a linear policy whose theta are the weights, from near zero; one learner and one
-        # self-study agent beside the pairs (P 82); the training fitness less 0.95 a step, one test episode,
-        # own re-tests. Selection alone (every earlier entry) found lunges that fall or standing. Full budget,
-        # 5 seeds: 2,621, against 935 for the entries above and 2,377 for ARS (docs/locomotion.md).
-        # Ant: walker2d's centre with its 40 antithetic pairs, all of them in the estimate, at its step 1.2 (ARS's
-        # noise 0.025: imitation +-0.0433, P 82), the centre tested for the archive (--test-centre), the imitation
-        # range (and with it the centre's step) narrowing with the learning step's schedule (--imitate-schedule
-        # alpha), the training fitness less 0.9 a step, the learners' step up to 2, halfcheetah's archive of 10, final
-        # selection and 250-step training episodes, and a clock of 10 steps (the policy observes sin and cos of
-        # 2 pi t / 10). Full budget, 5 seeds: 1,851 (forward 1,185), against 1,756 with 20 pairs at ARS's ant step
-        # (0.015, E 0.6), 1,618 with a constant range, 1,557 with the best 10 of 20 pairs, 1,436 testing the fittest
-        # agent instead, 1,341 with a 20-step clock, 1,206 without one, 1,045 for the entries above and ARS's 1,320
-        # (docs/locomotion.md). Then the pairs' fitnesses as centred ranks, each pair on a start state of its own
-        # (1,911) and the policy's glide symmetry (--symmetry glide: the left legs do what the right ones did half
-        # a clock period before; on an H100 2,155 and 2,299 on seeds 0-4 and 5-9 against 1,790 and 2,156 without).
         "ant": {"reward_shift": 0.9, "hidden": (), "imitate_low": -0.0433, "imitate_high": 0.0433, "test_episodes": 1,
                 "alpha_max": 2.0, "paired_shift": False, "archive_size": 10, "final_select": 20, "train_horizon": 250,
                 "param": "plain", "output_gain": 1.0, "init_scale": 0.01, "pop": 82, "split": (1, 80, 1),
