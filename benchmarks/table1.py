@@ -50,10 +50,10 @@ from benchmarks import seeds as report
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
-ALGOS = ("ISL", "ISL (paper)", "ISL-large", "PPO", "SAC", "DDPG", "EA", "OpenES", "ARS")
+ALGOS = ("ISL", "ISL (paper)", "ISL-large", "PPO", "SAC", "DDPG", "EA", "OpenES", "ARS", "ARS+")
 PAPER_ALGOS = ("ISL", "DDPG", "SAC", "PPO", "EA")
 POP_LARGE = 256  # ISL-large, EA and OpenES
-POPULATION_ALGOS = ("EA", "OpenES", "ARS")  # evosax's, in one jitted loop over vmapped seeds
+POPULATION_ALGOS = ("EA", "OpenES", "ARS", "ARS+")  # evosax's, in one jitted loop over vmapped seeds
 # ISL columns: CLI settings over the default preset.
 ISL_COLUMNS = {
     "ISL": {},
@@ -192,7 +192,8 @@ def _policy_of(rcfg, clock=(), symmetry="none") -> dict:
 
 def _pop_settings_today(task: str, algo: str, quick: bool):
     """The settings a population cell takes from ISL's: ISL's own for EA and OpenES; ARS's without the
-    controller's clock (ARS acts with its own policy of the task's observation alone)."""
+    controller's clock (ARS acts with its own policy of the task's observation alone); ARS+'s the task's ISL
+    entry as it is (its extras: ``ars_plus_rollout``)."""
     import dataclasses
 
     from isl_jax.settings import Settings
@@ -227,6 +228,28 @@ def ars_rollout(rcfg, hp: dict):
                         reward_shift=hp["reward_shift"], train_horizon=0, train_horizon_end=0, common_keys=False)
 
 
+def ars_plus_rollout(rcfg, hp: dict, settings):
+    """ARS+ (issue T's control): ARS's policy (linear from zeros, observation normalisation, the mean action),
+    directions, top directions, step and noise, with every extra the task's ISL entry has beside its search:
+    its controller's clock and policy symmetry (``settings.make_env``, ``rcfg.symmetry``), its training shift
+    and training horizon, its start states (each antithetic pair a start state of its own where the entry gives
+    its pairs one: ``--pair-starts``; else as the entry's generations share them) and its final selection
+    (``ars_plus_candidates``)."""
+    n = hp["number_of_directions"]
+    groups = tuple(range(1, n + 1)) * 2 if settings.pair_starts else ()  # evosax's pair j: rows j and j + n
+    return rcfg.replace(hidden=(), param="plain", output_gain=1.0, normalize_obs=True, noise="none",
+                        key_groups=groups)
+
+
+def selection_reserve(task: str, algo: str, budget: int, quick: bool) -> int:
+    """The env steps a cell keeps for its final selection (ARS+'s, as the task's ISL entry has one), at most
+    half the budget; 0 for every other column."""
+    if algo != "ARS+":
+        return 0
+    settings = _pop_settings_today(task, algo, quick)
+    return min(settings.final_select_steps(), budget // 2)
+
+
 def _pop_setup(task, algo, budget, seeds, quick):
     import evosax.algorithms as ea
     import jax
@@ -241,9 +264,12 @@ def _pop_setup(task, algo, budget, seeds, quick):
     rcfg = settings.rollout_config().replace(episodes=1)
     if rcfg.reward_shift_end is not None:
         raise ValueError(f"{task}: EA, OpenES and ARS take a constant training shift, not a scheduled one")
-    hp = ars_hparams(task, quick) if algo == "ARS" else None
+    hp = ars_hparams(task, quick) if algo in ("ARS", "ARS+") else None
     if algo == "ARS":
         rcfg = ars_rollout(rcfg, hp)
+    elif algo == "ARS+":
+        rcfg = ars_plus_rollout(rcfg, hp, settings)
+    budget = budget - selection_reserve(task, algo, budget, quick)  # training's
     env = settings.make_env()
     policy = rollout.policy_for(env, rcfg)
     fit = rollout.fitness_fn(env, rcfg)
@@ -251,7 +277,7 @@ def _pop_setup(task, algo, budget, seeds, quick):
     dummy = jnp.zeros(policy.dim)
     if algo == "OpenES":
         strategy = ea.Open_ES(pop, dummy, optimizer=optax.adam(1e-2), std_schedule=optax.constant_schedule(0.05))
-    elif algo == "ARS":
+    elif algo in ("ARS", "ARS+"):
         pop = 2 * hp["number_of_directions"]  # antithetic pairs
         strategy = ars_strategy(hp, dummy)
     else:
@@ -260,7 +286,7 @@ def _pop_setup(task, algo, budget, seeds, quick):
 
     def init(key):
         k1, k2 = jax.random.split(key)
-        if algo == "ARS":
+        if algo in ("ARS", "ARS+"):
             state = strategy.init(k2, jnp.zeros(policy.dim), params)
         elif algo == "OpenES":
             state = strategy.init(k2, jax.random.normal(k1, (policy.dim,)), params)
@@ -296,22 +322,33 @@ def _pop_setup(task, algo, budget, seeds, quick):
         """OpenES returns its search mean (with the latest statistics); EA its fittest agent
         (with the statistics it was evaluated with). Neither needs extra episodes to choose it.
         Without observation normalisation (swimmer's default), no statistics."""
-        theta, stats = (c["es"].mean, c["stats"]) if algo in ("OpenES", "ARS") else (c["best"], c["best_stats"])
+        searched = algo in ("OpenES", "ARS", "ARS+")
+        theta, stats = (c["es"].mean, c["stats"]) if searched else (c["best"], c["best_stats"])
         return theta, stats if rcfg.normalize_obs else None
 
     per_gen = pop * rcfg.episode_length
     return env, rcfg, policy, init, gen, returned, per_gen, pop
 
 
-_STRATEGY = {"EA": "SimpleGA", "OpenES": "Open_ES", "ARS": "ARS"}
+_STRATEGY = {"EA": "SimpleGA", "OpenES": "Open_ES", "ARS": "ARS", "ARS+": "ARS"}
 
 
 def _pop_settings(task: str, algo: str, quick: bool) -> dict:
     """What a population cell's record says of its strategy beyond the policy and population."""
-    if algo == "ARS":
-        return {"init": "theta = 0", "policy": "linear, from zeros",
-                "version": "ARS V2-t (observation normalisation, top b)", "hyperparameters": ars_hparams(task, quick),
-                "returned": "search mean"}
+    if algo in ("ARS", "ARS+"):
+        out = {"init": "theta = 0", "policy": "linear, from zeros",
+               "version": "ARS V2-t (observation normalisation, top b)", "hyperparameters": ars_hparams(task, quick),
+               "returned": "search mean"}
+        if algo == "ARS+":
+            s = _pop_settings_today(task, algo, quick)
+            out["extras"] = {"of": "the task's ISL entry (settings.ENV_PRESETS['default'])", "clock": list(s.clock),
+                             "symmetry": s.symmetry, "reward_shift": s.reward_shift, "train_horizon": s.train_horizon,
+                             "pair_starts": s.pair_starts, "final_select": s.final_select,
+                             "candidates": s.archive_size if s.final_select else 0}
+            if s.final_select:
+                out["returned"] = (f"the best by {s.final_select} selection episodes each of the search means at the "
+                                   f"last {s.archive_size} chunk ends")
+        return out
     if algo == "OpenES":
         return {"init": "theta ~ N(0, 1)", "optimizer": "adam 1e-2", "sigma": 0.05, "returned": "search mean"}
     return {"init": "theta ~ N(0, 1)", "sigma": 0.1, "returned": "fittest agent by training return"}
@@ -327,10 +364,12 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
 
     seeds = len(seed_list)
     env, rcfg, _, init, gen, returned, per_gen, pop = _pop_setup(task, algo, budget, seeds, quick)
+    reserve = selection_reserve(task, algo, budget, quick)
+    train_budget = budget - reserve
     folder = runs / f"{task}--{slug(algo)}--{'-'.join(map(str, seed_list))}"
     folder.mkdir(parents=True, exist_ok=True)
     ckpt = folder / "carry.pkl"
-    gens_total = -(-budget // per_gen)
+    gens_total = -(-train_budget // per_gen)
     chunk = max(1, gens_total // 20)
     # Seed s trains from fold_in(key(s), 0), the CLI's key for --seed s --seeds 1.
     keys = jnp.stack([jax.random.fold_in(jax.random.key(s), 0) for s in seed_list])
@@ -338,11 +377,12 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
     carry = jax.vmap(init)(keys)
     today = _pop_settings_today(task, algo, quick)
     policy = _policy_of(rcfg, today.clock, today.symmetry)
-    saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0, "budget": budget, "policy": policy}
+    saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0, "budget": budget, "policy": policy,
+             "candidates": []}
     if ckpt.is_file():
         old = pickle.loads(ckpt.read_bytes())
         if old.get("budget") == budget and _as_ran(old.get("policy", {}), policy) == policy:  # else: start again
-            saved = old
+            saved = {"candidates": [], **old}
             carry = jax.tree.unflatten(jax.tree.structure(carry), [jnp.asarray(x) for x in saved.pop("leaves")])
     t0 = time.time()
     step = jax.jit(jax.vmap(lambda c: jax.lax.scan(gen, c, None, chunk)[0]))
@@ -350,11 +390,11 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
     test = jax.jit(lambda th, k, st: evaluate_policies(env, rcfg, th, k, CURVE_EPISODES, st)[0])
     saved["jit_seconds"] += time.time() - t0
     t_end = time.time() + 60 * minutes
-    while not bool(np.all(np.asarray(carry["steps"]) >= budget)):
+    while not bool(np.all(np.asarray(carry["steps"]) >= train_budget)):
         if time.time() > t_end:
             return None
         t = time.time()
-        active = np.flatnonzero(np.asarray(carry["steps"]) < budget)
+        active = np.flatnonzero(np.asarray(carry["steps"]) < train_budget)
         if len(active) == seeds:
             carry = compiled(carry)
         else:
@@ -371,15 +411,23 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
         point_keys = jax.vmap(lambda k: jax.random.fold_in(k, len(saved["curve"]) + 1))(final_keys)
         ys = np.asarray(test(theta, point_keys, stats)).mean(1)
         saved["curve"].append([np.asarray(carry["steps"]).tolist(), ys.tolist()])
+        if reserve:  # ARS+'s final selection: the search means (and statistics) at the last chunk ends
+            kept = saved["candidates"] + [jax.tree.map(np.asarray, (theta, stats))]
+            saved["candidates"] = kept[-_candidates(task, quick):]
         leaves = [np.asarray(x) for x in jax.tree.leaves(carry)]
         tmp = ckpt.with_suffix(".tmp")
         tmp.write_bytes(pickle.dumps({**saved, "leaves": leaves}))
         tmp.replace(ckpt)
     theta, stats = jax.vmap(returned)(carry)
+    steps = np.asarray(carry["steps"])
+    selection = None
+    if reserve:
+        theta, stats, selection, used = _select(env, rcfg, saved["candidates"], seed_list, task, quick)
+        steps = steps + used
     t = time.time()
     returns, lengths, terms = jax.jit(lambda th, st: evaluate_policies(env, rcfg, th, final_keys, 100, st))(
         theta, stats)
-    steps = np.asarray(carry["steps"]).tolist()
+    steps = steps.tolist()
     seconds = time.time() - t
     settings = {"library": "evosax", "strategy": _STRATEGY[algo], "pop": pop, **policy,
                 **_pop_settings(task, algo, quick)}
@@ -395,9 +443,42 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
             "paper_max_test_return": max(y for _, y in curve),
             "paper_max_note": f"the best curve point ({CURVE_EPISODES} fresh episodes each, after every chunk)",
             "settings": settings, "seeds_together": list(seed_list),
+            **({"final_select": {k: v[i] for k, v in selection.items()}} if selection else {}),
             "curve": {"kind": f"fresh evaluation, {CURVE_EPISODES} episodes", "points": curve},
         })
     return out
+
+
+def _candidates(task: str, quick: bool) -> int:
+    return _pop_settings_today(task, "ARS+", quick).archive_size
+
+
+def _select(env, rcfg, candidates, seed_list, task, quick):
+    """ARS+'s final selection, as the task's ISL entry makes its own: each candidate (``[K]`` of (theta [S, D],
+    stats)) plays the entry's ``final_select`` episodes, the mean action, the true reward, on seed s's selection
+    keys (``train.select_keys(s, 1)``, apart from training and the final evaluation); the best mean is returned.
+    Returns (theta [S, D], stats, the record per seed, the env steps it used per seed)."""
+    import jax
+    import jax.numpy as jnp
+
+    from isl_jax.train import evaluate_policies, select_keys
+
+    episodes = _pop_settings_today(task, "ARS+", quick).final_select
+    keys = jnp.stack([select_keys(s, 1)[0] for s in seed_list])
+    thetas = jnp.stack([jnp.asarray(c[0]) for c in candidates])  # [K, S, D]
+    stats = jax.tree.map(lambda *x: jnp.stack([jnp.asarray(a) for a in x]), *[c[1] for c in candidates])
+    run = jax.jit(lambda th, st: evaluate_policies(env, rcfg, th, keys, episodes, st)[:2])
+    means, used = [], []
+    for k in range(len(candidates)):
+        ret, n = run(thetas[k], jax.tree.map(lambda x, k=k: x[k], stats))
+        means.append(np.asarray(ret).mean(1))
+        used.append(np.asarray(n).sum(1))
+    means = np.stack(means)  # [K, S]
+    pick = means.argmax(0)
+    theta = thetas[pick, np.arange(len(seed_list))]
+    picked_stats = jax.tree.map(lambda x: x[pick, np.arange(len(seed_list))], stats)
+    record = {"picked": pick.tolist(), "means": means.T.tolist(), "episodes": [episodes] * len(seed_list)}
+    return theta, picked_stats, record, np.sum(used, axis=0).astype(int)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -631,6 +712,8 @@ def _current(rec: dict, quick: bool) -> bool:
         return ran_column_settings(task, algo, rec, quick)
     if algo == "ARS":  # a record from the time ARS's rollouts shared one start state per iteration is another variant
         return rec["settings"].get("common_keys") is False
+    if algo == "ARS+":  # the extras of the task's ISL entry as they stand today
+        return rec["settings"].get("extras") == _pop_settings(task, algo, quick)["extras"]
     return True
 
 

@@ -410,3 +410,35 @@ def test_ars_plays_whole_episodes_and_ea_plays_isls_moving_horizon(monkeypatch):
         start = dict(carry, steps=jnp.full((1,), int(progress * budget), jnp.int32))
         after = step(start)
         assert int(after["steps"][0] - start["steps"][0]) == pop * horizon
+
+
+def test_ars_plus_is_ars_with_the_extras_of_the_tasks_isl_entry(tmp_path, monkeypatch):
+    """ARS+ (issue T's control): ARS's policy and settings with the entry's clock, shift, training horizon, a start
+    state per antithetic pair and its final selection, whose episodes count against the budget."""
+    import jax
+
+    from isl_jax import rollout, settings
+
+    entry = {"clock": (10,), "reward_shift": 0.5, "train_horizon": 30, "centre_step": 1.0, "pop": 10,
+             "split": (1, 8, 1), "pair_starts": True, "final_select": 2, "archive_size": 3}
+    monkeypatch.setitem(settings.ENV_PRESETS["default"], "point", entry)
+    env, rcfg, policy, *_, pop = table1._pop_setup("point", "ARS+", 2000, 1, True)
+    assert pop == 4 and rcfg.reward_shift == 0.5 and rcfg.train_horizon == 30 and rcfg.hidden == ()
+    plain = table1._pop_setup("point", "ARS", 2000, 1, True)[0]
+    assert policy.observation_size == env.observation_size == plain.observation_size + 2  # the clock's sin, cos
+    keys = np.asarray(jax.random.key_data(rollout.agent_keys(jax.random.key(0), 4, rcfg)))
+    assert (keys[0] == keys[2]).all() and (keys[1] == keys[3]).all() and not (keys[0] == keys[1]).all()
+    reserve = table1.selection_reserve("point", "ARS+", 2000, True)
+    assert reserve == 3 * 2 * 50  # candidates x episodes x the quick episode length
+    out = tmp_path / "t1"
+    assert table1.main(["--quick", "--tasks", "point", "--algos", "ARS+", "--seeds", "1", "--results", str(out),
+                        "--runs", str(tmp_path / "runs")]) == 0
+    (rec,) = _records(out, "ARS+")
+    extras = rec["settings"]["extras"]
+    assert extras["clock"] == [10] and extras["pair_starts"] is True and extras["final_select"] == 2
+    sel = rec["final_select"]
+    assert len(sel["means"]) == 3 and sel["picked"] == int(np.argmax(sel["means"]))
+    assert rec["env_steps"] >= 2000 - reserve + 300 - 50 and rec["complete"]  # training, then 300 selection steps
+    assert table1.assemble([rec], quick=True)["cells"]  # current with today's entry
+    monkeypatch.setitem(settings.ENV_PRESETS["default"], "point", {**entry, "final_select": 3})
+    assert not table1.assemble([rec], quick=True)["cells"]  # the entry moved on: run again
