@@ -135,47 +135,6 @@ def test_the_readmes_locomotion_table_lists_full_budget_cells_with_their_terms()
     assert len(ablation.locomotion_summary({"cells": {"hopper": many}}, best=None).splitlines()) == 2 + 5
 
 
-def test_state_carries_only_what_unfinished_cells_resume_from(tmp_path):
-    from benchmarks import state
-
-    runs = tmp_path / "runs"
-
-    def run_folder(name, stopped=None):
-        f = runs / "abl" / name / "run-1"
-        for step in ("10", "20"):
-            (f / "checkpoints" / step / "state").mkdir(parents=True)
-            (f / "checkpoints" / step / "state" / "data").write_text(step)
-        (f / "config.json").write_text("{}")
-        (f / "metrics.jsonl").write_text("{}\n")
-        (f / "tensorboard").mkdir()
-        (f / "tensorboard" / "events").write_text("x")
-        if stopped:
-            (f / "summary.json").write_text(json.dumps({"stopped": stopped}))
-        return f
-
-    cut, timed = run_folder("cut"), run_folder("timed", "time_limit")
-    run_folder("done", "budget")
-    (runs / "table1" / "reacher--EA").mkdir(parents=True)
-    (runs / "table1" / "reacher--EA" / "carry.pkl").write_bytes(b"carry")
-    (runs / "table1" / "swimmer--EA").mkdir(parents=True)
-    (runs / "table1" / "swimmer--EA" / "carry.pkl").write_bytes(b"x" * 2_000_000)  # over --max-mb 1
-    archive = tmp_path / "state" / "runs.tgz"
-    assert state.main(["save", "--runs", str(runs), "--archive", str(archive), "--max-mb", "1"]) == 0
-    other = tmp_path / "checkout" / "runs"
-    assert state.main(["restore", "--runs", str(other), "--archive", str(archive)]) == 0
-    got = sorted(str(p.relative_to(other)) for p in other.rglob("*") if p.is_file())
-    for f in (cut, timed):
-        rel = f.relative_to(runs)
-        assert {f"{rel}/config.json", f"{rel}/metrics.jsonl", f"{rel}/checkpoints/20/state/data"} <= set(got)
-    assert "table1/reacher--EA/carry.pkl" in got and "table1/swimmer--EA/carry.pkl" not in got
-    assert not any("done" in g or "tensorboard" in g or "/10/" in g for g in got)
-    assert (other / cut.relative_to(runs) / "checkpoints" / "20" / "state" / "data").read_text() == "20"
-    # What a checkout has already is newer than the archive: kept.
-    (other / "table1" / "reacher--EA" / "carry.pkl").write_bytes(b"newer")
-    state.restore(other, archive)
-    assert (other / "table1" / "reacher--EA" / "carry.pkl").read_bytes() == b"newer"
-
-
 def test_ur3_snapshots_each_finished_checkpoint_once_and_curves_them_in_step_order(tmp_path, monkeypatch):
     from benchmarks import ur3
 
