@@ -66,11 +66,12 @@ VARIANTS = {
     "paper": {"preset": "paper"},
     # Issue U's first screen (the entries that follow a centre): the group follows its best performer, a learner
     # or self-study agent that leads its generation becoming the centre.
-    "follows": {"centre_follows": True},
+    "follows": {"centre_follows": "fittest"},
+    "follows-leader": {"centre_follows": "leader"},
     # ... with nine learners and nine self-study agents of the 82 (walker2d) or 66 (halfcheetah), so that they
     # lead more often; and the control without them, all agents in the same pairs ("the entry less ISL's agents").
-    "follows-styles-9": {"centre_follows": True, "split": "9,64,9"},
-    "follows-styles-9-p66": {"centre_follows": True, "split": "9,48,9"},
+    "follows-styles-9": {"centre_follows": "fittest", "split": "9,64,9"},
+    "follows-styles-9-p66": {"centre_follows": "fittest", "split": "9,48,9"},
     "no-styles-80": {"pop": 80, "split": "0,80,0"},
     "no-styles-64": {"pop": 64, "split": "0,64,0"},
     # The default before the learning style took the ranked agents and imitation a narrow range.
@@ -1053,8 +1054,10 @@ def _other(st: dict) -> str:
                    + (f" (top {st['pair_top']})" if st.get("pair_top") else ""))
     if st.get("test_centre"):
         out.append("the centre tested for the archive")
-    if st.get("centre_follows"):
+    if st.get("centre_follows") in (True, "fittest"):
         out.append("the centre jumps to a learner or self-study agent that is the generation's fittest")
+    elif st.get("centre_follows") == "leader":
+        out.append("the centre jumps to a tested agent that tops the archive")
     if st.get("alpha_schedule") not in (None, "cos_p2"):
         out.append(f"α schedule {st['alpha_schedule']}")
     if st.get("pair_starts"):

@@ -237,10 +237,11 @@ def style_leads(fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
     return (i < n_learn) | (i >= n_learn + n_imitate)
 
 
-def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, steps=None):
+def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, steps=None, leader=None):
     """``(direction, centre)`` after a generation: its pairs' estimate joins the running average
     (``pair_momentum``) and the centre they stood about moves along it (``centre_step``); both as they
-    were after a sampling generation, and None where their option is off."""
+    were after a sampling generation, and None where their option is off. ``leader``: (whether the tested
+    agent topped the archive, that agent), for ``centre_follows="leader"``."""
     direction, centre = state.direction, state.centre
     if direction is None and centre is None:
         return direction, centre
@@ -250,8 +251,10 @@ def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISL
         direction = jnp.where(paired, cfg.pair_momentum * direction + (1 - cfg.pair_momentum) * estimate, direction)
     if centre is not None:
         moved = followed(state, cfg) + cfg.centre_step * (estimate if direction is None else direction)
-        if cfg.centre_follows:
+        if cfg.centre_follows == "fittest":
             moved = jnp.where(style_leads(fitness, cfg), theta[jnp.argmax(sanitize(fitness))], moved)
+        elif cfg.centre_follows == "leader" and leader is not None:
+            moved = jnp.where(leader[0], leader[1], moved)
         centre = jnp.where(paired, moved, centre)
     return direction, centre
 
@@ -368,7 +371,9 @@ def tell(
         paired = against + jnp.mean(sanitize(test_fitness) - retest_fitness)
         pairable = has_best & jnp.all(jnp.isfinite(retest_fitness))  # then the re-tested score is finite too
         mean_test = jnp.where(valid & pairable, paired, mean_test)
+    before = archive.best_test_fitness
     archive = _push(archive, tested, mean_test, test_fitness.shape[0], context)
+    topped = valid & jnp.isfinite(mean_test) & (mean_test > before) & jnp.all(archive.theta[0] == tested)
     train = jnp.sum(steps).astype(jnp.int32)
     metrics = {
         "generation": state.generation,
@@ -382,7 +387,7 @@ def tell(
         "best_style": best_style(index, state.generation, cfg),
         "nan_count": jnp.sum(~finite).astype(jnp.int32),
     }
-    direction, centre = _pair_memory(state, theta, fitness, cfg, steps)
+    direction, centre = _pair_memory(state, theta, fitness, cfg, steps, (topped, tested))
     new_state = state.replace(
         direction=direction,
         centre=centre,

@@ -22,7 +22,7 @@ class SettingsError(ValueError):
 
 # Settings both presets fill with the paper's values (a task's entry may set them otherwise).
 _PAPER_SEARCH = {"pop": 10, "split": (5, 3, 2), "clip": 1.5, "p_full": 0.5, "centre_step": 0.0, "pair_top": 0,
-                 "train_horizon": 0, "clock": (), "test_centre": False, "centre_follows": False, "pair_starts": False,
+                 "train_horizon": 0, "clock": (), "test_centre": False, "centre_follows": "none", "pair_starts": False,
                  "pair_std": "all", "alpha_schedule": "cos_p2"}
 
 # The choices the paper leaves open (see docs/design.md). A preset fills every
@@ -240,10 +240,11 @@ class Settings:
         "the archive instead of the generation's fittest by training fitness (true/false; unset: false, the "
         "paper's, unless the task's entry sets it)", kind="bool"
     )
-    centre_follows: bool | None = _field(
-        None, "with --centre-step: the group follows its best performer: after a generation whose fittest agent is "
-        "a learner or a self-study agent (not one of the pairs), the centre jumps to it instead of moving by the "
-        "pairs' estimate (true/false; unset: false)", kind="bool"
+    centre_follows: str | None = _field(
+        None, "with --centre-step, the group follows its best performer: fittest (after a generation whose fittest "
+        "agent by training fitness is a learner or a self-study agent, not one of the pairs, the centre jumps to "
+        "it), leader (after a generation whose tested agent tops the archive, the centre jumps to it) or none "
+        "(unset: none, the centre moves by the pairs' estimate alone)", kind="str"
     )
     pair_starts: bool | None = _field(
         None, "with --centre-step or --pair-step and common keys: each antithetic imitation pair meets a start "
@@ -409,6 +410,7 @@ class Settings:
         if isinstance(self.pair_starts_share, bool) or not 0.0 < self.pair_starts_share <= 1.0:
             raise SettingsError(f"pair_starts_share must be a number in (0, 1], got {self.pair_starts_share!r}")
         object.__setattr__(self, "symmetry", _symmetry_name(self.symmetry))
+        object.__setattr__(self, "centre_follows", _centre_follows_name(self.centre_follows))
         if self.pair_std_late and self.pair_std_late not in PAIR_STDS:
             raise SettingsError(f"unknown pair_std_late {self.pair_std_late!r}; valid: {', '.join(PAIR_STDS)}")
         if isinstance(self.pair_std_from, bool) or not 0.0 <= self.pair_std_from < 1.0:
@@ -555,7 +557,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "final_select": 0, "train_horizon": 0, "train_horizon_end": 0, "leaders": 1,
                        "train_horizon_from": 0.0, "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
                        "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
-                       "test_centre": False, "centre_follows": False, "pair_starts": False, "pair_std": "all",
+                       "test_centre": False, "centre_follows": "none", "pair_starts": False, "pair_std": "all",
                        "alpha_schedule": "cos_p2",
                        "pair_std_late": "", "pair_std_from": 0.0, "pair_starts_share": 1.0,
                        "pair_drop_early": 0, "symmetry": "none"}
@@ -577,6 +579,18 @@ def differences(a: Settings, b: Settings) -> list[str]:
         if va != vb:
             out.append(f"{f.name}: {va!r} != {vb!r}")
     return out
+
+
+def _centre_follows_name(value):
+    """A ``--centre-follows`` value checked: None (unset), or one of ``config.CENTRE_FOLLOWS`` (true and false as
+    the option's first run folders wrote it: fittest, none)."""
+    from isl_jax.config import CENTRE_FOLLOWS
+
+    value = {True: "fittest", False: "none", "true": "fittest", "True": "fittest", "false": "none",
+             "False": "none"}.get(value, value) if isinstance(value, (bool, str)) else value
+    if value is not None and value not in CENTRE_FOLLOWS:
+        raise SettingsError(f"unknown centre_follows {value!r}; valid: {', '.join(CENTRE_FOLLOWS)}")
+    return value
 
 
 def _symmetry_name(value):
