@@ -104,9 +104,9 @@ def compile_chunk(trainer: train.Trainer, carry, sequential: bool | None = None)
     """``trainer.chunk`` compiled for ``carry``'s shapes (and shardings), and the seconds it took.
 
     ``sequential`` (default: on a CPU, with several seeds and no mesh): compiled for one seed, and each call
-    advances the first seed short of its budget alone (``train.one_seed_at_a_time``). A CPU gains nothing
-    from batching seeds, and a vmapped batch runs every seed's episode loop until the longest episode of
-    any seed ends."""
+    runs a chunk of every seed short of its budget, one after another (``train.one_seed_at_a_time``): a
+    vmapped batch runs every seed's episode loop until the longest episode of any seed ends, which on a CPU
+    costs more than the batch saves (``benchmarks/seeds_in_one_run.py``)."""
     t0 = time.time()
     cpu = jax.default_backend() == "cpu"
     seeds = int(carry.isl.generation.shape[0])

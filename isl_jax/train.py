@@ -326,19 +326,30 @@ def device_slug(name: str | None = None) -> str:
 
 
 def one_seed_at_a_time(chunk_one, cfg: ISLConfig):
-    """A chunk function for a carry of S seeds from ``chunk_one``, a chunk compiled for one: each call runs
-    the first seed short of its budget alone (the others unchanged, their metrics rows inactive), so the
-    seeds run one after another with the numbers each has alone. Metrics are ``[K, S]`` as ``Trainer.chunk``'s."""
+    """A chunk function for a carry of S seeds from ``chunk_one``, a chunk compiled for one: each call runs one
+    chunk of every seed short of its budget, one seed after another (a finished seed is not run, and no seed
+    waits on another's episodes), so each seed has the numbers it has alone. Metrics are ``[K, S]`` as
+    ``Trainer.chunk``'s (a finished seed's rows inactive)."""
+    # Taking seed i out and putting it back: one compiled call each (i traced), not an op per leaf.
+    take = jax.jit(lambda carry, i: jax.tree.map(lambda x: jax.lax.dynamic_slice_in_dim(x, i, 1), carry))
+    blank = jax.jit(lambda m, seeds: jax.tree.map(lambda x: jnp.zeros(x.shape[:1] + (seeds,) + x.shape[2:], x.dtype),
+                                                  m), static_argnums=1)
+
+    @jax.jit
+    def put(carry, part, acc, metrics, i):
+        carry = jax.tree.map(lambda x, y: jax.lax.dynamic_update_slice_in_dim(x, y, i, 0), carry, part)
+        acc = jax.tree.map(lambda a, m: jax.lax.dynamic_update_slice_in_dim(a, m, i, 1), acc, metrics)
+        return carry, acc
 
     def chunk(carry: TrainState):
         short = np.asarray(jax.device_get(carry.isl.env_steps < cfg.training_steps))
-        i = int(np.argmax(short))
-        part, metrics = chunk_one(jax.tree.map(lambda x: x[i:i + 1], carry))
-        carry = jax.tree.map(lambda x, y: x.at[i:i + 1].set(y), carry, part)
-        seeds = short.shape[0]
-        metrics = jax.tree.map(
-            lambda m: jnp.zeros(m.shape[:1] + (seeds,) + m.shape[2:], m.dtype).at[:, i:i + 1].set(m), metrics)
-        return carry, metrics
+        acc = None
+        for i in np.flatnonzero(short):
+            i = jnp.int32(i)
+            part, metrics = chunk_one(take(carry, i))
+            acc = blank(metrics, short.shape[0]) if acc is None else acc
+            carry, acc = put(carry, part, acc, metrics, i)
+        return carry, acc
 
     return chunk
 

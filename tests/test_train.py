@@ -290,7 +290,7 @@ def test_seeds_past_their_budget_play_no_episode_and_change_no_number():
 
 def test_seeds_one_after_another_give_each_seed_the_numbers_of_the_batch():
     """On a CPU the job runs seeds one after another (``one_seed_at_a_time``): the final carry is the one the
-    vmapped batch reaches, and every (generation, seed) row of the metrics is logged once."""
+    vmapped batch reaches, and every (generation, seed) row of the metrics is logged once, in the batch's order."""
     import envs
     from isl_jax import job
 
@@ -311,6 +311,4 @@ def test_seeds_one_after_another_give_each_seed_the_numbers_of_the_batch():
         np.testing.assert_allclose(np.asarray(x, float), np.asarray(y, float), rtol=1e-5, atol=1e-6)
     key = lambda r: (r["seed"], r["generation"])  # noqa: E731
     assert sorted(map(key, rows_a)) == sorted(map(key, rows_b)) and len(set(map(key, rows_a))) == len(rows_a)
-    # Seed by seed: the first seed is done before the second starts.
-    order = [r["seed"] for r in rows_a]
-    assert order == sorted(order)
+    assert [key(r) for r in rows_a] == [key(r) for r in rows_b]  # a chunk of every running seed per call
