@@ -366,6 +366,7 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
     env, rcfg, _, init, gen, returned, per_gen, pop = _pop_setup(task, algo, budget, seeds, quick)
     reserve = selection_reserve(task, algo, budget, quick)
     train_budget = budget - reserve
+    keep = _pop_settings_today(task, algo, quick).archive_size if reserve else 0  # ARS+'s selection candidates
     folder = runs / f"{task}--{slug(algo)}--{'-'.join(map(str, seed_list))}"
     folder.mkdir(parents=True, exist_ok=True)
     ckpt = folder / "carry.pkl"
@@ -413,7 +414,7 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
         saved["curve"].append([np.asarray(carry["steps"]).tolist(), ys.tolist()])
         if reserve:  # ARS+'s final selection: the search means (and statistics) at the last chunk ends
             kept = saved["candidates"] + [jax.tree.map(np.asarray, (theta, stats))]
-            saved["candidates"] = kept[-_candidates(task, quick):]
+            saved["candidates"] = kept[-keep:]
         leaves = [np.asarray(x) for x in jax.tree.leaves(carry)]
         tmp = ckpt.with_suffix(".tmp")
         tmp.write_bytes(pickle.dumps({**saved, "leaves": leaves}))
@@ -447,10 +448,6 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
             "curve": {"kind": f"fresh evaluation, {CURVE_EPISODES} episodes", "points": curve},
         })
     return out
-
-
-def _candidates(task: str, quick: bool) -> int:
-    return _pop_settings_today(task, "ARS+", quick).archive_size
 
 
 def _select(env, rcfg, candidates, seed_list, task, quick):
@@ -500,6 +497,11 @@ def _patch_jax_for_brax():
         jax.device_put_replicated = device_put_replicated
 
 
+def ppo_hparams(task: str) -> dict:
+    """brax's PPO settings for ``task`` (halfcheetah's where the notebook has none)."""
+    return dict(PPO_HPARAMS.get(task, PPO_HPARAMS["halfcheetah"]))
+
+
 def ppo_schedule(budget: int, hp: dict, max_evals: int = 20) -> tuple[int, int]:
     """``(num_timesteps, num_evals)`` for brax's PPO that keep it within ``budget`` env steps.
 
@@ -539,7 +541,7 @@ def _gradient_seed(env, task, algo, budget, length, seed, quick):
     if algo == "PPO":
         from brax.training.agents.ppo import train as trainer
 
-        hp = dict(PPO_HPARAMS.get(task, PPO_HPARAMS["halfcheetah"]))
+        hp = ppo_hparams(task)
     else:
         from brax.training.agents.sac import train as trainer
 
@@ -572,9 +574,9 @@ def eval_seed_key(seed: int):
 
 
 def eval_seed_note(seed: int) -> str:
-    from isl_jax.train import eval_keys_note
+    from isl_jax.train import EVAL_TAG
 
-    return eval_keys_note(seed).replace("seed index i", "seed index 0").replace("), i)", "), 0)")
+    return f"seed index 0: fold_in(fold_in(key({seed}), {EVAL_TAG}), 0), never used in training; mean action"
 
 
 def evaluate_act(env, act, key, length: int, episodes: int = 100) -> dict:
@@ -785,7 +787,7 @@ def steps_due(algo: str, task: str, budget: int) -> int:
     """The env steps a cell at ``budget`` is due: the budget, except PPO's, which is as many as brax's schedule
     fits into it (whole training steps of its batch, ``ppo_schedule``)."""
     if algo == "PPO":
-        return ppo_schedule(budget, PPO_HPARAMS.get(task, PPO_HPARAMS["halfcheetah"]))[0]
+        return ppo_schedule(budget, ppo_hparams(task))[0]
     return budget
 
 

@@ -373,7 +373,9 @@ def tell(
         mean_test = jnp.where(valid & pairable, paired, mean_test)
     before = archive.best_test_fitness
     archive = _push(archive, tested, mean_test, test_fitness.shape[0], context)
-    topped = valid & jnp.isfinite(mean_test) & (mean_test > before) & jnp.all(archive.theta[0] == tested)
+    leader = None
+    if cfg.centre_follows == "leader":  # whether the tested agent now tops the archive
+        leader = (valid & jnp.isfinite(mean_test) & (mean_test > before) & jnp.all(archive.theta[0] == tested), tested)
     train = jnp.sum(steps).astype(jnp.int32)
     metrics = {
         "generation": state.generation,
@@ -387,7 +389,7 @@ def tell(
         "best_style": best_style(index, state.generation, cfg),
         "nan_count": jnp.sum(~finite).astype(jnp.int32),
     }
-    direction, centre = _pair_memory(state, theta, fitness, cfg, steps, (topped, tested))
+    direction, centre = _pair_memory(state, theta, fitness, cfg, steps, leader)
     new_state = state.replace(
         direction=direction,
         centre=centre,

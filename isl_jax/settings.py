@@ -586,8 +586,7 @@ def _centre_follows_name(value):
     the option's first run folders wrote it: fittest, none)."""
     from isl_jax.config import CENTRE_FOLLOWS
 
-    value = {True: "fittest", False: "none", "true": "fittest", "True": "fittest", "false": "none",
-             "False": "none"}.get(value, value) if isinstance(value, (bool, str)) else value
+    value = {True: "fittest", False: "none"}[value] if isinstance(value, bool) else value
     if value is not None and value not in CENTRE_FOLLOWS:
         raise SettingsError(f"unknown centre_follows {value!r}; valid: {', '.join(CENTRE_FOLLOWS)}")
     return value
