@@ -72,6 +72,15 @@ VARIANTS = {
     # lead more often; and the control without them, all agents in the same pairs ("the entry less ISL's agents").
     "follows-styles-9": {"centre_follows": "fittest", "split": "9,64,9"},
     "follows-styles-9-p66": {"centre_follows": "fittest", "split": "9,48,9"},
+    # Issue U's second screen: the learning style sizes the centre's step (``--centre-strides``): five learners
+    # test 1/2 .. 2 times its last step; with the entry's step and with a third of it (walker2d 1.2 -> 0.4,
+    # halfcheetah 0.667 -> 0.222), against the same thirds without them. P as the entry's (two pairs fewer).
+    "strides-5": {"centre_strides": 5, "split": "5,76,1"},
+    "strides-5-p66": {"centre_strides": 5, "split": "5,60,1"},
+    "strides-5-step-0.4": {"centre_strides": 5, "split": "5,76,1", "centre_step": 0.4},
+    "strides-5-p66-step-0.222": {"centre_strides": 5, "split": "5,60,1", "centre_step": 0.222},
+    "step-0.4": {"centre_step": 0.4},
+    "step-0.222": {"centre_step": 0.222},
     "no-styles-80": {"pop": 80, "split": "0,80,0"},
     "no-styles-64": {"pop": 64, "split": "0,64,0"},
     # The default before the learning style took the ranked agents and imitation a narrow range.
@@ -902,7 +911,7 @@ RECORDED_SETTINGS = (
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
     "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
-    "train_horizon_end", "test_centre", "centre_follows", "pair_starts", "pair_std", "alpha_schedule", "alpha_min",
+    "train_horizon_end", "test_centre", "centre_follows", "centre_strides", "pair_starts", "pair_std", "alpha_schedule", "alpha_min",
     "train_horizon_from", "pair_std_late", "pair_std_from", "pair_starts_share", "pair_drop_early", "symmetry",
 )
 
@@ -1052,6 +1061,8 @@ def _other(st: dict) -> str:
     if st.get("centre_step"):
         out.append(f"styles follow a centre moved by {st['centre_step']:.3g} x its pairs' estimate"
                    + (f" (top {st['pair_top']})" if st.get("pair_top") else ""))
+    if st.get("centre_strides"):
+        out.append(f"{st['centre_strides']} learners test strides of its last step and size the next")
     if st.get("test_centre"):
         out.append("the centre tested for the archive")
     if st.get("centre_follows") in (True, "fittest"):

@@ -15,6 +15,9 @@ IMITATE_SCHEDULES = ("constant", "alpha")
 IMITATE_NOISES = ("relative", "layer", "absolute")
 PAIR_STDS = ("all", "pairs", "ranks")
 CENTRE_FOLLOWS = ("none", "fittest", "leader")
+# ``centre_strides``: how far one generation's fittest stride moves the log step multiplier, and its bounds.
+STRIDE_RATE = 0.25
+STRIDE_RANGE = (1 / 8, 8.0)
 
 
 class ConfigError(ValueError):
@@ -129,6 +132,13 @@ class ISLConfig:
     # steps counts zero in the estimate, which divides by the pairs that count (0: every pair counts). On ant
     # some resets throw the body whatever a policy does, and which agent of a pair a throw spares is chance.
     pair_drop_early: int = 0
+    # With ``centre_step``: the first ``centre_strides`` learners are the learning style's test of the
+    # centre's step size. In each style generation after the first, learner k stands at the last centre plus
+    # ``s_k`` times the centre's last step (``s_k`` spaced geometrically from 1/2 to 2; stride 1 is the centre
+    # itself), on one start state; the log of the step's multiplier then moves by ``STRIDE_RATE * log s_k`` of
+    # the fittest of them (kept within ``STRIDE_RANGE``), and the centre's next move is ``centre_step`` times
+    # the multiplier times the estimate. Kept in ``ISLState.stride``. 0: off (a fixed step).
+    centre_strides: int = 0
 
     def __post_init__(self):
         counts = self._split_counts()
@@ -196,6 +206,15 @@ class ISLConfig:
             raise ConfigError("pair_drop_early leaves pairs out of the centre's estimate: it needs centre_step > 0")
         if self.test_centre and not self.centre_step:
             raise ConfigError("test_centre tests the centre that --centre-step moves: it needs centre_step > 0")
+        strides = self.centre_strides
+        if isinstance(strides, bool) or not isinstance(strides, int) or strides < 0 or strides == 1:
+            raise ConfigError(f"centre_strides must be 0 or an int >= 2 (strides from 1/2 to 2), got {strides!r}")
+        if strides and not self.centre_step:
+            raise ConfigError("centre_strides sizes the step of the centre that --centre-step moves: it needs "
+                              "centre_step > 0")
+        if strides > counts[0]:
+            raise ConfigError(f"centre_strides {strides} tests strides with learners: it needs as many learners, "
+                              f"the split has {counts[0]}")
         if self.centre_follows not in CENTRE_FOLLOWS:
             raise ConfigError(f"centre_follows must be one of {', '.join(CENTRE_FOLLOWS)}, got {self.centre_follows!r}")
         if self.centre_follows != "none" and not self.centre_step:

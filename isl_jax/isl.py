@@ -15,7 +15,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from isl_jax import params, styles
-from isl_jax.config import ConfigError, ISLConfig
+from isl_jax.config import STRIDE_RANGE, STRIDE_RATE, ConfigError, ISLConfig
 from isl_jax.count import Count
 from isl_jax.levy import alpha_schedule
 
@@ -67,6 +67,8 @@ class ISLState:
     direction: jax.Array | None = None
     # With ``cfg.centre_step``: the agent the styles follow ``[D]`` (see ``followed``); None otherwise.
     centre: jax.Array | None = None
+    # With ``cfg.centre_strides``: ``(log step multiplier, the centre's last step [D])``; None otherwise.
+    stride: tuple | None = None
 
 
 def sanitize(fitness: jax.Array) -> jax.Array:
@@ -103,6 +105,7 @@ def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
         layer_sizes=layer_sizes,
         direction=jnp.zeros((dim,)) if cfg.pair_momentum else None,
         centre=jnp.zeros((dim,)) if cfg.centre_step else None,
+        stride=(jnp.zeros(()), jnp.zeros((dim,))) if cfg.centre_strides else None,
     )
 
 
@@ -143,6 +146,17 @@ def followed(state: ISLState, cfg: ISLConfig) -> jax.Array:
     return jnp.where(state.generation > cfg.init_generations, state.centre, leader(state, cfg))
 
 
+def strides(cfg: ISLConfig) -> jax.Array:
+    """``centre_strides``'s multiples of the centre's last step, geometric from 1/2 to 2."""
+    return 2.0 ** jnp.linspace(-1.0, 1.0, cfg.centre_strides)
+
+
+def _stride_agents(state: ISLState, cfg: ISLConfig) -> jax.Array:
+    """The learners that test the centre's step size: the last centre plus each stride of its last step."""
+    last = state.stride[1]
+    return (state.centre - last)[None] + strides(cfg)[:, None] * last[None]
+
+
 def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     """Alg. 3: learning, imitation and self-study groups from the archive's best, clamped."""
     k_learn, k_imitate, k_self, k_reseed = jax.random.split(key, 4)
@@ -176,6 +190,10 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
         has_pairs = state.generation > cfg.init_generations
         learned = learned.at[n_learn - cfg.pair_agents:].set(
             jnp.where(has_pairs, stepped, learned[n_learn - cfg.pair_agents:]))
+    if cfg.centre_strides:  # after the centre's first move
+        n = cfg.centre_strides
+        learned = learned.at[:n].set(
+            jnp.where(state.generation > cfg.init_generations, _stride_agents(state, cfg), learned[:n]))
     new = jnp.concatenate(
         [
             learned,
@@ -225,7 +243,7 @@ def test_agent(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLCo
     fittest = theta[jnp.argmax(sanitize(fitness))]
     if not cfg.test_centre:
         return fittest
-    _, centre = _pair_memory(state, theta, fitness, cfg, steps)
+    _, centre, _ = _pair_memory(state, theta, fitness, cfg, steps)
     return jnp.where(state.generation >= cfg.init_generations, centre, fittest)
 
 
@@ -244,19 +262,30 @@ def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISL
     agent topped the archive, that agent), for ``centre_follows="leader"``."""
     direction, centre = state.direction, state.centre
     if direction is None and centre is None:
-        return direction, centre
+        return direction, centre, None
     paired = state.generation >= cfg.init_generations  # a style generation: its imitators were pairs
     estimate = _pair_estimate(theta, fitness, cfg, progress(state, cfg), steps)
     if direction is not None:
         direction = jnp.where(paired, cfg.pair_momentum * direction + (1 - cfg.pair_momentum) * estimate, direction)
+    stride = state.stride
     if centre is not None:
-        moved = followed(state, cfg) + cfg.centre_step * (estimate if direction is None else direction)
+        step = cfg.centre_step * (estimate if direction is None else direction)
+        if stride is not None:
+            log_m = stride[0]
+            # The fittest stride of a generation that tested them (after the centre's first move) moves it.
+            k = jnp.argmax(sanitize(fitness[: cfg.centre_strides]))
+            low, high = jnp.log(STRIDE_RANGE[0]), jnp.log(STRIDE_RANGE[1])
+            tuned = jnp.clip(log_m + STRIDE_RATE * jnp.log(strides(cfg)[k]), low, high)
+            log_m = jnp.where(state.generation > cfg.init_generations, tuned, log_m)
+            step = jnp.exp(log_m) * step
+            stride = (jnp.where(paired, log_m, stride[0]), jnp.where(paired, step, stride[1]))
+        moved = followed(state, cfg) + step
         if cfg.centre_follows == "fittest":
             moved = jnp.where(style_leads(fitness, cfg), theta[jnp.argmax(sanitize(fitness))], moved)
         elif cfg.centre_follows == "leader" and leader is not None:
             moved = jnp.where(leader[0], leader[1], moved)
         centre = jnp.where(paired, moved, centre)
-    return direction, centre
+    return direction, centre, stride
 
 
 def ask(key, state: ISLState, cfg: ISLConfig) -> tuple[jax.Array, ISLState]:
@@ -389,10 +418,13 @@ def tell(
         "best_style": best_style(index, state.generation, cfg),
         "nan_count": jnp.sum(~finite).astype(jnp.int32),
     }
-    direction, centre = _pair_memory(state, theta, fitness, cfg, steps, leader)
+    direction, centre, stride = _pair_memory(state, theta, fitness, cfg, steps, leader)
+    if stride is not None:
+        metrics["step_multiplier"] = jnp.exp(stride[0])
     new_state = state.replace(
         direction=direction,
         centre=centre,
+        stride=stride,
         theta=theta,
         fitness=fitness,
         archive=archive,

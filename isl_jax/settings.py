@@ -246,6 +246,11 @@ class Settings:
         "it), leader (after a generation whose tested agent tops the archive, the centre jumps to it) or none "
         "(unset: none, the centre moves by the pairs' estimate alone)", kind="str"
     )
+    centre_strides: int = _field(
+        0, "with --centre-step: the first N learners test strides of 1/2 to 2 times the centre's last step (one start "
+        "state), and the fittest of them sizes its next steps (the log multiplier moves by 0.25 x its log stride); "
+        "0: a fixed step", kind="int",
+    )
     pair_starts: bool | None = _field(
         None, "with --centre-step or --pair-step and common keys: each antithetic imitation pair meets a start "
         "state of its own (its two agents the same one) instead of one start state for the whole generation "
@@ -560,7 +565,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "test_centre": False, "centre_follows": "none", "pair_starts": False, "pair_std": "all",
                        "alpha_schedule": "cos_p2",
                        "pair_std_late": "", "pair_std_from": 0.0, "pair_starts_share": 1.0,
-                       "pair_drop_early": 0, "symmetry": "none"}
+                       "pair_drop_early": 0, "symmetry": "none", "centre_strides": 0}
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

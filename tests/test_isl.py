@@ -599,7 +599,45 @@ def test_centre_follows_the_leader_jumps_to_a_tested_agent_that_tops_the_archive
     assert seen == {"topped", "not"}
 
 
+def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_next():
+    """With centre_strides the first learners stand at the last centre plus 1/2 .. 2 times its last step (stride 1
+    is the centre itself), and the log multiplier of the next step moves by STRIDE_RATE x the fittest one's log
+    stride; the sampling and first style generations leave the multiplier at 1."""
+    from isl_jax.config import STRIDE_RATE
+
+    cfg = _cfg(pop_size=12, split=(4, 6, 2), centre_step=0.7, centre_strides=3, imitate_noise="absolute",
+               imitate_low=-0.1, imitate_high=0.1, p_full=1.0, clip=100.0)
+    step = jax.jit(isl.step, static_argnums=(2, 3))
+    assert isl.init(jax.random.key(0), D, cfg.replace(centre_strides=0)).stride is None  # no leaf when off
+    np.testing.assert_allclose(isl_core.strides(cfg), [0.5, 1.0, 2.0])
+    state = isl.init(jax.random.key(0), D, cfg)
+    for key in (1, 2):  # sampling, then the centre's first move (from the leader)
+        followed = isl.followed(state, cfg)
+        state, metrics = step(jax.random.key(key), state, sphere, cfg)
+        assert float(metrics["step_multiplier"]) == 1.0
+    np.testing.assert_allclose(state.stride[1], state.centre - followed, rtol=1e-5, atol=1e-6)
+    seen = set()
+    for key in range(3, 30):
+        last_centre, last_step, log_m = state.centre - state.stride[1], state.stride[1], float(state.stride[0])
+        followed = isl.followed(state, cfg)
+        state, metrics = step(jax.random.key(key), state, sphere, cfg)
+        np.testing.assert_allclose(state.theta[:3], last_centre + jnp.array([0.5, 1.0, 2.0])[:, None] * last_step,
+                                   rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(state.theta[1], followed, rtol=1e-5, atol=1e-5)  # stride 1: the centre itself
+        k = int(jnp.argmax(state.fitness[:3]))
+        seen.add(k)
+        expected = log_m + STRIDE_RATE * np.log([0.5, 1.0, 2.0][k])
+        assert float(state.stride[0]) == pytest.approx(expected, abs=1e-5)
+        assert float(metrics["step_multiplier"]) == pytest.approx(np.exp(expected), rel=1e-5)
+        estimate = isl.styles.pair_direction(state.theta[4:10], state.fitness[4:10], top=0)
+        np.testing.assert_allclose(state.centre, followed + np.exp(expected) * 0.7 * estimate, rtol=1e-4, atol=1e-5)
+    assert len(seen) >= 2  # the multiplier moved both ways or held
+
+
 @pytest.mark.parametrize(("kw", "match"), [
+    ({"centre_strides": 3}, "centre_strides sizes the step of the centre that --centre-step moves"),
+    ({"centre_step": 1.0, "split": (4, 4, 2), "centre_strides": 1}, "centre_strides must be 0 or an int >= 2"),
+    ({"centre_step": 1.0, "split": (4, 4, 2), "centre_strides": 5}, "centre_strides 5 tests strides with learners"),
     ({"centre_follows": "leader"}, "centre_follows moves the centre that --centre-step keeps: it needs centre_step"),
     ({"centre_step": 1.0, "split": (4, 4, 2), "centre_follows": True}, "centre_follows must be one of none, fittest"),
     ({"centre_step": -1.0}, "centre_step must be a finite number >= 0"),
