@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 from benchmarks import seeds as report
+from isl_jax.settings import retired_used
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -81,6 +82,11 @@ VARIANTS = {
     "strides-5-p66-step-0.222": {"centre_strides": 5, "split": "5,60,1", "centre_step": 0.222},
     "step-0.4": {"centre_step": 0.4},
     "step-0.222": {"centre_step": 0.222},
+    # ... and with three times the entry's step (walker2d 3.6, halfcheetah 2).
+    "strides-5-step-3.6": {"centre_strides": 5, "split": "5,76,1", "centre_step": 3.6},
+    "strides-5-p66-step-2": {"centre_strides": 5, "split": "5,60,1", "centre_step": 2.0},
+    "step-3.6": {"centre_step": 3.6},
+    "step-2": {"centre_step": 2.0},
     "no-styles-80": {"pop": 80, "split": "0,80,0"},
     "no-styles-64": {"pop": 64, "split": "0,64,0"},
     # The default before the learning style took the ranked agents and imitation a narrow range.
@@ -787,6 +793,13 @@ VARIANTS.update({f"{_ANT_PS}-{suffix}": {**VARIANTS[_ANT_PS], **change} for suff
 # 2,334, 2,078, 2,230, 2,207; forward 1,503, survive 852, ctrl -170) against 1,911: ant's entry now.
 
 
+# The variants of settings removed since (``settings.RETIRED``): their cells stay in the results files and the docs
+# above tell what they gave; they no longer run.
+_ORDER = {name: i for i, name in enumerate(VARIANTS)}  # the order the variants were added, the retired ones too
+RETIRED_VARIANTS = {name: v for name, v in VARIANTS.items() if retired_used(v)}
+VARIANTS = {name: v for name, v in VARIANTS.items() if name not in RETIRED_VARIANTS}
+
+
 def budget(task: str) -> int:
     """A task's budget: the paper's (``envs.SPECS``, the table the CLI and Table 1 read)."""
     import envs
@@ -909,10 +922,8 @@ RECORDED_SETTINGS = (
     "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
-    "reward_shift_end", "action_std", "final_select", "train_horizon", "leaders", "beta",
-    "fall_penalty", "pair_step", "pair_agents", "pair_momentum", "centre_step", "pair_top", "clock",
-    "train_horizon_end", "test_centre", "centre_follows", "centre_strides", "pair_starts", "pair_std", "alpha_schedule", "alpha_min",
-    "train_horizon_from", "pair_std_late", "pair_std_from", "pair_starts_share", "pair_drop_early", "symmetry",
+    "final_select", "train_horizon", "beta", "centre_step", "pair_top", "clock", "test_centre", "centre_follows",
+    "centre_strides", "pair_starts", "pair_std", "alpha_schedule", "alpha_min", "symmetry",
 )
 
 
@@ -1111,7 +1122,7 @@ def table(results) -> str:
              "| other | fresh eval (100 ep./seed) | reward terms, length | archived best | env steps | wall min "
              "| device |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    order = {name: i for i, name in enumerate(VARIANTS)}
+    order = _ORDER
     for task, cells in results.get("cells", {}).items():
         for variant, c in sorted(cells.items(), key=lambda kv: order.get(kv[0], len(order))):
             fe, st = c["final_eval"], c["settings"]
@@ -1166,10 +1177,12 @@ def ran_settings(task: str, ran: dict, options: list) -> bool:
 
 
 def run_settings(task: str, st: dict):
-    """A record's settings read as its run folder's (a setting it does not list: what such a run used)."""
-    from isl_jax.settings import Settings
+    """A record's settings read as its run folder's (a setting it does not list: what such a run used; a
+    removed one, ``settings.RETIRED``, left out: ``retired_used`` tells whether the record ran one)."""
+    from isl_jax.settings import RETIRED, Settings
 
-    return Settings.from_run({**{k: v for k, v in st.items() if v is not None}, "env": task}).resolved()
+    kept = {k: v for k, v in st.items() if v is not None and k not in RETIRED}
+    return Settings.from_run({**kept, "env": task}).resolved()
 
 
 def locomotion_summary(results: dict, seeds: int = 5, best: int | None = 3) -> str:
@@ -1180,7 +1193,7 @@ def locomotion_summary(results: dict, seeds: int = 5, best: int | None = 3) -> s
     terms were recorded)."""
     lines = ["| task | cell | settings (beyond the `default` preset's base) | fresh eval (100 ep./seed, 5 seeds) "
              "| moving term | healthy / survive term (1 a step upright) |", "|---|---|---|---|---|---|"]
-    order = {name: i for i, name in enumerate(VARIANTS)}
+    order = _ORDER
     for task in LOCOMOTION:
         full = {}
         for variant, c in results.get("cells", {}).get(task, {}).items():
@@ -1276,6 +1289,12 @@ def main(argv=None) -> int:
     variants = [v for v in args.variants.split(",") if v]
     import envs
 
+    retired = [v for v in variants if v in RETIRED_VARIANTS]
+    if retired:
+        removed = sorted({k for v in retired for k in retired_used(RETIRED_VARIANTS[v])})
+        print(f"ablation: error: {', '.join(retired)} used settings removed since ({', '.join(removed)}): their "
+              "cells stay in the results files", file=sys.stderr)
+        return 2
     unknown = [v for v in variants if v not in VARIANTS] + [t for t in tasks if t not in envs.SPECS]
     if unknown:
         print(f"ablation: error: unknown task or variant: {', '.join(unknown)}", file=sys.stderr)

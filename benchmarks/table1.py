@@ -170,6 +170,10 @@ def ran_column_settings(task: str, algo: str, rec: dict, quick: bool = False) ->
     as they stand today."""
     # The record's settings read as a run folder's: a setting an older record does not list is
     # what a run folder of that time resumes with, the rest of its preset filled in.
+    from isl_jax.settings import retired_used
+
+    if retired_used(rec.get("settings", {})):
+        return False
     ran = ablation.run_settings(task, rec.get("settings", {}))
     wanted = _column_settings(task, algo, quick)
     # A preset only fills the other settings: those are compared.
@@ -225,7 +229,7 @@ def ars_rollout(rcfg, hp: dict):
     whole episodes (ISL's training horizon is ISL's, not ARS's protocol) and, as ARS runs, each rollout
     from a start state of its own."""
     return rcfg.replace(hidden=(), param="plain", output_gain=1.0, normalize_obs=True, noise="none",
-                        reward_shift=hp["reward_shift"], train_horizon=0, train_horizon_end=0, common_keys=False)
+                        reward_shift=hp["reward_shift"], train_horizon=0, common_keys=False)
 
 
 def ars_plus_rollout(rcfg, hp: dict, settings):
@@ -262,8 +266,6 @@ def _pop_setup(task, algo, budget, seeds, quick):
     # ISL's default policy and rollout (its clock too), one training episode per agent; ARS its own policy (linear,
     # from zeros, normalised observations, deterministic) and training shift, in the same rollout.
     rcfg = settings.rollout_config().replace(episodes=1)
-    if rcfg.reward_shift_end is not None:
-        raise ValueError(f"{task}: EA, OpenES and ARS take a constant training shift, not a scheduled one")
     hp = ars_hparams(task, quick) if algo in ("ARS", "ARS+") else None
     if algo == "ARS":
         rcfg = ars_rollout(rcfg, hp)
@@ -303,9 +305,7 @@ def _pop_setup(task, algo, budget, seeds, quick):
         active = c["steps"] < budget
         # A seed past its budget plays no episode: vmapped beside it, the others' early exit then
         # waits only for their own episodes (their numbers are the same either way).
-        # ISL's moving horizon (``--train-horizon-end``), at this seed's budget progress, as ISL's runs have it.
-        limit = {"limit": rollout.horizon_at(rcfg, c["steps"] / budget)} if rcfg.train_horizon_end else {}
-        out = fit(k_eval, x, obs_stats=c["stats"] if rcfg.normalize_obs else None, skip=~active, **limit)
+        out = fit(k_eval, x, obs_stats=c["stats"] if rcfg.normalize_obs else None, skip=~active)
         returns, used = out[0], out[1]
         stats = normalizer.merge(c["stats"], out[2]) if rcfg.normalize_obs else c["stats"]  # (unused then)
         returns = jnp.where(jnp.isfinite(returns), returns, -jnp.inf)

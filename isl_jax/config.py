@@ -84,24 +84,10 @@ class ISLConfig:
     # best + U(a, b) * the RMS of best's layer, the same size of change spread over every element;
     # "absolute", best + U(a, b), one size for every element (ARS's fixed exploration noise).
     imitate_noise: str = "relative"
-    # Whom the styles follow: the mean of the archive's top ``leaders`` agents (its finite entries
-    # among them). 1: the archive's best (the paper). More: a (mu + lambda) evolution strategy's
-    # recombination, so one lucky test score moves the population by 1/leaders of the way only.
-    leaders: int = 1
-    # A step along the direction the last generation's imitators measured: with ``pair_step > 0``
-    # imitation draws antithetic pairs (best * (1 + u) and best * (1 - u)), and the last
-    # ``pair_agents`` learners of the next generation are ``best + j * pair_step * g``, j = 1 ..
-    # pair_agents, where g is the pairs' ARS estimate (``styles.pair_direction``): each social step
-    # follows what the group's differences say, not one agent's luck. 0: off (the paper).
-    pair_step: float = 0.0
-    pair_agents: int = 1
-    # With ``pair_step``: g is a running average over generations instead of the last one's estimate,
-    # ``g <- m g + (1 - m) estimate`` (0: the last generation's alone). Kept in ``ISLState.direction``.
-    pair_momentum: float = 0.0
     # The styles follow a centre instead of the archive's best: the imitators are antithetic pairs about
-    # it and, after every style generation, it moves by ``centre_step * g`` (g the pairs' estimate, or its
-    # running average with ``pair_momentum``): ARS's update (Mania et al. 2018) as the group's own move,
-    # so the agent everyone follows changes by what all pairs measured, never by one lucky episode. It
+    # it and, after every style generation, it moves by ``centre_step * g`` (g the pairs' estimate): ARS's update
+    # (Mania et al. 2018) as the group's own move, so the agent everyone follows changes by what all pairs
+    # measured, never by one lucky episode. It
     # starts at the archive's best of the sampling generations; the archive and the returned policy are
     # as without it. Kept in ``ISLState.centre``. 0: off (the paper).
     centre_step: float = 0.0
@@ -123,15 +109,6 @@ class ISLConfig:
     # differences), which leaves out how the pairs' start states differ (``Settings.pair_starts``): the step
     # is then the same whether the pairs share one start state or each meets its own.
     pair_std: str = "all"
-    # From budget progress ``pair_std_from`` on, the pairs' estimate divides by this spread instead ("": no
-    # switch): e.g. ranks while the gait forms (a faller weighs one rank span), the raw fitnesses after (a
-    # fall weighs what it costs).
-    pair_std_late: str = ""
-    pair_std_from: float = 0.0
-    # With ``centre_step``: a pair one of whose agents' training episodes the task ended before this many
-    # steps counts zero in the estimate, which divides by the pairs that count (0: every pair counts). On ant
-    # some resets throw the body whatever a policy does, and which agent of a pair a throw spares is chance.
-    pair_drop_early: int = 0
     # With ``centre_step``: the first ``centre_strides`` learners are the learning style's test of the
     # centre's step size. In each style generation after the first, learner k stands at the last centre plus
     # ``s_k`` times the centre's last step (``s_k`` spaced geometrically from 1/2 to 2; stride 1 is the centre
@@ -194,16 +171,6 @@ class ISLConfig:
             raise ConfigError("paired_shift=False changes how paired tests re-score the archive: it needs paired_tests")
         if self.pair_std not in PAIR_STDS:
             raise ConfigError(f"pair_std must be one of {', '.join(PAIR_STDS)}, got {self.pair_std!r}")
-        if self.pair_std_late and self.pair_std_late not in PAIR_STDS:
-            raise ConfigError(f"pair_std_late must be one of {', '.join(PAIR_STDS)}, got {self.pair_std_late!r}")
-        start = self.pair_std_from
-        if isinstance(start, bool) or not isinstance(start, (int, float)) or not 0.0 <= start < 1.0:
-            raise ConfigError(f"pair_std_from must be a number in [0, 1), got {start!r}")
-        if bool(self.pair_std_late) != (start > 0):
-            raise ConfigError("pair_std_late and pair_std_from go together: the spread from that share of the "
-                              "budget on")
-        if self.pair_drop_early and not self.centre_step:
-            raise ConfigError("pair_drop_early leaves pairs out of the centre's estimate: it needs centre_step > 0")
         if self.test_centre and not self.centre_step:
             raise ConfigError("test_centre tests the centre that --centre-step moves: it needs centre_step > 0")
         strides = self.centre_strides
@@ -223,13 +190,10 @@ class ISLConfig:
             raise ConfigError("test_centre tests this generation's centre: it does not work with test_overlap")
         if self.paired_tests and self.test_overlap:
             raise ConfigError("paired_tests needs the tests in a call of their own: it does not work with test_overlap")
-        for name in ("test_episodes", "init_generations", "max_env_steps", "archive_size", "leaders"):
+        for name in ("test_episodes", "init_generations", "max_env_steps", "archive_size"):
             value = getattr(self, name)
             if not _is_int(value) or value <= 0:
                 raise ConfigError(f"{name} must be a positive integer, got {value!r}")
-        if _is_int(self.leaders) and _is_int(self.archive_size) and self.leaders > self.archive_size:
-            raise ConfigError(f"leaders ({self.leaders}) must be <= archive_size ({self.archive_size}): the leader is "
-                              "the mean of the archive's top entries")
         if self.train_env_steps is not None and (not _is_int(self.train_env_steps)
                                                  or not 0 < self.train_env_steps <= self.max_env_steps):
             raise ConfigError(f"train_env_steps must be an integer in (0, max_env_steps], got {self.train_env_steps!r}")
@@ -258,40 +222,25 @@ class ISLConfig:
         return counts
 
     def _check_pairs(self, counts: tuple) -> None:
-        """The pair-step options: their ranges, and a split they can run with."""
-        if not isinstance(self.pair_step, (int, float)) or isinstance(self.pair_step, bool) or not (
-                math.isfinite(self.pair_step) and self.pair_step >= 0):
-            raise ConfigError(f"pair_step must be a finite number >= 0, got {self.pair_step!r}")
-        if not isinstance(self.pair_momentum, (int, float)) or isinstance(self.pair_momentum, bool) or not (
-                0 <= self.pair_momentum < 1):
-            raise ConfigError(f"pair_momentum must lie in [0, 1), got {self.pair_momentum!r}")
+        """The centre's options: their ranges, and a split they can run with."""
         if not isinstance(self.centre_step, (int, float)) or isinstance(self.centre_step, bool) or not (
                 math.isfinite(self.centre_step) and self.centre_step >= 0):
             raise ConfigError(f"centre_step must be a finite number >= 0, got {self.centre_step!r}")
         pairs = self.pairs
-        if self.pair_momentum and not pairs:
-            raise ConfigError("pair_momentum averages the pairs' estimates: it needs pair_step or centre_step > 0")
-        for name in ("pair_top", "pair_drop_early"):
-            if not _is_int(getattr(self, name)) or getattr(self, name) < 0:
-                raise ConfigError(f"{name} must be an integer >= 0, got {getattr(self, name)!r}")
+        if not _is_int(self.pair_top) or self.pair_top < 0:
+            raise ConfigError(f"pair_top must be an integer >= 0, got {self.pair_top!r}")
         if self.pair_top and not pairs:
-            raise ConfigError("pair_top picks among the imitation pairs: it needs pair_step or centre_step > 0")
+            raise ConfigError("pair_top picks among the imitation pairs: it needs centre_step > 0")
         if pairs and self.pair_top > counts[1] // 2:
             raise ConfigError(f"pair_top ({self.pair_top}) must be <= the pairs' count ({counts[1] // 2})")
-        if not _is_int(self.pair_agents) or self.pair_agents <= 0:
-            raise ConfigError(f"pair_agents must be a positive integer, got {self.pair_agents!r}")
         if pairs and (counts[1] < 2 or counts[1] % 2):
-            name = "pair_step" if self.pair_step > 0 else "centre_step"
-            raise ConfigError(f"{name} draws the imitators in pairs: their count must be even and >= 2, "
+            raise ConfigError(f"centre_step draws the imitators in pairs: their count must be even and >= 2, "
                               f"got {counts[1]}")
-        if self.pair_step > 0 and self.pair_agents > counts[0]:
-            raise ConfigError(f"pair_agents ({self.pair_agents}) must be <= the learners' count ({counts[0]}): "
-                              "they take the last learners' places")
 
     @property
     def pairs(self) -> bool:
-        """Whether imitation draws antithetic pairs (``pair_step`` or ``centre_step``)."""
-        return self.pair_step > 0 or self.centre_step > 0
+        """Whether imitation draws antithetic pairs (``centre_step``)."""
+        return self.centre_step > 0
 
     @property
     def training_steps(self) -> int:

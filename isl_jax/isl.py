@@ -20,8 +20,8 @@ from isl_jax.count import Count
 from isl_jax.levy import alpha_schedule
 
 # Which style produced an agent (the "best_style" metric).
-STYLE_INIT, STYLE_LEARN, STYLE_IMITATE, STYLE_SELF_STUDY, STYLE_PAIR_STEP = -1, 0, 1, 2, 3
-STYLE_NAMES = {-1: "init", 0: "learn", 1: "imitate", 2: "self_study", 3: "pair_step"}
+STYLE_INIT, STYLE_LEARN, STYLE_IMITATE, STYLE_SELF_STUDY = -1, 0, 1, 2
+STYLE_NAMES = {-1: "init", 0: "learn", 1: "imitate", 2: "self_study"}
 
 FitnessFn = Callable[[jax.Array, jax.Array], tuple[jax.Array, jax.Array]]
 
@@ -62,10 +62,8 @@ class ISLState:
     pending: jax.Array  # [D]: the last generation's best by training fitness
     has_pending: jax.Array  # bool: ``pending`` is set (and, with test_overlap, not yet tested)
     layer_sizes: tuple = struct.field(pytree_node=False, default=())
-    # With ``cfg.pair_momentum``: the running average of the pairs' estimates ``[D]``; None otherwise
-    # (no leaf, so a state without it has the tree it always had).
-    direction: jax.Array | None = None
-    # With ``cfg.centre_step``: the agent the styles follow ``[D]`` (see ``followed``); None otherwise.
+    # With ``cfg.centre_step``: the agent the styles follow ``[D]`` (see ``followed``); None otherwise (no leaf,
+    # so a state without it has the tree it always had).
     centre: jax.Array | None = None
     # With ``cfg.centre_strides``: ``(log step multiplier, the centre's last step [D])``; None otherwise.
     stride: tuple | None = None
@@ -103,7 +101,6 @@ def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
         pending=jnp.zeros((dim,)),
         has_pending=jnp.zeros((), bool),
         layer_sizes=layer_sizes,
-        direction=jnp.zeros((dim,)) if cfg.pair_momentum else None,
         centre=jnp.zeros((dim,)) if cfg.centre_step else None,
         stride=(jnp.zeros(()), jnp.zeros((dim,))) if cfg.centre_strides else None,
     )
@@ -125,17 +122,10 @@ def _sample_initial(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
 
 
 def leader(state: ISLState, cfg: ISLConfig) -> jax.Array:
-    """The agent the styles follow: the archive's best, or with ``cfg.leaders > 1`` the mean of
-    its top ``leaders`` finite entries. An empty archive (every test so far non-finite, or with
-    test_overlap nothing tested yet) falls back on the last generation's best by training fitness."""
+    """The agent the styles follow: the archive's best. An empty archive (every test so far non-finite, or
+    with test_overlap nothing tested yet) falls back on the last generation's best by training fitness."""
     archive = state.archive
-    if cfg.leaders == 1:
-        top = archive.best
-    else:
-        finite = jnp.isfinite(archive.test_fitness[: cfg.leaders])
-        weights = finite / jnp.maximum(finite.sum(), 1)
-        top = weights @ jnp.where(finite[:, None], archive.theta[: cfg.leaders], 0.0)
-    return jnp.where(jnp.isfinite(archive.best_test_fitness), top, state.pending)
+    return jnp.where(jnp.isfinite(archive.best_test_fitness), archive.best, state.pending)
 
 
 def followed(state: ISLState, cfg: ISLConfig) -> jax.Array:
@@ -182,14 +172,6 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     # re-seed it with the imitation rule instead.
     is_best = jnp.all(learners == best, axis=1, keepdims=True)
     learned = jnp.where(is_best, imitate(k_reseed, best, n_learn), learned)
-    if cfg.pair_step > 0:  # the last learners step along the last generation's pairs (after the first style generation)
-        direction = (_pair_estimate(state.theta, state.fitness, cfg, progress(state, cfg)) if state.direction is None
-                     else state.direction)
-        strides = cfg.pair_step * jnp.arange(1, cfg.pair_agents + 1, dtype=best.dtype)
-        stepped = best + strides[:, None] * direction
-        has_pairs = state.generation > cfg.init_generations
-        learned = learned.at[n_learn - cfg.pair_agents:].set(
-            jnp.where(has_pairs, stepped, learned[n_learn - cfg.pair_agents:]))
     if cfg.centre_strides:  # after the centre's first move
         n = cfg.centre_strides
         learned = learned.at[:n].set(
@@ -204,46 +186,32 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     return styles.clamp(new, best, state.layer_sizes, cfg.clip)
 
 
-def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, p=0.0, steps=None) -> jax.Array:
-    """The ascent direction measured by a generation's imitation pairs (``styles.pair_direction``), its
-    spread ``cfg.pair_std`` (with ``cfg.pair_std_late``: that one from budget progress ``pair_std_from``).
-    With ``cfg.pair_drop_early``, ``steps: [P]`` (the agents' training steps) leave out the pairs with an
-    agent that the task ended before that many steps."""
+def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
+    """The ascent direction measured by a generation's imitation pairs (``styles.pair_direction``), divided
+    by the spread ``cfg.pair_std``."""
     n_learn, n_imitate, _ = cfg.split
     rows = slice(n_learn, n_learn + n_imitate)
-    f = sanitize(fitness[rows])
-    keep = None
-    if cfg.pair_drop_early:
-        early = steps[rows] < cfg.pair_drop_early
-        keep = ~(early[: n_imitate // 2] | early[n_imitate // 2:])
-    estimate = styles.pair_direction(theta[rows], f, cfg.pair_top, cfg.pair_std, keep)
-    if cfg.pair_std_late:
-        late = styles.pair_direction(theta[rows], f, cfg.pair_top, cfg.pair_std_late, keep)
-        estimate = jnp.where(jnp.asarray(p) >= cfg.pair_std_from, late, estimate)
-    return estimate
+    return styles.pair_direction(theta[rows], sanitize(fitness[rows]), cfg.pair_top, cfg.pair_std)
 
 
-def pair_groups(cfg: ISLConfig, share: float = 1.0) -> tuple:
+def pair_groups(cfg: ISLConfig) -> tuple:
     """Each row's start-state group in a generation (``RolloutConfig.key_groups``, ``--pair-starts``):
     imitation pair j (rows ``n_learn + j`` and ``n_learn + j + m``, as ``imitate(antithetic=True)``
-    lays them out) is group j + 1; the learners and self-study agents share group 0. ``share`` < 1: only
-    the last ``round(share * m)`` pairs get groups of their own, the others join group 0."""
+    lays them out) is group j + 1; the learners and self-study agents share group 0."""
     if not cfg.pairs:
-        raise ConfigError("pair groups need antithetic imitation pairs: pair_step > 0 or centre_step > 0")
+        raise ConfigError("pair groups need antithetic imitation pairs: centre_step > 0")
     n_learn, n_imitate, n_self = cfg.split
-    m = n_imitate // 2
-    own = round(share * m)
-    pairs = (0,) * (m - own) + tuple(range(1, own + 1))
+    pairs = tuple(range(1, n_imitate // 2 + 1))
     return (0,) * n_learn + pairs + pairs + (0,) * n_self
 
 
-def test_agent(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, steps=None) -> jax.Array:
+def test_agent(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
     """The agent a generation tests for the archive: its fittest by training fitness, or with
-    ``cfg.test_centre`` after a style generation the centre as it moved after it (``_pair_memory``)."""
+    ``cfg.test_centre`` after a style generation the centre as it moved after it (``_centre_after``)."""
     fittest = theta[jnp.argmax(sanitize(fitness))]
     if not cfg.test_centre:
         return fittest
-    _, centre, _ = _pair_memory(state, theta, fitness, cfg, steps)
+    centre, _ = _centre_after(state, theta, fitness, cfg)
     return jnp.where(state.generation >= cfg.init_generations, centre, fittest)
 
 
@@ -255,37 +223,31 @@ def style_leads(fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
     return (i < n_learn) | (i >= n_learn + n_imitate)
 
 
-def _pair_memory(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, steps=None, leader=None):
-    """``(direction, centre)`` after a generation: its pairs' estimate joins the running average
-    (``pair_momentum``) and the centre they stood about moves along it (``centre_step``); both as they
-    were after a sampling generation, and None where their option is off. ``leader``: (whether the tested
-    agent topped the archive, that agent), for ``centre_follows="leader"``."""
-    direction, centre = state.direction, state.centre
-    if direction is None and centre is None:
-        return direction, centre, None
+def _centre_after(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, leader=None):
+    """``(centre, stride)`` after a generation: the centre the pairs stood about moves along their estimate
+    (``centre_step``, times the stride learners' multiplier with ``centre_strides``); both as they were after
+    a sampling generation, and None where their option is off. ``leader``: (whether the tested agent topped
+    the archive, that agent), for ``centre_follows="leader"``."""
+    centre, stride = state.centre, state.stride
+    if centre is None:
+        return centre, stride
     paired = state.generation >= cfg.init_generations  # a style generation: its imitators were pairs
-    estimate = _pair_estimate(theta, fitness, cfg, progress(state, cfg), steps)
-    if direction is not None:
-        direction = jnp.where(paired, cfg.pair_momentum * direction + (1 - cfg.pair_momentum) * estimate, direction)
-    stride = state.stride
-    if centre is not None:
-        step = cfg.centre_step * (estimate if direction is None else direction)
-        if stride is not None:
-            log_m = stride[0]
-            # The fittest stride of a generation that tested them (after the centre's first move) moves it.
-            k = jnp.argmax(sanitize(fitness[: cfg.centre_strides]))
-            low, high = jnp.log(STRIDE_RANGE[0]), jnp.log(STRIDE_RANGE[1])
-            tuned = jnp.clip(log_m + STRIDE_RATE * jnp.log(strides(cfg)[k]), low, high)
-            log_m = jnp.where(state.generation > cfg.init_generations, tuned, log_m)
-            step = jnp.exp(log_m) * step
-            stride = (jnp.where(paired, log_m, stride[0]), jnp.where(paired, step, stride[1]))
-        moved = followed(state, cfg) + step
-        if cfg.centre_follows == "fittest":
-            moved = jnp.where(style_leads(fitness, cfg), theta[jnp.argmax(sanitize(fitness))], moved)
-        elif cfg.centre_follows == "leader" and leader is not None:
-            moved = jnp.where(leader[0], leader[1], moved)
-        centre = jnp.where(paired, moved, centre)
-    return direction, centre, stride
+    step = cfg.centre_step * _pair_estimate(theta, fitness, cfg)
+    if stride is not None:
+        log_m = stride[0]
+        # The fittest stride of a generation that tested them (after the centre's first move) moves it.
+        k = jnp.argmax(sanitize(fitness[: cfg.centre_strides]))
+        low, high = jnp.log(STRIDE_RANGE[0]), jnp.log(STRIDE_RANGE[1])
+        tuned = jnp.clip(log_m + STRIDE_RATE * jnp.log(strides(cfg)[k]), low, high)
+        log_m = jnp.where(state.generation > cfg.init_generations, tuned, log_m)
+        step = jnp.exp(log_m) * step
+        stride = (jnp.where(paired, log_m, stride[0]), jnp.where(paired, step, stride[1]))
+    moved = followed(state, cfg) + step
+    if cfg.centre_follows == "fittest":
+        moved = jnp.where(style_leads(fitness, cfg), theta[jnp.argmax(sanitize(fitness))], moved)
+    elif cfg.centre_follows == "leader" and leader is not None:
+        moved = jnp.where(leader[0], leader[1], moved)
+    return jnp.where(paired, moved, centre), stride
 
 
 def ask(key, state: ISLState, cfg: ISLConfig) -> tuple[jax.Array, ISLState]:
@@ -308,9 +270,6 @@ def best_style(index: jax.Array, generation: jax.Array, cfg: ISLConfig) -> jax.A
         STYLE_LEARN,
         jnp.where(index < n_learn + n_imitate, STYLE_IMITATE, STYLE_SELF_STUDY),
     )
-    if cfg.pair_step > 0:
-        stepped = (index >= n_learn - cfg.pair_agents) & (index < n_learn) & (generation > cfg.init_generations)
-        style = jnp.where(stepped, STYLE_PAIR_STEP, style)
     return jnp.where(generation < cfg.init_generations, STYLE_INIT, style).astype(jnp.int32)
 
 
@@ -418,11 +377,10 @@ def tell(
         "best_style": best_style(index, state.generation, cfg),
         "nan_count": jnp.sum(~finite).astype(jnp.int32),
     }
-    direction, centre, stride = _pair_memory(state, theta, fitness, cfg, steps, leader)
+    centre, stride = _centre_after(state, theta, fitness, cfg, leader)
     if stride is not None:
         metrics["step_multiplier"] = jnp.exp(stride[0])
     new_state = state.replace(
-        direction=direction,
         centre=centre,
         stride=stride,
         theta=theta,
@@ -473,7 +431,7 @@ def step(
     else:
         out = fitness_fn(k_eval, theta)
         fitness, steps = out[0], out[1]
-        best = test_agent(state, theta, fitness, cfg, steps)
+        best = test_agent(state, theta, fitness, cfg)
         test_fn = fitness_fn if test_fn is None else test_fn
         if cfg.paired_tests:
             # One batched call, the key shared by both halves: episode i of the newcomer and of the

@@ -205,12 +205,7 @@ def finish(job: Job, carry, stopped: str) -> dict:
     )
     outputs.plot_curve(job.run_dir / "metrics.jsonl", job.run_dir / "curve.png", f"ISL on {settings.env}")
     rcfg = trainer.rollout_cfg
-    shift = rcfg.reward_shift
-    if rcfg.reward_shift_end is not None:
-        shift = (f"{rcfg.reward_shift:g} moving to {rcfg.reward_shift_end:g} over the budget, as it stood when the "
-                 "score was tested")
-    elif shift:
-        shift = f"{shift:g}"
+    shift = f"{rcfg.reward_shift:g}" if rcfg.reward_shift else rcfg.reward_shift
     summary = {
         "env": settings.env,
         "jit_seconds": job.jit_seconds,
@@ -221,11 +216,7 @@ def finish(job: Job, carry, stopped: str) -> dict:
         "final_eval": run_final_evaluation(trainer, carry, settings),
         "best_test_return": [float(x) for x in host(carry.isl.archive.test_fitness[:, 0])],
         "best_test_return_note": "the archive's score of each seed's returned policy (its own test episodes"
-        + (f"; shaped: the reward less {shift} a step" if shift else "")
-        + (f"; shaped: {rcfg.fall_penalty:g} less for an episode that fell" if rcfg.fall_penalty else "")
-        + (f"; over episodes of {rcfg.train_horizon or rcfg.episode_length} steps moving to {rcfg.train_horizon_end} "
-           + (f"from {rcfg.train_horizon_from:.0%} of " if rcfg.train_horizon_from else "over ")
-           + "the budget, as they stood when it was tested" if rcfg.train_horizon_end else "") + ")",
+        + (f"; shaped: the reward less {shift} a step" if shift else "") + ")",
         **({} if job.selection is None else {
             "best_test_return_note": f"each seed's returned policy's mean over the final selection's "
             f"{job.selection['episodes']} episodes (the task's own reward)",

@@ -41,10 +41,6 @@ def metric_rows(metrics: dict, wall_time: float) -> list[dict]:
     for g, s in zip(*np.nonzero(m["active"]), strict=True):
         row = {"seed": int(s), "generation": int(m["generation"][g, s])}
         row.update({k: _clean(m[k][g, s]) for k in METRIC_KEYS})
-        if "reward_shift" in m:  # a scheduled shift (``RolloutConfig.reward_shift_end``)
-            row["reward_shift"] = round(float(m["reward_shift"][g, s]), 6)
-        if "train_horizon" in m:  # a horizon that moves (``RolloutConfig.train_horizon_end``)
-            row["train_horizon"] = int(m["train_horizon"][g, s])
         if "step_multiplier" in m:  # the centre's step size, sized by its stride learners (``--centre-strides``)
             row["step_multiplier"] = round(float(m["step_multiplier"][g, s]), 6)
         row["best_style"] = STYLE_NAMES[int(m["best_style"][g, s])]

@@ -16,9 +16,7 @@ Two choices the paper leaves open are options here:
   a per-layer initial scale that the search keeps for ever.
 - ``noise``: the training episodes' action noise. ``"state"``: the log-variance head of the
   paper; ``"bounded"``: that head squashed to a standard deviation in [NOISE_MIN, NOISE_MAX];
-  ``"none"``: no head, training episodes act with the mean too, or with the mean plus a fixed
-  Gaussian of std ``action_std`` (the same for every agent: a policy is then scored by how well it
-  does under perturbed actions, not only on its one deterministic path).
+  ``"none"``: no head, training episodes act with the mean too.
 """
 
 from __future__ import annotations
@@ -85,7 +83,6 @@ class Policy:
     spec: ParamSpec
     observation_size: int
     scales: tuple = ()
-    action_std: float = 0.0  # noise "none": std of the training episodes' fixed action noise
     # ``envs.symmetry.tables``' (obs_perm, obs_sign, act_perm, act_sign), or (): the mean action is
     # (f(x) + P_a f(P_o x)) / 2, so the policy acts on a mirrored state as the mirror of its action.
     symmetry: tuple = ()
@@ -101,7 +98,6 @@ class Policy:
         param="plain",
         hidden_gain=1.0,
         output_gain=1.0,
-        action_std=0.0,
         symmetry=(),
     ):
         if activation not in ACTIVATIONS:
@@ -110,10 +106,6 @@ class Policy:
             raise ValueError(f"unknown noise {noise!r}; valid: {', '.join(NOISES)}")
         if param not in PARAMS:
             raise ValueError(f"unknown param {param!r}; valid: {', '.join(PARAMS)}")
-        if action_std and noise != "none":
-            raise ValueError(f"action_std is the noise of noise 'none'; noise {noise!r} has its own head")
-        if not (np.isfinite(action_std) and action_std >= 0):
-            raise ValueError(f"action_std must be a finite number >= 0, got {action_std}")
         if any(int(h) <= 0 for h in hidden):
             raise ValueError(f"hidden sizes must be positive, got {tuple(hidden)}")
         symmetry = tuple(tuple(t) for t in symmetry)
@@ -126,7 +118,7 @@ class Policy:
         _, spec = flatten(template)
         scales = layer_scales(template, param, hidden_gain, output_gain)
         return cls(module=module, spec=spec, observation_size=observation_size, scales=scales,
-                   action_std=float(action_std), symmetry=symmetry)
+                   symmetry=symmetry)
 
     @classmethod
     def for_env(cls, env, hidden=(64, 64), activation="tanh", **options):
@@ -160,11 +152,10 @@ class Policy:
             mirrored = obs_sign.astype(np.float32) * obs[..., obs_perm]
             other, _ = self.module.apply(params, normalizer.normalize(mirrored, obs_stats))
             mean = 0.5 * (mean + act_sign.astype(np.float32) * other[..., act_perm])
-        if deterministic is True or (logvar is None and not self.action_std):
+        if deterministic is True or logvar is None:
             action = mean
         else:
-            std = self.action_std if logvar is None else jnp.exp(0.5 * logvar)
-            action = mean + std * jax.random.normal(key, mean.shape)
+            action = mean + jnp.exp(0.5 * logvar) * jax.random.normal(key, mean.shape)
             if deterministic is not False:
                 action = jnp.where(deterministic, mean, action)
         return jnp.clip(action, -1.0, 1.0)

@@ -47,8 +47,6 @@ class RolloutConfig:
     hidden_gain: float = 1.0
     output_gain: float = 1.0
     noise: str = "state"
-    # With noise "none": std of a Gaussian added to the training episodes' actions (0: none).
-    action_std: float = 0.0
     # The policy's symmetry (``envs.symmetry.tables``; ``Policy.symmetry``), or (): none.
     symmetry: tuple = ()
     # Selection noise: every agent of a fitness call meets the same episode keys; episodes per agent.
@@ -64,25 +62,9 @@ class RolloutConfig:
     # a policy for standing still. Training and test (selection) episodes are scored so; the
     # final evaluation and every reported return use the task's own reward (``true_reward``).
     reward_shift: float = 0.0
-    # A shift that moves over the run: linearly from ``reward_shift`` at the start of the env-step
-    # budget to ``reward_shift_end`` at its end (``shift_at``); None keeps it constant. The rollout
-    # runs with ``reward_shift``; the trainer takes the rest off each row's return (``reshift``).
-    reward_shift_end: float | None = None
     # Training and test (selection) episodes end after this many steps; 0: ``episode_length``.
     # Reported evaluations (``true_reward``) always run the whole ``episode_length``.
     train_horizon: int = 0
-    # A horizon that moves over the run: training and test episodes end after a number of steps that
-    # moves linearly from the horizon above (``train_horizon``, else ``episode_length``) at the start of
-    # the env-step budget to this at its end (``horizon_at``); 0 keeps it constant. The compiled loop
-    # runs the longer of the two; a generation's episodes stop at its horizon (``play``'s ``limit``).
-    train_horizon_end: int = 0
-    # With ``train_horizon_end``: the share of the budget after which the horizon starts moving (0: from
-    # the start; 0.8: constant for the first 80%, then moving linearly to ``train_horizon_end`` at the end).
-    train_horizon_from: float = 0.0
-    # Training fitness shaping: a training or test episode that the task ends before its horizon (a
-    # fall) scores this much less, so a lunge that falls no longer outscores a gait that keeps going.
-    # Reported returns (``true_reward``) carry no penalty.
-    fall_penalty: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.episode_length, int) or self.episode_length <= 0:
@@ -92,14 +74,6 @@ class RolloutConfig:
                 f"train_horizon must be an integer in [0, episode_length {self.episode_length}], "
                 f"got {self.train_horizon!r}"
             )
-        end = self.train_horizon_end
-        if not isinstance(end, int) or isinstance(end, bool) or not 0 <= end <= self.episode_length:
-            raise ValueError(
-                f"train_horizon_end must be an integer in [0, episode_length {self.episode_length}], got {end!r}"
-            )
-        start = self.train_horizon_from
-        if isinstance(start, bool) or not isinstance(start, (int, float)) or not 0.0 <= start < 1.0:
-            raise ValueError(f"train_horizon_from must be a number in [0, 1), got {start!r}")
         if self.exit_check is not None and (not isinstance(self.exit_check, int) or self.exit_check <= 0):
             raise ValueError(f"exit_check must be a positive integer or None, got {self.exit_check!r}")
         if self.chunk_size is not None and (
@@ -115,15 +89,6 @@ class RolloutConfig:
         ):
             raise ValueError(f"reward_shift must be a finite number, got {self.reward_shift!r}")
         object.__setattr__(self, "reward_shift", float(self.reward_shift))
-        fall = self.fall_penalty
-        if isinstance(fall, bool) or not isinstance(fall, (int, float)) or not 0 <= fall < float("inf"):
-            raise ValueError(f"fall_penalty must be a non-negative finite number, got {fall!r}")
-        object.__setattr__(self, "fall_penalty", float(fall))
-        end = self.reward_shift_end
-        if end is not None:
-            if isinstance(end, bool) or not isinstance(end, (int, float)) or not abs(end) < float("inf"):
-                raise ValueError(f"reward_shift_end must be a finite number or None, got {end!r}")
-            object.__setattr__(self, "reward_shift_end", float(end))
         object.__setattr__(self, "hidden", tuple(self.hidden))
 
     def replace(self, **changes) -> RolloutConfig:
@@ -131,17 +96,15 @@ class RolloutConfig:
 
     @property
     def horizon(self) -> int:
-        """The steps an episode of these settings runs at most (``train_horizon``, else the episode limit;
-        with ``train_horizon_end`` the longer of the two ends)."""
-        return max(self.train_horizon or self.episode_length, self.train_horizon_end)
+        """The steps an episode of these settings runs at most (``train_horizon``, else the episode limit)."""
+        return self.train_horizon or self.episode_length
 
 
 def policy_for(env, cfg: RolloutConfig) -> Policy:
     """The policy an env is evaluated with under ``cfg``."""
     return Policy.for_env(
         env, cfg.hidden, cfg.activation, noise=cfg.noise, param=cfg.param,
-        hidden_gain=cfg.hidden_gain, output_gain=cfg.output_gain, action_std=cfg.action_std,
-        symmetry=cfg.symmetry,
+        hidden_gain=cfg.hidden_gain, output_gain=cfg.output_gain, symmetry=cfg.symmetry,
     )
 
 
@@ -167,7 +130,7 @@ def reward_terms(metrics: dict) -> tuple:
 
 
 def play(key, env, act, length: int, *, exit_check: int | None = None, unroll: int = 1, reward_shift: float = 0.0,
-         terms: bool = False, last_metrics: bool = False, watch=None, trace=None, skip=None, limit=None) -> Episode:
+         terms: bool = False, last_metrics: bool = False, watch=None, trace=None, skip=None) -> Episode:
     """The one episode loop every evaluator runs (training, tests, the final evaluation, replay,
     the benchmarks' baselines). ``k_reset, k_act = split(key)``; the env is reset from ``k_reset``
     and step t acts with ``act(fold_in(k_act, t), obs)``, so the action noise at step t does not
@@ -177,9 +140,7 @@ def play(key, env, act, length: int, *, exit_check: int | None = None, unroll: i
     ``update(acc, obs, alive)`` sees every observation acted on. ``trace(state, action)``: a
     pytree recorded at every step (the whole horizon: not with ``exit_check``). ``skip``: a bool
     scalar; True plays no step (return 0, steps 0): with ``exit_check`` a vmapped batch's loop
-    then waits only for the episodes that are played. ``limit``: an int scalar (traced) <= ``length``,
-    the episode ends after that many steps (the loop still compiles ``length``; with ``exit_check``
-    it stops at the first block boundary past the limit)."""
+    then waits only for the episodes that are played."""
     k_reset, k_act = jax.random.split(key)
     state = start = env.reset(k_reset)
     blocked = exit_check is not None and exit_check < length
@@ -194,8 +155,6 @@ def play(key, env, act, length: int, *, exit_check: int | None = None, unroll: i
         alive = ~done
         if blocked:  # the last block may overrun the episode limit
             alive = alive & (t < length)
-        if limit is not None:
-            alive = alive & (t < limit)
         if watch_update is not None:
             acc = watch_update(acc, state.obs, alive)
         action = act(jax.random.fold_in(k_act, t), state.obs)
@@ -218,8 +177,7 @@ def play(key, env, act, length: int, *, exit_check: int | None = None, unroll: i
 
         def cond(carry):
             inner, t0 = carry
-            end = length if limit is None else jnp.minimum(length, limit)
-            return (t0 < end) & ~inner[3]
+            return (t0 < length) & ~inner[3]
 
         def run_block(carry):
             inner, t0 = carry
@@ -247,12 +205,12 @@ def episode(key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=
 
 def episode_obs(
     key, flat: jax.Array, env, policy: Policy, cfg: RolloutConfig, test=None, obs_stats=None, terms: bool = False,
-    skip=None, limit=None,
+    skip=None,
 ):
     """``episode`` that also returns the ObsStats of the observations the policy acted on (none
     for a test episode). With ``obs_stats`` the policy sees them normalised by those statistics.
     ``terms``: also return the episode's sum of each reward term (``reward_terms``), a dict.
-    ``skip``, ``limit``: see ``play``."""
+    ``skip``: see ``play``."""
     deterministic = cfg.deterministic if test is None or cfg.deterministic else test
     counted = ~jnp.asarray(deterministic if test is None else test | cfg.deterministic, bool)
     obs_size = policy.observation_size
@@ -266,10 +224,8 @@ def episode_obs(
         watch = (normalizer.moments_init(obs_size), update)
     out = play(key, env, agent_act(policy, flat, deterministic, obs_stats), cfg.horizon,
                exit_check=cfg.exit_check, unroll=cfg.unroll, reward_shift=cfg.reward_shift, terms=terms, watch=watch,
-               skip=skip, limit=limit)
+               skip=skip)
     ret = out.ret
-    if cfg.fall_penalty:  # the episode ended before its horizon: the task terminated it
-        ret = ret - cfg.fall_penalty * (out.steps < (cfg.horizon if limit is None else limit))
     moments = out.watched if cfg.normalize_obs else normalizer.moments_init(obs_size)
     result = (ret, out.steps, normalizer.moments_stats(moments, shift))
     return (*result, out.terms) if terms else result
@@ -294,14 +250,13 @@ def agent_keys(key, n: int, cfg: RolloutConfig, test_mask: jax.Array | None = No
 
 
 def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None, obs_stats=None,
-             skip=None, limit=None):
+             skip=None):
     """Returns and true step counts of every agent: ``theta: [P, D] -> ([P], [P])``.
     ``test_mask: [P]`` bool marks test episodes (mean action) batched with training ones.
     With ``cfg.normalize_obs`` also the pooled ObsStats of the training episodes. ``skip``: a
-    bool scalar, True plays no episode (every return and step count 0; a finished seed's call).
-    ``limit``: an int scalar, every episode ends after that many steps (``horizon_at``)."""
+    bool scalar, True plays no episode (every return and step count 0; a finished seed's call)."""
     keys = agent_keys(key, theta.shape[0], cfg, test_mask)
-    out = evaluate_keys(keys, theta, env, cfg, test_mask, obs_stats, skip=skip, limit=limit)
+    out = evaluate_keys(keys, theta, env, cfg, test_mask, obs_stats, skip=skip)
     if not cfg.normalize_obs:
         return out
     returns, steps, stats = out
@@ -310,7 +265,7 @@ def evaluate(key, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Arra
 
 def evaluate_keys(
     keys: jax.Array, theta: jax.Array, env, cfg: RolloutConfig, test_mask: jax.Array | None = None, obs_stats=None,
-    terms: bool = False, skip=None, limit=None,
+    terms: bool = False, skip=None,
 ):
     """``evaluate`` with one key per agent (``keys: [P]``): what a device shard runs. With
     ``cfg.normalize_obs`` the third output holds every row's ObsStats (``[P]`` leaves).
@@ -326,9 +281,9 @@ def evaluate_keys(
 
     def run(key, flat, test=None):
         if cfg.episodes == 1:
-            return episode_obs(key, flat, env, policy, cfg, test, stats, terms, skip, limit)
+            return episode_obs(key, flat, env, policy, cfg, test, stats, terms, skip)
         rets, steps, obs = jax.vmap(
-            lambda k: episode_obs(k, flat, env, policy, cfg, test, stats, skip=skip, limit=limit)
+            lambda k: episode_obs(k, flat, env, policy, cfg, test, stats, skip=skip)
         )(jax.random.split(key, cfg.episodes))
         return jnp.mean(rets), jnp.sum(steps), normalizer.merge_batch(obs)
 
@@ -359,44 +314,7 @@ def test_cfg(cfg: RolloutConfig) -> RolloutConfig:
 def true_reward(cfg: RolloutConfig) -> RolloutConfig:
     """The settings of a reported evaluation: test episodes of the whole episode limit, scored by
     the task's own reward."""
-    return test_cfg(cfg).replace(reward_shift=0.0, reward_shift_end=None, train_horizon=0, train_horizon_end=0,
-                                 train_horizon_from=0.0,
-                                 fall_penalty=0.0)
-
-
-def shift_at(cfg: RolloutConfig, progress) -> jax.Array:
-    """The training shift at budget ``progress`` (env steps / budget, clipped to [0, 1]):
-    ``reward_shift`` moving linearly to ``reward_shift_end`` (constant without one)."""
-    if cfg.reward_shift_end is None:
-        return jnp.asarray(cfg.reward_shift, jnp.float32)
-    p = jnp.clip(jnp.asarray(progress, jnp.float32), 0.0, 1.0)
-    return cfg.reward_shift + (cfg.reward_shift_end - cfg.reward_shift) * p
-
-
-def horizon_at(cfg: RolloutConfig, progress) -> jax.Array:
-    """The training and test episodes' horizon at budget ``progress`` (env steps / budget, clipped
-    to [0, 1]) with ``train_horizon_end``: from ``train_horizon`` (else the episode limit) moving
-    linearly to ``train_horizon_end``, rounded to a step (an int32 scalar); with ``train_horizon_from``
-    F it stays at ``train_horizon`` up to progress F and moves over the rest of the budget."""
-    start = cfg.train_horizon or cfg.episode_length
-    p = jnp.asarray(progress, jnp.float32)
-    if cfg.train_horizon_from:
-        p = (p - cfg.train_horizon_from) / (1.0 - cfg.train_horizon_from)
-    p = jnp.clip(p, 0.0, 1.0)
-    return jnp.round(start + (cfg.train_horizon_end - start) * p).astype(jnp.int32)
-
-
-def reshift(fn, extra, episodes: int):
-    """``fn`` (an evaluator returning ``(returns, steps, ...)``) with ``extra`` more shift a step:
-    each row's return (the mean over its ``episodes`` episodes, ``steps`` their sum) less
-    ``extra * steps / episodes``, what rolling out with a shift ``extra`` larger would give."""
-
-    def shifted(*args, **kwargs):
-        out = fn(*args, **kwargs)
-        return (out[0] - extra * out[1] / episodes, *out[1:])
-
-    return shifted
-
+    return test_cfg(cfg).replace(reward_shift=0.0, train_horizon=0)
 
 def evaluate_terms(key, theta: jax.Array, env, cfg: RolloutConfig, obs_stats=None):
     """``evaluate`` of ``theta: [N, D]``, one episode per row, that also sums the task's reward

@@ -198,7 +198,7 @@ def train(settings, run_dir, env) -> int:
     final, terms = summary["final_eval"], describe_terms(summary["final_eval"])
     if summary["stopped"] == "time_limit":
         print(f"time limit of {settings.time_limit} min reached; continue with --resume {run_dir} --time-limit MIN")
-    shaped = " (shaped)" if settings.reward_shift or settings.reward_shift_end is not None else ""
+    shaped = " (shaped)" if settings.reward_shift else ""
     score = f"archived best test return{shaped}"
     if "final_select" in summary:
         score = f"final selection's best mean ({summary['final_select']['episodes']} episodes)"

@@ -163,10 +163,6 @@ class Settings:
     noise: str | None = _field(
         None, "training action noise: state (log-variance head), bounded (std in [0.01, 0.5]) or none", kind="str"
     )
-    action_std: float = _field(
-        0.0, "with --noise none: std of a Gaussian added to every training episode's actions (test episodes "
-        "and the final evaluation act with the mean); 0: none"
-    )
     symmetry: str | None = _field(
         None, "the policy's symmetry (ant): mirror (the left legs act as the mirror image of the right ones, at "
         "the same time: f(x) and its mirror averaged), glide (the mirror half a clock period later: needs one "
@@ -211,28 +207,14 @@ class Settings:
         kind="str",
     )
     archive_size: int | None = _field(None, "agents kept in the archive R (top-k by test return)", kind="int")
-    leaders: int = _field(
-        1, "the styles follow the mean of the archive's top N agents (1: its best, the paper); at most "
-        "--archive-size"
-    )
-    pair_step: float = _field(
-        0.0, "imitators in antithetic pairs (best * (1 +- u)), and the last --pair-agents learners step from best "
-        "along the direction the last generation's pairs measured (ARS's estimate), j * this for the j-th; 0: off "
-        "(the paper); needs an even imitation count"
-    )
-    pair_agents: int = _field(1, "with --pair-step: how many learners take the steps (strides 1 .. N x --pair-step)")
-    pair_momentum: float = _field(
-        0.0, "with --pair-step: the direction is a running average over generations, g <- m g + (1 - m) x the "
-        "last pairs' estimate (0: the last generation's alone); in [0, 1)"
-    )
     centre_step: float | None = _field(
         None, "the styles follow a centre that moves, after every generation, by this x the direction its "
-        "antithetic imitation pairs measured (ARS's update; with --pair-momentum, their running average) "
+        "antithetic imitation pairs measured (ARS's update) "
         "instead of jumping to the archive's best; it starts at the archive's best; 0: off (the paper); needs "
         "an even imitation count", kind="float",
     )
     pair_top: int | None = _field(
-        None, "with --pair-step or --centre-step: only the N pairs with the highest max(f+, f-) enter the "
+        None, "with --centre-step: only the N pairs with the highest max(f+, f-) enter the "
         "estimate (ARS's top directions); 0: all", kind="int",
     )
     test_centre: bool | None = _field(
@@ -252,13 +234,9 @@ class Settings:
         "0: a fixed step", kind="int",
     )
     pair_starts: bool | None = _field(
-        None, "with --centre-step or --pair-step and common keys: each antithetic imitation pair meets a start "
+        None, "with --centre-step and common keys: each antithetic imitation pair meets a start "
         "state of its own (its two agents the same one) instead of one start state for the whole generation "
         "(true/false; unset: false)", kind="bool"
-    )
-    pair_starts_share: float = _field(
-        1.0, "with --pair-starts: the share of the pairs that meet start states of their own (rounded to pairs; "
-        "the others share the generation's one with the learners; 1: every pair)"
     )
     pair_std: str | None = _field(
         None, "the fitness spread the pairs' estimate is divided by: all (the std of every pair's two fitnesses, "
@@ -266,45 +244,14 @@ class Settings:
         "differ) or ranks (the fitnesses' centred ranks in their place, then as all: OpenES's shaping); "
         "unset: all", kind="str"
     )
-    pair_std_late: str = _field(
-        "", "with --pair-std-from: the spread the pairs' estimate is divided by from that share of the budget on "
-        "(all, pairs or ranks; e.g. ranks while the gait forms, all after; empty: --pair-std throughout)"
-    )
-    pair_std_from: float = _field(
-        0.0, "with --pair-std-late: the share of the budget after which the pairs' spread is --pair-std-late "
-        "(in (0, 1); 0: no switch)"
-    )
-    pair_drop_early: int = _field(
-        0, "with --centre-step: a pair with an agent whose training episode the task ended before this many "
-        "steps counts zero in the centre's estimate (on ant, resets that throw the body, which of a pair's "
-        "agents a throw spares being chance); the estimate divides by the pairs that count; 0: every pair"
-    )
     reward_shift: float | None = _field(
         None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
         "shift; an alive bonus of this size no longer pays for standing); reported returns use the true reward",
         kind="float",
     )
-    reward_shift_end: float | None = _field(
-        None, "a shift that moves over the run: linearly from --reward-shift at the start of the env-step budget to "
-        "this at its end (unset: constant)", kind="float",
-    )
-    fall_penalty: float = _field(
-        0.0, "training fitness: a training or test episode that the task ends early (a fall) scores this much "
-        "less; reported returns use the true reward"
-    )
     train_horizon: int | None = _field(
         None, "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
         "--final-select, --eval and every reported return run whole episodes", kind="int",
-    )
-    train_horizon_end: int = _field(
-        0, "a horizon that moves over the run: training and test episodes end after a number of steps moving "
-        "linearly from --train-horizon (0: the episode limit) at the start of the env-step budget to this at its "
-        "end (0: constant)"
-    )
-    train_horizon_from: float = _field(
-        0.0, "with --train-horizon-end: the share of the budget after which the horizon starts moving (0: from the "
-        "start; 0.8: --train-horizon for the first 0.8 of it, then moving linearly to --train-horizon-end over the "
-        "rest)"
     )
     clock: tuple | None = _field(
         None, "the controller's clock: periods in steps, N,M,..; the policy observes sin and cos of 2 pi t / N "
@@ -348,7 +295,7 @@ class Settings:
     def __post_init__(self):
         # KEY=VALUE text or a mapping, as the library or a config file gives it: one canonical form.
         object.__setattr__(self, "env_options", parse_options(self.env_options))
-        for name in ("seeds", "checkpoint_every", "unroll", "final_episodes", "leaders"):
+        for name in ("seeds", "checkpoint_every", "unroll", "final_episodes"):
             _positive(name, getattr(self, name))
         if not isinstance(self.exit_check, int) or isinstance(self.exit_check, bool) or self.exit_check < 0:
             raise SettingsError(f"exit_check must be a non-negative integer (0: off), got {self.exit_check!r}")
@@ -371,20 +318,11 @@ class Settings:
         if self.final_select is not None and (not isinstance(self.final_select, int)
                                               or isinstance(self.final_select, bool) or self.final_select < 0):
             raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
-        for name in ("train_horizon", "train_horizon_end"):
-            value = getattr(self, name)
-            if value is not None and (not isinstance(value, int) or isinstance(value, bool) or value < 0):
-                raise SettingsError(f"{name} must be a non-negative integer (0: off), got {value!r}")
-        if isinstance(self.train_horizon_from, bool) or not 0.0 <= self.train_horizon_from < 1.0:
-            raise SettingsError(f"train_horizon_from must be a number in [0, 1), got {self.train_horizon_from!r}")
+        value = self.train_horizon
+        if value is not None and (not isinstance(value, int) or isinstance(value, bool) or value < 0):
+            raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {value!r}")
         if self.clock is not None and any(not isinstance(p, int) or isinstance(p, bool) or p < 2 for p in self.clock):
             raise SettingsError(f"clock periods must be integers >= 2 (steps), got {self.clock!r}")
-        if not (math.isfinite(self.fall_penalty) and self.fall_penalty >= 0):
-            raise SettingsError(f"fall_penalty must be a finite number >= 0, got {self.fall_penalty}")
-        if not (math.isfinite(self.action_std) and self.action_std >= 0):
-            raise SettingsError(f"action_std must be a finite number >= 0, got {self.action_std}")
-        if self.action_std and self.noise not in (None, "none"):
-            raise SettingsError(f"action_std is the training noise of --noise none; --noise {self.noise} has its own")
         for name in ("hidden_gain", "output_gain", "init_scale"):
             if getattr(self, name) is not None and getattr(self, name) <= 0:
                 raise SettingsError(f"{name} must be > 0, got {getattr(self, name)}")
@@ -412,17 +350,8 @@ class Settings:
 
         if self.pair_std is not None and self.pair_std not in PAIR_STDS:
             raise SettingsError(f"unknown pair_std {self.pair_std!r}; valid: {', '.join(PAIR_STDS)}")
-        if isinstance(self.pair_starts_share, bool) or not 0.0 < self.pair_starts_share <= 1.0:
-            raise SettingsError(f"pair_starts_share must be a number in (0, 1], got {self.pair_starts_share!r}")
         object.__setattr__(self, "symmetry", _symmetry_name(self.symmetry))
         object.__setattr__(self, "centre_follows", _centre_follows_name(self.centre_follows))
-        if self.pair_std_late and self.pair_std_late not in PAIR_STDS:
-            raise SettingsError(f"unknown pair_std_late {self.pair_std_late!r}; valid: {', '.join(PAIR_STDS)}")
-        if isinstance(self.pair_std_from, bool) or not 0.0 <= self.pair_std_from < 1.0:
-            raise SettingsError(f"pair_std_from must be a number in [0, 1), got {self.pair_std_from!r}")
-        if bool(self.pair_std_late) != (self.pair_std_from > 0):
-            raise SettingsError("pair_std_late and pair_std_from go together: the pairs' spread from that share of "
-                                "the budget on")
         if self.learners is not None and self.learners not in LEARNERS:
             raise SettingsError(f"unknown learners {self.learners!r}; valid: {', '.join(LEARNERS)}")
 
@@ -444,10 +373,9 @@ class Settings:
         )
         if out.symmetry is None:  # neither the command line nor the preset sets one: none
             out = dataclasses.replace(out, symmetry="none")
-        for name in ("train_horizon", "train_horizon_end"):
-            if getattr(out, name) > out.episode_length:
-                raise SettingsError(f"{name} {getattr(out, name)} is longer than the episode limit "
-                                    f"{out.episode_length}")
+        if out.train_horizon > out.episode_length:
+            raise SettingsError(f"train_horizon {out.train_horizon} is longer than the episode limit "
+                                f"{out.episode_length}")
         return out
 
     def isl_config(self) -> ISLConfig:
@@ -474,19 +402,16 @@ class Settings:
 
         s = self.resolved()
         groups = ()
-        if s.pair_starts_share < 1.0 and not s.pair_starts:
-            raise SettingsError("pair_starts_share is the share of the pairs with start states of their own: it needs "
-                                "--pair-starts true")
         if s.pair_starts:
             from isl_jax import isl
 
             cfg = s.isl_config()
             if not cfg.pairs:
                 raise SettingsError("pair_starts gives each imitation pair its own start state: it needs "
-                                    "--centre-step or --pair-step")
+                                    "--centre-step")
             if not s.common_keys:
                 raise SettingsError("pair_starts shares a start state within each pair: it needs --common-keys true")
-            groups = isl.pair_groups(cfg, s.pair_starts_share)
+            groups = isl.pair_groups(cfg)
         tables = ()
         if s.symmetry not in (None, "none"):
             from envs import symmetry
@@ -522,7 +447,13 @@ class Settings:
     @classmethod
     def from_run(cls, data: dict) -> Settings:
         """The settings a run folder's ``config.json`` saved. A setting added since the run was
-        made takes the value that run used (``RUN_FOLDER_DEFAULTS``), not today's preset."""
+        made takes the value that run used (``RUN_FOLDER_DEFAULTS``), not today's preset; a setting
+        removed since (``RETIRED``) is dropped where the run left it off, and refused where it did not."""
+        used = retired_used(data)
+        if used:
+            raise SettingsError(f"this run folder used {', '.join(used)}, removed since (docs/ablation.md keeps "
+                                "its studies): it cannot be resumed or re-evaluated by this version")
+        data = {k: v for k, v in data.items() if k not in RETIRED}
         return cls.from_dict({**RUN_FOLDER_DEFAULTS, **data})
 
     @classmethod
@@ -558,14 +489,21 @@ def _config(cls, settings: Settings, names: dict, **fixed):
 # Settings added after run folders were first saved, with the value those runs used.
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
-                       "reward_shift": 0.0, "paired_shift": True, "reward_shift_end": None, "action_std": 0.0,
-                       "final_select": 0, "train_horizon": 0, "train_horizon_end": 0, "leaders": 1,
-                       "train_horizon_from": 0.0, "fall_penalty": 0.0, "pair_step": 0.0, "pair_agents": 1,
-                       "pair_momentum": 0.0, "centre_step": 0.0, "pair_top": 0, "clock": (),
-                       "test_centre": False, "centre_follows": "none", "pair_starts": False, "pair_std": "all",
-                       "alpha_schedule": "cos_p2",
-                       "pair_std_late": "", "pair_std_from": 0.0, "pair_starts_share": 1.0,
-                       "pair_drop_early": 0, "symmetry": "none", "centre_strides": 0}
+                       "reward_shift": 0.0, "paired_shift": True, "final_select": 0, "train_horizon": 0,
+                       "centre_step": 0.0, "pair_top": 0, "clock": (), "test_centre": False, "centre_follows": "none",
+                       "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2", "symmetry": "none",
+                       "centre_strides": 0}
+
+# Settings removed (studies no entry kept; docs/ablation.md and docs/locomotion.md keep what they gave), with
+# the value that left them off: a run folder that saved one at that value loads without it.
+RETIRED = {"leaders": 1, "pair_step": 0.0, "pair_agents": 1, "pair_momentum": 0.0, "pair_starts_share": 1.0,
+           "pair_std_late": "", "pair_std_from": 0.0, "pair_drop_early": 0, "fall_penalty": 0.0,
+           "reward_shift_end": None, "train_horizon_end": 0, "train_horizon_from": 0.0, "action_std": 0.0}
+
+def retired_used(data: dict) -> list[str]:
+    """The removed settings (``RETIRED``) that saved settings ``data`` set to anything but off."""
+    return sorted(k for k, off in RETIRED.items() if k in data and data[k] != off)
+
 
 # Settings that may differ between a run and its resumption without changing the trajectory.
 RESUME_FREE = (

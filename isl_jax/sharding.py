@@ -39,24 +39,22 @@ def padded_size(pop: int, mesh: Mesh) -> int:
 def shard_keys_fn(keys_fn, mesh: Mesh, keys_for=None, with_obs: bool = False):
     """Lift ``f(keys: [n], theta: [n, D], test_mask: [n] | None, obs_stats) -> (returns [n],
     steps [n][, obs [n]])`` to a sharded fitness function ``g(key, theta: [P, D],
-    test_mask=None, obs_stats=None, limit=None)`` of the ``isl.step`` kind, padding P to the mesh size
-    (``limit``, an episode horizon that moves over the run, reaches f as a keyword when given).
+    test_mask=None, obs_stats=None)`` of the ``isl.step`` kind, padding P to the mesh size.
     ``keys_for(key, P, test_mask)`` gives the rows' keys (default ``split(key, P)``);
     ``with_obs``: f also returns per-row ObsStats, which g pools over the real rows."""
     from isl_jax import normalizer
 
     n_out = 3 if with_obs else 2
 
-    def spec(n, obs_stats, limit):
+    def spec(n, obs_stats):
         def local(*args):
-            extra = {} if limit is None else {"limit": limit}
-            return keys_fn(*args, obs_stats=obs_stats, **extra) if with_obs else keys_fn(*args, **extra)
+            return keys_fn(*args, obs_stats=obs_stats) if with_obs else keys_fn(*args)
 
         return jax.shard_map(
             local, mesh=mesh, in_specs=(P(AXIS),) * n, out_specs=(P(AXIS),) * n_out, check_vma=False
         )
 
-    def fitness(key, theta, test_mask=None, obs_stats=None, limit=None):
+    def fitness(key, theta, test_mask=None, obs_stats=None):
         pop = theta.shape[0]
         size = padded_size(pop, mesh)
         keys = jax.random.split(key, pop) if keys_for is None else keys_for(key, pop, test_mask)
@@ -64,7 +62,7 @@ def shard_keys_fn(keys_fn, mesh: Mesh, keys_for=None, with_obs: bool = False):
         if size != pop:
             args = [jnp.concatenate([a, jnp.broadcast_to(a[-1], (size - pop, *a.shape[1:]))]) for a in args]
         args[1] = jax.lax.with_sharding_constraint(args[1], NamedSharding(mesh, P(AXIS)))
-        out = spec(len(args), obs_stats, limit)(*args)
+        out = spec(len(args), obs_stats)(*args)
         returns, steps = out[0][:pop], out[1][:pop]
         if not with_obs:
             return returns, steps
@@ -78,8 +76,8 @@ def sharded_fitness_fns(env, rollout_cfg, mesh: Mesh):
     from isl_jax import rollout
 
     def lift(cfg):
-        def keys_fn(keys, theta, test_mask=None, obs_stats=None, limit=None):
-            return rollout.evaluate_keys(keys, theta, env, cfg, test_mask, obs_stats, limit=limit)
+        def keys_fn(keys, theta, test_mask=None, obs_stats=None):
+            return rollout.evaluate_keys(keys, theta, env, cfg, test_mask, obs_stats)
 
         def keys_for(key, n, test_mask):
             return rollout.agent_keys(key, n, cfg, test_mask)

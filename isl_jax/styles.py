@@ -48,8 +48,7 @@ def imitate(
     return jnp.where(mask, changed, best)
 
 
-def pair_direction(theta: jax.Array, fitness: jax.Array, top: int = 0, spread: str = "all",
-                   keep: jax.Array | None = None) -> jax.Array:
+def pair_direction(theta: jax.Array, fitness: jax.Array, top: int = 0, spread: str = "all") -> jax.Array:
     """The ascent direction that antithetic pairs measure (ARS's update, Mania et al. 2018):
     ``sum_i (f+_i - f-_i) (theta+_i - theta-_i) / 2 / (m * std(f))`` over the ``m`` pairs of
     ``theta: [2m, D]`` (rows ``i`` and ``i + m`` a pair, as ``imitate(antithetic=True)`` draws
@@ -59,15 +58,11 @@ def pair_direction(theta: jax.Array, fitness: jax.Array, top: int = 0, spread: s
     mean instead, ``sqrt(mean_i ((f+_i - f-_i) / 2)^2)`` over the counted pairs, which leaves out how the
     pairs' start states differ. ``spread="ranks"``: the counted agents' fitnesses replaced by their centred
     ranks in [-0.5, 0.5] (ties share their mean rank; OpenES's shaping), then as ``"all"``: a pair whose
-    agent falls counts as much as one whose agent runs a little faster, not the whole step. ``keep: [m]``
-    bool: the pairs that count at all (the others as a non-finite pair), the sum divided by how many count."""
+    agent falls counts as much as one whose agent runs a little faster, not the whole step."""
     m = theta.shape[0] // 2
     finite = jnp.isfinite(fitness)
     ok = finite[:m] & finite[m:]
     count = m
-    if keep is not None:
-        ok = ok & keep
-        count = jnp.maximum(jnp.sum(ok), 1)
     if top:
         best_of_pair = jnp.where(ok, jnp.maximum(fitness[:m], fitness[m:]), -jnp.inf)
         ok = ok & jnp.zeros((m,), bool).at[jnp.argsort(-best_of_pair, stable=True)[:top]].set(True)

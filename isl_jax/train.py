@@ -81,17 +81,6 @@ class Trainer:
     def _generation(self, carry: TrainState, _):
         key, sub = jax.random.split(jax.random.wrap_key_data(carry.key))
         fitness_fn, test_fn = self.fitness_fns()
-        rcfg = self.rollout_cfg
-        if rcfg.reward_shift_end is not None:
-            # The shift of this generation's training and test episodes, at its budget progress.
-            shift = rollout.shift_at(rcfg, isl.progress(carry.isl, self.cfg))
-            fitness_fn = rollout.reshift(fitness_fn, shift - rcfg.reward_shift, rcfg.episodes)
-            test_fn = rollout.reshift(test_fn, shift - rcfg.reward_shift, 1)
-        if rcfg.train_horizon_end:
-            # This generation's training and test episodes end at its horizon (its budget progress).
-            horizon = rollout.horizon_at(rcfg, isl.progress(carry.isl, self.cfg))
-            fitness_fn = partial(fitness_fn, limit=horizon)
-            test_fn = partial(test_fn, limit=horizon)
         obs_stats = carry.obs_stats
         active = carry.isl.env_steps < self.cfg.training_steps
         if self.mesh is None and self.skip_finished:
@@ -114,10 +103,6 @@ class Trainer:
             lambda n, o: jnp.where(active, n, o), (new, obs_stats), (carry.isl, carry.obs_stats)
         )
         metrics["active"] = active
-        if rcfg.reward_shift_end is not None:
-            metrics["reward_shift"] = shift
-        if rcfg.train_horizon_end:
-            metrics["train_horizon"] = horizon
         return TrainState(isl=state, key=jax.random.key_data(key), obs_stats=obs_stats), metrics
 
     def chunk(self, carry: TrainState) -> tuple[TrainState, dict]:

@@ -34,7 +34,6 @@ VALUES = {
     "--output-gain": ["0.1", "2"],
     "--init-scale": ["1", "0.1", "0"],
     "--noise": ["none", "state", "bounded", "loud"],
-    "--action-std": ["0.1", "0", "-0.1", "nan"],
     "--normalize-obs": ["true", "false", "maybe"],
     "--common-keys": ["on", "off", "2"],
     "--episodes": ["1", "3", "0"],
@@ -201,27 +200,12 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     starts = Settings(env="ant", pair_starts=True, pair_std="pairs").resolved()
     assert starts.rollout_config().key_groups == (0, *range(1, 41), *range(1, 41), 0)
     assert starts.isl_config().pair_std == "pairs"
-    half = Settings(env="ant", pair_starts=True, pair_starts_share=0.5).resolved().rollout_config().key_groups
-    assert half == (0, *(0,) * 20, *range(1, 21), *(0,) * 20, *range(1, 21), 0)
-    with pytest.raises(ValueError, match="needs --pair-starts true"):
-        Settings(env="ant", pair_starts=False, pair_starts_share=0.5).rollout_config()
-    with pytest.raises(ValueError, match=r"pair_starts_share must be a number in \(0, 1\]"):
-        Settings(env="ant", pair_starts=True, pair_starts_share=0.0)
-    with pytest.raises(ValueError, match="needs --centre-step or --pair-step"):
+    with pytest.raises(ValueError, match="needs --centre-step"):
         Settings(env="hopper", pair_starts=True).rollout_config()
     with pytest.raises(ValueError, match="needs --common-keys true"):
         Settings(env="ant", pair_starts=True, common_keys=False).rollout_config()
     with pytest.raises(ValueError, match="unknown pair_std 'x'; valid: all, pairs, ranks"):
         Settings(env="ant", pair_std="x")
-    # A late spread reaches the optimiser with its switching point; one without the other is refused.
-    late = Settings(env="ant", pair_std="ranks", pair_std_late="all", pair_std_from=0.6).resolved().isl_config()
-    assert (late.pair_std, late.pair_std_late, late.pair_std_from) == ("ranks", "all", 0.6)
-    assert (ant.isl_config().pair_std_late, ant.isl_config().pair_std_from) == ("", 0.0)
-    for kw, match in (({"pair_std_late": "all"}, "go together"), ({"pair_std_from": 0.5}, "go together"),
-                      ({"pair_std_late": "x", "pair_std_from": 0.5}, "unknown pair_std_late 'x'"),
-                      ({"pair_std_late": "all", "pair_std_from": 1.0}, r"pair_std_from must be a number in \[0, 1\)")):
-        with pytest.raises(ValueError, match=match):
-            Settings(env="ant", **kw)
     assert (ant.archive_size, ant.final_select, ant.hidden, ant.param, ant.imitate_high) == (
         10, 20, (), "plain", 0.0433)
     assert ant.isl_config().train_env_steps == 6_000_000 - 10 * 20 * 1000
@@ -291,6 +275,24 @@ def test_env_options_parse_round_trip_and_resume_from_old_run_folders():
     for bad in ("near1", "=3", "a=1;a=2", "1x=2"):
         with pytest.raises(SettingsError):
             parse_options(bad)
+
+
+def test_a_run_folder_with_a_removed_setting_loads_where_it_was_off_and_is_refused_where_it_was_on(capsys):
+    """Settings removed since a run was saved (``RETIRED``): at their off value the folder loads as before, at any
+    other it is refused in one line; the ablation refuses the variants that set them, and the CLI the flag."""
+    from benchmarks import ablation
+    from isl_jax.settings import RETIRED, Settings, SettingsError
+
+    saved = Settings(env="point").to_json()
+    assert Settings.from_run({**saved, **RETIRED}) == Settings(env="point")
+    with pytest.raises(SettingsError, match="this run folder used pair_step, removed since"):
+        Settings.from_run({**saved, **RETIRED, "pair_step": 0.5})
+    assert ablation.RETIRED_VARIANTS and not set(ablation.RETIRED_VARIANTS) & set(ablation.VARIANTS)
+    name = next(iter(ablation.RETIRED_VARIANTS))
+    assert ablation.main(["--tasks", "point", "--variants", name, "--plan"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "used settings removed since" in err[0]
+    assert run.main(["--env", "point", "--pair-step", "0.5"]) == 2
 
 
 def test_env_options_reach_the_task_constructor_or_exit_2_with_one_line(monkeypatch, tmp_path, capsys):

@@ -79,9 +79,8 @@ def test_step_counts_include_test_episodes():
     assert int(state.env_steps) == 4 * per_gen and int(state.generation) == 4
 
 
-@pytest.mark.parametrize("kw", [{}, {"archive_size": 5, "leaders": 3}], ids=["best", "leaders-3"])
-def test_isl_beats_random_search_on_a_1000_d_sphere(kw):
-    cfg = _cfg(**kw)
+def test_isl_beats_random_search_on_a_1000_d_sphere():
+    cfg = _cfg()
     generations = 200
     state, metrics = run_jit(0, cfg, generations)
     budget = generations * (cfg.pop_size + cfg.test_episodes)
@@ -215,8 +214,6 @@ def test_split_as_fractions():
         ({"alpha_schedule": "linear"}, "alpha_schedule"),
         ({"max_env_steps": 0}, "max_env_steps"),
         ({"alpha_max": float("nan")}, "alpha_max"),
-        ({"leaders": 0}, "leaders must be a positive integer"),
-        ({"leaders": 3, "archive_size": 2}, "leaders .3. must be <= archive_size .2."),
     ],
 )
 def test_bad_config_is_refused_with_a_clear_message(kwargs, message):
@@ -287,15 +284,11 @@ def test_styles_follow_the_last_best_while_the_archive_is_empty():
 
 
 @pytest.mark.filterwarnings("ignore:split")
-@pytest.mark.parametrize("leaders, n_finite, followed", [
-    (1, 5, [0]),  # the archive's best (the paper)
-    (3, 5, [0, 1, 2]),  # the mean of the top 3; the 4th and 5th are not in it
-    (3, 2, [0, 1]),  # only two entries tested so far: their mean, not a zero row's
-    (3, 0, None),  # nothing tested: the last generation's best by training fitness
-])
-def test_styles_follow_the_mean_of_the_archives_top_leaders(leaders, n_finite, followed):
-    """Imitation within +-0.1% of whom the styles follow shows who that is."""
-    cfg = _cfg(split=(0, 10, 0), p_full=1.0, imitate_low=-1e-3, imitate_high=1e-3, archive_size=5, leaders=leaders)
+@pytest.mark.parametrize("n_finite", [5, 0])
+def test_styles_follow_the_archives_best_or_before_any_test_the_last_fittest(n_finite):
+    """Imitation within +-0.1% of whom the styles follow shows who that is: the archive's best, or with nothing
+    tested yet the last generation's best by training fitness."""
+    cfg = _cfg(split=(0, 10, 0), p_full=1.0, imitate_low=-1e-3, imitate_high=1e-3, archive_size=5)
     state = isl.init(jax.random.key(0), D, cfg)
     rows = jax.random.normal(jax.random.key(5), (5, D))
     scores = jnp.where(jnp.arange(5) < n_finite, 5.0 - jnp.arange(5), -jnp.inf)
@@ -304,10 +297,9 @@ def test_styles_follow_the_mean_of_the_archives_top_leaders(leaders, n_finite, f
     state = state.replace(archive=state.archive.replace(theta=rows, test_fitness=scores),
                           generation=jnp.ones((), jnp.int32), pending=pending, has_pending=jnp.ones((), bool))
     theta, _ = isl.ask(jax.random.key(2), state, cfg)
-    expected = pending if followed is None else rows[np.asarray(followed)].mean(axis=0)
+    expected = pending if n_finite == 0 else rows[0]
     np.testing.assert_allclose(isl.leader(state, cfg), expected, rtol=1e-6, atol=1e-6)
     assert float(jnp.max(jnp.abs(theta - expected))) < 1e-2
-    assert float(jnp.min(jnp.abs(theta - rows[0]).max(axis=1))) > 0.1 or followed == [0]
 
 
 @pytest.mark.filterwarnings("ignore:split")
@@ -412,65 +404,6 @@ def test_pair_direction_is_ars_estimate_and_ignores_broken_pairs():
     rows = isl.styles.imitate(jax.random.key(4), jnp.ones(20), 400, -0.3, 0.3, p_full=1.0, antithetic=True)
     g = isl.styles.pair_direction(rows, rows @ w)
     assert float(g @ w / (jnp.linalg.norm(g) * jnp.linalg.norm(w))) > 0.9
-
-
-def test_pair_step_learners_stand_on_the_line_the_last_pairs_measured():
-    """The last pair_agents learners are best + j * step * the last generation's pair estimate (from the
-    second style generation on), the imitators are pairs, and best_style names the steps."""
-    cfg = _cfg(split=(4, 4, 2), pair_step=0.5, pair_agents=2, clip=100.0, imitate_low=-0.3, imitate_high=0.3)
-    state = isl.init(jax.random.key(0), D, cfg)
-    first, _ = isl.ask(jax.random.key(1), state.replace(generation=jnp.ones((), jnp.int32)), cfg)
-    state, _ = isl.step(jax.random.key(1), state, sphere, cfg)  # initial sampling
-    state, m = isl.step(jax.random.key(2), state, sphere, cfg)  # the first style generation: no pairs before it
-    assert int(m["best_style"]) in (STYLE_LEARN, STYLE_IMITATE, STYLE_SELF_STUDY)
-    best = isl.leader(state, cfg)
-    imitators = state.theta[4:8]
-    np.testing.assert_allclose((imitators[:2] + imitators[2:]) / 2, np.broadcast_to(best, (2, D)), atol=1e-5)
-    theta, _ = isl.ask(jax.random.key(3), state, cfg)
-    g = isl.styles.pair_direction(state.theta[4:8], state.fitness[4:8])
-    assert float(jnp.linalg.norm(g)) > 0
-    np.testing.assert_allclose(theta[2:4], jnp.stack([best + 0.5 * g, best + 1.0 * g]), rtol=1e-5, atol=1e-5)
-    assert not np.allclose(first[2:4], theta[2:4])
-    codes = [int(best_style(jnp.int32(i), jnp.int32(2), cfg)) for i in range(10)]
-    assert codes == [0, 0, 3, 3, 1, 1, 1, 1, 2, 2] and isl.STYLE_NAMES[3] == "pair_step"
-    assert int(best_style(jnp.int32(2), jnp.int32(1), cfg)) == STYLE_LEARN
-
-
-@pytest.mark.filterwarnings("ignore:split")
-@pytest.mark.parametrize("kw, match", [
-    ({"pair_step": -1.0}, "pair_step must be a finite number >= 0"),
-    ({"pair_step": float("nan")}, "pair_step must be a finite number >= 0"),
-    ({"pair_step": 1.0}, "imitators in pairs: their count must be even"),
-    ({"pair_step": 1.0, "split": (4, 4, 2), "pair_agents": 5}, r"pair_agents \(5\) must be <= the learners' count"),
-    ({"pair_agents": 0}, "pair_agents must be a positive integer"),
-])
-def test_pair_step_config_errors(kw, match):
-    with pytest.raises(isl.ConfigError, match=match):
-        _cfg(**kw)
-
-
-def test_pair_momentum_averages_the_estimates_and_the_steps_follow_the_average():
-    cfg = _cfg(split=(4, 4, 2), pair_step=0.5, pair_agents=2, pair_momentum=0.75, clip=100.0,
-               imitate_low=-0.3, imitate_high=0.3)
-    assert isl.init(jax.random.key(0), D, cfg.replace(pair_momentum=0.0)).direction is None  # no leaf when off
-    state = isl.init(jax.random.key(0), D, cfg)
-    np.testing.assert_array_equal(state.direction, np.zeros(D))
-    state, _ = isl.step(jax.random.key(1), state, sphere, cfg)  # initial sampling: not pairs, nothing joins
-    np.testing.assert_array_equal(state.direction, np.zeros(D))
-    for key in (2, 3):
-        before = state.direction
-        state, _ = isl.step(jax.random.key(key), state, sphere, cfg)
-        estimate = isl.styles.pair_direction(state.theta[4:8], state.fitness[4:8])
-        np.testing.assert_allclose(state.direction, 0.75 * before + 0.25 * estimate, rtol=1e-5, atol=1e-6)
-    assert float(jnp.abs(state.direction - estimate).max()) > 1e-3  # the average is not the last estimate
-    theta, _ = isl.ask(jax.random.key(4), state, cfg)
-    best = isl.leader(state, cfg)
-    np.testing.assert_allclose(theta[2:4], jnp.stack([best + 0.5 * state.direction, best + state.direction]),
-                               rtol=1e-5, atol=1e-5)
-    with pytest.raises(isl.ConfigError, match=r"pair_momentum must lie in \[0, 1\)"):
-        _cfg(split=(4, 4, 2), pair_step=1.0, pair_momentum=1.0)
-    with pytest.raises(isl.ConfigError, match="it needs pair_step or centre_step > 0"):
-        _cfg(pair_momentum=0.5)
 
 
 def test_pair_top_keeps_the_pairs_with_the_highest_return():
@@ -643,7 +576,7 @@ def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_ne
     ({"centre_step": -1.0}, "centre_step must be a finite number >= 0"),
     ({"centre_step": float("inf")}, "centre_step must be a finite number >= 0"),
     ({"centre_step": 1.0}, "centre_step draws the imitators in pairs: their count must be even"),
-    ({"pair_top": 1}, "pair_top picks among the imitation pairs: it needs pair_step or centre_step"),
+    ({"pair_top": 1}, "pair_top picks among the imitation pairs: it needs centre_step"),
     ({"pair_top": -1}, "pair_top must be an integer >= 0"),
     ({"centre_step": 1.0, "split": (4, 4, 2), "pair_top": 3}, r"pair_top \(3\) must be <= the pairs' count \(2\)"),
     ({"test_centre": True}, "test_centre tests the centre that --centre-step moves: it needs centre_step > 0"),
@@ -702,69 +635,9 @@ def test_pair_std_ranks_takes_the_fitnesses_centred_ranks():
     assert _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0, pair_std="ranks").pair_std == "ranks"
 
 
-def test_pair_std_late_takes_over_from_its_share_of_the_budget():
-    theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [0.0, 0.0], [-1.0, 0.0], [0.0, -2.0], [0.0, 0.0]])
-    fitness = jnp.array([3.0, 1.0, 2.0, -1.0, -1000.0, 2.0])  # pair 1's second agent falls
-    cfg = _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0, pair_std="ranks", pair_std_late="all",
-               pair_std_from=0.6)
-    rows, f = jnp.concatenate([jnp.zeros((1, 2)), theta, jnp.zeros((1, 2))]), jnp.concatenate([
-        jnp.zeros(1), fitness, jnp.zeros(1)])
-    ranked, raw = (isl.styles.pair_direction(theta, fitness, spread=s) for s in ("ranks", "all"))
-    assert not np.allclose(ranked, raw)
-    for p, want in ((0.0, ranked), (0.59, ranked), (0.6, raw), (1.0, raw)):
-        np.testing.assert_allclose(isl_core._pair_estimate(rows, f, cfg, p), want, rtol=1e-6)
-    # Through the centre's memory: the state's own budget progress picks the spread.
-    state = isl.init(jax.random.key(0), 2, cfg)
-    state = state.replace(generation=jnp.asarray(cfg.init_generations), theta=rows, fitness=f)
-    for steps, want in ((0, ranked), (int(0.7 * cfg.max_env_steps), raw)):
-        at = state.replace(env_steps=Count.of(steps))
-        _, centre = isl_core._pair_memory(at, rows, f, cfg)
-        np.testing.assert_allclose(centre - isl_core.followed(at, cfg), cfg.centre_step * want, rtol=1e-5)
-    for kw, match in (({"pair_std_late": "all"}, "go together"), ({"pair_std_from": 0.5}, "go together"),
-                      ({"pair_std_late": "mean", "pair_std_from": 0.5}, "pair_std_late must be one of"),
-                      ({"pair_std_late": "all", "pair_std_from": 1.0}, r"pair_std_from must be a number")):
-        with pytest.raises(isl.ConfigError, match=match):
-            _cfg(**kw)
-
-
-def test_pair_drop_early_leaves_out_the_pairs_with_an_agent_ended_early():
-    theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [0.0, 0.0], [-1.0, 0.0], [0.0, -2.0], [0.0, 0.0]])  # pairs (i, i + 3)
-    fitness = jnp.array([3.0, 1.0, 2.0, -1.0, 9.0, 2.0])
-    keep = jnp.array([True, False, True])
-    # Pair 1 counts zero and the sum divides by the two that count, as with those two pairs alone.
-    alone = isl.styles.pair_direction(theta[jnp.array([0, 2, 3, 5])], fitness[jnp.array([0, 2, 3, 5])])
-    for spread in ("all", "ranks"):
-        kept = isl.styles.pair_direction(theta, fitness, spread=spread, keep=keep)
-        want = isl.styles.pair_direction(theta[jnp.array([0, 2, 3, 5])], fitness[jnp.array([0, 2, 3, 5])],
-                                         spread=spread)
-        np.testing.assert_allclose(kept, want, rtol=1e-6)
-    np.testing.assert_allclose(isl.styles.pair_direction(theta, fitness, keep=keep), alone, rtol=1e-6)
-    assert not np.allclose(isl.styles.pair_direction(theta, fitness), alone)
-    # Through the centre's estimate: the agents' training steps decide which pairs count.
-    cfg = _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0, pair_drop_early=60)
-    rows = jnp.concatenate([jnp.zeros((1, 2)), theta, jnp.zeros((1, 2))])
-    f = jnp.concatenate([jnp.zeros(1), fitness, jnp.zeros(1)])
-    steps = jnp.array([5, 250, 250, 250, 250, 59, 250, 5])  # pair 1's second agent ended at step 59
-    np.testing.assert_allclose(isl_core._pair_estimate(rows, f, cfg, 0.0, steps), alone, rtol=1e-6)
-    steps_ok = steps.at[5].set(60)  # ended at 60: counts (the learner and self-study rows never do)
-    np.testing.assert_allclose(isl_core._pair_estimate(rows, f, cfg, 0.0, steps_ok),
-                               isl.styles.pair_direction(theta, fitness), rtol=1e-6)
-    state = isl.init(jax.random.key(0), 2, cfg)
-    state = state.replace(generation=jnp.asarray(cfg.init_generations), theta=rows, fitness=f)
-    _, centre = isl_core._pair_memory(state, rows, f, cfg, steps)
-    np.testing.assert_allclose(centre - isl_core.followed(state, cfg), alone, rtol=1e-5)
-    for kw, match in (({"pair_drop_early": -1}, "pair_drop_early must be an integer >= 0"),
-                      ({"pair_drop_early": 60}, "it needs centre_step > 0")):
-        with pytest.raises(isl.ConfigError, match=match):
-            _cfg(**kw)
-
-
 def test_pair_groups_give_each_antithetic_pair_a_start_state_of_its_own():
     cfg = _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0)
     assert isl_core.pair_groups(cfg) == (0, 1, 2, 3, 1, 2, 3, 0)  # imitators: rows 1..3 and their partners 4..6
-    # A share of the pairs: the last round(share * m) get their own, the others join the learners' group 0.
-    assert isl_core.pair_groups(cfg, 2 / 3) == (0, 0, 1, 2, 0, 1, 2, 0)
-    assert isl_core.pair_groups(cfg, 0.3) == (0, 0, 0, 1, 0, 0, 1, 0)
     with pytest.raises(isl.ConfigError, match="need antithetic imitation pairs"):
         isl_core.pair_groups(_cfg(pop_size=10, split=(4, 4, 2)))
     rcfg = isl_rollout.RolloutConfig(common_keys=True, key_groups=isl_core.pair_groups(cfg))

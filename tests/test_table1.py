@@ -384,32 +384,30 @@ def test_a_population_cell_saved_with_another_policy_starts_again(tmp_path):
     assert [r["eval"]["mean"] for r in again] == [r["eval"]["mean"] for r in fresh]
 
 
-def test_ars_plays_whole_episodes_and_ea_plays_isls_moving_horizon(monkeypatch):
+def test_ars_plays_whole_episodes_and_ea_plays_isls_horizon(monkeypatch):
     """ARS keeps its own protocol (whole episodes) whatever ISL's training horizon; EA and OpenES act
-    with ISL's rollout, a moving horizon included: each generation's episodes end at the horizon of
-    its seed's budget progress."""
+    with ISL's rollout, its training horizon included."""
     import jax
     import jax.numpy as jnp
 
     from isl_jax import rollout
     from isl_jax.settings import Settings
 
-    cut = rollout.RolloutConfig(episode_length=50, train_horizon=20, train_horizon_end=40)
+    cut = rollout.RolloutConfig(episode_length=50, train_horizon=20)
     ars = table1.ars_rollout(cut, table1.ars_hparams("point", True))
-    assert (ars.train_horizon, ars.train_horizon_end, ars.horizon, ars.hidden) == (0, 0, 50, ())
+    assert (ars.train_horizon, ars.horizon, ars.hidden) == (0, 50, ())
     real = Settings.rollout_config
-    monkeypatch.setattr(Settings, "rollout_config",
-                        lambda self, **kw: real(self, **kw).replace(train_horizon=20, train_horizon_end=40))
+    monkeypatch.setattr(Settings, "rollout_config", lambda self, **kw: real(self, **kw).replace(train_horizon=20))
     budget = 10**6
     _, rcfg, _, init, gen, _, _, pop = table1._pop_setup("point", "EA", budget, 1, True)
     step = jax.jit(jax.vmap(lambda c: gen(c, None)[0]))
     carry = jax.vmap(init)(jax.random.key(0)[None])
     # Small weights: every agent stays in the square, so each episode runs to its horizon.
     carry = dict(carry, es=carry["es"].replace(population=0.01 * carry["es"].population))
-    for progress, horizon in ((0.0, 20), (0.5, 30), (1.0 - 1e-7, 40)):
+    for progress in (0.0, 0.5):
         start = dict(carry, steps=jnp.full((1,), int(progress * budget), jnp.int32))
         after = step(start)
-        assert int(after["steps"][0] - start["steps"][0]) == pop * horizon
+        assert int(after["steps"][0] - start["steps"][0]) == pop * 20
 
 
 def test_ars_plus_is_ars_with_the_extras_of_the_tasks_isl_entry(tmp_path, monkeypatch):

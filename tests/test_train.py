@@ -220,16 +220,16 @@ def test_a_checkpoint_with_int32_step_counts_still_resumes(tmp_path):
 
 
 def test_a_checkpoint_from_before_an_optional_state_field_still_resumes(tmp_path):
-    """ISLState fields that are None unless their option is on (direction, centre) have no key in a checkpoint
+    """ISLState fields that are None unless their option is on (centre, stride) have no key in a checkpoint
     written before they existed; it still restores, and a run with them on restores them."""
     trainer = _trainer(toy.ToyEnv())
     carry, _ = jax.jit(trainer.chunk)(trainer.init(train.seed_keys(2, 2)))
-    assert carry.isl.direction is None and carry.isl.centre is None
+    assert carry.isl.stride is None and carry.isl.centre is None
     manager = outputs.checkpoint_manager(tmp_path / "old")
     outputs.save_checkpoint(manager, 1, outputs._without_none(carry), {"chunk": 1, "elapsed": 0.0})  # no such keys
     restored, _, damaged = outputs.restore_checkpoint(manager, carry)
     manager.close()
-    assert damaged == [] and restored.isl.direction is None and restored.isl.centre is None
+    assert damaged == [] and restored.isl.stride is None and restored.isl.centre is None
     jax.tree.map(np.testing.assert_array_equal, restored, carry)
     on = carry.replace(isl=carry.isl.replace(centre=jnp.arange(3.0)))
     manager = outputs.checkpoint_manager(tmp_path / "on")
