@@ -87,6 +87,9 @@ VARIANTS = {
     "strides-5-p66-step-2": {"centre_strides": 5, "split": "5,60,1", "centre_step": 2.0},
     "step-3.6": {"centre_step": 3.6},
     "step-2": {"centre_step": 2.0},
+    # ... and walker2d's step on halfcheetah (one step for both tasks).
+    "strides-5-p66-step-1.2": {"centre_strides": 5, "split": "5,60,1", "centre_step": 1.2},
+    "step-1.2": {"centre_step": 1.2},
     "no-styles-80": {"pop": 80, "split": "0,80,0"},
     "no-styles-64": {"pop": 64, "split": "0,64,0"},
     # The default before the learning style took the ranked agents and imitation a narrow range.
