@@ -90,6 +90,8 @@ VARIANTS = {
     # ... and walker2d's step on halfcheetah (one step for both tasks).
     "strides-5-p66-step-1.2": {"centre_strides": 5, "split": "5,60,1", "centre_step": 1.2},
     "step-1.2": {"centre_step": 1.2},
+    # ... and on ant at a third of its entry's step (1.2 -> 0.4), its 38 pairs all in the estimate with the strides.
+    "strides-5-top-38-step-0.4": {"centre_strides": 5, "split": "5,76,1", "pair_top": 38, "centre_step": 0.4},
     "no-styles-80": {"pop": 80, "split": "0,80,0"},
     "no-styles-64": {"pop": 64, "split": "0,64,0"},
     # The default before the learning style took the ranked agents and imitation a narrow range.
@@ -932,11 +934,14 @@ RECORDED_SETTINGS = (
 
 def _record(folder: Path, summary: dict) -> dict:
     config = json.loads((folder / "config.json").read_text())
-    curve = []
+    curve, multiplier = [], {}
     with (folder / "metrics.jsonl").open() as f:
         for line in f:
             row = json.loads(line)
             curve.append([row["seed"], row["env_steps"], row["best_test_fitness"]])
+            if "step_multiplier" in row:  # --centre-strides: each seed's last
+                multiplier[row["seed"]] = row["step_multiplier"]
+    extra = {"step_multiplier": [multiplier[s] for s in sorted(multiplier)]} if multiplier else {}
     return {
         "algo": "ISL",
         "settings": {k: config["settings"].get(k) for k in RECORDED_SETTINGS},
@@ -951,6 +956,7 @@ def _record(folder: Path, summary: dict) -> dict:
         "run_folder": folder.name,
         "complete": summary["stopped"] == "budget",
         "archived_curve": _thin(curve),
+        **extra,
     }
 
 

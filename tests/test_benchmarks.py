@@ -261,3 +261,23 @@ def test_islands_screen_returns_each_seeds_island_of_the_best_selection_score():
     assert out["picked"] == [1, 0]
     assert out["per_seed_mean"] == [150.0, 90.0]  # the picked island's fresh mean, not the best fresh one
     assert out["mean"] == 120.0 and out["std"] == 30.0
+
+
+def test_the_strides_table_pairs_each_fixed_step_with_its_strides_cell_and_goes_into_the_docs(tmp_path):
+    from benchmarks import strides
+
+    def cell(means, **extra):
+        return {"final_eval": {"per_seed_mean": means}, **extra}
+
+    results = {"cells": {"walker2d": {"default": cell([0.0, 10.0, 20.0]),
+                                      "strides-5": cell([40.0, 50.0, 90.0], step_multiplier=[1.5, 0.25, 2.0]),
+                                      "step-0.4": cell([1.0, 2.0])}}}  # its strides cell missing: no row
+    text = strides.table(results)
+    rows = [line for line in text.splitlines() if line.startswith("| walker2d")]
+    assert rows == ["| walker2d | 1.2 (the entry's) | 10 ± 10 (3 seeds) | 60 ± 26 (3 seeds) | 0.07 | 1.50, 0.25, 2.00 |"]
+    doc = tmp_path / "recipe.md"
+    doc.write_text("before\n<!-- strides-table -->\nold\n<!-- /strides-table -->\nafter\n")
+    path = tmp_path / "screen.json"
+    path.write_text(json.dumps(results))
+    assert strides.main(["--results", str(path), "--readme", str(doc)]) == 0
+    assert doc.read_text() == f"before\n<!-- strides-table -->\n{text}\n<!-- /strides-table -->\nafter\n"

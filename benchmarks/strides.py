@@ -1,0 +1,65 @@
+"""Issue U's second screen as one table: each task's centre step fixed and with ``--centre-strides 5``
+(five learners test 1/2 .. 2 times the centre's last step; the fittest sizes the next), at the entry's
+step, a third of it and three times it. Tuning seeds only (the screen's results file), generated, never
+filled by hand:
+
+    python -m benchmarks.strides --results benchmarks/results/screen-u-cpu.json --readme docs/recipe.md
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks import ablation, table1
+
+# (task, the centre step as the table names it, the fixed cell's variant, the strides cell's variant)
+ROWS = (
+    ("walker2d", "1.2 (the entry's)", "default", "strides-5"),
+    ("walker2d", "0.4", "step-0.4", "strides-5-step-0.4"),
+    ("walker2d", "3.6", "step-3.6", "strides-5-step-3.6"),
+    ("halfcheetah", "0.667 (the entry's)", "default", "strides-5-p66"),
+    ("halfcheetah", "0.222", "step-0.222", "strides-5-p66-step-0.222"),
+    ("halfcheetah", "2", "step-2", "strides-5-p66-step-2"),
+    ("halfcheetah", "1.2 (walker2d's)", "step-1.2", "strides-5-p66-step-1.2"),
+    ("ant", "0.4", "step-0.4", "strides-5-top-38-step-0.4"),
+)
+
+
+def table(results: dict) -> str:
+    """The markdown table of ``ROWS``' cells that ``results`` holds: fresh means ± sample std over the seeds,
+    Welch's p of the two, and each strides seed's step multiplier at the end of its run."""
+    cells = results.get("cells", {})
+    lines = ["| task | centre step | fixed | with the strides | Welch p | the multiplier at the end, a seed |",
+             "|---|---|---|---|---|---|"]
+    for task, step, fixed, strided in ROWS:
+        a, b = cells.get(task, {}).get(fixed), cells.get(task, {}).get(strided)
+        if a is None or b is None:
+            continue
+        x, y = a["final_eval"]["per_seed_mean"], b["final_eval"]["per_seed_mean"]
+        mult = ", ".join(f"{m:.2f}" for m in b.get("step_multiplier", [])) or "—"
+        lines.append(f"| {task} | {step} | {_fmt(x)} | {_fmt(y)} | {table1.welch(x, y):.2f} | {mult} |")
+    return "\n".join(lines)
+
+
+def _fmt(per_seed: list) -> str:
+    """Mean ± sample std (ddof 1) over the seeds' fresh means."""
+    return f"{np.mean(per_seed):,.0f} ± {np.std(per_seed, ddof=1):,.0f} ({len(per_seed)} seeds)"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.strides", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--results", default="benchmarks/results/screen-u-cpu.json")
+    ap.add_argument("--readme", help="also write the table into this file between its strides-table markers")
+    args = ap.parse_args(argv)
+    text = table(ablation.load_results(Path(args.results)))
+    print(text)
+    if args.readme:
+        ablation.write_between_markers(Path(args.readme), "strides-table", text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
