@@ -209,6 +209,38 @@ def _without_none(tree):
     return strip(serialization.to_state_dict(tree))
 
 
+# State fields removed since checkpoints recorded them (always None there: their options are retired, see
+# ``settings.RETIRED``), as paths in the carry's state dict.
+RETIRED_STATE = (("isl", "direction"),)
+
+
+def _none_variants(tree):
+    """``tree``'s flax state dict with every combination of None entries a checkpoint may hold: each of the
+    tree's own None fields and of ``RETIRED_STATE``, present or not (the tree's own entries first)."""
+    import itertools
+
+    from flax import serialization
+
+    def paths(d, prefix=()):
+        for k, v in d.items():
+            if v is None:
+                yield (*prefix, k)
+            elif isinstance(v, dict):
+                yield from paths(v, (*prefix, k))
+
+    base = _without_none(tree)
+    optional = list(dict.fromkeys([*paths(serialization.to_state_dict(tree)), *RETIRED_STATE]))
+    for n in range(len(optional), -1, -1):
+        for chosen in itertools.combinations(optional, n):
+            out = jax.tree.map(lambda x: x, base)  # a copy of the dicts
+            for *parents, name in chosen:
+                node = out
+                for key in parents:
+                    node = node.setdefault(key, {})
+                node[name] = None
+            yield out
+
+
 def _with_none(template, restored: dict):
     """``template``'s pytree from a state dict read without its None entries (``_without_none``)."""
     from flax import serialization
@@ -247,13 +279,16 @@ def restore_checkpoint(manager, template):
         try:
             return read(step, tree)
         except Exception as err:  # noqa: BLE001
-            # A checkpoint from before a field that a run leaves None (e.g. ISLState.direction with its option
-            # off) has no entry for it, where a newer one records the None: read it without those fields.
-            try:
-                state, meta = read(step, _without_none(tree))
-            except Exception:  # noqa: BLE001 - the first error is the one to report
-                raise err from None
-            return _with_none(tree, state), meta
+            # A checkpoint records each field a run leaves None (e.g. ISLState.stride with its option off) as a
+            # None entry: one from before such a field existed has no entry for it, and one from before a field was
+            # removed (``RETIRED_STATE``) has that one's. Read it with the None entries it has.
+            for other in _none_variants(tree):
+                try:
+                    state, meta = read(step, other)
+                except Exception:  # noqa: BLE001 - the first error is the one to report
+                    continue
+                return _with_none(tree, state), meta
+            raise err from None
 
     _quiet_abandoned_reads()  # before the first read: a failing one's siblings report at once
     damaged = []

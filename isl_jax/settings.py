@@ -454,6 +454,8 @@ class Settings:
             raise SettingsError(f"this run folder used {', '.join(used)}, removed since (docs/ablation.md keeps "
                                 "its studies): it cannot be resumed or re-evaluated by this version")
         data = {k: v for k, v in data.items() if k not in RETIRED}
+        if isinstance(data.get("centre_follows"), bool):  # the option's first run folders wrote true or false
+            data = {**data, "centre_follows": "fittest" if data["centre_follows"] else "none"}
         return cls.from_dict({**RUN_FOLDER_DEFAULTS, **data})
 
     @classmethod
@@ -525,11 +527,10 @@ def differences(a: Settings, b: Settings) -> list[str]:
 
 
 def _centre_follows_name(value):
-    """A ``--centre-follows`` value checked: None (unset), or one of ``config.CENTRE_FOLLOWS`` (true and false as
-    the option's first run folders wrote it: fittest, none)."""
+    """A ``--centre-follows`` value checked: None (unset), or one of ``config.CENTRE_FOLLOWS`` (``from_run`` reads
+    the true and false of the option's first run folders as fittest and none)."""
     from isl_jax.config import CENTRE_FOLLOWS
 
-    value = {True: "fittest", False: "none"}[value] if isinstance(value, bool) else value
     if value is not None and value not in CENTRE_FOLLOWS:
         raise SettingsError(f"unknown centre_follows {value!r}; valid: {', '.join(CENTRE_FOLLOWS)}")
     return value

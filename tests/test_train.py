@@ -237,6 +237,16 @@ def test_a_checkpoint_from_before_an_optional_state_field_still_resumes(tmp_path
     restored, _, _ = outputs.restore_checkpoint(manager, on)
     manager.close()
     np.testing.assert_array_equal(restored.isl.centre, np.arange(3.0))
+    # One from before a field was added and after one was removed (outputs.RETIRED_STATE): it recorded the removed
+    # field's None and the centre's, and has no entry for the stride.
+    old = outputs._without_none(carry)
+    old["isl"] = {**old["isl"], "direction": None, "centre": None}
+    manager = outputs.checkpoint_manager(tmp_path / "older")
+    outputs.save_checkpoint(manager, 1, old, {"chunk": 1, "elapsed": 0.0})
+    restored, _, damaged = outputs.restore_checkpoint(manager, carry)
+    manager.close()
+    assert damaged == [] and restored.isl.stride is None and restored.isl.centre is None
+    jax.tree.map(np.testing.assert_array_equal, restored, carry)
 
 
 def test_a_checkpoint_written_on_another_device_restores_onto_this_one(tmp_path):
