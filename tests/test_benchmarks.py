@@ -281,3 +281,19 @@ def test_the_strides_table_pairs_each_fixed_step_with_its_strides_cell_and_goes_
     path.write_text(json.dumps(results))
     assert strides.main(["--results", str(path), "--readme", str(doc)]) == 0
     assert doc.read_text() == f"before\n<!-- strides-table -->\n{text}\n<!-- /strides-table -->\nafter\n"
+
+
+def test_the_repository_tracks_results_not_training_state():
+    """What the repository keeps of a study is its results files and shipped policies: no checkpoint folder, no
+    tarball, no file over 2 MB (run folders stay under the ignored runs/)."""
+    import subprocess
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    if not (root / ".git").exists():
+        pytest.skip("not a git checkout")
+    files = subprocess.run(["git", "ls-files", "-z"], cwd=root, capture_output=True, check=True).stdout
+    paths = [p for p in files.decode().split("\0") if p]
+    assert len(paths) > 100
+    assert not [p for p in paths if "/checkpoints/" in p or p.endswith((".tgz", ".tar", ".tar.gz"))]
+    assert not [p for p in paths if (root / p).is_file() and (root / p).stat().st_size > 2 * 2**20]
