@@ -144,7 +144,8 @@ def _main(argv) -> int:
             run_dir = Path(ns["resume"])
             saved = load_run_settings(run_dir)
             given = {k: v for k, v in ns.items() if k != "resume"}
-            requested = settings_from_args(given, base=saved.to_json()).resolved()
+            # The time limit is the call's: a bare --resume runs to the end of the budget.
+            requested = settings_from_args(given, base={**saved.to_json(), "time_limit": None}).resolved()
             diff = differences(saved, requested)
             if diff:
                 raise SettingsError(f"{run_dir} was run with other settings: {'; '.join(diff)}")

@@ -106,7 +106,8 @@ def test_a_shaped_linear_run_resumes_bit_for_bit_and_reports_the_true_return(tmp
     _cli(capsys, *BASE, "--time-limit", "1e-6", "--out", str(tmp_path / "b"))
     (b,) = (tmp_path / "b").iterdir()
     assert json.loads((b / "summary.json").read_text())["stopped"] == "time_limit"
-    _cli(capsys, "--resume", str(b), "--time-limit", "100")
+    _cli(capsys, "--resume", str(b))  # a bare resume: the cut call's time limit was that call's, not the run's
+    assert json.loads((b / "summary.json").read_text())["stopped"] == "budget"
     assert _rows(a) == _rows(b)
     fa, fb = (json.loads((r / "summary.json").read_text())["final_eval"] for r in (a, b))
     assert fa == {**fb, "seconds": fa["seconds"]}
