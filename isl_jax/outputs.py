@@ -138,22 +138,41 @@ def save_policy(run_dir: Path, params, meta: dict, obs_stats=None):
     (run_dir / "policy.json").write_text(json.dumps(meta, indent=2))
 
 
-def load_policy(run_dir: Path, template):
+class RunFolderError(ValueError):
+    """A run folder's saved file cannot be read as the run's settings describe it (damaged, or another
+    run's): the CLI prints its message as one line and exits 2."""
+
+
+def _read_saved(path: Path, template, run_dir: Path):
+    """``path``'s flax msgpack read onto ``template``, its arrays' shapes checked against the template's."""
     from flax import serialization
 
-    return serialization.from_bytes(template, (run_dir / "best_policy.msgpack").read_bytes())
+    try:
+        loaded = serialization.from_bytes(template, path.read_bytes())
+    except Exception as err:  # noqa: BLE001 - msgpack and flax raise many types for a damaged file
+        first = (str(err).strip().splitlines() or [type(err).__name__])[0]
+        raise RunFolderError(f"{path} cannot be read ({first}): a damaged file; --resume {run_dir} writes it again "
+                             "from the last checkpoint") from None
+    want = [tuple(jnp.shape(x)) for x in jax.tree.leaves(template)]
+    got = [tuple(jnp.shape(x)) for x in jax.tree.leaves(loaded)]
+    if want != got:
+        raise RunFolderError(f"{path} holds arrays of shapes {got}, the run's settings ({run_dir / 'config.json'}) "
+                             f"make {want}: the config does not match the saved policy")
+    return loaded
+
+
+def load_policy(run_dir: Path, template):
+    return _read_saved(run_dir / "best_policy.msgpack", template, run_dir)
 
 
 def load_obs_stats(run_dir: Path, size: int):
     """The saved observation statistics of a run's policy, or None if it has none."""
-    from flax import serialization
-
     from isl_jax import normalizer
 
     path = run_dir / "obs_stats.msgpack"
     if not path.is_file():
         return None
-    return serialization.from_bytes(normalizer.init(size), path.read_bytes())
+    return _read_saved(path, normalizer.init(size), run_dir)
 
 
 def timestamp() -> str:

@@ -130,6 +130,7 @@ def _main(argv) -> int:
         print("\n".join(envs.names()))
         return 0
     from isl_jax import cache
+    from isl_jax.outputs import RunFolderError
 
     if ns.get("no_compile_cache"):
         cache.disable()
@@ -171,7 +172,7 @@ def _main(argv) -> int:
                 Path(settings.out).mkdir(parents=True, exist_ok=True)
             except OSError as err:
                 raise SettingsError(f"--out {settings.out}: cannot create it ({err.strerror or err})") from None
-    except (SettingsError, ConfigError) as err:  # the settings' own validation, nothing deeper
+    except (SettingsError, ConfigError, RunFolderError) as err:  # the settings' own validation, nothing deeper
         raise UsageError(str(err).splitlines()[0]) from None
     return train(settings, run_dir, env)
 

@@ -220,6 +220,27 @@ def test_eval_replays_the_best_policy(straight):
     assert len(result["metrics"]["distance"]) == 4 and min(result["metrics"]["distance"]) >= 0
 
 
+def test_eval_of_a_damaged_run_folder_is_one_line(straight, tmp_path):
+    """A truncated policy file, or a config naming another task than the policy's, is one line and exit 2."""
+    import shutil
+
+    damaged = tmp_path / "damaged"
+    shutil.copytree(straight, damaged)
+    policy = damaged / "best_policy.msgpack"
+    policy.write_bytes(policy.read_bytes()[:100])
+    proc = cli("--eval", str(damaged), check=False)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert "best_policy.msgpack cannot be read (Unpack failed: incomplete input): a damaged file" in proc.stderr
+    other = tmp_path / "other"
+    shutil.copytree(straight, other)
+    config = json.loads((other / "config.json").read_text())
+    config["settings"].update(env="reacher", episode_length=50)
+    (other / "config.json").write_text(json.dumps(config))
+    proc = cli("--eval", str(other), check=False)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert "the config does not match the saved policy" in proc.stderr
+
+
 def test_render_of_a_task_without_a_model_is_one_line(straight):
     proc = cli("--render", str(straight), check=False)
     assert proc.returncode == 2 and proc.stderr.strip() == (
