@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import functools
+import importlib
 import io
 import os
 import warnings
@@ -79,6 +80,31 @@ def _own():
 
     kinematic = functools.partial(UR3PickPlace, grasp="kinematic")
     return {"swimmer": Swimmer, "ur3_pick_place": UR3PickPlace, "ur3_pick_place_kinematic": kinematic, "point": Point}
+
+
+@contextlib.contextmanager
+def _quiet_model_load():
+    """A model load that prints nothing: mujoco.mjx prints a line on stdout for each optional MuJoCo-Warp module
+    it cannot import (impl="warp" only), and brax's halfcheetah asset sets ``settotalmass``, which MuJoCo 3
+    deprecates, so its compile warns on stderr about a model that is not ours. That one message is dropped; any
+    other MuJoCo warning during the load becomes a Python warning (``MuJoCoWarning``)."""
+    previous = mujoco.get_mju_user_warning()
+
+    def hook(message):
+        if "settotalmass" not in message:
+            warnings.warn(message, MuJoCoWarning, stacklevel=2)
+
+    mujoco.set_mju_user_warning(hook)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            importlib.import_module("mujoco.mjx.warp")  # (its import messages, once)
+            yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+class MuJoCoWarning(UserWarning):
+    """A warning MuJoCo raised while loading a task's model."""
 
 
 def is_mjx(env) -> bool:
@@ -184,13 +210,15 @@ def make(name: str, solver_preset: str = DEFAULT_PRESET, clock: tuple = (), **kw
     periods in steps of the controller's clock joined to the observation (``envs.clock.Clock``).
     """
     solver = {k: kwargs.pop(k) for k in _SOLVER_KEYS if k in kwargs}
-    own = _own()
+    with _quiet_model_load():
+        own = _own()
     brax_envs = _brax_envs()
     if name not in own and name not in brax_envs._envs:
         raise UnknownEnvError(f"unknown env {name!r}; valid: {', '.join(names())}")
     # brax's model loader warns on every load that brax is not maintained (ours load through it too).
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), _quiet_model_load():
         warnings.simplefilter("ignore")
+        warnings.simplefilter("default", MuJoCoWarning)
         if name in own:
             env = own[name](**_typed(own[name], kwargs))
         else:

@@ -212,3 +212,16 @@ def test_isl_improves_reacher_over_its_initial_best():
     assert best[-1] > best[0] + 1.0, best
     assert int(state.generation) == 30
 
+
+
+def test_making_tasks_in_a_fresh_process_prints_nothing():
+    """A library user's ``envs.make`` prints neither mujoco.mjx's optional Warp import messages nor MuJoCo's
+    deprecation warning for brax's halfcheetah asset; MuJoCo's warning handler is left as it was."""
+    import subprocess
+    import sys
+
+    code = ("import mujoco, envs; envs.make('hopper'); envs.make('halfcheetah'); envs.make('ur3_pick_place'); "
+            "assert mujoco.get_mju_user_warning() is None")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == "" and proc.stderr == ""
