@@ -14,7 +14,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import functools
-import importlib
 import io
 import os
 import warnings
@@ -24,6 +23,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 
 from isl_jax import xla_flags  # noqa: E402, F401  (XLA's CPU emitter choice, before JAX starts)
+
+# mujoco.mjx prints a line on stdout for each optional MuJoCo-Warp module it cannot import (impl="warp" only), once,
+# at its first import: here, so that neither the CLI nor a library user sees them.
+with contextlib.redirect_stdout(io.StringIO()):
+    from mujoco import mjx  # noqa: E402, F401
 
 PAPER_TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
 PURE_JAX = ("point",)  # no MuJoCo model: no solver settings, nothing to render
@@ -65,9 +69,7 @@ class UnknownEnvError(KeyError):
 
 
 def _brax_envs():
-    # mujoco.mjx prints a line on stdout for each optional MuJoCo-Warp module it cannot import;
-    # those are optional (impl="warp" only), so keep the CLI's output clean.
-    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+    with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         from brax import envs as brax_envs
     return brax_envs
@@ -83,11 +85,10 @@ def _own():
 
 
 @contextlib.contextmanager
-def _quiet_model_load():
-    """A model load that prints nothing: mujoco.mjx prints a line on stdout for each optional MuJoCo-Warp module
-    it cannot import (impl="warp" only), and brax's halfcheetah asset sets ``settotalmass``, which MuJoCo 3
-    deprecates, so its compile warns on stderr about a model that is not ours. That one message is dropped; any
-    other MuJoCo warning during the load becomes a Python warning (``MuJoCoWarning``)."""
+def _model_warnings():
+    """A model load's MuJoCo warnings as Python warnings (``MuJoCoWarning``), but one: brax's halfcheetah asset
+    sets ``settotalmass``, which MuJoCo 3 deprecates, so its compile warns on stderr about a model that is not
+    ours. That message is dropped; MuJoCo's own handler is restored after."""
     previous = mujoco.get_mju_user_warning()
 
     def hook(message):
@@ -96,9 +97,7 @@ def _quiet_model_load():
 
     mujoco.set_mju_user_warning(hook)
     try:
-        with contextlib.redirect_stdout(io.StringIO()):
-            importlib.import_module("mujoco.mjx.warp")  # (its import messages, once)
-            yield
+        yield
     finally:
         mujoco.set_mju_user_warning(previous)
 
@@ -210,13 +209,12 @@ def make(name: str, solver_preset: str = DEFAULT_PRESET, clock: tuple = (), **kw
     periods in steps of the controller's clock joined to the observation (``envs.clock.Clock``).
     """
     solver = {k: kwargs.pop(k) for k in _SOLVER_KEYS if k in kwargs}
-    with _quiet_model_load():
-        own = _own()
+    own = _own()
     brax_envs = _brax_envs()
     if name not in own and name not in brax_envs._envs:
         raise UnknownEnvError(f"unknown env {name!r}; valid: {', '.join(names())}")
     # brax's model loader warns on every load that brax is not maintained (ours load through it too).
-    with warnings.catch_warnings(), _quiet_model_load():
+    with warnings.catch_warnings(), _model_warnings():
         warnings.simplefilter("ignore")
         warnings.simplefilter("default", MuJoCoWarning)
         if name in own:

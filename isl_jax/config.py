@@ -87,9 +87,8 @@ class ISLConfig:
     # The styles follow a centre instead of the archive's best: the imitators are antithetic pairs about
     # it and, after every style generation, it moves by ``centre_step * g`` (g the pairs' estimate): ARS's update
     # (Mania et al. 2018) as the group's own move, so the agent everyone follows changes by what all pairs
-    # measured, never by one lucky episode. It
-    # starts at the archive's best of the sampling generations; the archive and the returned policy are
-    # as without it. Kept in ``ISLState.centre``. 0: off (the paper).
+    # measured, never by one lucky episode. It starts at the archive's best of the sampling generations; the
+    # archive and the returned policy are as without it. Kept in ``ISLState.centre``. 0: off (the paper).
     centre_step: float = 0.0
     # With pairs: only the ``pair_top`` pairs with the highest max(f+, f-) enter the estimate (ARS's top
     # directions b); 0: all of them.

@@ -205,7 +205,6 @@ def finish(job: Job, carry, stopped: str) -> dict:
     )
     outputs.plot_curve(job.run_dir / "metrics.jsonl", job.run_dir / "curve.png", f"ISL on {settings.env}")
     rcfg = trainer.rollout_cfg
-    shift = f"{rcfg.reward_shift:g}" if rcfg.reward_shift else rcfg.reward_shift
     summary = {
         "env": settings.env,
         "jit_seconds": job.jit_seconds,
@@ -216,7 +215,7 @@ def finish(job: Job, carry, stopped: str) -> dict:
         "final_eval": run_final_evaluation(trainer, carry, settings),
         "best_test_return": [float(x) for x in host(carry.isl.archive.test_fitness[:, 0])],
         "best_test_return_note": "the archive's score of each seed's returned policy (its own test episodes"
-        + (f"; shaped: the reward less {shift} a step" if shift else "") + ")",
+        + (f"; shaped: the reward less {rcfg.reward_shift:g} a step" if rcfg.reward_shift else "") + ")",
         **({} if job.selection is None else {
             "best_test_return_note": f"each seed's returned policy's mean over the final selection's "
             f"{job.selection['episodes']} episodes (the task's own reward)",
