@@ -19,17 +19,25 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
 
-from benchmarks import seeds as report
+from benchmarks.harness import (
+    EXIT_INTERRUPTED,
+    RESULTS,
+    ROOT,
+    CellInterrupted,
+    budget,
+    cell_dir,
+    load_results,
+    run_folder,
+    run_settings,
+    save_result,
+    write_between_markers,
+)
+from benchmarks.harness import run_isl_cell as _run_isl_cell
 from isl_jax.settings import retired_used
-
-ROOT = Path(__file__).resolve().parents[1]
-RESULTS = ROOT / "benchmarks" / "results"
 
 # Each variant: CLI settings over the default preset (the measured best; see docs/ablation.md). The preset
 # may differ per task (settings.ENV_PRESETS): for swimmer "default" is plain-1.0's settings.
@@ -92,6 +100,20 @@ VARIANTS = {
     "step-1.2": {"centre_step": 1.2},
     # ... and on ant at a third of its entry's step (1.2 -> 0.4), its 38 pairs all in the estimate with the strides.
     "strides-5-top-38-step-0.4": {"centre_strides": 5, "split": "5,76,1", "pair_top": 38, "centre_step": 0.4},
+    # Issue U's third screen: one configuration for hopper, walker2d, halfcheetah and ant, every setting the entries
+    # tune per task named once. The step is one for all (1 noise std), sized by the strides or fixed (the
+    # control, two pairs more); the shift is the alive bonus (1 a step on hopper, walker2d and ant; on halfcheetah,
+    # whose episodes all last 1000 steps, a constant that changes no ranking); noise std 0.025 (0.0433 = 0.025 x
+    # sqrt 3); all pairs in the estimate, as centred ranks, each on its own start state. Only the body's own facts
+    # stay per task: ant's glide symmetry and the clock it runs on.
+    **{f"recipe-{name}": {"reward_shift": 1.0, "hidden": "linear", "imitate_low": -0.0433, "imitate_high": 0.0433,
+                          "imitate_noise": "absolute", "imitate_schedule": "constant", "test_episodes": 1,
+                          "alpha_max": 1.0, "paired_shift": False, "archive_size": 10, "final_select": 20,
+                          "train_horizon": 0, "param": "plain", "output_gain": 1.0, "init_scale": 0.01, "pop": 82,
+                          "centre_step": 1.0, "pair_top": 0, "p_full": 1.0, "clip": 100.0, "test_centre": True,
+                          "pair_starts": True, "pair_std": "ranks", **change}
+       for name, change in (("strides", {"split": "5,76,1", "centre_strides": 5}),
+                            ("fixed", {"split": "1,80,1", "centre_strides": 0}))},
     "no-styles-80": {"pop": 80, "split": "0,80,0"},
     "no-styles-64": {"pop": 64, "split": "0,64,0"},
     # The default before the learning style took the ranked agents and imitation a narrow range.
@@ -805,170 +827,11 @@ RETIRED_VARIANTS = {name: v for name, v in VARIANTS.items() if retired_used(v)}
 VARIANTS = {name: v for name, v in VARIANTS.items() if name not in RETIRED_VARIANTS}
 
 
-def budget(task: str) -> int:
-    """A task's budget: the paper's (``envs.SPECS``, the table the CLI and Table 1 read)."""
-    import envs
-
-    return int(envs.spec(task).max_env_steps)
-
-
-
-
-def cell_dir(runs: Path, task: str, variant: str) -> Path:
-    return runs / f"{task}--{variant}"
-
-
-def load_results(path: Path) -> dict:
-    return json.loads(path.read_text()) if path.is_file() else {"cells": {}}
-
-
-def train_seeds(record: dict) -> list[int]:
-    """The root seeds a cell's runs trained from: its CLI runs' ``--seed`` (seed index i of ``--seeds N``
-    trains from ``fold_in(key(seed), i)``, so one root serves all N), 0 for a record that lists none."""
-    return [int(record.get("settings", {}).get("seed") or 0)]
-
-
-def save_result(path: Path, task: str, variant: str, record: dict):
-    """Merge one cell into the results file: re-read and replaced under a lock, so processes that
-    fill other cells of the same file at the same time lose nothing. The cell lists its ``train_seeds``;
-    a cell trained from a report seed is refused (screens and ablations choose on tuning seeds only)."""
-    import fcntl
-
-    record = {**record, "train_seeds": report.check_tuning(record.get("train_seeds") or train_seeds(record))}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_name(path.name + ".lock"), "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        results = load_results(path)
-        results.setdefault("cells", {}).setdefault(task, {})[variant] = record
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(results, indent=1))
-        tmp.replace(path)
-
-
-def _run_folder(parent: Path) -> Path | None:
-    folders = sorted(p for p in parent.glob("*-2*") if (p / "config.json").is_file())
-    return folders[-1] if folders else None
-
-
 def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), overrides=None,
                  record_cut: bool = False) -> dict | None:
-    """One CLI run (resumed if its folder exists); the record, or None if cut by the time limit
-    (with ``record_cut``, the record of where it got: the CLI evaluates a cut run's policy too).
-    ``overrides``: the CLI settings of the cell (default ``VARIANTS[variant]``)."""
-    parent = cell_dir(runs, task, variant)
-    parent.mkdir(parents=True, exist_ok=True)
-    folder = _run_folder(parent)
-    options = ["--env", task, "--seeds", str(seeds), "--max-steps", str(budget)]
-    for k, v in (VARIANTS[variant] if overrides is None else overrides).items():
-        options += [f"--{k.replace('_', '-')}", str(v)]
-    options += list(extra)
-    if folder is not None:
-        ran = json.loads((folder / "config.json").read_text())["settings"]
-        if not ran_settings(task, ran, options):
-            folder = None  # another budget, seed count or settings (a default moved on): a new run folder beside it
-    base = [sys.executable, "-m", "isl_jax.run", "--quiet", "--time-limit", f"{minutes:.4g}"]
-    if folder is not None and (folder / "summary.json").is_file():
-        summary = json.loads((folder / "summary.json").read_text())
-        if summary["stopped"] == "budget":
-            return _record(folder, summary)
-    if folder is not None and not any(p.name.isdigit() for p in (folder / "checkpoints").glob("*")):
-        import shutil
-
-        shutil.rmtree(folder)  # cut before its first checkpoint: start the cell again
-        folder = None
-    if folder is not None:
-        cmd = base + ["--resume", str(folder)]
-    else:
-        cmd = base + [*options, "--out", str(parent)]
-    print(" ".join(cmd[1:]), flush=True)
-    stdout, stderr, returncode = _run_cli(cmd)
-    lines = [ln for ln in (stdout + stderr).splitlines() if "warp" not in ln.lower()]
-    print("\n".join(lines[-2:]), flush=True)
-    if returncode == EXIT_INTERRUPTED:
-        raise CellInterrupted(f"{task}/{variant}: interrupted; its checkpoint is saved and the next call resumes it")
-    if returncode != 0:
-        raise RuntimeError(f"{task}/{variant}: exit {returncode}: {lines[-1] if lines else ''}")
-    folder = _run_folder(parent)
-    summary = json.loads((folder / "summary.json").read_text())
-    return _record(folder, summary) if summary["stopped"] == "budget" or record_cut else None
-
-
-EXIT_INTERRUPTED = 130  # the CLI's exit code after Ctrl-C or SIGTERM (its checkpoint saved)
-
-
-class CellInterrupted(Exception):
-    """A cell's CLI run stopped by Ctrl-C or SIGTERM: the harness says so in one line, exit 130."""
-
-
-def _run_cli(cmd):
-    """Run a cell's CLI command; Ctrl-C or SIGTERM here is passed on to it (the CLI checkpoints and exits 130;
-    a second signal only repeats the request), and the call waits for it to finish."""
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    term = signal.signal(signal.SIGTERM, lambda *_: proc.send_signal(signal.SIGTERM))
-    try:
-        try:
-            stdout, stderr = proc.communicate()
-        except KeyboardInterrupt:
-            proc.send_signal(signal.SIGINT)
-            while True:
-                try:
-                    stdout, stderr = proc.communicate()
-                    break
-                except KeyboardInterrupt:
-                    continue
-    finally:
-        signal.signal(signal.SIGTERM, term)
-    return stdout, stderr, proc.returncode
-
-
-# The settings a cell's record lists (what its variants change, and what Table 1 matches on).
-RECORDED_SETTINGS = (
-    "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
-    "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
-    "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
-    "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
-    "final_select", "train_horizon", "beta", "centre_step", "pair_top", "clock", "test_centre", "centre_follows",
-    "centre_strides", "pair_starts", "pair_std", "alpha_schedule", "alpha_min", "symmetry",
-)
-
-
-def _record(folder: Path, summary: dict) -> dict:
-    config = json.loads((folder / "config.json").read_text())
-    curve, multiplier = [], {}
-    with (folder / "metrics.jsonl").open() as f:
-        for line in f:
-            row = json.loads(line)
-            curve.append([row["seed"], row["env_steps"], row["best_test_fitness"]])
-            if "step_multiplier" in row:  # --centre-strides: each seed's last
-                multiplier[row["seed"]] = row["step_multiplier"]
-    extra = {"step_multiplier": [multiplier[s] for s in sorted(multiplier)]} if multiplier else {}
-    return {
-        "algo": "ISL",
-        "settings": {k: config["settings"].get(k) for k in RECORDED_SETTINGS},
-        "final_eval": summary["final_eval"],
-        "archived_best_test_return": summary["best_test_return"],
-        "env_steps": summary["env_steps"],
-        "train_steps": summary["train_steps"],
-        "generations": summary["generations"],
-        "run_seconds": summary["run_seconds"],
-        "jit_seconds": summary["jit_seconds"],
-        "device": summary["device"],
-        "run_folder": folder.name,
-        "complete": summary["stopped"] == "budget",
-        "archived_curve": _thin(curve),
-        **extra,
-    }
-
-
-def _thin(curve, points=40):
-    by_seed = {}
-    for seed, steps, best in curve:
-        by_seed.setdefault(seed, []).append([steps, best])
-    out = {}
-    for seed, rows in by_seed.items():
-        stride = max(1, len(rows) // points)
-        out[str(seed)] = rows[::stride] + ([rows[-1]] if (len(rows) - 1) % stride else [])
-    return out
+    """``harness.run_isl_cell`` of a variant (its settings ``VARIANTS[variant]`` unless ``overrides``)."""
+    return _run_isl_cell(task, variant, budget, seeds, runs, minutes, extra,
+                         VARIANTS[variant] if overrides is None else overrides, record_cut)
 
 
 def run_openes_cell(task, budget, seeds, runs: Path) -> dict | None:
@@ -988,7 +851,7 @@ def run_openes_cell(task, budget, seeds, runs: Path) -> dict | None:
 def reevaluate(path: Path, tasks, variants, runs: Path, seeds: int):
     """Finished cells whose final evaluation predates the current protocol (every seed on the
     same start states): evaluate again, from the cell's last checkpoint (OpenES: rerun)."""
-    from isl_jax import run, train
+    from isl_jax import job, train
 
     for task in tasks:
         for variant in variants:
@@ -999,7 +862,7 @@ def reevaluate(path: Path, tasks, variants, runs: Path, seeds: int):
                 new = run_openes_cell(task, cell["budget"], seeds, runs)
                 cell = {**new, "budget": cell["budget"]}
             else:
-                cell = {**cell, "final_eval": run.reevaluate_run(cell_dir(runs, task, variant) / cell["run_folder"])}
+                cell = {**cell, "final_eval": job.reevaluate_run(cell_dir(runs, task, variant) / cell["run_folder"])}
             save_result(path, task, variant, cell)
             print(f"{task}/{variant}: fresh eval {cell['final_eval']['mean']:.2f} +- {cell['final_eval']['std']:.2f}",
                   flush=True)
@@ -1011,7 +874,7 @@ def plan(results, tasks, variants, runs: Path):
         for variant in variants:
             if variant in results.get("cells", {}).get(task, {}):
                 continue
-            folder = _run_folder(cell_dir(runs, task, variant))
+            folder = run_folder(cell_dir(runs, task, variant))
             state = "not started"
             if folder is not None and (folder / "metrics.jsonl").is_file():
                 rows = (folder / "metrics.jsonl").read_text().splitlines()
@@ -1173,27 +1036,6 @@ def _moving_term(final: dict) -> str:
     return f"{terms[name]['mean']:.0f}" if name else "—"
 
 
-def ran_settings(task: str, ran: dict, options: list) -> bool:
-    """Whether a run folder's saved settings are what a cell's CLI options give today (read by the
-    CLI's own parser; its budget, seeds and every recorded setting): a folder of a variant whose preset
-    has moved on is not resumed."""
-    from isl_jax.run import build_parser, settings_from_args
-
-    saved = run_settings(task, ran)
-    wanted = settings_from_args(vars(build_parser().parse_args(options))).resolved()
-    return all(getattr(saved, k) == getattr(wanted, k)
-               for k in ("max_steps", "seeds", *RECORDED_SETTINGS) if k != "preset")
-
-
-def run_settings(task: str, st: dict):
-    """A record's settings read as its run folder's (a setting it does not list: what such a run used; a
-    removed one, ``settings.RETIRED``, left out: ``retired_used`` tells whether the record ran one)."""
-    from isl_jax.settings import RETIRED, Settings
-
-    kept = {k: v for k, v in st.items() if v is not None and k not in RETIRED}
-    return Settings.from_run({**kept, "env": task}).resolved()
-
-
 def locomotion_summary(results: dict, seeds: int = 5, best: int | None = 3) -> str:
     """The README's table: the locomotion cells at their task's full budget and ``seeds`` seeds (each
     task's ``best`` by fresh mean and its ``default`` cell; None: all), in the order the variants were
@@ -1240,14 +1082,6 @@ def locomotion_summary(results: dict, seeds: int = 5, best: int | None = 3) -> s
                 f"| {task} | {variant} | {', '.join(setting) or '—'} | **{fe['mean']:,.0f} ± {fe['std']:,.0f}** "
                 f"| {_moving_term(fe)} | {alive_s} |")
     return "\n".join(lines)
-
-
-def write_between_markers(path: Path, name: str, text: str):
-    """Replace what lies between ``<!-- name -->`` and ``<!-- /name -->`` in ``path``."""
-    doc = path.read_text()
-    start, end = f"<!-- {name} -->\n", f"<!-- /{name} -->"
-    i, j = doc.index(start) + len(start), doc.index(end)
-    path.write_text(doc[:i] + text + "\n" + doc[j:])
 
 
 def plot(results, path: Path):

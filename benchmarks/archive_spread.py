@@ -14,8 +14,7 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from isl_jax import run as cli
-from isl_jax import train
+from isl_jax import job, train
 
 PERCENTILES = (0, 10, 25, 50, 75, 90, 100)
 
@@ -27,7 +26,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     run = Path(args.run)
-    settings, env, trainer, carry = cli.load_run(run)
+    settings, env, trainer, carry = job.load_run(run)
     archive = carry.isl.archive
     seeds, k = archive.test_fitness.shape
     keys = train.eval_keys(settings.seed, seeds)

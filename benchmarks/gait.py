@@ -26,8 +26,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from isl_jax import rollout, train
-from isl_jax import run as cli
+from isl_jax import job, rollout, train
 
 PLANAR = ("halfcheetah", "hopper", "walker2d")  # q[0] the root's x, q[2] its pitch (rooty)
 FREE = ("ant",)  # a free joint: q[0:3] the torso's position, q[3:7] its orientation (w, x, y, z)
@@ -54,7 +53,7 @@ def main(argv=None) -> int:
     ap.add_argument("--open-loop", type=int, default=0,
                     help="N > 0: N random action sequences on the episodes zero actions end within --horizon steps")
     args = ap.parse_args(argv)
-    settings, env, trainer, carry = cli.load_run(Path(args.run))
+    settings, env, trainer, carry = job.load_run(Path(args.run))
     if settings.env not in PLANAR + FREE:
         raise SystemExit(f"gait: {settings.env} is not a locomotion task ({', '.join(PLANAR + FREE)})")
     angle = (lambda q: jnp.abs(q[2])) if settings.env in PLANAR else tilt

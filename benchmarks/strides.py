@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks import ablation, table1
+from benchmarks import harness, table1
 
 # (task, the centre step as the table names it, the fixed cell's variant, the strides cell's variant)
 ROWS = (
@@ -54,10 +54,10 @@ def main(argv=None) -> int:
     ap.add_argument("--results", default="benchmarks/results/screen-u-cpu.json")
     ap.add_argument("--readme", help="also write the table into this file between its strides-table markers")
     args = ap.parse_args(argv)
-    text = table(ablation.load_results(Path(args.results)))
+    text = table(harness.load_results(Path(args.results)))
     print(text)
     if args.readme:
-        ablation.write_between_markers(Path(args.readme), "strides-table", text)
+        harness.write_between_markers(Path(args.readme), "strides-table", text)
     return 0
 
 

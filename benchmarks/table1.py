@@ -44,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks import ablation
+from benchmarks import harness
 from benchmarks import seeds as report
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -174,10 +174,10 @@ def ran_column_settings(task: str, algo: str, rec: dict, quick: bool = False) ->
 
     if retired_used(rec.get("settings", {})):
         return False
-    ran = ablation.run_settings(task, rec.get("settings", {}))
+    ran = harness.run_settings(task, rec.get("settings", {}))
     wanted = _column_settings(task, algo, quick)
     # A preset only fills the other settings: those are compared.
-    return all(getattr(ran, k) == getattr(wanted, k) for k in ablation.RECORDED_SETTINGS if k not in ("preset", "seed"))
+    return all(getattr(ran, k) == getattr(wanted, k) for k in harness.RECORDED_SETTINGS if k not in ("preset", "seed"))
 
 
 # What EA and OpenES take from ISL's default settings (their policy and training fitness), with the
@@ -632,7 +632,7 @@ def run_isl_seed(task, algo, budget, seed, runs: Path, minutes, quick) -> dict |
     """One report seed of an ISL column: a CLI run with ``--seed seed --seeds 1`` (resumed if its folder
     exists); its seed record, or None if cut by the time limit."""
     extra = [x for k, v in QUICK_ISL.items() for x in (f"--{k.replace('_', '-')}", str(v))] if quick else []
-    rec = ablation.run_isl_cell(task, f"{slug(algo)}-seed-{seed}", budget, 1, runs, minutes, extra,
+    rec = harness.run_isl_cell(task, f"{slug(algo)}-seed-{seed}", budget, 1, runs, minutes, extra,
                                 {**isl_column(task, algo), "seed": seed})
     if rec is None:
         return None
@@ -1002,9 +1002,9 @@ def main(argv=None) -> int:
         print(text)
         plot_curves(results, folder if args.results else top, "table1", args.quick)
         if args.readme:
-            ablation.write_between_markers(Path(args.readme), "table1", text)
+            harness.write_between_markers(Path(args.readme), "table1", text)
         if args.summary:
-            ablation.write_between_markers(Path(args.summary), "results", summary(results, quick=args.quick))
+            harness.write_between_markers(Path(args.summary), "results", summary(results, quick=args.quick))
         return 0
     todo = {(t, a): [s for s in seed_list if not seed_done(folder, t, a, s, budgets[t], args.quick)]
             for t in tasks for a in algos}
@@ -1027,9 +1027,9 @@ def main(argv=None) -> int:
         t0 = time.time()
         try:
             n = run_seeds(task, algo, budgets[task], ss, folder, runs, minutes, args.quick)
-        except ablation.CellInterrupted as err:  # an ISL seed's CLI run stopped by a signal, its checkpoint saved
+        except harness.CellInterrupted as err:  # an ISL seed's CLI run stopped by a signal, its checkpoint saved
             print(f"table1: {err}", file=sys.stderr)
-            return ablation.EXIT_INTERRUPTED
+            return harness.EXIT_INTERRUPTED
         left = len(ss) - n
         print(f"{task}/{algo}: {n} seed{'s' * (n != 1)} done ({time.time() - t0:.0f} s)"
               + (f"; {left} left, resumed next call" if left else ""), flush=True)

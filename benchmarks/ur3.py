@@ -42,10 +42,10 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
     episodes of each of ``env_names``."""
     import jax
 
-    from isl_jax import replay, rollout, run, train
+    from isl_jax import job, replay, rollout, train
 
     config = json.loads((run_dir / "config.json").read_text())
-    settings, _, _, carry = run.load_run(run_dir)
+    settings, _, _, carry = job.load_run(run_dir)
     archive = carry.isl.archive
     thetas = archive.theta[:, 0]
     stats = jax.tree.map(lambda x: x[:, 0], archive.context) if settings.normalize_obs else None

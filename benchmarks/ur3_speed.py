@@ -1,5 +1,5 @@
 """UR3 env steps per second at P = 10 on this machine: contact vs kinematic grasp, with XLA's
-loop emitters on the CPU (``isl_jax.xla_flags``, the default) and with its newer fusion emitters.
+loop emitters on the CPU (``envs.xla_flags``, the default) and with its newer fusion emitters.
 
 Each configuration runs in its own process (XLA reads its flags once): a jitted, vmapped ISL
 rollout of P agents (``rollout.evaluate``, the default policy, full 500-step episodes, no early

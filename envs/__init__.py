@@ -22,7 +22,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
 
-from isl_jax import xla_flags  # noqa: E402, F401  (XLA's CPU emitter choice, before JAX starts)
+from envs import xla_flags  # noqa: E402, F401  (XLA's CPU emitter choice, before JAX starts)
 
 # mujoco.mjx prints a line on stdout for each optional MuJoCo-Warp module it cannot import (impl="warp" only), once,
 # at its first import: here, so that neither the CLI nor a library user sees them.

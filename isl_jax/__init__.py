@@ -4,7 +4,7 @@ Public API. ``init / ask / tell / step / evolve`` are pure and jittable (``cfg``
 vmappable over seeds and scannable over generations.
 """
 
-from isl_jax import xla_flags  # noqa: F401  (first: XLA reads its flags when JAX's backend starts)
+from envs import xla_flags  # noqa: F401  (first: XLA reads its flags when JAX's backend starts)
 from isl_jax.config import ConfigError, ISLConfig
 from isl_jax.isl import (
     STYLE_NAMES,

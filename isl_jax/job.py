@@ -1,7 +1,8 @@
 """A training job: the run the CLI starts or resumes, given its resolved settings (any object
-with the fields of ``isl_jax.settings.Settings``; this module does not import them). Below it
-the trainer (``train``) takes configs and the run folder (``outputs``) takes paths and dicts.
-The CLI (``run``) owns the messages and exit codes: errors here are exceptions."""
+with the fields of ``isl_jax.settings.Settings``), and a finished run folder loaded back
+(``load_run``, ``reevaluate_run``). Below it the trainer (``train``) takes configs and the run
+folder (``outputs``) takes paths and dicts. The CLI (``run``) owns the messages and exit codes:
+errors here are exceptions."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import jax
 import numpy as np
 
 from isl_jax import outputs, sharding, train
+from isl_jax.settings import Settings
 
 
 class ResumeError(ValueError):
@@ -318,3 +320,28 @@ def _loop(job: Job, manager, compiled, carry, say):
         outputs.save_checkpoint(manager, job.chunk_index, carry, job.meta())
         raise Interrupted(job)
     return carry, stopped
+
+
+def load_run(run_dir):
+    """A run folder's resolved settings, env, trainer and newest readable checkpoint's carry."""
+    run_dir = Path(run_dir)
+    settings = Settings.from_run(json.loads((run_dir / "config.json").read_text())["settings"]).resolved()
+    env = settings.make_env()
+    trainer = train.make_trainer(env, settings.isl_config(), settings.rollout_config(), settings.chunk)
+    manager = outputs.checkpoint_manager(run_dir)
+    carry, _, _ = outputs.restore_checkpoint(manager, trainer.init(train.seed_keys(settings.seed, settings.seeds)))
+    manager.close()
+    return settings, env, trainer, carry
+
+
+def reevaluate_run(run_dir) -> dict:
+    """The final evaluation again, from a run folder's last checkpoint (e.g. after the protocol
+    changed): rewrites ``summary.json``'s ``final_eval`` and returns it."""
+    run_dir = Path(run_dir)
+    settings, _, trainer, carry = load_run(run_dir)
+    final = run_final_evaluation(trainer, carry, settings)
+    summary_path = run_dir / "summary.json"
+    summary = json.loads(summary_path.read_text())
+    summary["final_eval"] = final
+    summary_path.write_text(json.dumps(summary, indent=2))
+    return final

@@ -227,35 +227,6 @@ def load_run_settings(run_dir: Path) -> Settings:
     return Settings.from_run(data)
 
 
-def load_run(run_dir):
-    """A run folder's resolved settings, env, trainer and newest readable checkpoint's carry."""
-    from isl_jax import outputs, train
-
-    run_dir = Path(run_dir)
-    settings = Settings.from_run(json.loads((run_dir / "config.json").read_text())["settings"]).resolved()
-    env = settings.make_env()
-    trainer = train.make_trainer(env, settings.isl_config(), settings.rollout_config(), settings.chunk)
-    manager = outputs.checkpoint_manager(run_dir)
-    carry, _, _ = outputs.restore_checkpoint(manager, trainer.init(train.seed_keys(settings.seed, settings.seeds)))
-    manager.close()
-    return settings, env, trainer, carry
-
-
-def reevaluate_run(run_dir) -> dict:
-    """The final evaluation again, from a run folder's last checkpoint (e.g. after the protocol
-    changed): rewrites ``summary.json``'s ``final_eval`` and returns it."""
-    from isl_jax import job
-
-    run_dir = Path(run_dir)
-    settings, _, trainer, carry = load_run(run_dir)
-    final = job.run_final_evaluation(trainer, carry, settings)
-    summary_path = run_dir / "summary.json"
-    summary = json.loads(summary_path.read_text())
-    summary["final_eval"] = final
-    summary_path.write_text(json.dumps(summary, indent=2))
-    return final
-
-
 def evaluate_run(ns: dict) -> int:
     """``--eval RUN_DIR``: N episodes of the saved best policy; prints mean +- std."""
     run_dir = Path(ns["eval"])

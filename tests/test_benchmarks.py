@@ -83,7 +83,7 @@ def test_protocol_task_processes_keep_the_callers_python_path(tmp_path, monkeypa
 
 
 def test_ablation_table_lists_each_cells_settings_and_goes_into_the_readme(tmp_path):
-    from benchmarks import ablation
+    from benchmarks import ablation, harness
 
     settings = {"preset": "default", "param": "fan_in", "hidden_gain": 1.0, "output_gain": 0.1, "init_scale": 1.0,
                 "noise": "none", "normalize_obs": True, "common_keys": True, "episodes": 3, "retest": True,
@@ -101,7 +101,7 @@ def test_ablation_table_lists_each_cells_settings_and_goes_into_the_readme(tmp_p
     assert "| -5.50 | 2.00M | 1.5 | cpu |" in row
     readme = tmp_path / "README.md"
     readme.write_text("before\n<!-- ablation-table -->\nold\n<!-- /ablation-table -->\nafter\n")
-    ablation.write_between_markers(readme, "ablation-table", text)
+    harness.write_between_markers(readme, "ablation-table", text)
     assert readme.read_text() == f"before\n<!-- ablation-table -->\n{text}\n<!-- /ablation-table -->\nafter\n"
 
 
@@ -219,7 +219,7 @@ def test_ablation_passes_ctrl_c_to_the_cells_run_and_waits_for_its_checkpoint(tm
     import sys
     import threading
 
-    from benchmarks import ablation
+    from benchmarks import harness
 
     # A stand-in for the CLI: on SIGINT it "saves" (writes a file), prints, and exits 130.
     saved = tmp_path / "saved"
@@ -233,18 +233,18 @@ def test_ablation_passes_ctrl_c_to_the_cells_run_and_waits_for_its_checkpoint(tm
     handler = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer.start()
     try:
-        stdout, _, code = ablation._run_cli([sys.executable, "-c", child])
+        stdout, _, code = harness.run_cli([sys.executable, "-c", child])
     finally:
         timer.cancel()
         signal.signal(signal.SIGINT, handler)
-    assert code == ablation.EXIT_INTERRUPTED and saved.read_text() == "ok"
+    assert code == harness.EXIT_INTERRUPTED and saved.read_text() == "ok"
     assert stdout.split() == ["ready", "checkpoint", "saved"]
 
 
 def test_an_interrupted_cell_is_one_line_and_exit_130(tmp_path, monkeypatch, capsys):
-    from benchmarks import ablation
+    from benchmarks import ablation, harness
 
-    monkeypatch.setattr(ablation, "_run_cli", lambda cmd: ("", "interrupted: checkpoint saved\n", 130))
+    monkeypatch.setattr(harness, "run_cli", lambda cmd: ("", "interrupted: checkpoint saved\n", 130))
     code = ablation.main(["--tasks", "point", "--variants", "default", "--seeds", "1", "--budget", "1000",
                           "--runs", str(tmp_path / "runs"), "--results", str(tmp_path / "r.json")])
     err = capsys.readouterr().err.strip().splitlines()
@@ -274,7 +274,8 @@ def test_the_strides_table_pairs_each_fixed_step_with_its_strides_cell_and_goes_
                                       "step-0.4": cell([1.0, 2.0])}}}  # its strides cell missing: no row
     text = strides.table(results)
     rows = [line for line in text.splitlines() if line.startswith("| walker2d")]
-    assert rows == ["| walker2d | 1.2 (the entry's) | 10 ± 10 (3 seeds) | 60 ± 26 (3 seeds) | 0.07 | 1.50, 0.25, 2.00 |"]
+    assert rows == ["| walker2d | 1.2 (the entry's) | 10 ± 10 (3 seeds) | 60 ± 26 (3 seeds) | 0.07 "
+                    "| 1.50, 0.25, 2.00 |"]
     doc = tmp_path / "recipe.md"
     doc.write_text("before\n<!-- strides-table -->\nold\n<!-- /strides-table -->\nafter\n")
     path = tmp_path / "screen.json"

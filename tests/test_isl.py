@@ -11,7 +11,6 @@ import isl_jax as isl
 from isl_jax import isl as isl_core
 from isl_jax import rollout as isl_rollout
 from isl_jax.count import Count
-from isl_jax.isl import STYLE_IMITATE, STYLE_LEARN, STYLE_SELF_STUDY, best_style
 
 D = 1000
 TARGET = jax.random.uniform(jax.random.key(123), (D,), minval=-1.0, maxval=1.0)

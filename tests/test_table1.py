@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks import ablation, table1
+from benchmarks import harness, table1
 from benchmarks import seeds as report
 
 R = list(report.REPORT_SEEDS)
@@ -72,12 +72,12 @@ def test_table1_refuses_a_tuning_seed_in_one_line(tmp_path, capsys):
 
 def test_ablations_and_screens_refuse_a_report_seed(tmp_path):
     path = tmp_path / "ablation.json"
-    ablation.save_result(path, "point", "v", {"settings": {"seed": 5}, "final_eval": {}})
+    harness.save_result(path, "point", "v", {"settings": {"seed": 5}, "final_eval": {}})
     assert json.loads(path.read_text())["cells"]["point"]["v"]["train_seeds"] == [5]
-    ablation.save_result(path, "point", "w", {"settings": {}, "final_eval": {}})  # the CLI's default seed, 0
+    harness.save_result(path, "point", "w", {"settings": {}, "final_eval": {}})  # the CLI's default seed, 0
     assert json.loads(path.read_text())["cells"]["point"]["w"]["train_seeds"] == [0]
     with pytest.raises(ValueError, match="report seed"):
-        ablation.save_result(path, "point", "x", {"settings": {"seed": R[0]}, "final_eval": {}})
+        harness.save_result(path, "point", "x", {"settings": {"seed": R[0]}, "final_eval": {}})
     assert "x" not in json.loads(path.read_text())["cells"]["point"]
 
 
@@ -202,9 +202,9 @@ def test_rows_are_named_for_what_ran():
 
 
 def _wanted_settings(task: str, algo: str) -> dict:
-    """The settings an ablation record lists (``ablation._record``), as the column runs them."""
+    """The settings an ablation record lists (``harness.record``), as the column runs them."""
     resolved = table1._column_settings(task, algo)
-    return {k: getattr(resolved, k) for k in ablation.RECORDED_SETTINGS}
+    return {k: getattr(resolved, k) for k in harness.RECORDED_SETTINGS}
 
 
 def test_table1_refuses_unknown_names(capsys):

@@ -6,7 +6,6 @@ import json
 import jax
 import jax.numpy as jnp
 import numpy as np
-import pytest
 import test_shaping as shaping
 
 import isl_jax as isl

@@ -1,6 +1,6 @@
 import os
 
-from isl_jax import xla_flags
+from envs import xla_flags
 
 
 def test_flags_are_appended_unless_the_user_set_them_or_opted_out():

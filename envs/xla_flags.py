@@ -7,7 +7,8 @@ only selects the emitter, not the arithmetic, and touches CPU code only. A user'
 ``XLA_FLAGS`` that name the setting win; set ``ISL_JAX_XLA_DEFAULTS=0`` to leave XLA alone.
 XLA aborts the process on a flag it does not know, and jaxlib 0.11 no longer knows this one, so it
 is set only for the jaxlib versions that have it (below ``FLAGS_UNTIL``).
-Nothing changes once a JAX backend has started (import ``isl_jax`` or ``envs`` first).
+Nothing changes once a JAX backend has started (import ``isl_jax`` or ``envs`` first: both apply them).
+It lives with the tasks, the bottom layer, because MJX's kinematics are what it is for.
 """
 
 from __future__ import annotations

@@ -1,0 +1,210 @@
+"""The harness the benchmarks share: a cell's ISL run through the CLI (resumed from its run folder,
+its settings checked against what the cell asks for), its record, and the results file it merges
+into under a lock. ``ablation`` (screens and ablations on tuning seeds) and ``table1`` (report seeds)
+both run their ISL cells through ``run_isl_cell``."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+from benchmarks import seeds as report
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+
+
+def budget(task: str) -> int:
+    """A task's budget: the paper's (``envs.SPECS``, the table the CLI and Table 1 read)."""
+    import envs
+
+    return int(envs.spec(task).max_env_steps)
+
+
+def cell_dir(runs: Path, task: str, variant: str) -> Path:
+    return runs / f"{task}--{variant}"
+
+
+def load_results(path: Path) -> dict:
+    return json.loads(path.read_text()) if path.is_file() else {"cells": {}}
+
+
+def train_seeds(record: dict) -> list[int]:
+    """The root seeds a cell's runs trained from: its CLI runs' ``--seed`` (seed index i of ``--seeds N``
+    trains from ``fold_in(key(seed), i)``, so one root serves all N), 0 for a record that lists none."""
+    return [int(record.get("settings", {}).get("seed") or 0)]
+
+
+def save_result(path: Path, task: str, variant: str, record: dict):
+    """Merge one cell into the results file: re-read and replaced under a lock, so processes that
+    fill other cells of the same file at the same time lose nothing. The cell lists its ``train_seeds``;
+    a cell trained from a report seed is refused (screens and ablations choose on tuning seeds only)."""
+    import fcntl
+
+    record = {**record, "train_seeds": report.check_tuning(record.get("train_seeds") or train_seeds(record))}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_name(path.name + ".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        results = load_results(path)
+        results.setdefault("cells", {}).setdefault(task, {})[variant] = record
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(results, indent=1))
+        tmp.replace(path)
+
+
+def run_folder(parent: Path) -> Path | None:
+    folders = sorted(p for p in parent.glob("*-2*") if (p / "config.json").is_file())
+    return folders[-1] if folders else None
+
+
+def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra, overrides: dict,
+                 record_cut: bool = False) -> dict | None:
+    """One CLI run (resumed if its folder exists); the record, or None if cut by the time limit
+    (with ``record_cut``, the record of where it got: the CLI evaluates a cut run's policy too).
+    ``overrides``: the CLI settings of the cell, over the task's entry; ``variant`` names its folder."""
+    parent = cell_dir(runs, task, variant)
+    parent.mkdir(parents=True, exist_ok=True)
+    folder = run_folder(parent)
+    options = ["--env", task, "--seeds", str(seeds), "--max-steps", str(budget)]
+    for k, v in overrides.items():
+        options += [f"--{k.replace('_', '-')}", str(v)]
+    options += list(extra)
+    if folder is not None:
+        ran = json.loads((folder / "config.json").read_text())["settings"]
+        if not ran_settings(task, ran, options):
+            folder = None  # another budget, seed count or settings (a default moved on): a new run folder beside it
+    base = [sys.executable, "-m", "isl_jax.run", "--quiet", "--time-limit", f"{minutes:.4g}"]
+    if folder is not None and (folder / "summary.json").is_file():
+        summary = json.loads((folder / "summary.json").read_text())
+        if summary["stopped"] == "budget":
+            return record(folder, summary)
+    if folder is not None and not any(p.name.isdigit() for p in (folder / "checkpoints").glob("*")):
+        import shutil
+
+        shutil.rmtree(folder)  # cut before its first checkpoint: start the cell again
+        folder = None
+    if folder is not None:
+        cmd = base + ["--resume", str(folder)]
+    else:
+        cmd = base + [*options, "--out", str(parent)]
+    print(" ".join(cmd[1:]), flush=True)
+    stdout, stderr, returncode = run_cli(cmd)
+    lines = [ln for ln in (stdout + stderr).splitlines() if "warp" not in ln.lower()]
+    print("\n".join(lines[-2:]), flush=True)
+    if returncode == EXIT_INTERRUPTED:
+        raise CellInterrupted(f"{task}/{variant}: interrupted; its checkpoint is saved and the next call resumes it")
+    if returncode != 0:
+        raise RuntimeError(f"{task}/{variant}: exit {returncode}: {lines[-1] if lines else ''}")
+    folder = run_folder(parent)
+    summary = json.loads((folder / "summary.json").read_text())
+    return record(folder, summary) if summary["stopped"] == "budget" or record_cut else None
+
+
+EXIT_INTERRUPTED = 130  # the CLI's exit code after Ctrl-C or SIGTERM (its checkpoint saved)
+
+
+class CellInterrupted(Exception):
+    """A cell's CLI run stopped by Ctrl-C or SIGTERM: the harness says so in one line, exit 130."""
+
+
+def run_cli(cmd):
+    """Run a cell's CLI command; Ctrl-C or SIGTERM here is passed on to it (the CLI checkpoints and exits 130;
+    a second signal only repeats the request), and the call waits for it to finish."""
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    term = signal.signal(signal.SIGTERM, lambda *_: proc.send_signal(signal.SIGTERM))
+    try:
+        try:
+            stdout, stderr = proc.communicate()
+        except KeyboardInterrupt:
+            proc.send_signal(signal.SIGINT)
+            while True:
+                try:
+                    stdout, stderr = proc.communicate()
+                    break
+                except KeyboardInterrupt:
+                    continue
+    finally:
+        signal.signal(signal.SIGTERM, term)
+    return stdout, stderr, proc.returncode
+
+
+# The settings a cell's record lists (what its variants change, and what Table 1 matches on).
+RECORDED_SETTINGS = (
+    "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
+    "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
+    "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
+    "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
+    "final_select", "train_horizon", "beta", "centre_step", "pair_top", "clock", "test_centre", "centre_follows",
+    "centre_strides", "pair_starts", "pair_std", "alpha_schedule", "alpha_min", "symmetry",
+)
+
+
+def record(folder: Path, summary: dict) -> dict:
+    config = json.loads((folder / "config.json").read_text())
+    curve, multiplier = [], {}
+    with (folder / "metrics.jsonl").open() as f:
+        for line in f:
+            row = json.loads(line)
+            curve.append([row["seed"], row["env_steps"], row["best_test_fitness"]])
+            if "step_multiplier" in row:  # --centre-strides: each seed's last
+                multiplier[row["seed"]] = row["step_multiplier"]
+    extra = {"step_multiplier": [multiplier[s] for s in sorted(multiplier)]} if multiplier else {}
+    return {
+        "algo": "ISL",
+        "settings": {k: config["settings"].get(k) for k in RECORDED_SETTINGS},
+        "final_eval": summary["final_eval"],
+        "archived_best_test_return": summary["best_test_return"],
+        "env_steps": summary["env_steps"],
+        "train_steps": summary["train_steps"],
+        "generations": summary["generations"],
+        "run_seconds": summary["run_seconds"],
+        "jit_seconds": summary["jit_seconds"],
+        "device": summary["device"],
+        "run_folder": folder.name,
+        "complete": summary["stopped"] == "budget",
+        "archived_curve": _thin(curve),
+        **extra,
+    }
+
+
+def _thin(curve, points=40):
+    by_seed = {}
+    for seed, steps, best in curve:
+        by_seed.setdefault(seed, []).append([steps, best])
+    out = {}
+    for seed, rows in by_seed.items():
+        stride = max(1, len(rows) // points)
+        out[str(seed)] = rows[::stride] + ([rows[-1]] if (len(rows) - 1) % stride else [])
+    return out
+
+
+def ran_settings(task: str, ran: dict, options: list) -> bool:
+    """Whether a run folder's saved settings are what a cell's CLI options give today (read by the
+    CLI's own parser; its budget, seeds and every recorded setting): a folder of a variant whose preset
+    has moved on is not resumed."""
+    from isl_jax.run import build_parser, settings_from_args
+
+    saved = run_settings(task, ran)
+    wanted = settings_from_args(vars(build_parser().parse_args(options))).resolved()
+    return all(getattr(saved, k) == getattr(wanted, k)
+               for k in ("max_steps", "seeds", *RECORDED_SETTINGS) if k != "preset")
+
+
+def run_settings(task: str, st: dict):
+    """A record's settings read as its run folder's (a setting it does not list: what such a run used; a
+    removed one, ``settings.RETIRED``, left out: ``retired_used`` tells whether the record ran one)."""
+    from isl_jax.settings import RETIRED, Settings
+
+    kept = {k: v for k, v in st.items() if v is not None and k not in RETIRED}
+    return Settings.from_run({**kept, "env": task}).resolved()
+
+
+def write_between_markers(path: Path, name: str, text: str):
+    """Replace what lies between ``<!-- name -->`` and ``<!-- /name -->`` in ``path``."""
+    doc = path.read_text()
+    start, end = f"<!-- {name} -->\n", f"<!-- /{name} -->"
+    i, j = doc.index(start) + len(start), doc.index(end)
+    path.write_text(doc[:i] + text + "\n" + doc[j:])
