@@ -113,7 +113,11 @@ VARIANTS = {
                           "centre_step": 1.0, "pair_top": 0, "p_full": 1.0, "clip": 100.0, "test_centre": True,
                           "pair_starts": True, "pair_std": "ranks", **change}
        for name, change in (("strides", {"split": "5,76,1", "centre_strides": 5}),
-                            ("fixed", {"split": "1,80,1", "centre_strides": 0}))},
+                            ("fixed", {"split": "1,80,1", "centre_strides": 0}),
+                            # halfcheetah's 1000-step episodes left 12 generations in 1M steps: training episodes
+                            # cut at 250 steps, as halfcheetah's and ant's entries train.
+                            ("h250-strides", {"split": "5,76,1", "centre_strides": 5, "train_horizon": 250}),
+                            ("h250-fixed", {"split": "1,80,1", "centre_strides": 0, "train_horizon": 250}))},
     "no-styles-80": {"pop": 80, "split": "0,80,0"},
     "no-styles-64": {"pop": 64, "split": "0,64,0"},
     # The default before the learning style took the ranked agents and imitation a narrow range.

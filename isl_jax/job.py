@@ -155,11 +155,14 @@ class Progress:
         best = float(host(carry.isl.archive.test_fitness[:, 0]).max())
         gen = int(host(carry.isl.generation).max())
         rate = float(np.sum(self.steps - before)) / max(seconds, 1e-9)
+        done = int(self.steps.min())
         if self.bar is not None:
-            self.bar.update(int(self.steps.min()) - self.bar.n)
+            # The last generation runs whole, past the budget: the bar's total grows to the steps that ran.
+            self.bar.total = max(self.bar.total, done)
+            self.bar.update(done - self.bar.n)
             self.bar.set_postfix(gen=gen, sps=f"{rate:,.0f}", best=f"{best:.1f}")
         else:
-            self.say(f"gen {gen} steps {int(self.steps.min()):,}/{job.trainer.cfg.max_env_steps:,} "
+            self.say(f"gen {gen} steps {done:,} (budget {job.trainer.cfg.max_env_steps:,}) "
                      f"sps {rate:,.0f} best {best:.2f} elapsed {job.elapsed:.1f}s")
         if job.chunk_index % job.settings.checkpoint_every == 0:
             outputs.save_checkpoint(self.manager, job.chunk_index, carry, job.meta())

@@ -145,6 +145,18 @@ def test_the_last_line_is_the_final_evaluation(straight):
     assert float(line.split()[2]) == pytest.approx(final["mean"], abs=0.01)
 
 
+def test_progress_says_the_steps_that_ran(straight, tmp_path):
+    """The last generation runs whole, past the budget: --quiet's lines give the steps and the budget apart,
+    and the progress bar ends with its total at the steps that ran (3 generations of 1,500 + 2,000 + 2,000)."""
+    summary = json.loads((straight / "summary.json").read_text())
+    last = [ln for ln in (straight.parent / "stdout.txt").read_text().splitlines() if ln.startswith("gen ")][-1]
+    assert last.startswith(f"gen 51 steps {summary['env_steps'][0]:,} (budget 100,000) sps ")
+    base = [a for a in BASE if a != "--quiet"]
+    proc = cli(*base, "--max-steps", "4000", "--out", str(tmp_path))
+    bar = [ln for ln in proc.stderr.replace("\r", "\n").splitlines() if "step" in ln and "/" in ln][-1]
+    assert "5.50k/5.50k" in bar and json.loads((only_run(tmp_path) / "summary.json").read_text())["env_steps"] == [5500]
+
+
 def checkpoints(run: Path) -> list[int]:
     """The chunk indices of a run's complete checkpoints."""
     return sorted(int(p.name) for p in (run / "checkpoints").iterdir()
