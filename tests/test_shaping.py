@@ -66,6 +66,23 @@ def test_the_final_evaluation_uses_the_true_reward():
     assert set(final["terms"]) == {"reward_ctrl", "reward_distance"} and final["length"]["mean"] > 0
 
 
+def test_the_trainer_selects_on_the_shaped_fitness():
+    """Training sees the shift: the same seeds with and without it play the same first generation, and each
+    agent's recorded training fitness is lower by the shift times its own steps (which sum to the population's
+    train steps)."""
+    cfg = isl.ISLConfig(pop_size=4, split=(2, 1, 1), test_episodes=2, max_env_steps=600)
+    carries = {}
+    for shift in (0.0, 0.5):
+        trainer = train.make_trainer(ENV, cfg, RCFG.replace(reward_shift=shift, episode_length=30),
+                                     generations_per_chunk=1)
+        carries[shift], _ = jax.jit(trainer.chunk)(trainer.init(train.seed_keys(0, 2)))
+    np.testing.assert_array_equal(carries[0.0].isl.theta, carries[0.5].isl.theta)
+    steps = (np.asarray(carries[0.0].isl.fitness) - np.asarray(carries[0.5].isl.fitness)) / 0.5
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-2)
+    assert np.round(steps).min() >= 1 and np.round(steps).max() <= 30
+    np.testing.assert_allclose(steps.sum(axis=1), np.asarray(carries[0.5].isl.train_steps.to_float()), atol=0.1)
+
+
 def test_a_shift_must_be_a_finite_number():
     for bad in (float("nan"), float("inf"), True, "1"):
         with pytest.raises(ValueError, match="reward_shift"):

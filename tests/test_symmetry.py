@@ -85,3 +85,25 @@ def test_symmetry_settings_reach_the_rollout_and_refuse_what_has_none():
         Settings(env="hopper", symmetry="mirror").rollout_config()
     with pytest.raises(SettingsError, match="even period"):
         Settings(env="ant", symmetry="glide", clock=(7,)).rollout_config()
+
+
+def test_the_env_policy_keeps_the_symmetry_and_normalises_the_mirrored_observation():
+    """``rollout.policy_for`` (what training and evaluation build) keeps the tables, and with observation
+    statistics that are not themselves symmetric the policy is still equivariant: it normalises the mirrored
+    observation rather than mirroring the normalised one."""
+    from isl_jax import normalizer, rollout
+
+    tables = symmetry.tables("ant", "glide", (10,))
+    env = envs.make("ant", clock=(10,))
+    cfg = rollout.RolloutConfig(hidden=(16,), noise="none", param="plain", symmetry=tables)
+    policy = rollout.policy_for(env, cfg)
+    assert policy.symmetry == tables
+    size = env.observation_size
+    params = policy.params(0.3 * jax.random.normal(jax.random.key(0), (policy.dim,)))
+    k1, k2, k3 = jax.random.split(jax.random.key(1), 3)
+    stats = normalizer.ObsStats(count=jnp.asarray(50.0), mean=jax.random.normal(k1, (size,)),
+                                m2=50.0 * jnp.exp(jax.random.normal(k2, (size,))))
+    x = 0.5 * jax.random.normal(k3, (size,))
+    act = lambda obs: np.asarray(policy.act(None, params, obs, True, obs_stats=stats))  # noqa: E731
+    np.testing.assert_allclose(act(_apply(tables, np.asarray(x), 0)), _apply(tables, act(x), 1),
+                               rtol=1e-4, atol=1e-5)
