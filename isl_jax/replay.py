@@ -139,26 +139,46 @@ class Posed:
         return self.data
 
 
-def render_strip(episode: dict, path: Path, frames: int = 8, width: int = 320, height: int = 240):
-    """A PNG strip of ``frames`` evenly spaced frames of a recorded episode (its ``sites``, if
-    any, drawn where the episode had them)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def render_frames(episode: dict, picks, width: int = 320, height: int = 240, segmentation: bool = False) -> list:
+    """Frames ``picks`` of a recorded episode as images (``segmentation``: each pixel's (object id, type)
+    instead of colour). A model with an ``overview`` camera (UR3) is seen through it; any other from the
+    side by a camera that follows the centre of mass of the body tree, so a walker stays in every frame."""
     import mujoco
 
     pose = Posed(episode)
     model = pose.model
     renderer = mujoco.Renderer(model, height, width)
-    picks = np.linspace(0, len(episode["qpos"]) - 1, frames).astype(int)
+    if segmentation:
+        renderer.enable_segmentation_rendering()
     names = [model.camera(i).name for i in range(model.ncam)]
-    camera = "overview" if "overview" in names else -1
+    camera = "overview" if "overview" in names else None
+    if camera is None:
+        camera = mujoco.MjvCamera()
+        mujoco.mjv_defaultFreeCamera(model, camera)
+        data = pose(int(picks[0]))
+        spread = np.linalg.norm(data.xpos[1:] - data.subtree_com[1], axis=1).max() if model.nbody > 1 else 1.0
+        camera.distance, camera.elevation, camera.azimuth = max(1.5, 4.0 * spread), -15.0, 90.0
     images = []
     for i in picks:
-        renderer.update_scene(pose(i), camera=camera)
+        data = pose(int(i))
+        if not isinstance(camera, str):
+            camera.lookat[:] = data.subtree_com[1]  # the root body's tree: the whole robot
+        renderer.update_scene(data, camera=camera)
         images.append(renderer.render().copy())
     renderer.close()
+    return images
+
+
+def render_strip(episode: dict, path: Path, frames: int = 8, width: int = 320, height: int = 240):
+    """A PNG strip of ``frames`` evenly spaced frames of a recorded episode (``render_frames``; its ``sites``,
+    if any, drawn where the episode had them)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    picks = np.linspace(0, len(episode["qpos"]) - 1, frames).astype(int)
+    images = render_frames(episode, picks, width, height)
     fig, axes = plt.subplots(1, frames, figsize=(2.2 * frames, 2.0))
     for ax, img, i in zip(np.atleast_1d(axes), images, picks, strict=True):
         ax.imshow(img)

@@ -4,6 +4,7 @@ import functools
 import os
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
+os.environ.setdefault("MUJOCO_GL", "egl")  # as envs sets it: mujoco (imported below, before envs) reads it on import
 os.environ.setdefault(
     "JAX_COMPILATION_CACHE_DIR", os.path.expanduser("~/.cache/isl_jax/jax_compilation_cache")
 )
