@@ -20,10 +20,8 @@ from isl_jax.settings import (
     Settings,
     SettingsError,
     differences,
-    kind,
-    load_file,
-    parse_int,
 )
+from isl_jax.values import kind, load_file, parse_int
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130

@@ -261,7 +261,8 @@ def test_on_resume_only_process_0_rewrites_the_metrics(monkeypatch, tmp_path, ca
 
 
 def test_env_options_parse_round_trip_and_resume_from_old_run_folders():
-    from isl_jax.settings import Settings, SettingsError, format_options, parse_options
+    from isl_jax.settings import Settings, SettingsError
+    from isl_jax.values import format_options, parse_options
 
     options = parse_options("obs=full; near1=0.02,0.02,0.03;steps=3;flag=true")
     assert options == (("flag", True), ("near1", (0.02, 0.02, 0.03)), ("obs", "full"), ("steps", 3))
