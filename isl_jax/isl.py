@@ -14,15 +14,15 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from isl_jax import params, styles
-from isl_jax.config import STRIDE_RANGE, STRIDE_RATE, ConfigError, ISLConfig
+from isl_jax import centre, params, styles
+from isl_jax.config import ISLConfig
 from isl_jax.count import Count
 from isl_jax.levy import alpha_schedule
+from isl_jax.styles import sanitize
 
 # Which style produced an agent (the "best_style" metric).
 STYLE_INIT, STYLE_LEARN, STYLE_IMITATE, STYLE_SELF_STUDY = -1, 0, 1, 2
 STYLE_NAMES = {-1: "init", 0: "learn", 1: "imitate", 2: "self_study"}
-
 FitnessFn = Callable[[jax.Array, jax.Array], tuple[jax.Array, jax.Array]]
 
 
@@ -67,11 +67,6 @@ class ISLState:
     centre: jax.Array | None = None
     # With ``cfg.centre_strides``: ``(log step multiplier, the centre's last step [D])``; None otherwise.
     stride: tuple | None = None
-
-
-def sanitize(fitness: jax.Array) -> jax.Array:
-    """Map NaN and +/-inf fitness to -inf, so a non-finite agent is never selected as best."""
-    return jnp.where(jnp.isfinite(fitness), fitness, -jnp.inf)
 
 
 def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
@@ -136,17 +131,6 @@ def followed(state: ISLState, cfg: ISLConfig) -> jax.Array:
     return jnp.where(state.generation > cfg.init_generations, state.centre, leader(state, cfg))
 
 
-def strides(cfg: ISLConfig) -> jax.Array:
-    """``centre_strides``'s multiples of the centre's last step, geometric from 1/2 to 2."""
-    return 2.0 ** jnp.linspace(-1.0, 1.0, cfg.centre_strides)
-
-
-def _stride_agents(state: ISLState, cfg: ISLConfig) -> jax.Array:
-    """The learners that test the centre's step size: the last centre plus each stride of its last step."""
-    last = state.stride[1]
-    return (state.centre - last)[None] + strides(cfg)[:, None] * last[None]
-
-
 def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     """Alg. 3: learning, imitation and self-study groups from the archive's best, clamped."""
     k_learn, k_imitate, k_self, k_reseed = jax.random.split(key, 4)
@@ -175,7 +159,7 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     if cfg.centre_strides:  # after the centre's first move
         n = cfg.centre_strides
         learned = learned.at[:n].set(
-            jnp.where(state.generation > cfg.init_generations, _stride_agents(state, cfg), learned[:n]))
+            jnp.where(state.generation > cfg.init_generations, centre.stride_agents(state, cfg), learned[:n]))
     new = jnp.concatenate(
         [
             learned,
@@ -186,68 +170,14 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     return styles.clamp(new, best, state.layer_sizes, cfg.clip)
 
 
-def _pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
-    """The ascent direction measured by a generation's imitation pairs (``styles.pair_direction``), divided
-    by the spread ``cfg.pair_std``."""
-    n_learn, n_imitate, _ = cfg.split
-    rows = slice(n_learn, n_learn + n_imitate)
-    return styles.pair_direction(theta[rows], sanitize(fitness[rows]), cfg.pair_top, cfg.pair_std)
-
-
-def pair_groups(cfg: ISLConfig) -> tuple:
-    """Each row's start-state group in a generation (``RolloutConfig.key_groups``, ``--pair-starts``):
-    imitation pair j (rows ``n_learn + j`` and ``n_learn + j + m``, as ``imitate(antithetic=True)``
-    lays them out) is group j + 1; the learners and self-study agents share group 0."""
-    if not cfg.pairs:
-        raise ConfigError("pair groups need antithetic imitation pairs: centre_step > 0")
-    n_learn, n_imitate, n_self = cfg.split
-    pairs = tuple(range(1, n_imitate // 2 + 1))
-    return (0,) * n_learn + pairs + pairs + (0,) * n_self
-
-
 def test_agent(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
     """The agent a generation tests for the archive: its fittest by training fitness, or with
-    ``cfg.test_centre`` after a style generation the centre as it moved after it (``_centre_after``)."""
+    ``cfg.test_centre`` after a style generation the centre as it moved after it (``centre.after``)."""
     fittest = theta[jnp.argmax(sanitize(fitness))]
     if not cfg.test_centre:
         return fittest
-    centre, _ = _centre_after(state, theta, fitness, cfg)
-    return jnp.where(state.generation >= cfg.init_generations, centre, fittest)
-
-
-def style_leads(fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
-    """Whether a generation's fittest agent (by training fitness) is a learner or a self-study agent, not one
-    of the imitation pairs."""
-    n_learn, n_imitate, _ = cfg.split
-    i = jnp.argmax(sanitize(fitness))
-    return (i < n_learn) | (i >= n_learn + n_imitate)
-
-
-def _centre_after(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, leader=None):
-    """``(centre, stride)`` after a generation: the centre the pairs stood about moves along their estimate
-    (``centre_step``, times the stride learners' multiplier with ``centre_strides``); both as they were after
-    a sampling generation, and None where their option is off. ``leader``: (whether the tested agent topped
-    the archive, that agent), for ``centre_follows="leader"``."""
-    centre, stride = state.centre, state.stride
-    if centre is None:
-        return centre, stride
-    paired = state.generation >= cfg.init_generations  # a style generation: its imitators were pairs
-    step = cfg.centre_step * _pair_estimate(theta, fitness, cfg)
-    if stride is not None:
-        log_m = stride[0]
-        # The fittest stride of a generation that tested them (after the centre's first move) moves it.
-        k = jnp.argmax(sanitize(fitness[: cfg.centre_strides]))
-        low, high = jnp.log(STRIDE_RANGE[0]), jnp.log(STRIDE_RANGE[1])
-        tuned = jnp.clip(log_m + STRIDE_RATE * jnp.log(strides(cfg)[k]), low, high)
-        log_m = jnp.where(state.generation > cfg.init_generations, tuned, log_m)
-        step = jnp.exp(log_m) * step
-        stride = (jnp.where(paired, log_m, stride[0]), jnp.where(paired, step, stride[1]))
-    moved = followed(state, cfg) + step
-    if cfg.centre_follows == "fittest":
-        moved = jnp.where(style_leads(fitness, cfg), theta[jnp.argmax(sanitize(fitness))], moved)
-    elif cfg.centre_follows == "leader" and leader is not None:
-        moved = jnp.where(leader[0], leader[1], moved)
-    return jnp.where(paired, moved, centre), stride
+    moved, _ = centre.after(state, theta, fitness, cfg, followed(state, cfg))
+    return jnp.where(state.generation >= cfg.init_generations, moved, fittest)
 
 
 def ask(key, state: ISLState, cfg: ISLConfig) -> tuple[jax.Array, ISLState]:
@@ -377,11 +307,11 @@ def tell(
         "best_style": best_style(index, state.generation, cfg),
         "nan_count": jnp.sum(~finite).astype(jnp.int32),
     }
-    centre, stride = _centre_after(state, theta, fitness, cfg, leader)
+    moved, stride = centre.after(state, theta, fitness, cfg, followed(state, cfg), leader)
     if stride is not None:
         metrics["step_multiplier"] = jnp.exp(stride[0])
     new_state = state.replace(
-        centre=centre,
+        centre=moved,
         stride=stride,
         theta=theta,
         fitness=fitness,

@@ -396,7 +396,7 @@ class Settings:
         s = self.resolved()
         groups = ()
         if s.pair_starts:
-            from isl_jax import isl
+            from isl_jax import centre
 
             cfg = s.isl_config()
             if not cfg.pairs:
@@ -404,7 +404,7 @@ class Settings:
                                     "--centre-step")
             if not s.common_keys:
                 raise SettingsError("pair_starts shares a start state within each pair: it needs --common-keys true")
-            groups = isl.pair_groups(cfg)
+            groups = centre.pair_groups(cfg)
         tables = ()
         if s.symmetry not in (None, "none"):
             from envs import symmetry

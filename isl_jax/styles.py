@@ -13,6 +13,11 @@ from isl_jax import params
 from isl_jax.levy import levy
 
 
+def sanitize(fitness: jax.Array) -> jax.Array:
+    """Map NaN and +/-inf fitness to -inf, so a non-finite agent is never selected as best."""
+    return jnp.where(jnp.isfinite(fitness), fitness, -jnp.inf)
+
+
 def learn(key, theta: jax.Array, best: jax.Array, alpha, beta: float = 1.5) -> jax.Array:
     """Learning style, Eqs. 8-9: ``theta + alpha * levy * (theta - best)``, elementwise."""
     step = levy(key, theta.shape, beta, theta.dtype)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import isl_jax as isl
-from isl_jax import isl as isl_core
+from isl_jax import centre
 from isl_jax import rollout as isl_rollout
 from isl_jax.count import Count
 
@@ -491,7 +491,7 @@ def test_centre_follows_jumps_to_a_style_agent_that_leads_the_generation():
         if i < 2 or i >= 8:
             seen.add("style")
             np.testing.assert_array_equal(state.centre, state.theta[i])
-            assert bool(isl_core.style_leads(state.fitness, cfg))
+            assert bool(centre.style_leads(state.fitness, cfg))
         else:
             seen.add("pair")
             estimate = isl.styles.pair_direction(state.theta[2:8], state.fitness[2:8], top=0)
@@ -541,7 +541,7 @@ def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_ne
                imitate_low=-0.1, imitate_high=0.1, p_full=1.0, clip=100.0)
     step = jax.jit(isl.step, static_argnums=(2, 3))
     assert isl.init(jax.random.key(0), D, cfg.replace(centre_strides=0)).stride is None  # no leaf when off
-    np.testing.assert_allclose(isl_core.strides(cfg), [0.5, 1.0, 2.0])
+    np.testing.assert_allclose(centre.strides(cfg), [0.5, 1.0, 2.0])
     state = isl.init(jax.random.key(0), D, cfg)
     for key in (1, 2):  # sampling, then the centre's first move (from the leader)
         followed = isl.followed(state, cfg)
@@ -605,7 +605,7 @@ def test_pair_std_pairs_divides_by_the_spread_about_each_pairs_mean():
     # The config carries it to the centre's estimate; an unknown name is refused.
     cfg = _cfg(pop_size=8, split=(2, 4, 2), centre_step=1.0, clip=100.0, pair_std="pairs")
     rows = jnp.concatenate([jnp.zeros((2, 2)), theta, jnp.zeros((2, 2))])
-    estimate = isl_core._pair_estimate(rows, jnp.concatenate([jnp.zeros(2), offset, jnp.zeros(2)]), cfg)
+    estimate = centre.pair_estimate(rows, jnp.concatenate([jnp.zeros(2), offset, jnp.zeros(2)]), cfg)
     np.testing.assert_allclose(estimate, isl.styles.pair_direction(theta, fitness, spread="pairs"), rtol=1e-6)
     with pytest.raises(isl.ConfigError, match="pair_std must be one of all, pairs, ranks"):
         _cfg(pair_std="mean")
@@ -636,10 +636,10 @@ def test_pair_std_ranks_takes_the_fitnesses_centred_ranks():
 
 def test_pair_groups_give_each_antithetic_pair_a_start_state_of_its_own():
     cfg = _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0)
-    assert isl_core.pair_groups(cfg) == (0, 1, 2, 3, 1, 2, 3, 0)  # imitators: rows 1..3 and their partners 4..6
+    assert centre.pair_groups(cfg) == (0, 1, 2, 3, 1, 2, 3, 0)  # imitators: rows 1..3 and their partners 4..6
     with pytest.raises(isl.ConfigError, match="need antithetic imitation pairs"):
-        isl_core.pair_groups(_cfg(pop_size=10, split=(4, 4, 2)))
-    rcfg = isl_rollout.RolloutConfig(common_keys=True, key_groups=isl_core.pair_groups(cfg))
+        centre.pair_groups(_cfg(pop_size=10, split=(4, 4, 2)))
+    rcfg = isl_rollout.RolloutConfig(common_keys=True, key_groups=centre.pair_groups(cfg))
     mask = jnp.arange(10) >= 8  # two test rows appended
     drawn = isl_rollout.agent_keys(jax.random.key(0), 10, rcfg, mask)
     keys = [tuple(k) for k in np.asarray(jax.random.key_data(drawn))]
