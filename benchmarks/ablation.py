@@ -117,7 +117,13 @@ VARIANTS = {
                             # halfcheetah's 1000-step episodes left 12 generations in 1M steps: training episodes
                             # cut at 250 steps, as halfcheetah's and ant's entries train.
                             ("h250-strides", {"split": "5,76,1", "centre_strides": 5, "train_horizon": 250}),
-                            ("h250-fixed", {"split": "1,80,1", "centre_strides": 0, "train_horizon": 250}))},
+                            ("h250-fixed", {"split": "1,80,1", "centre_strides": 0, "train_horizon": 250}),
+                            # hopper and walker2d fell at ~270 steps with the whole alive bonus taken off: a tenth
+                            # of it left to pay for surviving (ant's entry's 0.9).
+                            ("h250-s09-strides", {"split": "5,76,1", "centre_strides": 5, "train_horizon": 250,
+                                                  "reward_shift": 0.9}),
+                            ("h250-s09-fixed", {"split": "1,80,1", "centre_strides": 0, "train_horizon": 250,
+                                                "reward_shift": 0.9}))},
     "no-styles-80": {"pop": 80, "split": "0,80,0"},
     "no-styles-64": {"pop": 64, "split": "0,64,0"},
     # The default before the learning style took the ranked agents and imitation a narrow range.
