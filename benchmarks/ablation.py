@@ -123,7 +123,14 @@ VARIANTS = {
                             ("h250-s09-strides", {"split": "5,76,1", "centre_strides": 5, "train_horizon": 250,
                                                   "reward_shift": 0.9}),
                             ("h250-s09-fixed", {"split": "1,80,1", "centre_strides": 0, "train_horizon": 250,
-                                                "reward_shift": 0.9}))},
+                                                "reward_shift": 0.9}),
+                            # walker2d far below its entry (785 against 1,434): without ant's extras (the pairs on
+                            # one start state, the estimate by the fitnesses' std, the centre not tested), and
+                            # without the final selection (its 186K steps are a fifth of a 1M screen's budget).
+                            ("h250-plain-strides", {"split": "5,76,1", "centre_strides": 5, "train_horizon": 250,
+                                                    "pair_starts": False, "pair_std": "all", "test_centre": False}),
+                            ("h250-noselect-strides", {"split": "5,76,1", "centre_strides": 5, "train_horizon": 250,
+                                                       "final_select": 0, "archive_size": 5}))},
     "no-styles-80": {"pop": 80, "split": "0,80,0"},
     "no-styles-64": {"pop": 64, "split": "0,64,0"},
     # The default before the learning style took the ranked agents and imitation a narrow range.

@@ -1,7 +1,8 @@
-"""Issue U's second screen as one table: each task's centre step fixed and with ``--centre-strides 5``
-(five learners test 1/2 .. 2 times the centre's last step; the fittest sizes the next), at the entry's
-step, a third of it and three times it. Tuning seeds only (the screen's results file), generated, never
-filled by hand:
+"""Issue U's screens of the stride learners as tables: each task's centre step fixed and with
+``--centre-strides 5`` (five learners test 1/2 .. 2 times the centre's last step; the fittest sizes the
+next), at the entry's step, a third of it and three times it (``ROWS``); and the one recipe for every
+task (``RECIPE_ROWS``), its step fixed and with the strides. Tuning seeds only (the screen's results
+file), generated, never filled by hand:
 
     python -m benchmarks.strides --results benchmarks/results/screen-u-cpu.json --readme docs/recipe.md
 """
@@ -27,14 +28,22 @@ ROWS = (
     ("ant", "0.4", "step-0.4", "strides-5-top-38-step-0.4"),
 )
 
+# (task, what the recipe's cell ran, its fixed-step variant, its strides variant)
+RECIPE_ROWS = tuple(
+    (task, label, f"recipe-{name}fixed", f"recipe-{name}strides")
+    for name, label in (("", "whole training episodes, shift 1"), ("h250-", "250-step training episodes, shift 1"),
+                        ("h250-s09-", "250-step training episodes, shift 0.9"))
+    for task in ("hopper", "walker2d", "halfcheetah", "ant")
+)
 
-def table(results: dict) -> str:
-    """The markdown table of ``ROWS``' cells that ``results`` holds: fresh means ± sample std over the seeds,
+
+def table(results: dict, rows=ROWS, label: str = "centre step") -> str:
+    """The markdown table of ``rows``' cells that ``results`` holds: fresh means ± sample std over the seeds,
     Welch's p of the two, and each strides seed's step multiplier at the end of its run."""
     cells = results.get("cells", {})
-    lines = ["| task | centre step | fixed | with the strides | Welch p | the multiplier at the end, a seed |",
+    lines = [f"| task | {label} | fixed | with the strides | Welch p | the multiplier at the end, a seed |",
              "|---|---|---|---|---|---|"]
-    for task, step, fixed, strided in ROWS:
+    for task, step, fixed, strided in rows:
         a, b = cells.get(task, {}).get(fixed), cells.get(task, {}).get(strided)
         if a is None or b is None:
             continue
@@ -52,12 +61,15 @@ def _fmt(per_seed: list) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.strides", description=__doc__.split("\n\n")[0])
     ap.add_argument("--results", default="benchmarks/results/screen-u-cpu.json")
-    ap.add_argument("--readme", help="also write the table into this file between its strides-table markers")
+    ap.add_argument("--readme", help="also write the tables into this file between its strides-table and "
+                                     "recipe-table markers")
     args = ap.parse_args(argv)
-    text = table(harness.load_results(Path(args.results)))
-    print(text)
+    results = harness.load_results(Path(args.results))
+    text, recipe = table(results), table(results, RECIPE_ROWS, "the recipe (centre step 1)")
+    print(text + "\n\n" + recipe)
     if args.readme:
         harness.write_between_markers(Path(args.readme), "strides-table", text)
+        harness.write_between_markers(Path(args.readme), "recipe-table", recipe)
     return 0
 
 
