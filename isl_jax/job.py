@@ -99,6 +99,7 @@ def restore(job: Job, manager, carry, warn=print):
     job.selection = meta.get("selection")
     if job.main:  # process 0 alone writes the run folder's logs
         outputs.truncate_metrics(job.run_dir / "metrics.jsonl", sharding.to_host(carry.isl.generation))
+        outputs.truncate_true_curve(job.run_dir / "true_curve.jsonl", sharding.to_host(carry.isl.env_steps))
     return carry
 
 
@@ -136,6 +137,8 @@ class Progress:
         self.bar = None
         self.steps = sharding.to_host(carry.isl.env_steps)
         self.call_seconds = 0.0  # this call's run time: --time-limit counts it afresh on every resume
+        self.curve_next = self._curve_point(int(self.steps.min())) + 1  # the true-return curve's next point
+        self.curve_fn = None
         if not job.settings.quiet and job.main:
             from tqdm import tqdm
 
@@ -164,8 +167,33 @@ class Progress:
         else:
             self.say(f"gen {gen} steps {done:,} (budget {job.trainer.cfg.max_env_steps:,}) "
                      f"sps {rate:,.0f} best {best:.2f} elapsed {job.elapsed:.1f}s")
+        point = self._curve_point(done)
+        if self.curve_next <= point < train.CURVE_POINTS:
+            self.measure(carry, point)
+            self.curve_next = point + 1
         if job.chunk_index % job.settings.checkpoint_every == 0:
             outputs.save_checkpoint(self.manager, job.chunk_index, carry, job.meta())
+
+    def _curve_point(self, steps: int) -> int:
+        """How many tenths of the budget ``steps`` have passed."""
+        return steps * train.CURVE_POINTS // self.job.trainer.cfg.max_env_steps
+
+    def measure(self, carry, point: int):
+        """The true-return curve's ``point``-th measurement: each seed's returned policy so far on
+        ``train.CURVE_EPISODES`` fresh episodes (whole, the task's own reward, mean action; keys
+        ``train.curve_keys``). Its steps are counted apart (``eval_steps``), not in the budget, and the
+        training carry is left as it was. One row a seed in ``true_curve.jsonl``, and TensorBoard."""
+        job, host = self.job, sharding.to_host
+        if self.curve_fn is None:
+            self.curve_fn = jax.jit(job.trainer.final_evaluation, static_argnums=2)
+        keys = train.curve_keys(job.settings.seed, job.settings.seeds, point)
+        returns, steps, _ = self.curve_fn(carry, keys, train.CURVE_EPISODES)
+        returns, steps = np.asarray(host(returns)), np.asarray(host(steps))
+        rows = [{"seed": i, "point": point, "env_steps": int(self.steps[i]), "true_return": float(returns[i].mean()),
+                 "episodes": train.CURVE_EPISODES, "eval_steps": int(steps[i].sum())} for i in range(len(returns))]
+        if job.main:
+            outputs.append_metrics(job.run_dir / "true_curve.jsonl", rows)
+            self.tb.log_true(rows)
 
     def close(self):
         if self.bar is not None:
@@ -208,8 +236,12 @@ def finish(job: Job, carry, stopped: str) -> dict:
         },
         None if stats is None else jax.tree.map(host, stats),
     )
-    outputs.plot_curve(job.run_dir / "metrics.jsonl", job.run_dir / "curve.png", f"ISL on {settings.env}")
     rcfg = trainer.rollout_cfg
+    final = run_final_evaluation(trainer, carry, settings)
+    shaped = ", ".join(([f"the reward less {rcfg.reward_shift:g} a step"] if rcfg.reward_shift else [])
+                       + ([f"{rcfg.train_horizon}-step episodes"] if rcfg.train_horizon else []))
+    outputs.plot_curve(job.run_dir, job.run_dir / "curve.png", f"ISL on {settings.env}", final,
+                       [int(x) for x in host(carry.isl.env_steps)], shaped)
     summary = {
         "env": settings.env,
         "jit_seconds": job.jit_seconds,
@@ -217,7 +249,7 @@ def finish(job: Job, carry, stopped: str) -> dict:
         "env_steps": [int(x) for x in host(carry.isl.env_steps)],
         "train_steps": [int(x) for x in host(carry.isl.train_steps)],
         "generations": [int(x) for x in host(carry.isl.generation)],
-        "final_eval": run_final_evaluation(trainer, carry, settings),
+        "final_eval": final,
         "best_test_return": [float(x) for x in host(carry.isl.archive.test_fitness[:, 0])],
         "best_test_return_note": "the archive's score of each seed's returned policy (its own test episodes"
         + (f"; shaped: the reward less {rcfg.reward_shift:g} a step" if rcfg.reward_shift else "") + ")",

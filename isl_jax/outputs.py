@@ -68,36 +68,65 @@ def truncate_metrics(path: Path, generations: np.ndarray):
     path.write_text("".join(json.dumps(r) + "\n" for r in rows))
 
 
-def plot_curve(metrics_path: Path, out: Path, title: str):
-    """Best test return vs env steps, mean +- std over seeds (interpolated on a common grid)."""
+def truncate_true_curve(path: Path, env_steps: np.ndarray):
+    """Keep only the true-return curve's rows measured by each seed's checkpointed env steps."""
+    if path.is_file():
+        rows = [r for r in read_metrics(path) if r["env_steps"] <= int(env_steps[r["seed"]])]
+        path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+
+
+def _mean_curve(ax, curves: list, label: str, **style):
+    """Mean +- std over seeds of ``[n, 2]`` (steps, value) curves, interpolated on a common grid."""
+    curves = [c for c in curves if len(c)]
+    if not curves:
+        return
+    lo, hi = max(c[0, 0] for c in curves), min(c[-1, 0] for c in curves)
+    grid = np.linspace(lo, hi, 200) if hi > lo else np.array([lo])
+    ys = np.stack([np.interp(grid, c[:, 0], c[:, 1]) for c in curves])
+    mean, std = ys.mean(0), ys.std(0)
+    line, = ax.plot(grid, mean, label=label, **style)
+    ax.fill_between(grid, mean - std, mean + std, alpha=0.2, color=line.get_color())
+
+
+def plot_curve(run_dir: Path, out: Path, title: str, final: dict | None = None, final_steps=(), shaped: str = ""):
+    """The run's curve, mean +- std over seeds: its main line the true return (``true_curve.jsonl``: fresh
+    whole episodes of the returned policy so far, the task's own reward), ending at the final evaluation
+    (``final``'s per-seed means at ``final_steps``); beside it the archive's best test score, the training
+    signal (``shaped``: how it differs from the true return)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = read_metrics(metrics_path)
+    rows, points = read_metrics(run_dir / "metrics.jsonl"), read_metrics(run_dir / "true_curve.jsonl")
     fig, ax = plt.subplots(figsize=(6, 4))
     seeds = sorted({r["seed"] for r in rows})
-    curves = []
+    true = []
     for s in seeds:
-        pts = [(r["env_steps"], r["best_test_fitness"]) for r in rows if r["seed"] == s]
-        pts = [(x, y) for x, y in pts if y is not None]
-        if pts:
-            curves.append(np.asarray(pts, dtype=float))
-    if curves:
-        lo = max(c[0, 0] for c in curves)
-        hi = min(c[-1, 0] for c in curves)
-        grid = np.linspace(lo, hi, 200) if hi > lo else np.array([lo])
-        ys = np.stack([np.interp(grid, c[:, 0], c[:, 1]) for c in curves])
-        mean, std = ys.mean(0), ys.std(0)
-        ax.plot(grid, mean, label=f"ISL, {len(curves)} seed(s)")
-        ax.fill_between(grid, mean - std, mean + std, alpha=0.3)
-        ax.legend()
+        pts = [(r["env_steps"], r["true_return"]) for r in points if r["seed"] == s]
+        if final is not None and s < len(final_steps):
+            pts.append((final_steps[s], final["per_seed_mean"][s]))
+        true.append(np.asarray(pts, dtype=float).reshape(-1, 2))
+    _mean_curve(ax, true, f"true return, {len(seeds)} seed(s)", lw=2)
+    tests = [np.asarray([(r["env_steps"], r["best_test_fitness"]) for r in rows
+                         if r["seed"] == s and r["best_test_fitness"] is not None], dtype=float).reshape(-1, 2)
+             for s in seeds]
+    _mean_curve(ax, tests, "archive's best test score" + (" (shaped)" if shaped else ""), ls="--", lw=1)
+    if seeds:
+        ax.legend(fontsize=8)
+    eval_steps = sum(r["eval_steps"] for r in points)
+    note = [f"True return: {points[0]['episodes']} fresh episodes a seed and point ({eval_steps:,} steps, "
+            "not in the budget)" if points else "True return: the final evaluation"]
+    if final is not None and points:
+        note[0] += f"; last point: the final evaluation ({final['episodes']})"
+    if shaped:
+        note.append(f"Test score shaped: {shaped}")
     ax.set_xlabel("env steps (incl. test episodes)")
-    ax.set_ylabel("best test return")
+    fig.text(0.01, 0.01, ".\n".join(note) + ".", fontsize=6.5, va="bottom")
+    ax.set_ylabel("return")
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     fig.savefig(out, dpi=100)
     plt.close(fig)
 
@@ -122,6 +151,11 @@ class TensorBoard:
             ):
                 if r[key] is not None:
                     self.writer.add_scalar(f"{tag}/{name}", r[key], step)
+
+    def log_true(self, rows: list[dict]):
+        """The true-return curve's points (``job.Progress.measure``)."""
+        for r in rows:
+            self.writer.add_scalar(f"seed{r['seed']}/eval/true_return", r["true_return"], r["env_steps"])
 
     def close(self):
         self.writer.close()

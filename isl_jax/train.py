@@ -27,6 +27,10 @@ INT32_MAX = 2**31 - 1
 EVAL_TAG = INT32_MAX
 # The final selection's (``--final-select``) from fold_in(key(seed), SELECT_TAG): apart from both.
 SELECT_TAG = INT32_MAX - 1
+# The true-return curve's (``curve_keys``) from fold_in(key(seed), CURVE_TAG): apart from all three.
+CURVE_TAG = INT32_MAX - 2
+CURVE_POINTS = 10  # points of the true-return curve a run measures before its final evaluation
+CURVE_EPISODES = 5  # fresh episodes per seed at each point
 FINAL_EPISODES = 100
 # The final evaluation's protocol, recorded with every evaluation (``final_eval["protocol"]``):
 # 1, every seed on one shared set of start states; 2, seed i on its own (``eval_keys``), scored
@@ -195,6 +199,14 @@ def select_keys(seed: int, seeds: int) -> jax.Array:
     """``[S]`` keys of ``--final-select``: seed index i's from ``fold_in(fold_in(key(seed), SELECT_TAG), i)``,
     never used in training or in the final evaluation."""
     return _per_seed(jax.random.fold_in(jax.random.key(seed), SELECT_TAG), seeds)
+
+
+def curve_keys(seed: int, seeds: int, point: int) -> jax.Array:
+    """``[S]`` keys of the true-return curve's ``point``-th measurement: seed index i's from
+    ``fold_in(fold_in(fold_in(key(seed), CURVE_TAG), point), i)``, never used in training or by the final
+    evaluation or selection."""
+    root = jax.random.fold_in(jax.random.fold_in(jax.random.key(seed), CURVE_TAG), point)
+    return _per_seed(root, seeds)
 
 
 def _per_seed(root, seeds: int) -> jax.Array:

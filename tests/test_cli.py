@@ -157,6 +157,46 @@ def test_progress_says_the_steps_that_ran(straight, tmp_path):
     assert "5.50k/5.50k" in bar and json.loads((only_run(tmp_path) / "summary.json").read_text())["env_steps"] == [5500]
 
 
+def true_curve(run: Path) -> list[dict]:
+    return [json.loads(x) for x in (run / "true_curve.jsonl").read_text().splitlines()]
+
+
+def test_the_true_return_curve_measures_fresh_whole_episodes_outside_the_budget(straight):
+    """Each tenth of the budget, the returned policy so far on 5 fresh whole episodes of the task's own reward,
+    on keys of their own (not training's, not the final evaluation's), its steps apart from the budget's."""
+    import jax
+
+    from isl_jax import train
+
+    points = true_curve(straight)
+    assert [r["point"] for r in points] == list(range(1, 10))
+    rows = comparable(straight)
+    for r in points:
+        assert r["episodes"] == 5 and r["eval_steps"] == 500  # point's episodes last 100 steps
+        assert r["env_steps"] >= r["point"] * 10_000 and r["env_steps"] in {m["env_steps"] for m in rows}
+    assert len({r["true_return"] for r in points}) > 1
+    data = lambda keys: {tuple(k) for k in np.asarray(jax.random.key_data(keys))}  # noqa: E731
+    curve = set().union(*(data(train.curve_keys(3, 1, p)) for p in range(1, 10)))
+    assert len(curve) == 9 and not curve & data(train.eval_keys(3, 1)) and not curve & data(train.seed_keys(3, 1))
+
+
+def test_a_resumed_run_keeps_only_the_true_curve_points_its_checkpoint_had_reached(straight, tmp_path):
+    """A run killed after measuring a point but before its next checkpoint measures again from the checkpoint
+    on resume: the straight run's folder cut back to its checkpoint at chunk 50, with a point measured past it
+    (as a killed run leaves one), resumed, ends with the straight run's curve, that point gone."""
+    import shutil
+
+    run = tmp_path / straight.name
+    shutil.copytree(straight, run)
+    shutil.rmtree(run / "checkpoints" / "51")
+    (run / "summary.json").unlink()
+    late = {**true_curve(straight)[-1], "point": 10, "env_steps": comparable(straight)[-1]["env_steps"]}
+    with (run / "true_curve.jsonl").open("a") as f:
+        f.write(json.dumps(late) + "\n")
+    cli("--resume", str(run))
+    assert true_curve(run) == true_curve(straight) and comparable(run) == comparable(straight)
+
+
 def checkpoints(run: Path) -> list[int]:
     """The chunk indices of a run's complete checkpoints."""
     return sorted(int(p.name) for p in (run / "checkpoints").iterdir()
@@ -204,6 +244,7 @@ def test_killed_run_resumes_from_its_last_checkpoint(straight, tmp_path):
     assert first_generation(resumed.stdout) == last + 1  # from the newest checkpoint, rows after it redone
     assert "done" in resumed.stdout
     assert comparable(run) == comparable(straight)
+    assert true_curve(run) == true_curve(straight)  # each point once, measured as the straight run did
 
 
 def test_resume_reads_its_config_file_too(straight, tmp_path):
