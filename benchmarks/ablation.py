@@ -130,8 +130,21 @@ VARIANTS = {
                             ("h250-plain-strides", {"split": "5,76,1", "centre_strides": 5, "train_horizon": 250,
                                                     "pair_starts": False, "pair_std": "all", "test_centre": False}),
                             ("h250-noselect-strides", {"split": "5,76,1", "centre_strides": 5, "train_horizon": 250,
-                                                       "final_select": 0, "archive_size": 5}))},
-    "no-styles-80": {"pop": 80, "split": "0,80,0"},
+                                                       "final_select": 0, "archive_size": 5}),
+                            # ... and the fittest three quarters of the pairs in the estimate (28 of 38; walker2d's
+                            # entry, as ARS's walker2d, takes 30 of 40).
+                            ("h250-top-28-strides", {"split": "5,76,1", "centre_strides": 5, "train_horizon": 250,
+                                                     "pair_top": 28}),
+                            ("h250-top-30-fixed", {"split": "1,80,1", "centre_strides": 0, "train_horizon": 250,
+                                                   "pair_top": 30}))},
+    # Walker2d's entry with the strides (1,511 at 1M) against the recipe (~750): each of the recipe's changes alone.
+    **{f"strides-5-recipe-{name}": {"centre_strides": 5, "split": "5,76,1", **change} for name, change in (
+        ("select", {"archive_size": 10, "final_select": 20}),
+        ("extras", {"pair_starts": True, "pair_std": "ranks", "test_centre": True}),
+        ("h250", {"train_horizon": 250}),
+        ("shift-1", {"reward_shift": 1.0}),
+        ("top-all", {"pair_top": 0}),
+        ("step-1", {"centre_step": 1.0}))},
     "no-styles-64": {"pop": 64, "split": "0,64,0"},
     # The default before the learning style took the ranked agents and imitation a narrow range.
     "own-imitate-1": {"learners": "own", "imitate_low": -1.0, "imitate_high": 1.0},
