@@ -136,7 +136,16 @@ VARIANTS = {
                             ("h250-top-28-strides", {"split": "5,76,1", "centre_strides": 5, "train_horizon": 250,
                                                      "pair_top": 28}),
                             ("h250-top-30-fixed", {"split": "1,80,1", "centre_strides": 0, "train_horizon": 250,
-                                                   "pair_top": 30}))},
+                                                   "pair_top": 30}),
+                            # Walker2d's entry lost most with 250-step training episodes (667) and with ant's extras
+                            # (922): without the extras, whole episodes where the task pays for surviving (hopper,
+                            # walker2d, ant) and 250 steps where it does not (halfcheetah, whose episodes never end).
+                            *((f"{h}plain-{name}", {"train_horizon": 250 if h else 0, "pair_starts": False,
+                                                    "pair_std": "all", "test_centre": False, **split})
+                              for h in ("", "h250-") for name, split in (
+                                  ("strides", {"split": "5,76,1", "centre_strides": 5}),
+                                  ("fixed", {"split": "1,80,1", "centre_strides": 0}))
+                              if (h, name) != ("h250-", "strides")))},
     # Walker2d's entry with the strides (1,511 at 1M) against the recipe (~750): each of the recipe's changes alone.
     **{f"strides-5-recipe-{name}": {"centre_strides": 5, "split": "5,76,1", **change} for name, change in (
         ("select", {"archive_size": 10, "final_select": 20}),
