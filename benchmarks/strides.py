@@ -32,16 +32,27 @@ ROWS = (
 RECIPE_ROWS = tuple(
     (task, label, f"recipe-{name}fixed", f"recipe-{name}strides")
     for name, label in (("", "whole training episodes, shift 1"), ("h250-", "250-step training episodes, shift 1"),
-                        ("h250-s09-", "250-step training episodes, shift 0.9"))
+                        ("h250-s09-", "250-step training episodes, shift 0.9"),
+                        ("plain-", "no extras, whole training episodes"),
+                        ("h250-plain-", "no extras, 250-step training episodes"))
     for task in ("hopper", "walker2d", "halfcheetah", "ant")
 )
 
 
-def table(results: dict, rows=ROWS, label: str = "centre step") -> str:
+# (task, the change, the base cell's variant, the changed cell's variant): walker2d's entry with the strides,
+# against each of the first recipe's changes alone.
+ELEMENT_ROWS = tuple(("walker2d", label, "strides-5", f"strides-5-recipe-{name}") for name, label in (
+    ("select", "an archive of 10 and a final selection over 20 episodes each"),
+    ("extras", "ant's extras: each pair its own start state, centred ranks, the centre tested"),
+    ("h250", "training episodes cut at 250 steps"), ("shift-1", "shift 1 (the whole alive bonus), not 0.95"),
+    ("top-all", "all 38 pairs in the estimate, not the best 30"), ("step-1", "centre step 1, not 1.2")))
+
+
+def table(results: dict, rows=ROWS, label: str = "centre step", columns=("fixed", "with the strides")) -> str:
     """The markdown table of ``rows``' cells that ``results`` holds: fresh means ± sample std over the seeds,
     Welch's p of the two, and each strides seed's step multiplier at the end of its run."""
     cells = results.get("cells", {})
-    lines = [f"| task | {label} | fixed | with the strides | Welch p | the multiplier at the end, a seed |",
+    lines = [f"| task | {label} | {columns[0]} | {columns[1]} | Welch p | the multiplier at the end, a seed |",
              "|---|---|---|---|---|---|"]
     for task, step, fixed, strided in rows:
         a, b = cells.get(task, {}).get(fixed), cells.get(task, {}).get(strided)
@@ -61,15 +72,17 @@ def _fmt(per_seed: list) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.strides", description=__doc__.split("\n\n")[0])
     ap.add_argument("--results", default="benchmarks/results/screen-u-cpu.json")
-    ap.add_argument("--readme", help="also write the tables into this file between its strides-table and "
-                                     "recipe-table markers")
+    ap.add_argument("--readme", help="also write the tables into this file between its strides-table, "
+                                     "recipe-table and elements-table markers")
     args = ap.parse_args(argv)
     results = harness.load_results(Path(args.results))
     text, recipe = table(results), table(results, RECIPE_ROWS, "the recipe (centre step 1)")
-    print(text + "\n\n" + recipe)
+    elements = table(results, ELEMENT_ROWS, "the change", ("the entry with the strides", "with the change"))
+    print("\n\n".join((text, recipe, elements)))
     if args.readme:
         harness.write_between_markers(Path(args.readme), "strides-table", text)
         harness.write_between_markers(Path(args.readme), "recipe-table", recipe)
+        harness.write_between_markers(Path(args.readme), "elements-table", elements)
     return 0
 
 
