@@ -79,10 +79,11 @@ def main(argv=None) -> int:
     text, recipe = table(results), table(results, RECIPE_ROWS, "the recipe (centre step 1)")
     elements = table(results, ELEMENT_ROWS, "the change", ("the entry with the strides", "with the change"))
     print("\n\n".join((text, recipe, elements)))
-    if args.readme:
-        harness.write_between_markers(Path(args.readme), "strides-table", text)
-        harness.write_between_markers(Path(args.readme), "recipe-table", recipe)
-        harness.write_between_markers(Path(args.readme), "elements-table", elements)
+    if args.readme:  # each table where the file has its markers
+        doc = Path(args.readme)
+        for name, table_text in (("strides-table", text), ("recipe-table", recipe), ("elements-table", elements)):
+            if f"<!-- {name} -->" in doc.read_text():
+                harness.write_between_markers(doc, name, table_text)
     return 0
 
 

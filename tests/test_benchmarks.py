@@ -282,6 +282,13 @@ def test_the_strides_table_pairs_each_fixed_step_with_its_strides_cell_and_goes_
     path.write_text(json.dumps(results))
     assert strides.main(["--results", str(path), "--readme", str(doc)]) == 0
     assert doc.read_text() == f"before\n<!-- strides-table -->\n{text}\n<!-- /strides-table -->\nafter\n"
+    # The recipe's table: a task's fixed and strides cells of one form of the recipe, where the file has its markers.
+    results["cells"]["hopper"] = {"recipe-fixed": cell([1.0, 2.0, 3.0]), "recipe-strides": cell([4.0, 5.0, 6.0])}
+    path.write_text(json.dumps(results))
+    doc.write_text("<!-- recipe-table -->\n<!-- /recipe-table -->\n")
+    assert strides.main(["--results", str(path), "--readme", str(doc)]) == 0
+    rows = [line for line in doc.read_text().splitlines() if line.startswith("| hopper")]
+    assert rows == ["| hopper | whole training episodes, shift 1 | 2 ± 1 (3 seeds) | 5 ± 1 (3 seeds) | 0.02 | — |"]
 
 
 def test_the_repository_tracks_results_not_training_state():
