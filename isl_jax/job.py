@@ -98,8 +98,10 @@ def restore(job: Job, manager, carry, warn=print):
     job.chunk_index, job.elapsed = int(meta["chunk"]), float(meta["elapsed"])
     job.selection = meta.get("selection")
     if job.main:  # process 0 alone writes the run folder's logs
-        outputs.truncate_metrics(job.run_dir / "metrics.jsonl", sharding.to_host(carry.isl.generation))
-        outputs.truncate_true_curve(job.run_dir / "true_curve.jsonl", sharding.to_host(carry.isl.env_steps))
+        # Each seed's rows up to its checkpoint: generations before it, true-curve points it had reached.
+        gens, steps = sharding.to_host(carry.isl.generation), sharding.to_host(carry.isl.env_steps)
+        outputs.keep_rows(job.run_dir / "metrics.jsonl", lambda r: r["generation"] < int(gens[r["seed"]]))
+        outputs.keep_rows(job.run_dir / "true_curve.jsonl", lambda r: r["env_steps"] <= int(steps[r["seed"]]))
     return carry
 
 

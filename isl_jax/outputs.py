@@ -62,17 +62,10 @@ def read_metrics(path: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
-def truncate_metrics(path: Path, generations: np.ndarray):
-    """Keep only rows before each seed's checkpointed generation (drops work lost to a kill)."""
-    rows = [r for r in read_metrics(path) if r["generation"] < int(generations[r["seed"]])]
-    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
-
-
-def truncate_true_curve(path: Path, env_steps: np.ndarray):
-    """Keep only the true-return curve's rows measured by each seed's checkpointed env steps."""
+def keep_rows(path: Path, keep):
+    """Rewrite a JSON-lines log with only the rows ``keep(row)`` accepts; a missing log stays missing."""
     if path.is_file():
-        rows = [r for r in read_metrics(path) if r["env_steps"] <= int(env_steps[r["seed"]])]
-        path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+        path.write_text("".join(json.dumps(r) + "\n" for r in read_metrics(path) if keep(r)))
 
 
 def _mean_curve(ax, curves: list, label: str, **style):

@@ -150,9 +150,9 @@ def render_frames(episode: dict, picks, width: int = 320, height: int = 240, seg
     renderer = mujoco.Renderer(model, height, width)
     if segmentation:
         renderer.enable_segmentation_rendering()
-    names = [model.camera(i).name for i in range(model.ncam)]
-    camera = "overview" if "overview" in names else None
-    if camera is None:
+    follow = "overview" not in [model.camera(i).name for i in range(model.ncam)]
+    camera = "overview"
+    if follow:
         camera = mujoco.MjvCamera()
         mujoco.mjv_defaultFreeCamera(model, camera)
         data = pose(int(picks[0]))
@@ -161,7 +161,7 @@ def render_frames(episode: dict, picks, width: int = 320, height: int = 240, seg
     images = []
     for i in picks:
         data = pose(int(i))
-        if not isinstance(camera, str):
+        if follow:
             camera.lookat[:] = data.subtree_com[1]  # the root body's tree: the whole robot
         renderer.update_scene(data, camera=camera)
         images.append(renderer.render().copy())
