@@ -166,6 +166,10 @@ VARIANTS = {
     # D/4 pairs (9, P 24) and D/2 (19, P 44).
     "recipe-p24": {"preset": "recipe", "pop": 24, "split": "5,18,1"},
     "recipe-p44": {"preset": "recipe", "pop": 44, "split": "5,38,1"},
+    # The strides at the paper's budget ended below the fixed step where the fixed one did better (halfcheetah's
+    # multipliers 0.18-0.55 against the fixed 1): a one-generation test favours short steps. The learners test
+    # half the centre's last step, so that the centre steps twice what the test finds fittest.
+    "recipe-test-half": {"preset": "recipe", "stride_test": 0.5},
     # Walker2d's entry with the strides (1,511 at 1M) against the recipe (~750): each of the recipe's changes alone.
     **{f"strides-5-recipe-{name}": {"centre_strides": 5, "split": "5,76,1", **change} for name, change in (
         ("select", {"archive_size": 10, "final_select": 20}),
@@ -1005,6 +1009,8 @@ def _other(st: dict) -> str:
                    + (f" (top {st['pair_top']})" if st.get("pair_top") else ""))
     if st.get("centre_strides"):
         out.append(f"{st['centre_strides']} learners test strides of its last step and size the next")
+        if (st.get("stride_test") or 1.0) != 1.0:
+            out.append(f"the learners test {st['stride_test']:g} x its strides")
     if st.get("test_centre"):
         out.append("the centre tested for the archive")
     if st.get("centre_follows") in (True, "fittest"):

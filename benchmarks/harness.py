@@ -138,7 +138,7 @@ RECORDED_SETTINGS = (
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "final_select", "train_horizon", "beta", "centre_step", "pair_top", "clock", "test_centre",
-    "centre_strides", "pair_starts", "pair_std", "alpha_schedule", "alpha_min", "symmetry",
+    "centre_strides", "stride_test", "pair_starts", "pair_std", "alpha_schedule", "alpha_min", "symmetry",
 )
 
 

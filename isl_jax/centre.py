@@ -20,9 +20,10 @@ def strides(cfg: ISLConfig) -> jax.Array:
 
 
 def stride_agents(state, cfg: ISLConfig) -> jax.Array:
-    """The learners that test the centre's step size: the last centre plus each stride of its last step."""
+    """The learners that test the centre's step size: the last centre plus each stride of its last step (times
+    ``stride_test``)."""
     last = state.stride[1]
-    return (state.centre - last)[None] + strides(cfg)[:, None] * last[None]
+    return (state.centre - last)[None] + (cfg.stride_test * strides(cfg))[:, None] * last[None]
 
 
 def pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:

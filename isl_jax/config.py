@@ -108,6 +108,10 @@ class ISLConfig:
     # the fittest of them (kept within ``STRIDE_RANGE``), and the centre's next move is ``centre_step`` times
     # the multiplier times the estimate. Kept in ``ISLState.stride``. 0: off (a fixed step).
     centre_strides: int = 0
+    # With ``centre_strides``: the learners test ``s_k * stride_test`` times the centre's last step, so that
+    # where the test's fittest stride is 1 the centre steps 1/stride_test times as far as the step the
+    # test found fittest for one generation (1: as far).
+    stride_test: float = 1.0
 
     def __post_init__(self):
         counts = self._split_counts()
@@ -171,6 +175,11 @@ class ISLConfig:
         if strides and not self.centre_step:
             raise ConfigError("centre_strides sizes the step of the centre that --centre-step moves: it needs "
                               "centre_step > 0")
+        if not isinstance(self.stride_test, (int, float)) or isinstance(self.stride_test, bool) or not (
+                math.isfinite(self.stride_test) and self.stride_test > 0):
+            raise ConfigError(f"stride_test must be a finite number > 0, got {self.stride_test!r}")
+        if self.stride_test != 1 and not strides:
+            raise ConfigError("stride_test scales the strides the stride learners test: it needs centre_strides")
         if strides > counts[0]:
             raise ConfigError(f"centre_strides {strides} tests strides with learners: it needs as many learners, "
                               f"the split has {counts[0]}")

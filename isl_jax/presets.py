@@ -10,7 +10,8 @@ from __future__ import annotations
 # Settings both presets fill with the paper's values (a task's entry may set them otherwise).
 _PAPER_SEARCH = {"pop": 10, "split": (5, 3, 2), "clip": 1.5, "p_full": 0.5, "centre_step": 0.0, "pair_top": 0,
                  "train_horizon": 0, "clock": (), "test_centre": False, "pair_starts": False,
-                 "pair_std": "all", "alpha_schedule": "cos_p2", "centre_strides": 0}
+                 "pair_std": "all", "alpha_schedule": "cos_p2", "centre_strides": 0,
+                 "stride_test": 1.0}
 
 # The choices the paper leaves open (see docs/design.md). A preset fills every
 # such setting that is left unset; "paper" is the literal reading of the paper's text.
@@ -139,7 +140,7 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "reward_shift": 0.0, "paired_shift": True, "final_select": 0, "train_horizon": 0,
                        "centre_step": 0.0, "pair_top": 0, "clock": (), "test_centre": False,
                        "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2", "symmetry": "none",
-                       "centre_strides": 0}
+                       "centre_strides": 0, "stride_test": 1.0}
 
 # Settings removed (studies no entry kept; docs/ablation.md and docs/locomotion.md keep what they gave), with
 # the value that left them off: a run folder that saved one at that value loads without it.

@@ -128,6 +128,11 @@ class Settings:
         "start state), and the fittest of them sizes its next steps (the log multiplier moves by 0.25 x its log "
         "stride); 0: a fixed step (unset: the preset's; recipe: 5, else 0)", kind="int",
     )
+    stride_test: float | None = _field(
+        None, "with --centre-strides: the learners test strides of X times the centre's last step, so that the "
+        "centre steps 1/X times as far as the stride the one-generation test finds fittest (unset: 1)",
+        kind="float",
+    )
     pair_starts: bool | None = _field(
         None, "with --centre-step and common keys: each antithetic imitation pair meets a start "
         "state of its own (its two agents the same one) instead of one start state for the whole generation "

@@ -477,16 +477,17 @@ def test_test_centre_archives_the_centre_after_its_move():
         assert holds(plain, plain.theta[int(jnp.argmax(plain.fitness))]) and not holds(plain, plain.centre)
 
 
-def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_next():
+@pytest.mark.parametrize("test", [1.0, 0.5])
+def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_next(test):
     """With centre_strides the first learners stand at the last centre plus 1/2 .. 2 times its last step (stride 1
-    is the centre itself), and the log multiplier of the next step moves by STRIDE_RATE x the fittest one's log
-    stride; the sampling and first style generations leave the multiplier at 1."""
+    is the centre itself), times stride_test, and the log multiplier of the next step moves by STRIDE_RATE x the
+    fittest one's log stride; the sampling and first style generations leave the multiplier at 1."""
     from isl_jax.config import STRIDE_RATE
 
     cfg = _cfg(pop_size=12, split=(4, 6, 2), centre_step=0.7, centre_strides=3, imitate_noise="absolute",
-               imitate_low=-0.1, imitate_high=0.1, p_full=1.0, clip=100.0)
+               imitate_low=-0.1, imitate_high=0.1, p_full=1.0, clip=100.0, stride_test=test)
     step = jax.jit(isl.step, static_argnums=(2, 3))
-    assert isl.init(jax.random.key(0), D, cfg.replace(centre_strides=0)).stride is None  # no leaf when off
+    assert isl.init(jax.random.key(0), D, cfg.replace(centre_strides=0, stride_test=1.0)).stride is None  # none when off
     np.testing.assert_allclose(centre.strides(cfg), [0.5, 1.0, 2.0])
     state = isl.init(jax.random.key(0), D, cfg)
     for key in (1, 2):  # sampling, then the centre's first move (from the leader)
@@ -499,9 +500,10 @@ def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_ne
         last_centre, last_step, log_m = state.centre - state.stride[1], state.stride[1], float(state.stride[0])
         followed = isl.followed(state, cfg)
         state, metrics = step(jax.random.key(key), state, sphere, cfg)
-        np.testing.assert_allclose(state.theta[:3], last_centre + jnp.array([0.5, 1.0, 2.0])[:, None] * last_step,
-                                   rtol=1e-5, atol=1e-5)
-        np.testing.assert_allclose(state.theta[1], followed, rtol=1e-5, atol=1e-5)  # stride 1: the centre itself
+        np.testing.assert_allclose(state.theta[:3], last_centre + test * jnp.array([0.5, 1.0, 2.0])[:, None]
+                                   * last_step, rtol=1e-5, atol=1e-5)
+        if test == 1:  # stride 1: the centre itself
+            np.testing.assert_allclose(state.theta[1], followed, rtol=1e-5, atol=1e-5)
         k = int(jnp.argmax(state.fitness[:3]))
         seen.add(k)
         expected = log_m + STRIDE_RATE * np.log([0.5, 1.0, 2.0][k])
@@ -526,6 +528,8 @@ def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_ne
     ({"centre_step": 1.0, "split": (4, 4, 2), "test_centre": True, "test_overlap": True},
      "test_centre tests this generation's centre: it does not work with test_overlap"),
     ({"test_centre": 1}, "test_centre must be True or False"),
+    ({"stride_test": 0.5}, "stride_test scales the strides the stride learners test: it needs centre_strides"),
+    ({"centre_step": 1.0, "split": (4, 4, 2), "centre_strides": 2, "stride_test": 0.0}, "stride_test must be a finite"),
 ])
 def test_centre_step_config_errors(kw, match):
     with pytest.raises(isl.ConfigError, match=match):
