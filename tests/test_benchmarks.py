@@ -349,3 +349,35 @@ def test_outside_tasks_re_evaluate_on_the_true_task_and_keep_zero_action_beside(
     assert row.endswith("| 1000, 1001 |")
     assert outside.main(["--tasks", "nope", "--seeds", "1"]) == 2
     assert outside.main(["--tasks", "point", "--seed", "3"]) == 2  # a tuning seed
+
+
+def test_the_ablation_cells_are_data_each_its_bases_settings_then_its_changes(tmp_path):
+    """``benchmarks/cells/ablation.json``: a cell's settings are its base's then its own changes, in file order; a
+    base listed after its cell, or an id listed twice, is refused; every runnable cell parses as CLI settings."""
+    from benchmarks import ablation
+    from isl_jax import run
+
+    def write(*cells):
+        path = tmp_path / "cells.json"
+        path.write_text(json.dumps({"groups": [{"note": "a", "cells": list(cells[:1])},
+                                               {"note": "b", "cells": list(cells[1:])}]}))
+        return path
+
+    path = write({"id": "a", "changes": {"pop": 20, "clip": 2.0}}, {"id": "b", "base": "a", "changes": {"clip": 3.0}},
+                 {"id": "c", "changes": {"clip": 4.0}})
+    assert ablation.load_cells(path) == {"a": {"pop": 20, "clip": 2.0}, "b": {"pop": 20, "clip": 3.0},
+                                         "c": {"clip": 4.0}}
+    assert list(ablation.load_cells(path)) == ["a", "b", "c"]
+    with pytest.raises(ValueError, match="names base 'a', not listed before it"):
+        ablation.load_cells(write({"id": "b", "base": "a", "changes": {}}, {"id": "a", "changes": {}}))
+    with pytest.raises(ValueError, match="cell 'a' is listed twice"):
+        ablation.load_cells(write({"id": "a", "changes": {}}, {"id": "a", "changes": {"pop": 4}}))
+    cells = ablation.load_cells()
+    assert {"default", "recipe", "recipe-fixed"} <= set(ablation.VARIANTS) and set(ablation.VARIANTS) <= set(cells)
+    parser = run.build_parser()
+    for name, changes in ablation.VARIANTS.items():  # an ISL cell's, as harness.run_isl_cell passes them to the CLI
+        if "algo" in changes:  # an OpenES cell
+            continue
+        options = [x for k, v in changes.items() for x in (f"--{k.replace('_', '-')}", str(v))]
+        settings = run.settings_from_args(vars(parser.parse_args(["--env", "point", *options])))
+        assert settings.pop == changes.get("pop", settings.pop), name
