@@ -15,7 +15,7 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from isl_jax import outputs, sharding, train
+from isl_jax import checkpoints, outputs, sharding, train
 from isl_jax.settings import Settings
 
 
@@ -89,7 +89,7 @@ def restore(job: Job, manager, carry, warn=print):
     """The carry of ``job``'s newest readable checkpoint; newer damaged ones are reported with
     ``warn`` and deleted (rewritten when the run gets there again). ResumeError if none is readable."""
     try:
-        carry, meta, damaged = outputs.restore_checkpoint(manager, carry)
+        carry, meta, damaged = checkpoints.restore_checkpoint(manager, carry)
     except ValueError as err:
         raise ResumeError(str(err)) from None
     for step, why in damaged:
@@ -174,7 +174,7 @@ class Progress:
             self.measure(carry, point)
             self.curve_next = point + 1
         if job.chunk_index % job.settings.checkpoint_every == 0:
-            outputs.save_checkpoint(self.manager, job.chunk_index, carry, job.meta())
+            checkpoints.save_checkpoint(self.manager, job.chunk_index, carry, job.meta())
 
     def _curve_point(self, steps: int) -> int:
         """How many tenths of the budget ``steps`` have passed."""
@@ -283,7 +283,7 @@ def train_run(settings, run_dir=None, env=None, say=print, warn=print) -> tuple[
     trainer, carry, env = build(settings, env)
     resume = run_dir is not None
     job = Job(settings, env, trainer, Path(run_dir) if resume else new_run_folder(settings, trainer, env))
-    manager = outputs.checkpoint_manager(job.run_dir)
+    manager = checkpoints.checkpoint_manager(job.run_dir)
     try:
         if resume:
             carry = restore(job, manager, carry, warn)
@@ -295,11 +295,11 @@ def train_run(settings, run_dir=None, env=None, say=print, warn=print) -> tuple[
             f"compiled in {job.jit_seconds:.1f} s; "
             f"{trainer.generations_per_chunk} generations per chunk; run folder {job.run_dir}")
         carry, stopped = _loop(job, manager, compiled, carry, say)
-        outputs.save_checkpoint(manager, job.chunk_index, carry, job.meta())
+        checkpoints.save_checkpoint(manager, job.chunk_index, carry, job.meta())
         if stopped == "budget" and settings.final_select and job.selection is None:
             carry = final_selection(job, carry, say)
             job.chunk_index += 1  # a checkpoint of its own: a resume finds the selection made
-            outputs.save_checkpoint(manager, job.chunk_index, carry, job.meta())
+            checkpoints.save_checkpoint(manager, job.chunk_index, carry, job.meta())
     finally:
         manager.close()
     return (finish(job, carry, stopped), job.run_dir) if job.main else None
@@ -354,7 +354,7 @@ def _loop(job: Job, manager, compiled, carry, say):
             signal.signal(s, h)
         progress.close()
     if stopped == "interrupted":
-        outputs.save_checkpoint(manager, job.chunk_index, carry, job.meta())
+        checkpoints.save_checkpoint(manager, job.chunk_index, carry, job.meta())
         raise Interrupted(job)
     return carry, stopped
 
@@ -365,8 +365,8 @@ def load_run(run_dir):
     settings = Settings.from_run(json.loads((run_dir / "config.json").read_text())["settings"]).resolved()
     env = settings.make_env()
     trainer = train.make_trainer(env, settings.isl_config(), settings.rollout_config(), settings.chunk)
-    manager = outputs.checkpoint_manager(run_dir)
-    carry, _, _ = outputs.restore_checkpoint(manager, trainer.init(train.seed_keys(settings.seed, settings.seeds)))
+    manager = checkpoints.checkpoint_manager(run_dir)
+    carry, _, _ = checkpoints.restore_checkpoint(manager, trainer.init(train.seed_keys(settings.seed, settings.seeds)))
     manager.close()
     return settings, env, trainer, carry
 

@@ -292,6 +292,10 @@ def test_eval_of_a_damaged_run_folder_is_one_line(straight, tmp_path):
     proc = cli("--eval", str(other), check=False)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
     assert "the config does not match the saved policy" in proc.stderr
+    # --resume of it: the checkpoint's arrays are not the config's (orbax's abandoned reads print nothing).
+    proc = cli("--resume", str(other), "--quiet", check=False)
+    assert proc.returncode == 2 and proc.stdout == "" and len(proc.stderr.strip().splitlines()) == 1, proc.stderr[-2000:]
+    assert "the run's settings do not make the arrays its checkpoint holds" in proc.stderr
 
 
 def test_render_of_a_task_without_a_model_is_one_line(straight):

@@ -10,7 +10,7 @@ import pytest
 import toy
 
 import isl_jax as isl
-from isl_jax import outputs, rollout, train
+from isl_jax import checkpoints, outputs, rollout, train
 
 CFG = isl.ISLConfig(pop_size=6, split=(3, 2, 1), test_episodes=2, max_env_steps=2_000, retest=True)
 RCFG = rollout.RolloutConfig(episode_length=10, normalize_obs=True, common_keys=True, noise="none",
@@ -208,9 +208,9 @@ def test_a_checkpoint_with_int32_step_counts_still_resumes(tmp_path):
     carry, _ = jax.jit(trainer.chunk)(trainer.init(train.seed_keys(2, 2)))
     is_count = lambda x: isinstance(x, Count)  # noqa: E731
     old = jax.tree.map(lambda x: jnp.asarray(np.asarray(x), jnp.int32) if is_count(x) else x, carry, is_leaf=is_count)
-    manager = outputs.checkpoint_manager(tmp_path)
-    outputs.save_checkpoint(manager, 1, old, {"chunk": 1, "elapsed": 0.0})
-    restored, meta, damaged = outputs.restore_checkpoint(manager, carry)
+    manager = checkpoints.checkpoint_manager(tmp_path)
+    checkpoints.save_checkpoint(manager, 1, old, {"chunk": 1, "elapsed": 0.0})
+    restored, meta, damaged = checkpoints.restore_checkpoint(manager, carry)
     manager.close()
     assert meta["chunk"] == 1 and damaged == []
     assert isinstance(restored.isl.env_steps, Count)
@@ -225,25 +225,25 @@ def test_a_checkpoint_from_before_an_optional_state_field_still_resumes(tmp_path
     trainer = _trainer(toy.ToyEnv())
     carry, _ = jax.jit(trainer.chunk)(trainer.init(train.seed_keys(2, 2)))
     assert carry.isl.stride is None and carry.isl.centre is None
-    manager = outputs.checkpoint_manager(tmp_path / "old")
-    outputs.save_checkpoint(manager, 1, outputs._without_none(carry), {"chunk": 1, "elapsed": 0.0})  # no such keys
-    restored, _, damaged = outputs.restore_checkpoint(manager, carry)
+    manager = checkpoints.checkpoint_manager(tmp_path / "old")
+    checkpoints.save_checkpoint(manager, 1, checkpoints._without_none(carry), {"chunk": 1, "elapsed": 0.0})  # no such keys
+    restored, _, damaged = checkpoints.restore_checkpoint(manager, carry)
     manager.close()
     assert damaged == [] and restored.isl.stride is None and restored.isl.centre is None
     jax.tree.map(np.testing.assert_array_equal, restored, carry)
     on = carry.replace(isl=carry.isl.replace(centre=jnp.arange(3.0)))
-    manager = outputs.checkpoint_manager(tmp_path / "on")
-    outputs.save_checkpoint(manager, 1, on, {"chunk": 1, "elapsed": 0.0})
-    restored, _, _ = outputs.restore_checkpoint(manager, on)
+    manager = checkpoints.checkpoint_manager(tmp_path / "on")
+    checkpoints.save_checkpoint(manager, 1, on, {"chunk": 1, "elapsed": 0.0})
+    restored, _, _ = checkpoints.restore_checkpoint(manager, on)
     manager.close()
     np.testing.assert_array_equal(restored.isl.centre, np.arange(3.0))
-    # One from before a field was added and after one was removed (outputs.RETIRED_STATE): it recorded the removed
+    # One from before a field was added and after one was removed (checkpoints.RETIRED_STATE): it recorded the removed
     # field's None and the centre's, and has no entry for the stride.
-    old = outputs._without_none(carry)
+    old = checkpoints._without_none(carry)
     old["isl"] = {**old["isl"], "direction": None, "centre": None}
-    manager = outputs.checkpoint_manager(tmp_path / "older")
-    outputs.save_checkpoint(manager, 1, old, {"chunk": 1, "elapsed": 0.0})
-    restored, _, damaged = outputs.restore_checkpoint(manager, carry)
+    manager = checkpoints.checkpoint_manager(tmp_path / "older")
+    checkpoints.save_checkpoint(manager, 1, old, {"chunk": 1, "elapsed": 0.0})
+    restored, _, damaged = checkpoints.restore_checkpoint(manager, carry)
     manager.close()
     assert damaged == [] and restored.isl.stride is None and restored.isl.centre is None
     jax.tree.map(np.testing.assert_array_equal, restored, carry)
@@ -254,16 +254,16 @@ def test_a_checkpoint_written_on_another_device_restores_onto_this_one(tmp_path)
     (``cuda:0``) beside it, and the restore places every array on the template's devices instead."""
     trainer = _trainer(toy.ToyEnv())
     carry, _ = jax.jit(trainer.chunk)(trainer.init(train.seed_keys(2, 2)))
-    manager = outputs.checkpoint_manager(tmp_path)
-    outputs.save_checkpoint(manager, 1, carry, {"chunk": 1, "elapsed": 0.0})
+    manager = checkpoints.checkpoint_manager(tmp_path)
+    checkpoints.save_checkpoint(manager, 1, carry, {"chunk": 1, "elapsed": 0.0})
     manager.close()
     (sharding,) = tmp_path.glob("checkpoints/1/state/_sharding")
     here = jax.devices()[0]
     text = sharding.read_text()
     assert f"{here.platform}:{here.id}" in text
     sharding.write_text(text.replace(f"{here.platform}:{here.id}", "cuda:0"))  # as a GPU's run writes it
-    manager = outputs.checkpoint_manager(tmp_path)
-    restored, meta, damaged = outputs.restore_checkpoint(manager, carry)
+    manager = checkpoints.checkpoint_manager(tmp_path)
+    restored, meta, damaged = checkpoints.restore_checkpoint(manager, carry)
     manager.close()
     assert damaged == [] and meta["chunk"] == 1
     jax.tree.map(np.testing.assert_array_equal, restored, carry)
