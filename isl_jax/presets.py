@@ -7,81 +7,31 @@ configuration for every task (docs/recipe.md), ``paper`` the literal reading of 
 
 from __future__ import annotations
 
-# Settings both presets fill with the paper's values (a task's entry may set them otherwise).
-_PAPER_SEARCH = {"pop": 10, "split": (5, 3, 2), "clip": 1.5, "p_full": 0.5, "centre_step": 0.0, "pair_top": 0,
-                 "train_horizon": 0, "clock": (), "test_centre": False, "pair_starts": False,
-                 "pair_std": "all", "alpha_schedule": "cos_p2", "centre_strides": 0,
-                 "stride_test": 1.0}
+from pathlib import Path
 
-# The choices the paper leaves open (see docs/design.md). A preset fills every
-# such setting that is left unset; "paper" is the literal reading of the paper's text.
-PRESETS = {
-    "default": {
-        **_PAPER_SEARCH,
-        "param": "fan_in",
-        "hidden_gain": 1.0,
-        "output_gain": 0.1,
-        "init_scale": 1.0,
-        "noise": "none",
-        "normalize_obs": True,
-        "common_keys": True,
-        "episodes": 1,
-        "retest": True,
-        "paired_tests": True,
-        "paired_shift": True,
-        "archive_size": 5,
-        "learners": "ranked",
-        "imitate_low": -0.1,
-        "imitate_high": 0.1,
-        "imitate_schedule": "constant",
-        "imitate_noise": "relative",
-        "reward_shift": 0.0,
-        "final_select": 0,
-        "hidden": (64, 64),
-        "alpha_max": 0.1,
-        "test_episodes": 5,
-    },
-    "paper": {
-        **_PAPER_SEARCH,
-        "param": "plain",
-        "hidden_gain": 1.0,
-        "output_gain": 1.0,
-        "init_scale": 1.0,
-        "noise": "state",
-        "normalize_obs": False,
-        "common_keys": False,
-        "episodes": 1,
-        "retest": False,
-        "paired_tests": False,
-        "paired_shift": True,
-        "archive_size": 1,
-        "learners": "own",
-        "imitate_low": -1.0,
-        "imitate_high": 1.0,
-        "imitate_schedule": "constant",
-        "imitate_noise": "relative",
-        "reward_shift": 0.0,
-        "final_select": 0,
-        "hidden": (64, 64),
-        "alpha_max": 0.1,
-        "test_episodes": 5,
-    },
-}
-# One configuration for every task (issue U; the screens: docs/recipe.md): a linear policy, 38 antithetic
-# imitation pairs about a centre whose step (1 noise std to start) five learners size by testing strides of it,
-# and one self-study agent. What differs between tasks are facts about the task (``envs.facts``), read by rules
-# written once in ``recipe_rules``: the shift is the alive bonus, and training episodes are cut at
+# The presets and their per-task entries are data (isl_jax/configs/): <preset>.yaml fills every setting the preset
+# names that a run leaves unset, <preset>/<task>.yaml is that task's entry over it (docs/design.md says why each
+# choice; docs/locomotion.md and docs/recipe.md what each entry gave).
+CONFIGS = Path(__file__).parent / "configs"
+
+
+def _read(path: Path) -> dict:
+    """A preset or entry file's settings, lists read as the tuples the settings hold."""
+    import yaml
+
+    data = yaml.safe_load(path.read_text()) or {}
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+
+
+PRESETS = {name: _read(CONFIGS / f"{name}.yaml") for name in ("default", "paper", "recipe")}
+ENV_PRESETS = {name: {p.stem: _read(p) for p in sorted((CONFIGS / name).glob("*.yaml"))} for name in PRESETS}
+
+# The recipe (configs/recipe.yaml): what differs between tasks are facts about the task (``envs.facts``), read by
+# rules written once in ``recipe_rules``: the shift is the alive bonus, and training episodes are cut at
 # ``RECIPE_HORIZON`` steps where the body stands without control.
 RECIPE_HORIZON = 250
 RECIPE_RULES = {"reward_shift": "the task's alive bonus",
                 "train_horizon": f"{RECIPE_HORIZON} where the body stands at zero action, else 0"}
-PRESETS["recipe"] = {
-    **{k: v for k, v in PRESETS["default"].items() if k not in RECIPE_RULES},
-    "hidden": (), "param": "plain", "output_gain": 1.0, "init_scale": 0.01, "pop": 82, "split": (5, 76, 1),
-    "centre_step": 1.0, "centre_strides": 5, "pair_top": 0, "p_full": 1.0, "clip": 100.0,
-    "imitate_low": -0.0433, "imitate_high": 0.0433, "imitate_noise": "absolute", "imitate_schedule": "constant",
-    "alpha_max": 1.0, "test_episodes": 1, "paired_shift": False, "archive_size": 10, "final_select": 20,
-}
 
 
 def recipe_rules(env: str, episode_length: int) -> dict:
@@ -94,37 +44,6 @@ def recipe_rules(env: str, episode_length: int) -> dict:
     facts = envs.facts.facts(env)
     short = facts.stands and episode_length > RECIPE_HORIZON
     return {"reward_shift": facts.alive_bonus, "train_horizon": RECIPE_HORIZON if short else 0}
-
-
-# Per-task entries of a preset, where a task needs other choices (the evidence: docs/ablation.md).
-ENV_PRESETS = {
-    "default": {
-        # The entries' history (what each setting gave, on tuning seeds): docs/locomotion.md, "The entries".
-        "swimmer": dict(PRESETS["paper"]),
-        "reacher": {"episodes": 3},
-        "hopper": {"reward_shift": 0.95, "hidden": (), "imitate_low": -0.3, "imitate_high": 0.3,
-                   "test_episodes": 1, "alpha_max": 1.0, "paired_shift": False},
-        # halfcheetah, ant and walker2d: "ISL + ARS update" (all agents but two in antithetic pairs about a centre).
-        "halfcheetah": {"hidden": (), "imitate_low": -0.052, "imitate_high": 0.052, "test_episodes": 1,
-                        "alpha_max": 2.0, "paired_shift": False, "archive_size": 10, "final_select": 20,
-                        "train_horizon": 250, "param": "plain", "output_gain": 1.0, "init_scale": 0.01,
-                        "pop": 66, "split": (1, 64, 1), "centre_step": 0.02 / 0.03, "pair_top": 4,
-                        "imitate_noise": "absolute", "p_full": 1.0, "clip": 100.0},
-        "ant": {"reward_shift": 0.9, "hidden": (), "imitate_low": -0.0433, "imitate_high": 0.0433, "test_episodes": 1,
-                "alpha_max": 2.0, "paired_shift": False, "archive_size": 10, "final_select": 20, "train_horizon": 250,
-                "param": "plain", "output_gain": 1.0, "init_scale": 0.01, "pop": 82, "split": (1, 80, 1),
-                "centre_step": 1.2, "pair_top": 40, "imitate_noise": "absolute", "p_full": 1.0, "clip": 100.0,
-                "clock": (10,), "test_centre": True, "imitate_schedule": "alpha", "pair_starts": True,
-                "pair_std": "ranks", "symmetry": "glide"},
-        "walker2d": {"reward_shift": 0.95, "hidden": (), "imitate_low": -0.0433, "imitate_high": 0.0433,
-                     "test_episodes": 1, "alpha_max": 1.0, "paired_shift": False, "param": "plain",
-                     "output_gain": 1.0, "init_scale": 0.01, "pop": 82, "split": (1, 80, 1), "centre_step": 1.2,
-                     "pair_top": 30, "imitate_noise": "absolute", "p_full": 1.0, "clip": 100.0},
-    },
-    "paper": {},
-    # The body's own symmetry (its tables: envs/symmetry.py) and the clock it runs on.
-    "recipe": {"ant": {"clock": (10,), "symmetry": "glide"}},
-}
 
 
 def preset_values(preset: str, env: str, episode_length: int) -> dict:

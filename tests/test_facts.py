@@ -84,3 +84,28 @@ def test_recipe_runs_with_its_isl_config():
     cfg = Settings(env="hopper", preset="recipe").isl_config()
     assert (cfg.pop_size, cfg.split, cfg.centre_step, cfg.centre_strides, cfg.pair_top) == (82, (5, 76, 1), 1.0, 5, 0)
     assert envs.spec("hopper").max_env_steps - cfg.train_env_steps == 10 * 20 * 1000  # the final selection's
+
+
+def test_the_presets_and_entries_are_data_files_whose_values_the_settings_take(tmp_path):
+    """``isl_jax/configs/<preset>.yaml`` and ``<preset>/<task>.yaml``: every key a setting, every value of its
+    field's type (lists read as tuples), and a run resolves to the entry's value over the preset's."""
+    import dataclasses
+
+    from isl_jax import presets
+    from isl_jax.settings import Settings
+    from isl_jax.values import coerce
+
+    fields = {f.name: f for f in dataclasses.fields(Settings)}
+    path = tmp_path / "entry.yaml"
+    path.write_text("# a comment\nsplit: [5, 76, 1]\nhidden: []\nclip: 100.0  # beside a value\n")
+    assert presets._read(path) == {"split": (5, 76, 1), "hidden": (), "clip": 100.0}
+    files = sorted(presets.CONFIGS.glob("*.yaml")) + sorted(presets.CONFIGS.glob("*/*.yaml"))
+    assert {p.stem for p in files} >= {"default", "paper", "recipe", "hopper", "ant"}
+    for p in files:
+        for k, v in presets._read(p).items():
+            assert k in fields, (p, k)
+            assert coerce(fields[k], v) == v and type(coerce(fields[k], v)) is type(v), (p, k, v)
+    hopper = presets._read(presets.CONFIGS / "default" / "hopper.yaml")
+    s = Settings(env="hopper").resolved()
+    assert all(getattr(s, k) == v for k, v in hopper.items())
+    assert s.pop == presets._read(presets.CONFIGS / "default.yaml")["pop"]  # hopper's entry leaves pop to the preset
