@@ -359,7 +359,8 @@ def main(argv=None) -> int:
                          "thousands of generations to spend its budget)")
     ap.add_argument("--runs", default=str(ROOT / "runs" / "ablation"), help="parent of the cells' run folders")
     ap.add_argument("--results", default=None, help="results file (default: results/ablation-<device>.json)")
-    ap.add_argument("--extra", default="", help="more CLI options for new ISL cells, e.g. \"--test-overlap\"")
+    ap.add_argument("--extra", default="",
+                    help="more CLI options for new ISL cells, e.g. \"--rollout test_overlap=true\"")
     ap.add_argument("--plan", action="store_true", help="print the cells not yet done and exit")
     ap.add_argument("--table", action="store_true", help="print the markdown table, write the plot, exit")
     ap.add_argument("--readme", default=None,

@@ -5,7 +5,7 @@
 # runs/gpu (git-ignored). The folder travels between calls as runs/gpu/state.tgz: the next call
 # unpacks it and resumes every unfinished cell. OUT gets the logs and the tgz (results files inside).
 # Cells run the default's paired tests (their own batched test call: two sequential rollouts per
-# generation; --test-overlap, one, would turn pairing off). ABL_ARGS: more options of every cell's
+# generation; test_overlap (--rollout), one, would turn pairing off). ABL_ARGS: more options of every cell's
 # benchmarks.ablation call, e.g. ABL_ARGS="--budget 1e6 --seeds 3" for a screen.
 set -u
 MIN=$1; shift

@@ -5,7 +5,7 @@
 # Run so far (H100): ur3 2, sweep (cut after P = 4,096 by the call's time limit); p65536; rest 0.5
 # (its protocol step failed, the task processes had lost PYTHONPATH, since fixed); xla (its flagged
 # step was cut by the time limit and ran again alone); protocol.py --minutes 0.75 [--mps]
-# [--extra "--test-overlap --exit-check 50"] by hand.
+# [--extra "--rollout test_overlap=true;exit_check=50"] by hand.
 # The device returns at most 8 files, so run folders come back as one .tgz without checkpoints.
 set -u
 OUT=${OUT:-benchmarks/results}
@@ -27,7 +27,7 @@ rest() {  # rest MIN: the six tasks at once for MIN minutes, then Ant at P = 16,
 case "${1:-}" in
   ur3)  # ISL on the UR3 task, paper settings (P = 10, 5 seeds), test overlap, MIN minutes of run time
     mkdir -p "$OUT/runs"
-    python3 -m isl_jax.run --env ur3_pick_place --seeds 5 --test-overlap --time-limit "${2:-5}" --quiet \
+    python3 -m isl_jax.run --env ur3_pick_place --seeds 5 --rollout test_overlap=true --time-limit "${2:-5}" --quiet \
       --out "$OUT/runs" > "$OUT/ur3_train.log" 2>&1
     grep -v "Warn\|warp" "$OUT/ur3_train.log" | tail -n 4
     R=$(ls -d "$OUT"/runs/ur3_pick_place-* | tail -1)

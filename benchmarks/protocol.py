@@ -107,7 +107,7 @@ def main(argv=None):
     p.add_argument("--minutes", type=float, default=2.0, help="--time-limit of every run")
     p.add_argument("--seeds", type=int, default=5)
     p.add_argument("--solo", default="", help="a task to run alone first, for comparison ('' = none)")
-    p.add_argument("--extra", default="--test-overlap", help="more isl_jax.run options for every run")
+    p.add_argument("--extra", default="--rollout test_overlap=true", help="more isl_jax.run options for every run")
     p.add_argument("--mem-fraction", type=float, default=0.12, help="device memory per process")
     p.add_argument("--gpus", type=int, default=0, help="spread the tasks over this many GPUs (0: leave as is)")
     p.add_argument("--mps", action="store_true",

@@ -647,7 +647,9 @@ def one_seed_eval(fe: dict) -> dict:
 def run_isl_seed(task, algo, budget, seed, runs: Path, minutes, quick) -> dict | None:
     """One report seed of an ISL column: a CLI run with ``--seed seed --seeds 1`` (resumed if its folder
     exists); its seed record, or None if cut by the time limit."""
-    extra = [x for k, v in QUICK_ISL.items() for x in (f"--{k.replace('_', '-')}", str(v))] if quick else []
+    from isl_jax.settings import section_options
+
+    extra = section_options(QUICK_ISL) if quick else []
     rec = harness.run_isl_cell(task, f"{slug(algo)}-seed-{seed}", budget, 1, runs, minutes, extra,
                                 {**isl_column(task, algo), "seed": seed})
     if rec is None:

@@ -168,12 +168,12 @@ class ISLConfig:
         if self.pair_std not in PAIR_STDS:
             raise ConfigError(f"pair_std must be one of {', '.join(PAIR_STDS)}, got {self.pair_std!r}")
         if self.test_centre and not self.centre_step:
-            raise ConfigError("test_centre tests the centre that --centre-step moves: it needs centre_step > 0")
+            raise ConfigError("test_centre tests the centre that centre_step moves: it needs centre_step > 0")
         strides = self.centre_strides
         if isinstance(strides, bool) or not isinstance(strides, int) or strides < 0 or strides == 1:
             raise ConfigError(f"centre_strides must be 0 or an int >= 2 (strides from 1/2 to 2), got {strides!r}")
         if strides and not self.centre_step:
-            raise ConfigError("centre_strides sizes the step of the centre that --centre-step moves: it needs "
+            raise ConfigError("centre_strides sizes the step of the centre that centre_step moves: it needs "
                               "centre_step > 0")
         if not isinstance(self.stride_test, (int, float)) or isinstance(self.stride_test, bool) or not (
                 math.isfinite(self.stride_test) and self.stride_test > 0):

@@ -15,8 +15,8 @@ import numpy as np
 
 from isl_jax.config import ConfigError
 from isl_jax.presets import ENV_PRESETS, PRESETS, RECIPE_RULES
-from isl_jax.settings import Settings, SettingsError
-from isl_jax.values import kind, load_file, parse_int
+from isl_jax.settings import SECTION_OF, SECTIONS, Settings, SettingsError, section_values
+from isl_jax.values import kind, load_file, parse_bool, parse_int
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -63,22 +63,20 @@ def build_parser() -> argparse.ArgumentParser:
         argument_default=argparse.SUPPRESS,
     )
     for f in dataclasses.fields(Settings):
+        if f.name in SECTION_OF:
+            continue
         flag = "--" + f.name.replace("_", "-")
-        default = f.default if not isinstance(f.default, tuple) else ",".join(map(str, f.default)) or "none"
-        if f.name in PRESETS["default"]:
-            parts = []
-            for name, values in PRESETS.items():
-                per_env = [f"{env}: {_shown(v[f.name], f.name)}" for env, v in ENV_PRESETS[name].items()
-                           if f.name in v and v[f.name] != values[f.name]]
-                value = _shown(values[f.name], f.name) if f.name in values else RECIPE_RULES[f.name]
-                shown = f"{name}: {value}"
-                parts.append(shown + (f" ({', '.join(per_env)})" if per_env else ""))
-            default = ", ".join(parts)
-        help_text = f"{f.metadata['help']} (default: {default})"
+        help_text = f"{f.metadata['help']} (default: {_default(f)})"
         if kind(f) == "flag":
             parser.add_argument(flag, dest=f.name, action="store_true", help=help_text)
         else:
             parser.add_argument(flag, dest=f.name, metavar=kind(f).upper(), help=help_text)
+    what = {"search": "the optimiser's styles, archive and tests, and the centre its pairs move",
+            "policy": "the policy's parametrisation, noise, symmetry and inputs",
+            "rollout": "how episodes are played and compiled"}
+    for section, names in SECTIONS.items():
+        parser.add_argument(f"--{section}", metavar="KEY=VALUE;...", action="append",
+                            help=f"settings of {what[section]}: {', '.join(names)} (--list-settings describes each)")
     parser.add_argument("--config", metavar="FILE", help="JSON or YAML file of settings overrides")
     parser.add_argument("--resume", metavar="RUN_DIR", help="continue the run in RUN_DIR")
     parser.add_argument("--eval", metavar="RUN_DIR", help="replay RUN_DIR's best policy and exit")
@@ -103,7 +101,37 @@ def build_parser() -> argparse.ArgumentParser:
         help="write one episode's joint-angle trajectory to FILE.csv and FILE.json",
     )
     parser.add_argument("--list-envs", action="store_true", help="print the env names and exit")
+    parser.add_argument("--list-settings", action="store_true",
+                        help="describe the settings of --search, --policy and --rollout, with their defaults, and exit")
     return parser
+
+
+def _default(f) -> str:
+    """A setting's default as the help shows it: its value, or each preset's (and where an entry differs)."""
+    if f.name not in PRESETS["default"]:
+        return f.default if not isinstance(f.default, tuple) else ",".join(map(str, f.default)) or "none"
+    parts = []
+    for name, values in PRESETS.items():
+        per_env = [f"{env}: {_shown(v[f.name], f.name)}" for env, v in ENV_PRESETS[name].items()
+                   if f.name in v and v[f.name] != values[f.name]]
+        value = _shown(values[f.name], f.name) if f.name in values else RECIPE_RULES[f.name]
+        parts.append(f"{name}: {value}" + (f" ({', '.join(per_env)})" if per_env else ""))
+    return ", ".join(parts)
+
+
+def list_settings() -> str:
+    """``--list-settings``: each section's settings, their help and defaults."""
+    import textwrap
+
+    fields = {f.name: f for f in dataclasses.fields(Settings)}
+    out = []
+    for section, names in SECTIONS.items():
+        out.append(f"--{section} KEY=VALUE;...")
+        for name in names:
+            f = fields[name]
+            text = f"{f.metadata['help']} (default: {_default(f)})"
+            out.append(textwrap.fill(text, 100, initial_indent=f"  {name}  ", subsequent_indent="      "))
+    return "\n".join(out)
 
 
 def settings_from_args(ns: dict, base: dict | None = None) -> Settings:
@@ -116,6 +144,10 @@ def settings_from_args(ns: dict, base: dict | None = None) -> Settings:
         if unknown:
             raise SettingsError(f"unknown setting(s) in {ns['config']}: {', '.join(unknown)}")
     values.update({k: v for k, v in ns.items() if k in fields})
+    for section in SECTIONS:
+        for text in ns.get(section, ()):
+            for k, v in section_values(section, text).items():
+                values[k] = parse_bool(v) if kind(fields[k]) == "flag" else v
     return Settings.from_dict(values)
 
 
@@ -141,6 +173,9 @@ def _main(argv) -> int:
         import envs
 
         print("\n".join(envs.names()))
+        return 0
+    if ns.get("list_settings"):
+        print(list_settings())
         return 0
     from isl_jax import cache
     from isl_jax.outputs import RunFolderError

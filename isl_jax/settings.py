@@ -80,12 +80,12 @@ class Settings:
         None, "re-test the archived best every generation; score it by all its tests (true/false)", kind="bool"
     )
     paired_tests: bool | None = _field(
-        None, "with --retest: the generation's best and the archived best are tested on the same start states, "
+        None, "with retest: the generation's best and the archived best are tested on the same start states, "
         "the newcomer scored by the best's score plus their paired difference (true/false; unset, false with "
-        "--test-overlap or --retest false)", kind="bool"
+        "test_overlap or retest false)", kind="bool"
     )
     paired_shift: bool | None = _field(
-        None, "with --paired-tests: a re-test moves every archive entry's score with the best's (true) or only the "
+        None, "with paired_tests: a re-test moves every archive entry's score with the best's (true) or only the "
         "best's own (false)", kind="bool"
     )
     beta: float = _field(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
@@ -115,26 +115,26 @@ class Settings:
         "an even imitation count", kind="float",
     )
     pair_top: int | None = _field(
-        None, "with --centre-step: only the N pairs with the highest max(f+, f-) enter the "
+        None, "with centre_step: only the N pairs with the highest max(f+, f-) enter the "
         "estimate (ARS's top directions); 0: all", kind="int",
     )
     test_centre: bool | None = _field(
-        None, "with --centre-step: each generation tests the centre after its move (the policy ARS returns) for "
+        None, "with centre_step: each generation tests the centre after its move (the policy ARS returns) for "
         "the archive instead of the generation's fittest by training fitness (true/false; unset: false, the "
         "paper's, unless the task's entry sets it)", kind="bool"
     )
     centre_strides: int | None = _field(
-        None, "with --centre-step: the first N learners test strides of 1/2 to 2 times the centre's last step (one "
+        None, "with centre_step: the first N learners test strides of 1/2 to 2 times the centre's last step (one "
         "start state), and the fittest of them sizes its next steps (the log multiplier moves by 0.25 x its log "
         "stride); 0: a fixed step (unset: the preset's; recipe: 5, else 0)", kind="int",
     )
     stride_test: float | None = _field(
-        None, "with --centre-strides: the learners test strides of X times the centre's last step, so that the "
+        None, "with centre_strides: the learners test strides of X times the centre's last step, so that the "
         "centre steps 1/X times as far as the stride the one-generation test finds fittest (unset: 1)",
         kind="float",
     )
     pair_starts: bool | None = _field(
-        None, "with --centre-step and common keys: each antithetic imitation pair meets a start "
+        None, "with centre_step and common keys: each antithetic imitation pair meets a start "
         "state of its own (its two agents the same one) instead of one start state for the whole generation "
         "(true/false; unset: false)", kind="bool"
     )
@@ -305,9 +305,10 @@ class Settings:
             cfg = s.isl_config()
             if not cfg.pairs:
                 raise SettingsError("pair_starts gives each imitation pair its own start state: it needs "
-                                    "--centre-step")
+                                    "centre_step (--search)")
             if not s.common_keys:
-                raise SettingsError("pair_starts shares a start state within each pair: it needs --common-keys true")
+                raise SettingsError("pair_starts shares a start state within each pair: it needs common_keys true "
+                                    "(--rollout)")
             groups = centre.pair_groups(cfg)
         tables = ()
         if s.symmetry not in (None, "none"):
@@ -364,6 +365,51 @@ class Settings:
         if "exit_check" in data and data["exit_check"] is None:  # run folders from before 0 meant off
             data = {**data, "exit_check": 0}
         return cls(**{k: coerce(names[k], v) for k, v in data.items()})
+
+
+# The settings the command line takes by section rather than as options of their own: ``--search``, ``--policy`` and
+# ``--rollout``, each ``KEY=VALUE;KEY=VALUE`` (``python -m isl_jax.run --list-settings`` describes each); a config
+# file (``--config``) names them as any other setting. What each is for: the optimiser's styles and the centre, the
+# policy's parametrisation and inputs, how episodes are played and compiled.
+SECTIONS = {
+    "search": ("alpha_min", "alpha_schedule", "clip", "p_full", "beta", "init_generations", "imitate_low",
+               "imitate_high", "imitate_schedule", "imitate_noise", "learners", "archive_size", "retest",
+               "paired_tests", "paired_shift", "centre_step", "pair_top", "test_centre", "centre_strides",
+               "stride_test", "pair_starts", "pair_std"),
+    "policy": ("param", "hidden_gain", "output_gain", "init_scale", "noise", "symmetry", "normalize_obs", "clock"),
+    "rollout": ("common_keys", "episodes", "solver_preset", "chunk", "agent_chunk", "exit_check", "unroll",
+                "test_overlap"),
+}
+SECTION_OF = {name: section for section, names in SECTIONS.items() for name in names}
+
+
+def section_values(section: str, text: str) -> dict:
+    """``--<section> 'KEY=VALUE;KEY=VALUE'`` as settings (values as text, read by each field's kind)."""
+    out = {}
+    for item in filter(None, (part.strip() for part in text.split(";"))):
+        key, eq, value = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not eq:
+            raise SettingsError(f"--{section} {text!r}: expected KEY=VALUE, got {item!r}")
+        if SECTION_OF.get(key) != section:
+            where = f" (it is under --{SECTION_OF[key]})" if key in SECTION_OF else ""
+            raise SettingsError(f"--{section}: unknown setting {key!r}{where}; valid: {', '.join(SECTIONS[section])}")
+        out[key] = value.strip()
+    return out
+
+
+def section_options(values: dict) -> list[str]:
+    """Command-line options that set ``values`` (setting -> value): an option of its own where the setting has
+    one, else its section's ``KEY=VALUE`` list."""
+    options, sections = [], {}
+    for k, v in values.items():
+        if k in SECTION_OF:
+            sections.setdefault(SECTION_OF[k], []).append(f"{k}={v}")
+        else:
+            options += [f"--{k.replace('_', '-')}", str(v)]
+    for section, items in sections.items():
+        options += [f"--{section}", ";".join(items)]
+    return options
 
 
 # The CLI's names of the configs' fields where they differ; every other field of ISLConfig and

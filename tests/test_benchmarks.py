@@ -14,7 +14,7 @@ def test_protocol_runs_the_tasks_and_projects_each_to_its_budget(tmp_path, monke
     monkeypatch.setattr(protocol.shutil, "which", lambda name: None)  # no MPS daemon, as on any CPU host
     result = protocol.main(
         ["--tasks", "point", "--minutes", "0.01", "--seeds", "1", "--mps", "--out", str(tmp_path),
-         "--extra=--test-overlap --episodes 2"]
+         "--extra=--rollout test_overlap=true;episodes=2"]
     )
     (saved,) = [json.loads(p.read_text()) for p in tmp_path.glob("protocol-*.json")]
     assert saved == json.loads(json.dumps(result))
@@ -356,6 +356,7 @@ def test_the_ablation_cells_are_data_each_its_bases_settings_then_its_changes(tm
     base listed after its cell, or an id listed twice, is refused; every runnable cell parses as CLI settings."""
     from benchmarks import ablation
     from isl_jax import run
+    from isl_jax.settings import section_options
 
     def write(*cells):
         path = tmp_path / "cells.json"
@@ -378,6 +379,6 @@ def test_the_ablation_cells_are_data_each_its_bases_settings_then_its_changes(tm
     for name, changes in ablation.VARIANTS.items():  # an ISL cell's, as harness.run_isl_cell passes them to the CLI
         if "algo" in changes:  # an OpenES cell
             continue
-        options = [x for k, v in changes.items() for x in (f"--{k.replace('_', '-')}", str(v))]
+        options = section_options(changes)
         settings = run.settings_from_args(vars(parser.parse_args(["--env", "point", *options])))
         assert settings.pop == changes.get("pop", settings.pop), name

@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from isl_jax.settings import Settings
+from isl_jax.settings import SECTION_OF, Settings
 
 # Plumbing runs on ``point`` (pure JAX, compiles in seconds; the physics is tested in
 # test_envs.py), all with the same program shape (P = 10, 100-step episodes, one generation per
 # chunk), so after the first compile the persistent cache serves the rest.
-BASE = ["--env", "point", "--pop", "10", "--chunk", "1", "--quiet", "--seed", "3"]
+BASE = ["--env", "point", "--pop", "10", "--rollout", "chunk=1", "--quiet", "--seed", "3"]
 STEPS = "100000"  # 51 generations
 
 
@@ -294,7 +294,8 @@ def test_eval_of_a_damaged_run_folder_is_one_line(straight, tmp_path):
     assert "the config does not match the saved policy" in proc.stderr
     # --resume of it: the checkpoint's arrays are not the config's (orbax's abandoned reads print nothing).
     proc = cli("--resume", str(other), "--quiet", check=False)
-    assert proc.returncode == 2 and proc.stdout == "" and len(proc.stderr.strip().splitlines()) == 1, proc.stderr[-2000:]
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and proc.stdout == "" and len(lines) == 1, proc.stderr[-2000:]
     assert "the run's settings do not make the arrays its checkpoint holds" in proc.stderr
 
 
@@ -339,7 +340,10 @@ def test_help_documents_every_option():
         "--test-episodes",
         "--hidden",
         "--alpha-max",
-        "--alpha-min",
+        "--search",
+        "--policy",
+        "--rollout",
+        "--list-settings",
         "--out",
         "--resume",
         "--config",
@@ -348,8 +352,14 @@ def test_help_documents_every_option():
         "--quiet",
     ):
         assert option in text
-    for f in dataclasses.fields(Settings):  # every setting, with its help line
-        assert "--" + f.name.replace("_", "-") in text and f.metadata["help"].split()[0] in text
+    listed = cli("--list-settings").stdout
+    for f in dataclasses.fields(Settings):  # every setting, with its help line: an option, or a section's key
+        if f.name in SECTION_OF:
+            assert f.name in text.split(f"--{SECTION_OF[f.name]} KEY=VALUE;...")[-1].split("(--list-settings")[0]
+            assert f"  {f.name}  {' '.join(f.metadata['help'].split()[:3])}" in " ".join(listed.split("\n      "))
+        else:
+            assert "--" + f.name.replace("_", "-") in text and f.metadata["help"].split()[0] in text
+    assert len([line for line in text.splitlines() if line.lstrip().startswith("--")]) <= 50
 
 
 def test_settings_reach_the_optimiser_and_the_rollout():
@@ -375,7 +385,7 @@ BAD_INPUT = [
     (["--pop", "ten"], "expected an integer"),
     (["--split", "5,3,3"], "sums to 11"),
     (["--max-steps", "1.5"], "expected an integer"),
-    (["--alpha-min", "0.5"], "alpha_min"),
+    (["--search", "alpha_min=0.5"], "alpha_min"),
     (["--alpha-max", "nan"], "finite"),
     (["--seeds", "0"], "seeds must be a positive integer"),
     (["--config", "CONFIG"], "cannot parse config file"),
@@ -385,23 +395,25 @@ BAD_INPUT = [
     (["--no-such-option"], "unrecognized arguments"),
     (["--time-limit", "0"], "time_limit must be a positive number"),
     (["--time-limit", "soon"], "expected a number"),
-    (["--unroll", "0"], "unroll must be a positive integer"),
-    (["--exit-check", "-1"], "exit_check must be a non-negative integer"),
+    (["--rollout", "unroll=0"], "unroll must be a positive integer"),
+    (["--rollout", "exit_check=-1"], "exit_check must be a non-negative integer"),
     (["--hidden", "0,4"], "hidden sizes must be positive"),
     (["--reward-shift", "nan"], "reward_shift: expected a finite number"),
     (["--fall-penalty", "1"], "unrecognized arguments: --fall-penalty"),
     (["--activation", "swish"], "unknown activation 'swish'"),
-    (["--noise", "loud"], "unknown noise 'loud'"),
-    (["--imitate-noise", "gaussian"], "unknown imitate_noise 'gaussian'"),
-    (["--centre-step", "-1"], "centre_step must be a finite number >= 0"),
-    (["--centre-step", "1"], "centre_step draws the imitators in pairs: their count must be even and >= 2, got 3"),
-    (["--pair-top", "1"], "pair_top picks among the imitation pairs: it needs centre_step > 0"),
-    (["--centre-strides", "3"], "centre_strides sizes the step of the centre that --centre-step moves"),
-    (["--centre-step", "1", "--split", "3,6,1", "--centre-strides", "4"], "centre_strides 4 tests strides with"),
-    (["--centre-step", "1", "--split", "4,4,2", "--pair-top", "3"], "pair_top (3) must be <= the pairs' count (2)"),
-    (["--init-generations", "0"], "init_generations must be a positive integer"),
+    (["--policy", "noise=loud"], "unknown noise 'loud'"),
+    (["--search", "imitate_noise=gaussian"], "unknown imitate_noise 'gaussian'"),
+    (["--search", "centre_step=-1"], "centre_step must be a finite number >= 0"),
+    (["--search", "centre_step=1"],
+     "centre_step draws the imitators in pairs: their count must be even and >= 2, got 3"),
+    (["--search", "pair_top=1"], "pair_top picks among the imitation pairs: it needs centre_step > 0"),
+    (["--search", "centre_strides=3"], "centre_strides sizes the step of the centre that centre_step moves"),
+    (["--search", "centre_step=1;centre_strides=4", "--split", "3,6,1"], "centre_strides 4 tests strides with"),
+    (["--search", "centre_step=1", "--split", "4,4,2", "--search", "pair_top=3"],
+     "pair_top (3) must be <= the pairs' count (2)"),
+    (["--search", "init_generations=0"], "init_generations must be a positive integer"),
     (["--preset", "fast"], "unknown preset 'fast'"),
-    (["--normalize-obs", "maybe"], "expected true or false"),
+    (["--policy", "normalize_obs=maybe"], "expected true or false"),
     (["--out", "/proc/no/such/dir"], "--out /proc/no/such/dir: cannot create it"),
 ]
 
@@ -473,7 +485,7 @@ def test_yaml_config_overrides_defaults(tmp_path):
     # Same program shape as BASE, so the compilation cache serves it.
     cfg.write_text("env: point\npop: 10\nsplit: [5, 3, 2]\nmax_steps: 3000\nseed: 4\nquiet: true\ntest_episodes: 5\n")
     out = tmp_path / "runs"
-    cli("--config", str(cfg), "--chunk", "1", "--out", str(out), env={**os.environ})
+    cli("--config", str(cfg), "--rollout", "chunk=1", "--out", str(out), env={**os.environ})
     run = only_run(out)
     settings = json.loads((run / "config.json").read_text())["settings"]
     assert settings["seed"] == 4 and settings["split"] == [5, 3, 2] and settings["max_steps"] == 3000
@@ -494,7 +506,7 @@ def test_compilation_cache_is_on_by_default_and_can_be_turned_off(tmp_path):
 
 
 def test_test_overlap_run_tests_each_best_one_generation_late(tmp_path):
-    cli(*BASE, "--max-steps", "8000", "--test-overlap", "--out", str(tmp_path))
+    cli(*BASE, "--max-steps", "8000", "--rollout", "test_overlap=true", "--out", str(tmp_path))
     run = only_run(tmp_path)
     assert json.loads((run / "config.json").read_text())["isl_config"]["test_overlap"] is True
     rows = comparable(run)

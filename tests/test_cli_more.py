@@ -16,7 +16,7 @@ def straight(tmp_path_factory):
 
 
 # The paper preset's reference numbers are reacher's (physics, not plumbing).
-REACHER = ["--env", "reacher", "--pop", "10", "--chunk", "1", "--quiet", "--seed", "3"]
+REACHER = ["--env", "reacher", "--pop", "10", "--rollout", "chunk=1", "--quiet", "--seed", "3"]
 
 
 @pytest.fixture(scope="module")

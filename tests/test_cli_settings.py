@@ -2,6 +2,8 @@
 config and trainer built, the population initialised) or exits 2 with one line; never a traceback.
 The job runs on the cheap toy env (MJX compiles are for the CLI tests)."""
 
+import dataclasses
+
 import jax
 import pytest
 import toy
@@ -11,6 +13,7 @@ from hypothesis import strategies as st
 from envs import symmetry
 from isl_jax import job as jobs_module
 from isl_jax import run, train
+from isl_jax.settings import Settings, section_options
 
 VALUES = {
     "--env": ["reacher", "hopper", "nope"],
@@ -70,7 +73,7 @@ def test_any_flags_reach_a_job_or_exit_2_with_one_line(flags, tmp_path, monkeypa
         jobs.append(settings)
 
     monkeypatch.setattr(jobs_module, "train_run", job)
-    argv = [x for kv in flags.items() for x in kv] + ["--out", str(tmp_path), "--quiet"]
+    argv = section_options({k[2:].replace("-", "_"): v for k, v in flags.items()}) + ["--out", str(tmp_path), "--quiet"]
     before = len(jobs)
     code = run.main(argv)
     err = capsys.readouterr().err.strip()
@@ -200,9 +203,9 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     starts = Settings(env="ant", pair_starts=True, pair_std="pairs").resolved()
     assert starts.rollout_config().key_groups == (0, *range(1, 41), *range(1, 41), 0)
     assert starts.isl_config().pair_std == "pairs"
-    with pytest.raises(ValueError, match="needs --centre-step"):
+    with pytest.raises(ValueError, match="needs centre_step"):
         Settings(env="hopper", pair_starts=True).rollout_config()
-    with pytest.raises(ValueError, match="needs --common-keys true"):
+    with pytest.raises(ValueError, match="needs common_keys true"):
         Settings(env="ant", pair_starts=True, common_keys=False).rollout_config()
     with pytest.raises(ValueError, match="unknown pair_std 'x'; valid: all, pairs, ranks"):
         Settings(env="ant", pair_std="x")
@@ -226,7 +229,7 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
 
 # One program shape for the in-process runs below (the compilation cache serves the second).
 SMALL_RUN = ["--env", "point", "--pop", "4", "--split", "2,1,1", "--max-steps", "3000", "--episode-length", "20",
-             "--test-episodes", "1", "--final-episodes", "2", "--chunk", "1", "--quiet"]
+             "--test-episodes", "1", "--final-episodes", "2", "--rollout", "chunk=1", "--quiet"]
 
 
 def test_two_runs_started_in_the_same_second_get_their_own_folders(monkeypatch, tmp_path, capsys):
@@ -329,3 +332,28 @@ def test_env_options_reach_the_task_constructor_or_exit_2_with_one_line(monkeypa
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and err.startswith("isl_jax.run: error: ") and word in err, err
     assert len(jobs) == 1
+
+
+def test_section_options_set_their_settings_and_refuse_another_sections_keys(capsys):
+    """``--search``, ``--policy`` and ``--rollout`` take ``KEY=VALUE;...`` of their own section's settings, each read
+    by its field's kind (repeatable, the later value winning); a key of another section or none, or an item without
+    ``=``, is one line naming the valid keys and exit 2; ``section_options`` writes what they read."""
+    from isl_jax.settings import SECTIONS
+
+    parser = run.build_parser()
+    values = {"centre_step": "1.2", "pair_top": "4", "test_centre": "true", "clock": "10,20", "test_overlap": "true",
+              "chunk": "3", "pop": "12", "split": "2,8,2"}
+    options = section_options(values)
+    assert options[:4] == ["--pop", "12", "--split", "2,8,2"] and options.count("--search") == 1
+    s = run.settings_from_args(vars(parser.parse_args(["--env", "point", *options, "--search", "pair_top=6"])))
+    assert (s.centre_step, s.pair_top, s.test_centre, s.clock, s.test_overlap, s.chunk) == (1.2, 6, True, (10, 20),
+                                                                                            True, 3)
+    assert set(SECTIONS["search"]) | set(SECTIONS["policy"]) | set(SECTIONS["rollout"]) <= set(
+        f.name for f in dataclasses.fields(Settings))
+    for argv, match in ((["--search", "clock=10"], "unknown setting 'clock' (it is under --policy)"),
+                        (["--policy", "centre_step"], "expected KEY=VALUE, got 'centre_step'"),
+                        (["--rollout", "nope=1"], "--rollout: unknown setting 'nope'; valid: common_keys"),
+                        (["--search", "pair_top=x"], "pair_top")):
+        assert run.main(["--env", "point", *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and match in err[0], (argv, err)

@@ -63,7 +63,7 @@ def test_clock_settings_parse_reach_the_env_and_refuse_bad_periods():
 
 
 def test_the_cli_trains_with_a_clock_saves_it_and_resumes_bit_for_bit(tmp_path, capsys):
-    args = [*shaping.BASE, "--clock", "10"]
+    args = [*shaping.BASE, "--policy", "clock=10"]
     a, b = shaping._straight_and_resumed(capsys, tmp_path, *args)
     assert shaping._rows(a) == shaping._rows(b)
     assert json.loads((a / "config.json").read_text())["settings"]["clock"] == [10]
@@ -80,6 +80,6 @@ def test_the_cli_trains_with_a_clock_saves_it_and_resumes_bit_for_bit(tmp_path, 
 def test_a_bad_clock_period_is_a_one_line_error(capsys):
     for value in ("1", "ten"):
         capsys.readouterr()
-        assert run.main(["--env", "point", "--clock", value]) == 2
+        assert run.main(["--env", "point", "--policy", f"clock={value}"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "clock" in err[0], err

@@ -487,7 +487,8 @@ def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_ne
     cfg = _cfg(pop_size=12, split=(4, 6, 2), centre_step=0.7, centre_strides=3, imitate_noise="absolute",
                imitate_low=-0.1, imitate_high=0.1, p_full=1.0, clip=100.0, stride_test=test)
     step = jax.jit(isl.step, static_argnums=(2, 3))
-    assert isl.init(jax.random.key(0), D, cfg.replace(centre_strides=0, stride_test=1.0)).stride is None  # none when off
+    off = cfg.replace(centre_strides=0, stride_test=1.0)
+    assert isl.init(jax.random.key(0), D, off).stride is None  # none when off
     np.testing.assert_allclose(centre.strides(cfg), [0.5, 1.0, 2.0])
     state = isl.init(jax.random.key(0), D, cfg)
     for key in (1, 2):  # sampling, then the centre's first move (from the leader)
@@ -515,7 +516,7 @@ def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_ne
 
 
 @pytest.mark.parametrize(("kw", "match"), [
-    ({"centre_strides": 3}, "centre_strides sizes the step of the centre that --centre-step moves"),
+    ({"centre_strides": 3}, "centre_strides sizes the step of the centre that centre_step moves"),
     ({"centre_step": 1.0, "split": (4, 4, 2), "centre_strides": 1}, "centre_strides must be 0 or an int >= 2"),
     ({"centre_step": 1.0, "split": (4, 4, 2), "centre_strides": 5}, "centre_strides 5 tests strides with learners"),
     ({"centre_step": -1.0}, "centre_step must be a finite number >= 0"),
@@ -524,7 +525,7 @@ def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_ne
     ({"pair_top": 1}, "pair_top picks among the imitation pairs: it needs centre_step"),
     ({"pair_top": -1}, "pair_top must be an integer >= 0"),
     ({"centre_step": 1.0, "split": (4, 4, 2), "pair_top": 3}, r"pair_top \(3\) must be <= the pairs' count \(2\)"),
-    ({"test_centre": True}, "test_centre tests the centre that --centre-step moves: it needs centre_step > 0"),
+    ({"test_centre": True}, "test_centre tests the centre that centre_step moves: it needs centre_step > 0"),
     ({"centre_step": 1.0, "split": (4, 4, 2), "test_centre": True, "test_overlap": True},
      "test_centre tests this generation's centre: it does not work with test_overlap"),
     ({"test_centre": 1}, "test_centre must be True or False"),

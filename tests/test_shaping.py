@@ -89,8 +89,8 @@ def test_a_shift_must_be_a_finite_number():
             rollout.RolloutConfig(reward_shift=bad)
 
 
-BASE = ["--env", "point", "--pop", "6", "--split", "3,2,1", "--chunk", "1", "--quiet", "--seeds", "2", "--seed", "1",
-        "--max-steps", "12000", "--reward-shift", "0.5", "--hidden", "linear", "--test-episodes", "2"]
+BASE = ["--env", "point", "--pop", "6", "--split", "3,2,1", "--rollout", "chunk=1", "--quiet", "--seeds", "2",
+        "--seed", "1", "--max-steps", "12000", "--reward-shift", "0.5", "--hidden", "linear", "--test-episodes", "2"]
 
 
 def _cli(capsys, *args) -> str:
@@ -154,8 +154,8 @@ def test_a_shaped_linear_run_resumes_bit_for_bit_and_reports_the_true_return(tmp
 def test_a_centre_run_resumes_bit_for_bit(tmp_path, capsys):
     """A run whose styles follow a centre (its pairs' start states, its tested centre, its stride learners'
     step multiplier) resumes from its checkpoint to the bit, and reports the true reward."""
-    args = [*BASE, "--centre-step", "0.5", "--pair-top", "1", "--test-centre", "true", "--pair-starts", "true",
-            "--pair-std", "pairs", "--centre-strides", "2"]
+    args = [*BASE, "--search", "centre_step=0.5;pair_top=1;test_centre=true;pair_starts=true;pair_std=pairs",
+            "--search", "centre_strides=2"]
     a, b = _straight_and_resumed(capsys, tmp_path, *args)
     rows = _rows(a)
     assert rows == _rows(b)

@@ -226,7 +226,8 @@ def test_a_checkpoint_from_before_an_optional_state_field_still_resumes(tmp_path
     carry, _ = jax.jit(trainer.chunk)(trainer.init(train.seed_keys(2, 2)))
     assert carry.isl.stride is None and carry.isl.centre is None
     manager = checkpoints.checkpoint_manager(tmp_path / "old")
-    checkpoints.save_checkpoint(manager, 1, checkpoints._without_none(carry), {"chunk": 1, "elapsed": 0.0})  # no such keys
+    # no such keys:
+    checkpoints.save_checkpoint(manager, 1, checkpoints._without_none(carry), {"chunk": 1, "elapsed": 0.0})
     restored, _, damaged = checkpoints.restore_checkpoint(manager, carry)
     manager.close()
     assert damaged == [] and restored.isl.stride is None and restored.isl.centre is None

@@ -49,7 +49,7 @@ def test_training_counts_the_cut_episodes_and_the_final_evaluation_runs_whole_on
     np.testing.assert_array_equal(returns, expect)
 
 
-BASE = [*shaping.BASE, "--train-horizon", "40", "--init-scale", "0.3"]
+BASE = [*shaping.BASE, "--train-horizon", "40", "--policy", "init_scale=0.3"]
 
 
 def test_a_run_with_a_horizon_reports_whole_episodes_and_resumes_bit_for_bit(tmp_path, capsys):

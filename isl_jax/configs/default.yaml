@@ -6,15 +6,15 @@ split: [5, 3, 2]              # learn,imitate,self-study: counts summing to --po
 clip: 1.5                     # clamp factor on best's per-layer bounds
 p_full: 0.5                   # imitation: probability of perturbing every parameter
 centre_step: 0.0              # the styles follow a centre that moves, after every generation, by this x the direction its ...
-pair_top: 0                   # with --centre-step: only the N pairs with the highest max(f+, f-) enter the estimate
+pair_top: 0                   # with centre_step: only the N pairs with the highest max(f+, f-) enter the estimate
 train_horizon: 0              # training and test episodes end after this many steps (0: the episode limit)
 clock: []                     # the controller's clock: periods in steps, N,M,..
-test_centre: false            # with --centre-step: each generation tests the centre after its move
-pair_starts: false            # with --centre-step and common keys: each antithetic imitation pair meets a start state of its ...
+test_centre: false            # with centre_step: each generation tests the centre after its move
+pair_starts: false            # with centre_step and common keys: each antithetic imitation pair meets a start state of its own
 pair_std: "all"               # the fitness spread the pairs' estimate is divided by: all
 alpha_schedule: "cos_p2"      # Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2
-centre_strides: 0             # with --centre-step: the first N learners test strides of 1/2 to 2 times the centre's last step
-stride_test: 1.0              # with --centre-strides: the learners test strides of X times the centre's last step, so that ...
+centre_strides: 0             # with centre_step: the first N learners test strides of 1/2 to 2 times the centre's last step
+stride_test: 1.0              # with centre_strides: the learners test strides of X times the centre's last step, so that the ...
 param: "fan_in"               # theta -> weights: plain (w = theta, the paper) or fan_in (w = gain * theta / sqrt(fan_in))
 hidden_gain: 1.0              # fan_in: gain of the hidden layers
 output_gain: 0.1              # fan_in: gain of the output heads
@@ -24,8 +24,8 @@ normalize_obs: true           # normalise observations by running statistics of 
 common_keys: true             # every agent of a generation meets the same start states and noise (true/false)
 episodes: 1                   # training episodes per agent
 retest: true                  # re-test the archived best every generation
-paired_tests: true            # with --retest: the generation's best and the archived best are tested on the same start ...
-paired_shift: true            # with --paired-tests: a re-test moves every archive entry's score with the best's
+paired_tests: true            # with retest: the generation's best and the archived best are tested on the same start states ...
+paired_shift: true            # with paired_tests: a re-test moves every archive entry's score with the best's
 archive_size: 5               # agents kept in the archive R (top-k by test return)
 learners: "ranked"            # the agents the learning style moves: own
 imitate_low: -0.1             # imitation range a of U(a, b) (Eq. 11)

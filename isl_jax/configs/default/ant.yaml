@@ -7,7 +7,7 @@ imitate_low: -0.0433       # imitation range a of U(a, b) (Eq. 11)
 imitate_high: 0.0433       # imitation range b of U(a, b) (Eq. 11)
 test_episodes: 1           # test episodes of each generation's best agent
 alpha_max: 2.0             # largest Levy step size (Eq. 10)
-paired_shift: false        # with --paired-tests: a re-test moves every archive entry's score with the best's
+paired_shift: false        # with paired_tests: a re-test moves every archive entry's score with the best's
 archive_size: 10           # agents kept in the archive R (top-k by test return)
 final_select: 20           # a selection at the budget's end: every archived agent plays this many episodes
 train_horizon: 250         # training and test episodes end after this many steps (0: the episode limit)
@@ -17,13 +17,13 @@ init_scale: 0.01           # std of the initial N(0, s^2) sampling of theta
 pop: 82                    # population size P
 split: [1, 80, 1]          # learn,imitate,self-study: counts summing to --pop, or fractions summing to 1
 centre_step: 1.2           # the styles follow a centre that moves, after every generation, by this x the direction its ...
-pair_top: 40               # with --centre-step: only the N pairs with the highest max(f+, f-) enter the estimate
+pair_top: 40               # with centre_step: only the N pairs with the highest max(f+, f-) enter the estimate
 imitate_noise: "absolute"  # imitation change: relative
 p_full: 1.0                # imitation: probability of perturbing every parameter
 clip: 100.0                # clamp factor on best's per-layer bounds
 clock: [10]                # the controller's clock: periods in steps, N,M,..
-test_centre: true          # with --centre-step: each generation tests the centre after its move
+test_centre: true          # with centre_step: each generation tests the centre after its move
 imitate_schedule: "alpha"  # imitation range over the run: constant
-pair_starts: true          # with --centre-step and common keys: each antithetic imitation pair meets a start state of its ...
+pair_starts: true          # with centre_step and common keys: each antithetic imitation pair meets a start state of its own
 pair_std: "ranks"          # the fitness spread the pairs' estimate is divided by: all
 symmetry: "glide"          # the policy's symmetry

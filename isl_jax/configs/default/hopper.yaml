@@ -7,4 +7,4 @@ imitate_low: -0.3    # imitation range a of U(a, b) (Eq. 11)
 imitate_high: 0.3    # imitation range b of U(a, b) (Eq. 11)
 test_episodes: 1     # test episodes of each generation's best agent
 alpha_max: 1.0       # largest Levy step size (Eq. 10)
-paired_shift: false  # with --paired-tests: a re-test moves every archive entry's score with the best's
+paired_shift: false  # with paired_tests: a re-test moves every archive entry's score with the best's
