@@ -63,6 +63,11 @@ EXTRA_ROWS = tuple(
 FULL_ROWS = tuple((task, "the paper's budget", "recipe-fixed", "recipe")
                   for task in ("hopper", "walker2d", "halfcheetah", "ant"))
 
+# The fifth screen: the learners test half the centre's strides (``stride_test`` 0.5: the centre steps twice what a
+# one-generation test finds fittest), against the step fixed, at the paper's budget.
+HALF_ROWS = tuple((task, "the paper's budget", "recipe-fixed", "recipe-test-half")
+                  for task in ("hopper", "walker2d", "halfcheetah", "ant"))
+
 # The recipe's population against fewer pairs (hopper: ARS runs 8), at the paper's budget.
 POP_ROWS = (("hopper", "9 pairs (P 24)", "recipe", "recipe-p24"), ("hopper", "19 pairs (P 44)", "recipe", "recipe-p44"))
 
@@ -102,6 +107,7 @@ def main(argv=None) -> int:
         "extras-table": table(results, EXTRA_ROWS, "the extra", ("the recipe's form", "with the extra")),
         "recipe-full-table": table(results, FULL_ROWS, "budget", ("the step fixed", "the recipe (strides)")),
         "recipe-pop-table": table(results, POP_ROWS, "pairs", ("the recipe (38 pairs, P 82)", "fewer pairs")),
+        "recipe-half-table": table(results, HALF_ROWS, "budget", ("the step fixed", "the strides tested at half")),
     }
     tables = {name: text for name, text in tables.items() if text.count("\n") > 1}  # those with a row
     print("\n\n".join(tables.values()))
