@@ -69,6 +69,11 @@ RETIRED = {"centre_follows": "none", "leaders": 1, "pair_step": 0.0, "pair_agent
            "action_std": 0.0}
 
 
+# Other ways saved settings wrote a removed setting's off value: ``--centre-follows``'s first run folders wrote false.
+RETIRED_OFF_TOO = {"centre_follows": False}
+
+
 def retired_used(data: dict) -> list[str]:
     """The removed settings (``RETIRED``) that saved settings ``data`` set to anything but off."""
-    return sorted(k for k, off in RETIRED.items() if k in data and data[k] != off)
+    return sorted(k for k, off in RETIRED.items()
+                  if k in data and data[k] != off and not (k in RETIRED_OFF_TOO and data[k] is RETIRED_OFF_TOO[k]))

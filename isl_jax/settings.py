@@ -347,8 +347,6 @@ class Settings:
         """The settings a run folder's ``config.json`` saved. A setting added since the run was
         made takes the value that run used (``presets.RUN_FOLDER_DEFAULTS``), not today's preset; a setting
         removed since (``presets.RETIRED``) is dropped where the run left it off, and refused where it did not."""
-        if data.get("centre_follows") is False:  # the option's first run folders wrote false for off
-            data = {**data, "centre_follows": "none"}
         used = presets.retired_used(data)
         if used:
             raise SettingsError(f"this run folder used {', '.join(used)}, removed since (docs/ablation.md keeps "

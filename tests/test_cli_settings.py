@@ -300,6 +300,10 @@ def test_a_run_folder_with_a_removed_setting_loads_where_it_was_off_and_is_refus
     assert run.main(["--env", "point", "--pair-step", "0.5"]) == 2
     # --centre-follows (removed) first saved a bool: false loads as off, true (fittest) is refused.
     assert Settings.from_run({**saved, "centre_follows": False}) == Settings(env="point")
+    from isl_jax.presets import retired_used
+
+    assert retired_used({"centre_follows": False}) == []  # so Table 1 counts such a seed's record as off
+    assert retired_used({"centre_follows": True, "pair_step": 0.0}) == ["centre_follows"]
     for used in (True, "fittest", "leader"):
         with pytest.raises(SettingsError, match="this run folder used centre_follows, removed since"):
             Settings.from_run({**saved, "centre_follows": used})
