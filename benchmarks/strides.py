@@ -7,6 +7,7 @@ file), generated, never filled by hand:
 
     python -m benchmarks.strides --results benchmarks/results/screen-u-cpu.json --readme docs/recipe.md
     python -m benchmarks.strides --results benchmarks/results/recipe-full-cpu.json --readme docs/recipe.md
+    python -m benchmarks.strides --results benchmarks/results/screen-u6-cpu.json --readme docs/recipe.md
 """
 
 from __future__ import annotations
@@ -68,6 +69,11 @@ FULL_ROWS = tuple((task, "the paper's budget", "recipe-fixed", "recipe")
 HALF_ROWS = tuple((task, "the paper's budget", "recipe-fixed", "recipe-test-half")
                   for task in ("hopper", "walker2d", "halfcheetah", "ant"))
 
+# The sixth screen: five learners of their own trailing the centre (Eq. 8; ``recipe-own-5``), the step fixed, against
+# the step fixed with one ranked learner, at 1M steps (``screen-u6-cpu.json``).
+OWN_ROWS = tuple((task, "1M steps", "recipe-fixed", "recipe-own-5")
+                 for task in ("hopper", "walker2d", "halfcheetah", "ant"))
+
 # The recipe's population against fewer pairs (hopper: ARS runs 8), at the paper's budget.
 POP_ROWS = (("hopper", "9 pairs (P 24)", "recipe", "recipe-p24"), ("hopper", "19 pairs (P 44)", "recipe", "recipe-p44"))
 
@@ -108,6 +114,8 @@ def main(argv=None) -> int:
         "recipe-full-table": table(results, FULL_ROWS, "budget", ("the step fixed", "the recipe (strides)")),
         "recipe-pop-table": table(results, POP_ROWS, "pairs", ("the recipe (38 pairs, P 82)", "fewer pairs")),
         "recipe-half-table": table(results, HALF_ROWS, "budget", ("the step fixed", "the strides tested at half")),
+        "recipe-own-table": table(results, OWN_ROWS, "budget", ("the step fixed, 1 ranked learner",
+                                                                "5 learners of their own")),
     }
     tables = {name: text for name, text in tables.items() if text.count("\n") > 1}  # those with a row
     print("\n\n".join(tables.values()))
