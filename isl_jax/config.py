@@ -113,6 +113,23 @@ class ISLConfig:
     # test found fittest for one generation (1: as far).
     stride_test: float = 1.0
 
+    def _check_strides(self, n_learn: int):
+        """``centre_strides`` and ``stride_test``: what they are, and what they need."""
+        strides = self.centre_strides
+        if isinstance(strides, bool) or not isinstance(strides, int) or strides < 0 or strides == 1:
+            raise ConfigError(f"centre_strides must be 0 or an int >= 2 (strides from 1/2 to 2), got {strides!r}")
+        if strides and not self.centre_step:
+            raise ConfigError("centre_strides sizes the step of the centre that centre_step moves: it needs "
+                              "centre_step > 0")
+        if not isinstance(self.stride_test, (int, float)) or isinstance(self.stride_test, bool) or not (
+                math.isfinite(self.stride_test) and self.stride_test > 0):
+            raise ConfigError(f"stride_test must be a finite number > 0, got {self.stride_test!r}")
+        if self.stride_test != 1 and not strides:
+            raise ConfigError("stride_test scales the strides the stride learners test: it needs centre_strides")
+        if strides > n_learn:
+            raise ConfigError(f"centre_strides {strides} tests strides with learners: it needs as many learners, "
+                              f"the split has {n_learn}")
+
     def __post_init__(self):
         counts = self._split_counts()
         object.__setattr__(self, "split", counts)
@@ -169,20 +186,7 @@ class ISLConfig:
             raise ConfigError(f"pair_std must be one of {', '.join(PAIR_STDS)}, got {self.pair_std!r}")
         if self.test_centre and not self.centre_step:
             raise ConfigError("test_centre tests the centre that centre_step moves: it needs centre_step > 0")
-        strides = self.centre_strides
-        if isinstance(strides, bool) or not isinstance(strides, int) or strides < 0 or strides == 1:
-            raise ConfigError(f"centre_strides must be 0 or an int >= 2 (strides from 1/2 to 2), got {strides!r}")
-        if strides and not self.centre_step:
-            raise ConfigError("centre_strides sizes the step of the centre that centre_step moves: it needs "
-                              "centre_step > 0")
-        if not isinstance(self.stride_test, (int, float)) or isinstance(self.stride_test, bool) or not (
-                math.isfinite(self.stride_test) and self.stride_test > 0):
-            raise ConfigError(f"stride_test must be a finite number > 0, got {self.stride_test!r}")
-        if self.stride_test != 1 and not strides:
-            raise ConfigError("stride_test scales the strides the stride learners test: it needs centre_strides")
-        if strides > counts[0]:
-            raise ConfigError(f"centre_strides {strides} tests strides with learners: it needs as many learners, "
-                              f"the split has {counts[0]}")
+        self._check_strides(counts[0])
         if self.test_centre and self.test_overlap:
             raise ConfigError("test_centre tests this generation's centre: it does not work with test_overlap")
         if self.paired_tests and self.test_overlap:

@@ -15,8 +15,8 @@ import numpy as np
 
 from isl_jax.config import ConfigError
 from isl_jax.presets import ENV_PRESETS, PRESETS, RECIPE_RULES
-from isl_jax.settings import SECTION_OF, SECTIONS, Settings, SettingsError, section_values
-from isl_jax.values import kind, load_file, parse_bool, parse_int
+from isl_jax.settings import Settings, SettingsError
+from isl_jax.values import SECTION_OF, SECTIONS, kind, load_file, parse_int, section_values
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -146,8 +146,7 @@ def settings_from_args(ns: dict, base: dict | None = None) -> Settings:
     values.update({k: v for k, v in ns.items() if k in fields})
     for section in SECTIONS:
         for text in ns.get(section, ()):
-            for k, v in section_values(section, text).items():
-                values[k] = parse_bool(v) if kind(fields[k]) == "flag" else v
+            values.update(section_values(section, text))
     return Settings.from_dict(values)
 
 

@@ -365,51 +365,6 @@ class Settings:
         return cls(**{k: coerce(names[k], v) for k, v in data.items()})
 
 
-# The settings the command line takes by section rather than as options of their own: ``--search``, ``--policy`` and
-# ``--rollout``, each ``KEY=VALUE;KEY=VALUE`` (``python -m isl_jax.run --list-settings`` describes each); a config
-# file (``--config``) names them as any other setting. What each is for: the optimiser's styles and the centre, the
-# policy's parametrisation and inputs, how episodes are played and compiled.
-SECTIONS = {
-    "search": ("alpha_min", "alpha_schedule", "clip", "p_full", "beta", "init_generations", "imitate_low",
-               "imitate_high", "imitate_schedule", "imitate_noise", "learners", "archive_size", "retest",
-               "paired_tests", "paired_shift", "centre_step", "pair_top", "test_centre", "centre_strides",
-               "stride_test", "pair_starts", "pair_std"),
-    "policy": ("param", "hidden_gain", "output_gain", "init_scale", "noise", "symmetry", "normalize_obs", "clock"),
-    "rollout": ("common_keys", "episodes", "solver_preset", "chunk", "agent_chunk", "exit_check", "unroll",
-                "test_overlap"),
-}
-SECTION_OF = {name: section for section, names in SECTIONS.items() for name in names}
-
-
-def section_values(section: str, text: str) -> dict:
-    """``--<section> 'KEY=VALUE;KEY=VALUE'`` as settings (values as text, read by each field's kind)."""
-    out = {}
-    for item in filter(None, (part.strip() for part in text.split(";"))):
-        key, eq, value = item.partition("=")
-        key = key.strip().replace("-", "_")
-        if not eq:
-            raise SettingsError(f"--{section} {text!r}: expected KEY=VALUE, got {item!r}")
-        if SECTION_OF.get(key) != section:
-            where = f" (it is under --{SECTION_OF[key]})" if key in SECTION_OF else ""
-            raise SettingsError(f"--{section}: unknown setting {key!r}{where}; valid: {', '.join(SECTIONS[section])}")
-        out[key] = value.strip()
-    return out
-
-
-def section_options(values: dict) -> list[str]:
-    """Command-line options that set ``values`` (setting -> value): an option of its own where the setting has
-    one, else its section's ``KEY=VALUE`` list."""
-    options, sections = [], {}
-    for k, v in values.items():
-        if k in SECTION_OF:
-            sections.setdefault(SECTION_OF[k], []).append(f"{k}={v}")
-        else:
-            options += [f"--{k.replace('_', '-')}", str(v)]
-    for section, items in sections.items():
-        options += [f"--{section}", ";".join(items)]
-    return options
-
-
 # The CLI's names of the configs' fields where they differ; every other field of ISLConfig and
 # RolloutConfig that Settings has takes its value under the same name.
 ISL_NAMES = {"pop_size": "pop", "max_env_steps": "max_steps"}

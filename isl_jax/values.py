@@ -1,6 +1,6 @@
 """Settings values as text: the parsers of the CLI's and config files' values (an integer also written 4e6,
-comma lists, ``KEY=VALUE`` env options, true/false), the field kinds that pick them, a config file's
-mapping, and the one error every bad value raises."""
+comma lists, ``KEY=VALUE`` env options, true/false), the field kinds that pick them, the CLI's sections
+(``SECTIONS``), a config file's mapping, and the one error every bad value raises."""
 
 from __future__ import annotations
 
@@ -173,10 +173,8 @@ def coerce(f: dataclasses.Field, value):
     try:
         if value is None and f.default is None:
             return None
-        if k == "flag":
-            if not isinstance(value, bool):
-                raise SettingsError(f"expected true or false, got {value!r}")
-            return value
+        if k == "flag":  # True from the option itself, or true/false as text (a section's KEY=VALUE)
+            return parse_bool(value)
         if k in PARSERS:
             return PARSERS[k](value)
         if k == "str":
@@ -209,3 +207,48 @@ def load_file(path: str) -> dict:
     if not isinstance(data, dict):
         raise SettingsError(f"config file {path} must hold a mapping of settings")
     return data
+
+
+# The settings the command line takes by section rather than as options of their own: ``--search``, ``--policy`` and
+# ``--rollout``, each ``KEY=VALUE;KEY=VALUE`` (``python -m isl_jax.run --list-settings`` describes each); a config
+# file (``--config``) names them as any other setting. What each is for: the optimiser's styles and the centre, the
+# policy's parametrisation and inputs, how episodes are played and compiled.
+SECTIONS = {
+    "search": ("alpha_min", "alpha_schedule", "clip", "p_full", "beta", "init_generations", "imitate_low",
+               "imitate_high", "imitate_schedule", "imitate_noise", "learners", "archive_size", "retest",
+               "paired_tests", "paired_shift", "centre_step", "pair_top", "test_centre", "centre_strides",
+               "stride_test", "pair_starts", "pair_std"),
+    "policy": ("param", "hidden_gain", "output_gain", "init_scale", "noise", "symmetry", "normalize_obs", "clock"),
+    "rollout": ("common_keys", "episodes", "solver_preset", "chunk", "agent_chunk", "exit_check", "unroll",
+                "test_overlap"),
+}
+SECTION_OF = {name: section for section, names in SECTIONS.items() for name in names}
+
+
+def section_values(section: str, text: str) -> dict:
+    """``--<section> 'KEY=VALUE;KEY=VALUE'`` as settings (values as text, read by each field's kind)."""
+    out = {}
+    for item in filter(None, (part.strip() for part in text.split(";"))):
+        key, eq, value = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not eq:
+            raise SettingsError(f"--{section} {text!r}: expected KEY=VALUE, got {item!r}")
+        if SECTION_OF.get(key) != section:
+            where = f" (it is under --{SECTION_OF[key]})" if key in SECTION_OF else ""
+            raise SettingsError(f"--{section}: unknown setting {key!r}{where}; valid: {', '.join(SECTIONS[section])}")
+        out[key] = value.strip()
+    return out
+
+
+def section_options(values: dict) -> list[str]:
+    """Command-line options that set ``values`` (setting -> value): an option of its own where the setting has
+    one, else its section's ``KEY=VALUE`` list."""
+    options, sections = [], {}
+    for k, v in values.items():
+        if k in SECTION_OF:
+            sections.setdefault(SECTION_OF[k], []).append(f"{k}={v}")
+        else:
+            options += [f"--{k.replace('_', '-')}", str(v)]
+    for section, items in sections.items():
+        options += [f"--{section}", ";".join(items)]
+    return options

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from isl_jax.settings import SECTION_OF, Settings
+from isl_jax.settings import Settings
+from isl_jax.values import SECTION_OF
 
 # Plumbing runs on ``point`` (pure JAX, compiles in seconds; the physics is tested in
 # test_envs.py), all with the same program shape (P = 10, 100-step episodes, one generation per

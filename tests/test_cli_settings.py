@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from envs import symmetry
 from isl_jax import job as jobs_module
 from isl_jax import run, train
-from isl_jax.settings import Settings, section_options
+from isl_jax.settings import Settings
+from isl_jax.values import section_options
 
 VALUES = {
     "--env": ["reacher", "hopper", "nope"],
@@ -342,7 +343,7 @@ def test_section_options_set_their_settings_and_refuse_another_sections_keys(cap
     """``--search``, ``--policy`` and ``--rollout`` take ``KEY=VALUE;...`` of their own section's settings, each read
     by its field's kind (repeatable, the later value winning); a key of another section or none, or an item without
     ``=``, is one line naming the valid keys and exit 2; ``section_options`` writes what they read."""
-    from isl_jax.settings import SECTIONS
+    from isl_jax.values import SECTIONS
 
     parser = run.build_parser()
     values = {"centre_step": "1.2", "pair_top": "4", "test_centre": "true", "clock": "10,20", "test_overlap": "true",
