@@ -65,7 +65,7 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra, overr
     """One CLI run (resumed if its folder exists); the record, or None if cut by the time limit
     (with ``record_cut``, the record of where it got: the CLI evaluates a cut run's policy too).
     ``overrides``: the CLI settings of the cell, over the task's entry; ``variant`` names its folder."""
-    from isl_jax.values import section_options
+    from isl_jax.sections import section_options
 
     parent = cell_dir(runs, task, variant)
     parent.mkdir(parents=True, exist_ok=True)

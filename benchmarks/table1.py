@@ -647,7 +647,7 @@ def one_seed_eval(fe: dict) -> dict:
 def run_isl_seed(task, algo, budget, seed, runs: Path, minutes, quick) -> dict | None:
     """One report seed of an ISL column: a CLI run with ``--seed seed --seeds 1`` (resumed if its folder
     exists); its seed record, or None if cut by the time limit."""
-    from isl_jax.values import section_options
+    from isl_jax.sections import section_options
 
     extra = section_options(QUICK_ISL) if quick else []
     rec = harness.run_isl_cell(task, f"{slug(algo)}-seed-{seed}", budget, 1, runs, minutes, extra,

@@ -6,7 +6,6 @@ Bad input is refused before anything compiles, with a one-line reason and exit c
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -15,8 +14,9 @@ import numpy as np
 
 from isl_jax.config import ConfigError
 from isl_jax.presets import ENV_PRESETS, PRESETS, RECIPE_RULES
-from isl_jax.settings import Settings, SettingsError
-from isl_jax.values import SECTION_OF, SECTIONS, kind, load_file, parse_int, section_values
+from isl_jax.sections import SECTION_OF, SECTIONS, section_values
+from isl_jax.settings import FIELDS, Settings, SettingsError
+from isl_jax.values import kind, load_file, parse_int
 
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
@@ -41,7 +41,7 @@ RESUME_FREE = (
 def differences(a: Settings, b: Settings) -> list[str]:
     """Human-readable ``name: a != b`` for every trajectory-relevant setting that differs."""
     out = []
-    for f in dataclasses.fields(Settings):
+    for f in FIELDS.values():
         if f.name in RESUME_FREE:
             continue
         va, vb = getattr(a, f.name), getattr(b, f.name)
@@ -62,7 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Train MLP controllers on MJX tasks with Intelligent Social Learning (ISL).",
         argument_default=argparse.SUPPRESS,
     )
-    for f in dataclasses.fields(Settings):
+    for f in FIELDS.values():
         if f.name in SECTION_OF:
             continue
         flag = "--" + f.name.replace("_", "-")
@@ -123,7 +123,7 @@ def list_settings() -> str:
     """``--list-settings``: each section's settings, their help and defaults."""
     import textwrap
 
-    fields = {f.name: f for f in dataclasses.fields(Settings)}
+    fields = FIELDS
     out = []
     for section, names in SECTIONS.items():
         out.append(f"--{section} KEY=VALUE;...")
@@ -136,7 +136,7 @@ def list_settings() -> str:
 
 def settings_from_args(ns: dict, base: dict | None = None) -> Settings:
     """Defaults (or ``base``, a resumed run's settings) < --config file < command-line options."""
-    fields = {f.name: f for f in dataclasses.fields(Settings)}
+    fields = FIELDS
     values = dict(base or {})
     if "config" in ns:
         values.update(load_file(ns["config"]))

@@ -356,7 +356,7 @@ def test_the_ablation_cells_are_data_each_its_bases_settings_then_its_changes(tm
     base listed after its cell, or an id listed twice, is refused; every runnable cell parses as CLI settings."""
     from benchmarks import ablation
     from isl_jax import run
-    from isl_jax.values import section_options
+    from isl_jax.sections import section_options
 
     def write(*cells):
         path = tmp_path / "cells.json"

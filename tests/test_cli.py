@@ -1,6 +1,5 @@
 """The CLI end to end: outputs, exact resume, interruption, evaluation and bad input."""
 
-import dataclasses
 import json
 import os
 import signal
@@ -12,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from isl_jax.settings import Settings
-from isl_jax.values import SECTION_OF
+from isl_jax.sections import SECTION_OF
+from isl_jax.settings import FIELDS, Settings
 
 # Plumbing runs on ``point`` (pure JAX, compiles in seconds; the physics is tested in
 # test_envs.py), all with the same program shape (P = 10, 100-step episodes, one generation per
@@ -354,7 +353,7 @@ def test_help_documents_every_option():
     ):
         assert option in text
     listed = cli("--list-settings").stdout
-    for f in dataclasses.fields(Settings):  # every setting, with its help line: an option, or a section's key
+    for f in FIELDS.values():  # every setting, with its help line: an option, or a section's key
         if f.name in SECTION_OF:
             assert f.name in text.split(f"--{SECTION_OF[f.name]} KEY=VALUE;...")[-1].split("(--list-settings")[0]
             assert f"  {f.name}  {' '.join(f.metadata['help'].split()[:3])}" in " ".join(listed.split("\n      "))

@@ -2,7 +2,6 @@
 config and trainer built, the population initialised) or exits 2 with one line; never a traceback.
 The job runs on the cheap toy env (MJX compiles are for the CLI tests)."""
 
-import dataclasses
 
 import jax
 import pytest
@@ -13,8 +12,8 @@ from hypothesis import strategies as st
 from envs import symmetry
 from isl_jax import job as jobs_module
 from isl_jax import run, train
-from isl_jax.settings import Settings
-from isl_jax.values import section_options
+from isl_jax.sections import section_options
+from isl_jax.settings import FIELDS, OWN
 
 VALUES = {
     "--env": ["reacher", "hopper", "nope"],
@@ -343,7 +342,7 @@ def test_section_options_set_their_settings_and_refuse_another_sections_keys(cap
     """``--search``, ``--policy`` and ``--rollout`` take ``KEY=VALUE;...`` of their own section's settings, each read
     by its field's kind (repeatable, the later value winning); a key of another section or none, or an item without
     ``=``, is one line naming the valid keys and exit 2; ``section_options`` writes what they read."""
-    from isl_jax.values import SECTIONS
+    from isl_jax.sections import SECTIONS
 
     parser = run.build_parser()
     values = {"centre_step": "1.2", "pair_top": "4", "test_centre": "true", "clock": "10,20", "test_overlap": "true",
@@ -353,8 +352,8 @@ def test_section_options_set_their_settings_and_refuse_another_sections_keys(cap
     s = run.settings_from_args(vars(parser.parse_args(["--env", "point", *options, "--search", "pair_top=6"])))
     assert (s.centre_step, s.pair_top, s.test_centre, s.clock, s.test_overlap, s.chunk) == (1.2, 6, True, (10, 20),
                                                                                             True, 3)
-    assert set(SECTIONS["search"]) | set(SECTIONS["policy"]) | set(SECTIONS["rollout"]) <= set(
-        f.name for f in dataclasses.fields(Settings))
+    assert (s.search.centre_step, s.policy.clock, s.rollout.chunk) == (1.2, (10, 20), 3)  # each in its section
+    assert "pop" not in SECTIONS["search"] and set(FIELDS) == set(OWN).union(*SECTIONS.values())
     for argv, match in ((["--search", "clock=10"], "unknown setting 'clock' (it is under --policy)"),
                         (["--policy", "centre_step"], "expected KEY=VALUE, got 'centre_step'"),
                         (["--rollout", "nope=1"], "--rollout: unknown setting 'nope'; valid: common_keys"),
@@ -362,3 +361,32 @@ def test_section_options_set_their_settings_and_refuse_another_sections_keys(cap
         assert run.main(["--env", "point", *argv]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and match in err[0], (argv, err)
+
+
+def test_each_section_owns_its_settings_validates_them_and_is_read_and_replaced_flat():
+    """``Settings`` holds the run's own settings and one frozen section each (search, policy, rollout): a section's
+    setting given flat lands in its section, is read flat or through it, and ``dataclasses.replace`` of the
+    settings changes it there alone; a bad value is refused by the section that owns it, built alone or through
+    ``Settings``; no settings class has more than 30 fields."""
+    import dataclasses
+
+    from isl_jax.sections import CLASSES, Policy, Rollout, Search
+    from isl_jax.settings import Settings, SettingsError
+
+    s = Settings(env="hopper", pop=12, centre_step=0.02, clock=(10,), unroll=2)
+    assert (s.search, s.policy, s.rollout) == (Search(centre_step=0.02), Policy(clock=(10,)), Rollout(unroll=2))
+    assert (s.pop, s.centre_step, s.clock, s.unroll) == (12, 0.02, (10,), 2)
+    t = dataclasses.replace(s, pair_top=4, seed=3)
+    assert (t.search, t.policy, t.rollout, t.seed) == (Search(centre_step=0.02, pair_top=4), s.policy, s.rollout, 3)
+    assert Settings(search=Search(pair_top=4), pair_top=6).pair_top == 6  # a flat value over a section given
+    assert Settings.from_dict(s.to_json()) == s and hash(Settings.from_dict(s.to_json())) == hash(s)
+    for cls, bad, word in ((Search, {"pair_std": "median"}, "pair_std"), (Policy, {"init_scale": -1.0}, "init_scale"),
+                           (Rollout, {"exit_check": -1}, "exit_check"), (Search, {"archive_size": 0}, "archive_size")):
+        for make in (lambda: cls(**bad), lambda: Settings(**bad)):
+            with pytest.raises(SettingsError, match=word):
+                make()
+    with pytest.raises(TypeError, match="nope"):
+        Settings(nope=1)
+    with pytest.raises(AttributeError):
+        s.nope
+    assert max(len(dataclasses.fields(c)) for c in (Settings, *CLASSES.values())) <= 30

@@ -1,6 +1,5 @@
 """A task's facts (``envs.facts``) and the rules of the ``recipe`` preset that read them."""
 
-import dataclasses
 
 import jax.numpy as jnp
 import pytest
@@ -9,7 +8,7 @@ import envs
 from envs import facts
 from envs.point import Point
 from isl_jax.presets import PRESETS, RECIPE_HORIZON
-from isl_jax.settings import Settings, SettingsError
+from isl_jax.settings import FIELDS, Settings, SettingsError
 from tests.conftest import make_env
 
 
@@ -59,7 +58,7 @@ def test_recipe_shift_is_the_alive_bonus_and_horizon_short_where_the_body_stands
 def test_recipe_is_one_configuration_for_every_task():
     """Every task gets the same search; only the rules' two settings and ant's body (clock, glide) differ."""
     rules = {"reward_shift", "train_horizon", "clock", "symmetry", "env", "max_steps", "episode_length"}
-    shared = [f.name for f in dataclasses.fields(Settings) if f.name not in rules]
+    shared = [f.name for f in FIELDS.values() if f.name not in rules]
     tasks = ["hopper", "walker2d", "ant", "halfcheetah", "swimmer", "humanoid", "point"]
     resolved = [Settings(env=name, preset="recipe").resolved() for name in tasks]
     for s in resolved[1:]:
@@ -89,13 +88,12 @@ def test_recipe_runs_with_its_isl_config():
 def test_the_presets_and_entries_are_data_files_whose_values_the_settings_take(tmp_path):
     """``isl_jax/configs/<preset>.yaml`` and ``<preset>/<task>.yaml``: every key a setting, every value of its
     field's type (lists read as tuples), and a run resolves to the entry's value over the preset's."""
-    import dataclasses
 
     from isl_jax import presets
     from isl_jax.settings import Settings
     from isl_jax.values import coerce
 
-    fields = {f.name: f for f in dataclasses.fields(Settings)}
+    fields = {f.name: f for f in FIELDS.values()}
     path = tmp_path / "entry.yaml"
     path.write_text("# a comment\nsplit: [5, 76, 1]\nhidden: []\nclip: 100.0  # beside a value\n")
     assert presets._read(path) == {"split": (5, 76, 1), "hidden": (), "clip": 100.0}
