@@ -189,7 +189,7 @@ def ran_settings(task: str, ran: dict, options: list) -> bool:
     from isl_jax.run import build_parser, settings_from_args
 
     saved = run_settings(task, ran)
-    wanted = settings_from_args(vars(build_parser().parse_args(options))).resolved()
+    wanted = settings_from_args(vars(build_parser().parse_args(options)))
     return all(getattr(saved, k) == getattr(wanted, k)
                for k in ("max_steps", "seeds", *RECORDED_SETTINGS) if k != "preset")
 
@@ -201,7 +201,7 @@ def run_settings(task: str, st: dict):
     from isl_jax.settings import Settings
 
     kept = {k: v for k, v in st.items() if v is not None and k not in RETIRED}
-    return Settings.from_run({**kept, "env": task}).resolved()
+    return Settings.from_run({**kept, "env": task})
 
 
 def write_between_markers(path: Path, name: str, text: str):

@@ -159,7 +159,7 @@ QUICK_ISL = {"episode_length": 50, "test_episodes": 2}
 def _column_settings(task: str, algo: str, quick: bool = False):
     from isl_jax.settings import Settings
 
-    return Settings.from_dict({"env": task, **isl_column(task, algo), **(QUICK_ISL if quick else {})}).resolved()
+    return Settings.from_dict({"env": task, **isl_column(task, algo), **(QUICK_ISL if quick else {})})
 
 
 def isl_column(task: str, algo: str) -> dict:
@@ -168,7 +168,7 @@ def isl_column(task: str, algo: str) -> dict:
     from isl_jax.settings import Settings
 
     column = dict(ISL_COLUMNS[algo])
-    if algo == "ISL-large" and Settings(env=task).resolved().centre_step:
+    if algo == "ISL-large" and Settings(env=task).centre_step:
         column["split"] = f"1,{POP_LARGE - 2},1"
     return column
 
@@ -211,7 +211,7 @@ def _pop_settings_today(task: str, algo: str, quick: bool):
     from isl_jax.settings import Settings
 
     of = {"preset": ISL_COLUMNS[ARS_PLUS_OF]["preset"]} if algo == "ARS+" else {}
-    settings = Settings(env=task, episode_length=50 if quick else None, **of).resolved()
+    settings = Settings(env=task, episode_length=50 if quick else None, **of)
     return dataclasses.replace(settings, clock=(), symmetry="none") if algo == "ARS" else settings
 
 

@@ -37,7 +37,7 @@ def measure(env_name: str, pop: int, reps: int) -> dict:
     from isl_jax.train import device_name
 
     env = envs.make(env_name)
-    cfg = Settings(env=env_name).resolved().rollout_config().replace(exit_check=None)
+    cfg = Settings(env=env_name).rollout_config().replace(exit_check=None)
     policy = rollout.policy_for(env, cfg)
     theta = jax.random.normal(jax.random.key(0), (pop, policy.dim))
     run = jax.jit(lambda key: rollout.evaluate(key, theta, env, cfg)[:2])

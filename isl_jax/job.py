@@ -231,7 +231,7 @@ def finish(job: Job, carry, stopped: str) -> dict:
             "activation": settings.activation,
             "noise": settings.noise,
             "normalize_obs": settings.normalize_obs,
-            "symmetry": settings.resolved().symmetry,
+            "symmetry": settings.symmetry,
             "weights": "best_policy.msgpack holds the network's weights (theta already scaled)",
             "seed": seed,
             "archived_test_return": float(carry.isl.archive.test_fitness[seed, 0]),
@@ -362,7 +362,7 @@ def _loop(job: Job, manager, compiled, carry, say):
 def load_run(run_dir):
     """A run folder's resolved settings, env, trainer and newest readable checkpoint's carry."""
     run_dir = Path(run_dir)
-    settings = Settings.from_run(json.loads((run_dir / "config.json").read_text())["settings"]).resolved()
+    settings = Settings.from_run(json.loads((run_dir / "config.json").read_text())["settings"])
     env = settings.make_env()
     trainer = train.make_trainer(env, settings.isl_config(), settings.rollout_config(), settings.chunk)
     manager = checkpoints.checkpoint_manager(run_dir)

@@ -193,7 +193,7 @@ def _main(argv) -> int:
             saved = load_run_settings(run_dir)
             given = {k: v for k, v in ns.items() if k != "resume"}
             # The time limit is the call's: a bare --resume runs to the end of the budget.
-            requested = settings_from_args(given, base={**saved.to_json(), "time_limit": None}).resolved()
+            requested = settings_from_args(given, base={**saved.to_json(), "time_limit": None})
             diff = differences(saved, requested)
             if diff:
                 raise SettingsError(f"{run_dir} was run with other settings: {'; '.join(diff)}")
@@ -202,7 +202,7 @@ def _main(argv) -> int:
             settings = settings_from_args(ns)
             run_dir = None
         check_env(settings.env)
-        settings = settings.resolved()
+        settings = settings
         settings.isl_config()  # its own validation, before anything compiles
         settings.rollout_config()
         # Built here when options are given, so that one the task refuses is a one-line error.
@@ -277,7 +277,7 @@ def load_run_settings(run_dir: Path) -> Settings:
 def evaluate_run(ns: dict) -> int:
     """``--eval RUN_DIR``: N episodes of the saved best policy; prints mean +- std."""
     run_dir = Path(ns["eval"])
-    settings = load_run_settings(run_dir).resolved()
+    settings = load_run_settings(run_dir)
     policy_file = run_dir / "best_policy.msgpack"
     if not policy_file.is_file():
         raise SettingsError(f"{run_dir} has no best_policy.msgpack")
@@ -307,7 +307,7 @@ def evaluate_run(ns: dict) -> int:
 def replay_run(ns: dict) -> int:
     """``--render RUN_DIR`` and ``--export-trajectory RUN_DIR FILE``."""
     run_dir = Path(ns["render"] if "render" in ns else ns["export_trajectory"][0])
-    settings = load_run_settings(run_dir).resolved()
+    settings = load_run_settings(run_dir)
     if not (run_dir / "best_policy.msgpack").is_file():
         raise SettingsError(f"{run_dir} has no best_policy.msgpack")
     frames = parse_int(ns.get("render_frames", 8))

@@ -2,15 +2,18 @@
 a config file names them as any other setting): one frozen class per section, each validating its own fields.
 ``isl_jax.settings.Settings`` holds one of each beside the run's own settings. What each is for: the optimiser's
 styles, archive and tests, and the centre its pairs move; the policy's parametrisation, noise, symmetry and
-inputs; how episodes are played and compiled. ``None`` marks a setting the run's preset fills
-(``Settings.resolved``)."""
+inputs; how episodes are played and compiled. A section built alone holds the default preset's values; one built
+by ``Settings`` the run's preset's for its task."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
 
+from isl_jax.presets import PRESETS
 from isl_jax.values import SettingsError, positive
+
+BASE = PRESETS["default"]  # the default preset's values: each setting's default where a preset fills it
 
 
 def _field(default, help: str, **meta):
@@ -35,78 +38,89 @@ class Search:
     """The optimiser's styles (Eqs. 5-11), its archive and tests, and the centre its antithetic pairs move."""
 
     alpha_min: float = _field(0.01, "smallest Levy step size (Eq. 10)")
-    alpha_schedule: str | None = _field(
-        None, "Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2 (unset: cos_p2 unless the task's entry "
+    alpha_schedule: str = _field(
+        BASE["alpha_schedule"],
+        "Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2 (unset: cos_p2 unless the task's entry "
         "sets it)", kind="str"
     )
-    clip: float | None = _field(None, "clamp factor on best's per-layer bounds", kind="float")
-    p_full: float | None = _field(
-        None, "imitation: probability of perturbing every parameter", kind="float"
+    clip: float = _field(BASE["clip"], "clamp factor on best's per-layer bounds", kind="float")
+    p_full: float = _field(
+        BASE["p_full"], "imitation: probability of perturbing every parameter", kind="float"
     )
     beta: float = _field(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
     init_generations: int = _field(
         1, "generations of initial sampling (Alg. 1's sampling_num): every agent drawn afresh before the styles start"
     )
-    imitate_low: float | None = _field(None, "imitation range a of U(a, b) (Eq. 11)", kind="float")
-    imitate_high: float | None = _field(None, "imitation range b of U(a, b) (Eq. 11)", kind="float")
-    imitate_schedule: str | None = _field(
-        None, "imitation range over the run: constant (the paper) or alpha (U(a, b) scaled by alpha(t)/alpha_max)",
+    imitate_low: float = _field(BASE["imitate_low"], "imitation range a of U(a, b) (Eq. 11)", kind="float")
+    imitate_high: float = _field(BASE["imitate_high"], "imitation range b of U(a, b) (Eq. 11)", kind="float")
+    imitate_schedule: str = _field(
+        BASE["imitate_schedule"],
+        "imitation range over the run: constant (the paper) or alpha (U(a, b) scaled by alpha(t)/alpha_max)",
         kind="str",
     )
-    imitate_noise: str | None = _field(
-        None, "imitation change: relative (best * (1 + U(a, b)), the paper), layer (best + U(a, b) * the RMS "
+    imitate_noise: str = _field(
+        BASE["imitate_noise"],
+        "imitation change: relative (best * (1 + U(a, b)), the paper), layer (best + U(a, b) * the RMS "
         "of best's layer: elements may change sign) or absolute (best + U(a, b))", kind="str",
     )
-    learners: str | None = _field(
-        None,
+    learners: str = _field(
+        BASE["learners"],
         "the agents the learning style moves: own (each its own vector) or ranked (the last generation's fittest)",
         kind="str",
     )
-    archive_size: int | None = _field(None, "agents kept in the archive R (top-k by test return)", kind="int")
-    retest: bool | None = _field(
-        None, "re-test the archived best every generation; score it by all its tests (true/false)", kind="bool"
+    archive_size: int = _field(BASE["archive_size"], "agents kept in the archive R (top-k by test return)", kind="int")
+    retest: bool = _field(
+        BASE["retest"],
+        "re-test the archived best every generation; score it by all its tests (true/false)", kind="bool"
     )
-    paired_tests: bool | None = _field(
-        None, "with retest: the generation's best and the archived best are tested on the same start states, "
+    paired_tests: bool = _field(
+        BASE["paired_tests"],
+        "with retest: the generation's best and the archived best are tested on the same start states, "
         "the newcomer scored by the best's score plus their paired difference (true/false; unset, false with "
         "test_overlap or retest false)", kind="bool"
     )
-    paired_shift: bool | None = _field(
-        None, "with paired_tests: a re-test moves every archive entry's score with the best's (true) or only the "
+    paired_shift: bool = _field(
+        BASE["paired_shift"],
+        "with paired_tests: a re-test moves every archive entry's score with the best's (true) or only the "
         "best's own (false)", kind="bool"
     )
-    centre_step: float | None = _field(
-        None, "the styles follow a centre that moves, after every generation, by this x the direction its "
+    centre_step: float = _field(
+        BASE["centre_step"],
+        "the styles follow a centre that moves, after every generation, by this x the direction its "
         "antithetic imitation pairs measured (ARS's update) "
         "instead of jumping to the archive's best; it starts at the archive's best; 0: off (the paper); needs "
         "an even imitation count", kind="float",
     )
-    pair_top: int | None = _field(
-        None, "with centre_step: only the N pairs with the highest max(f+, f-) enter the "
+    pair_top: int = _field(
+        BASE["pair_top"], "with centre_step: only the N pairs with the highest max(f+, f-) enter the "
         "estimate (ARS's top directions); 0: all", kind="int",
     )
-    test_centre: bool | None = _field(
-        None, "with centre_step: each generation tests the centre after its move (the policy ARS returns) for "
+    test_centre: bool = _field(
+        BASE["test_centre"],
+        "with centre_step: each generation tests the centre after its move (the policy ARS returns) for "
         "the archive instead of the generation's fittest by training fitness (true/false; unset: false, the "
         "paper's, unless the task's entry sets it)", kind="bool"
     )
-    centre_strides: int | None = _field(
-        None, "with centre_step: the first N learners test strides of 1/2 to 2 times the centre's last step (one "
+    centre_strides: int = _field(
+        BASE["centre_strides"],
+        "with centre_step: the first N learners test strides of 1/2 to 2 times the centre's last step (one "
         "start state), and the fittest of them sizes its next steps (the log multiplier moves by 0.25 x its log "
         "stride); 0: a fixed step (unset: the preset's; recipe: 5, else 0)", kind="int",
     )
-    stride_test: float | None = _field(
-        None, "with centre_strides: the learners test strides of X times the centre's last step, so that the "
+    stride_test: float = _field(
+        BASE["stride_test"],
+        "with centre_strides: the learners test strides of X times the centre's last step, so that the "
         "centre steps 1/X times as far as the stride the one-generation test finds fittest (unset: 1)",
         kind="float",
     )
-    pair_starts: bool | None = _field(
-        None, "with centre_step and common keys: each antithetic imitation pair meets a start "
+    pair_starts: bool = _field(
+        BASE["pair_starts"], "with centre_step and common keys: each antithetic imitation pair meets a start "
         "state of its own (its two agents the same one) instead of one start state for the whole generation "
         "(true/false; unset: false)", kind="bool"
     )
-    pair_std: str | None = _field(
-        None, "the fitness spread the pairs' estimate is divided by: all (the std of every pair's two fitnesses, "
+    pair_std: str = _field(
+        BASE["pair_std"],
+        "the fitness spread the pairs' estimate is divided by: all (the std of every pair's two fitnesses, "
         "ARS's), pairs (their std about each pair's own mean, which leaves out how the pairs' start states "
         "differ) or ranks (the fitnesses' centred ranks in their place, then as all: OpenES's shaping); "
         "unset: all", kind="str"
@@ -128,25 +142,29 @@ class Search:
 class Policy:
     """The policy's parametrisation, training noise, symmetry and inputs."""
 
-    param: str | None = _field(
-        None, "theta -> weights: plain (w = theta, the paper) or fan_in (w = gain * theta / sqrt(fan_in))", kind="str"
+    param: str = _field(
+        BASE["param"],
+        "theta -> weights: plain (w = theta, the paper) or fan_in (w = gain * theta / sqrt(fan_in))", kind="str"
     )
-    hidden_gain: float | None = _field(None, "fan_in: gain of the hidden layers", kind="float")
-    output_gain: float | None = _field(None, "fan_in: gain of the output heads", kind="float")
-    init_scale: float | None = _field(None, "std of the initial N(0, s^2) sampling of theta", kind="float")
-    noise: str | None = _field(
-        None, "training action noise: state (log-variance head), bounded (std in [0.01, 0.5]) or none", kind="str"
+    hidden_gain: float = _field(BASE["hidden_gain"], "fan_in: gain of the hidden layers", kind="float")
+    output_gain: float = _field(BASE["output_gain"], "fan_in: gain of the output heads", kind="float")
+    init_scale: float = _field(BASE["init_scale"], "std of the initial N(0, s^2) sampling of theta", kind="float")
+    noise: str = _field(
+        BASE["noise"],
+        "training action noise: state (log-variance head), bounded (std in [0.01, 0.5]) or none", kind="str"
     )
-    symmetry: str | None = _field(
-        None, "the policy's symmetry (ant): mirror (the left legs act as the mirror image of the right ones, at "
+    symmetry: str = _field(
+        "none", "the policy's symmetry (ant): mirror (the left legs act as the mirror image of the right ones, at "
         "the same time: f(x) and its mirror averaged), glide (the mirror half a clock period later: needs one "
         "clock of an even period) or none (unset: none, the paper's, unless the task's entry sets it)", kind="str"
     )
-    normalize_obs: bool | None = _field(
-        None, "normalise observations by running statistics of the training episodes (true/false)", kind="bool"
+    normalize_obs: bool = _field(
+        BASE["normalize_obs"],
+        "normalise observations by running statistics of the training episodes (true/false)", kind="bool"
     )
-    clock: tuple | None = _field(
-        None, "the controller's clock: periods in steps, N,M,..; the policy observes sin and cos of 2 pi t / N "
+    clock: tuple = _field(
+        BASE["clock"],
+        "the controller's clock: periods in steps, N,M,..; the policy observes sin and cos of 2 pi t / N "
         "for each (t the episode's step) beside the task's observation, so it can keep a rhythm (a gait); "
         "none: no clock (the paper)", kind="periods",
     )
@@ -169,10 +187,11 @@ class Policy:
 class Rollout:
     """How episodes are played (the agents' start states and episodes) and compiled."""
 
-    common_keys: bool | None = _field(
-        None, "every agent of a generation meets the same start states and noise (true/false)", kind="bool"
+    common_keys: bool = _field(
+        BASE["common_keys"],
+        "every agent of a generation meets the same start states and noise (true/false)", kind="bool"
     )
-    episodes: int | None = _field(None, "training episodes per agent; its fitness is their mean", kind="int")
+    episodes: int = _field(BASE["episodes"], "training episodes per agent; its fitness is their mean", kind="int")
     solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
     chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
     agent_chunk: int | None = _field(None, "agents per evaluation block (default: all at once)")

@@ -3,8 +3,9 @@
 ``Settings`` holds the run's own settings and one frozen section of each kind (``isl_jax.sections``: search,
 policy, rollout), each validating its own fields; it is built and read flat (``Settings(env="ant",
 centre_step=0.02).centre_step``), as the CLI and config.json name every setting. Every field has a one-line help
-string; ``python -m isl_jax.run --help`` is generated from it, so help and defaults never drift. Per-env defaults
-(episode length, step budget) come from ``envs.SPECS`` when a field is left unset (``None``).
+string; ``python -m isl_jax.run --help`` is generated from it, so help and defaults never drift. What a run does not
+give is filled when the settings are built: the preset's values for its task and the task's episode limit and step
+budget (``envs.SPECS``), so that what is built is what runs and a run folder's ``config.json`` holds all of it.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import math
 
 from isl_jax import presets
 from isl_jax.config import ISLConfig
-from isl_jax.sections import CLASSES, SECTION_OF, Policy, Rollout, Search
+from isl_jax.sections import BASE, CLASSES, SECTION_OF, Policy, Rollout, Search
 from isl_jax.values import SettingsError, coerce, format_options, parse_options, positive
 
 
@@ -29,38 +30,41 @@ class Settings:
         (), "options of the task's constructor, KEY=VALUE;KEY=VALUE (values: numbers, comma lists of numbers, "
         "true/false or words), e.g. 'near1=0.02,0.02,0.02;obs=full' for ur3_pick_place", kind="options"
     )
-    pop: int | None = _field(None, "population size P", kind="int")
-    split: tuple | None = _field(
-        None, "learn,imitate,self-study: counts summing to --pop, or fractions summing to 1",
+    pop: int = _field(BASE["pop"], "population size P", kind="int")
+    split: tuple = _field(
+        BASE["split"], "learn,imitate,self-study: counts summing to --pop, or fractions summing to 1",
         kind="split",
     )
     max_steps: int | None = _field(None, "env-step budget incl. test episodes (default: the paper's per env)")
     seeds: int = _field(1, "independent seeds, run together in one compiled program")
     seed: int = _field(0, "base random seed")
     episode_length: int | None = _field(None, "episode limit (default: 1000; 50 for reacher)")
-    test_episodes: int | None = _field(None, "test episodes of each generation's best agent", kind="int")
-    hidden: tuple | None = _field(
-        None, "hidden layer widths of the MLP policy; linear (or none): no hidden layer", kind="hidden"
+    test_episodes: int = _field(BASE["test_episodes"], "test episodes of each generation's best agent", kind="int")
+    hidden: tuple = _field(
+        BASE["hidden"], "hidden layer widths of the MLP policy; linear (or none): no hidden layer", kind="hidden"
     )
     activation: str = _field("tanh", "hidden activation: tanh, relu or elu")
-    alpha_max: float | None = _field(None, "largest Levy step size (Eq. 10)", kind="float")
+    alpha_max: float = _field(BASE["alpha_max"], "largest Levy step size (Eq. 10)", kind="float")
     preset: str = _field(
         "default", "default (the per-task entries), recipe (one configuration for every task, with rules on the "
         "task's facts: docs/recipe.md) or paper (the literal reading): fills the options whose default names "
         "them, where left unset"
     )
-    reward_shift: float | None = _field(
-        None, "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
+    reward_shift: float = _field(
+        BASE["reward_shift"],
+        "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
         "shift; an alive bonus of this size no longer pays for standing); reported returns use the true reward",
         kind="float",
     )
-    train_horizon: int | None = _field(
-        None, "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
+    train_horizon: int = _field(
+        BASE["train_horizon"],
+        "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
         "--final-select, --eval and every reported return run whole episodes", kind="int",
     )
     final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
-    final_select: int | None = _field(
-        None, "a selection at the budget's end: every archived agent plays this many episodes (the task's own "
+    final_select: int = _field(
+        BASE["final_select"],
+        "a selection at the budget's end: every archived agent plays this many episodes (the task's own "
         "reward, the same start states for all, keys apart from training's and the final evaluation's) and the "
         "best mean is the returned policy; archive size x N x episode length steps are kept out of training's "
         "budget for it; 0: the archive's best by its tests (unset: the preset's, 0; the default preset's halfcheetah "
@@ -87,11 +91,19 @@ class Settings:
 
     def __init__(self, **values):
         """Settings from flat keywords (a section's own names, e.g. ``centre_step``, go to their section, over any
-        section object given as ``search=``, ``policy=`` or ``rollout=``)."""
+        section object given as ``search=``, ``policy=`` or ``rollout=``). A setting not given (or given as None)
+        takes the preset's value for the task (``presets.preset_values``: the task's entry over the preset, the
+        recipe's rules), the task's episode limit and step budget, or else its default: what is built is what
+        runs."""
+        for name in CLASSES:  # a section given: its settings, each as if given flat (a flat one over it)
+            section = values.pop(name, None)
+            values = {**({f.name: getattr(section, f.name) for f in dataclasses.fields(section)} if section else {}),
+                      **values}
+        values = {k: v for k, v in values.items() if v is not None}
+        values = {**_filled(values), **values}
         for name, cls in CLASSES.items():
-            mine = {k: values.pop(k) for k in [k for k in values if SECTION_OF.get(k) == name]}
-            base = values.pop(name, None) or cls()
-            object.__setattr__(self, name, dataclasses.replace(base, **mine) if mine else base)
+            object.__setattr__(self, name, cls(**{k: values.pop(k) for k in [k for k in values
+                                                                               if SECTION_OF.get(k) == name]}))
         unknown = sorted(set(values) - set(OWN))
         if unknown:
             raise TypeError(f"Settings got unexpected keyword argument(s): {', '.join(unknown)}")
@@ -137,32 +149,14 @@ class Settings:
 
         if self.activation not in ACTIVATIONS:
             raise SettingsError(f"unknown activation {self.activation!r}; valid: {', '.join(ACTIVATIONS)}")
-
-    def resolved(self) -> Settings:
-        """Fill per-env defaults (episode length, step budget) from ``envs.SPECS``."""
-        import envs
-
-        spec = envs.spec(self.env)
-        episode_length = self.episode_length or spec.episode_length
-        preset = {k: v for k, v in presets.preset_values(self.preset, self.env, episode_length).items()
-                  if getattr(self, k) is None}
-        if self.paired_tests is None and (self.test_overlap or not preset.get("retest", self.retest)):
-            preset["paired_tests"] = False  # paired tests need re-testing and a test call of their own
-            if self.paired_shift is None:
-                preset["paired_shift"] = True  # a preset's choice for paired tests, which are off
-        out = dataclasses.replace(self, max_steps=self.max_steps or spec.max_env_steps, episode_length=episode_length,
-                                  **preset)
-        if out.symmetry is None:  # neither the command line nor the preset sets one: none
-            out = dataclasses.replace(out, symmetry="none")
-        if out.train_horizon > out.episode_length:
-            raise SettingsError(f"train_horizon {out.train_horizon} is longer than the episode limit "
-                                f"{out.episode_length}")
-        return out
+        if self.train_horizon > self.episode_length:
+            raise SettingsError(f"train_horizon {self.train_horizon} is longer than the episode limit "
+                                f"{self.episode_length}")
 
     def isl_config(self) -> ISLConfig:
         """The optimiser's config: every ISLConfig field this run sets (``ISL_NAMES`` maps the
         CLI's names onto its own), per-env and preset defaults filled in."""
-        s = self.resolved()
+        s = self
         cfg = _config(ISLConfig, s, ISL_NAMES)
         reserve = s.final_select_steps()
         if reserve:
@@ -174,14 +168,14 @@ class Settings:
 
     def final_select_steps(self) -> int:
         """The env steps kept out of training's budget for ``--final-select`` (every episode at its limit)."""
-        s = self.resolved()
+        s = self
         return s.archive_size * s.final_select * s.episode_length
 
     def rollout_config(self, deterministic: bool = False):
         """The episode settings of this run (per-env and preset defaults filled in)."""
         from isl_jax.rollout import RolloutConfig
 
-        s = self.resolved()
+        s = self
         groups = ()
         if s.pair_starts:
             from isl_jax import centre
@@ -211,7 +205,7 @@ class Settings:
         import envs
 
         try:
-            clock = self.resolved().clock
+            clock = self.clock
             return envs.make(self.env, solver_preset=self.solver_preset, **({"clock": clock} if clock else {}),
                              **dict(self.env_options))
         except envs.UnknownEnvError as err:
@@ -249,9 +243,36 @@ class Settings:
         return cls(**{k: coerce(names[k], v) for k, v in data.items()})
 
 
+def _filled(given: dict) -> dict:
+    """What a preset and the task fill of the settings ``given`` leaves out: the preset's values for the task, where
+    paired tests cannot run (no re-test, or tests inside the next generation's rollout) paired tests off, and the
+    task's episode limit and step budget. Nothing where everything is given (a run folder's settings)."""
+    if FILLABLE <= set(given):
+        return {}
+    import envs
+
+    env, preset = given.get("env", OWN["env"].default), given.get("preset", OWN["preset"].default)
+    if env not in envs.names():
+        raise SettingsError(f"unknown env {env!r}; valid: {', '.join(envs.names())}")
+    if preset not in presets.PRESETS:
+        raise SettingsError(f"unknown preset {preset!r}; valid: {', '.join(presets.PRESETS)}")
+    spec = envs.spec(env)
+    episode_length = given.get("episode_length", spec.episode_length)
+    fill = {"episode_length": episode_length, "max_steps": spec.max_env_steps,
+            **presets.preset_values(preset, env, episode_length)}
+    retest = given.get("retest", fill.get("retest"))
+    if "paired_tests" not in given and (given.get("test_overlap") or not retest):
+        fill["paired_tests"] = False  # paired tests need re-testing and a test call of their own
+        fill["paired_shift"] = True  # the preset's choice for paired tests, which are off
+    return {k: v for k, v in fill.items() if k not in given}
+
+
 # The run's own settings, and every setting by its flat name (the run's own and each section's).
 OWN = {f.name: f for f in dataclasses.fields(Settings) if not f.metadata.get("section")}
 FIELDS = {**OWN, **{f.name: f for cls in CLASSES.values() for f in dataclasses.fields(cls)}}
+# The settings a preset or the task fills where a run leaves them out.
+FILLABLE = {"episode_length", "max_steps", "paired_tests", "paired_shift", *presets.RECIPE_RULES}.union(
+    *presets.PRESETS.values(), *(entry for entries in presets.ENV_PRESETS.values() for entry in entries.values()))
 
 # The CLI's names of the configs' fields where they differ; every other field of ISLConfig and
 # RolloutConfig that Settings has takes its value under the same name.

@@ -364,18 +364,18 @@ def test_help_documents_every_option():
 
 def test_settings_reach_the_optimiser_and_the_rollout():
     s = Settings(env="hopper", test_overlap=True, exit_check=25, agent_chunk=4, init_generations=3,
-                 imitate_noise="layer").resolved()
+                 imitate_noise="layer")
     assert s.isl_config().test_overlap and s.isl_config().max_env_steps == 4_000_000
     assert (s.isl_config().init_generations, s.isl_config().imitate_noise) == (3, "layer")
     rcfg = s.rollout_config()
     assert (rcfg.exit_check, rcfg.chunk_size, rcfg.episode_length) == (25, 4, 1000)
     # Early exit is on by default (50-step blocks); 0 turns it off, as does null in an old config.json.
-    assert Settings().resolved().rollout_config().exit_check == 50
-    assert Settings(exit_check=0).resolved().rollout_config().exit_check is None
+    assert Settings().rollout_config().exit_check == 50
+    assert Settings(exit_check=0).rollout_config().exit_check is None
     assert Settings.from_dict({"exit_check": None}).exit_check == 0
     # A run folder saved before --learners existed resumes with the learners it ran with.
-    assert Settings.from_run({"env": "reacher"}).resolved().learners == "own"
-    assert Settings.from_dict({"env": "reacher"}).resolved().learners == "ranked"
+    assert Settings.from_run({"env": "reacher"}).learners == "own"
+    assert Settings.from_dict({"env": "reacher"}).learners == "ranked"
     assert Settings.from_run({"env": "reacher", "learners": "ranked"}).learners == "ranked"
 
 

@@ -72,7 +72,7 @@ def test_paper_preset_reproduces_the_literal_reading(paper_reacher):
     # without re-tests, say): the run's own record of its configs is the literal reading's.
     config = json.loads((paper_reacher / "config.json").read_text())
     assert config["isl_config"] == json.loads(json.dumps(dataclasses.asdict(cfg)))
-    ran = Settings.from_run(config["settings"]).resolved().rollout_config()
+    ran = Settings.from_run(config["settings"]).rollout_config()
     assert ran == rcfg.replace(exit_check=ran.exit_check)  # early exit: one scan either way at 50 steps
 
 
@@ -137,3 +137,32 @@ def test_a_resume_with_no_readable_checkpoint_is_one_line(straight, tmp_path):
     lines = [ln for ln in proc.stderr.strip().splitlines() if "warning" not in ln]
     assert len(lines) == 1 and lines[0].startswith("isl_jax.run: error: cannot restore checkpoint ")
     assert "Traceback" not in proc.stderr
+
+
+def test_the_reference_fingerprint_ignores_wall_time_and_sees_any_change_of_a_number(straight, tmp_path):
+    """``benchmarks.reference``'s fingerprint of a run (what a change that must not move a number is checked by)
+    is the same for a copy whose times differ, and differs where a metric, the final evaluation or a policy byte
+    does."""
+    import shutil
+
+    from benchmarks.reference import fingerprint
+
+    want = fingerprint(straight)
+    copy = tmp_path / "copy"
+    shutil.copytree(straight, copy)
+    rows = [json.loads(line) for line in (copy / "metrics.jsonl").read_text().splitlines()]
+    (copy / "metrics.jsonl").write_text("".join(json.dumps({**r, "wall_time": 9.9}) + "\n" for r in rows))
+    summary = json.loads((copy / "summary.json").read_text())
+    summary["final_eval"]["seconds"], summary["run_seconds"] = 99.0, 99.0
+    (copy / "summary.json").write_text(json.dumps(summary))
+    assert fingerprint(copy) == want
+    rows[-1]["gen_best"] += 1e-6
+    (copy / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert fingerprint(copy)["metrics"] != want["metrics"]
+    summary["final_eval"]["per_seed_mean"][0] += 1e-9
+    (copy / "summary.json").write_text(json.dumps(summary))
+    assert fingerprint(copy)["final_eval"] != want["final_eval"]
+    policy = bytearray((copy / "best_policy.msgpack").read_bytes())
+    policy[-1] ^= 1
+    (copy / "best_policy.msgpack").write_bytes(bytes(policy))
+    assert fingerprint(copy)["policy"] != want["policy"]

@@ -134,73 +134,73 @@ def test_rollout_config_resolves_the_settings_itself():
 def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_paper_preset_wins():
     from isl_jax.settings import Settings
 
-    hopper = Settings(env="hopper").resolved()
+    hopper = Settings(env="hopper")
     assert (hopper.reward_shift, hopper.hidden, hopper.imitate_low, hopper.imitate_high) == (0.95, (), -0.3, 0.3)
     assert (hopper.test_episodes, hopper.alpha_max, hopper.paired_tests, hopper.paired_shift) == (1, 1.0, True, False)
     assert hopper.isl_config().test_episodes == 1 and hopper.rollout_config().hidden == ()
-    given = Settings(env="hopper", hidden=(8,), alpha_max=0.5, test_episodes=2).resolved()
+    given = Settings(env="hopper", hidden=(8,), alpha_max=0.5, test_episodes=2)
     assert (given.hidden, given.alpha_max, given.test_episodes, given.reward_shift) == ((8,), 0.5, 2, 0.95)
     # Halfcheetah's entry: a linear policy and a centre (ARS's halfcheetah settings), no shift (no alive bonus).
-    cheetah = Settings(env="halfcheetah").resolved()
+    cheetah = Settings(env="halfcheetah")
     assert (cheetah.reward_shift, cheetah.hidden, cheetah.imitate_high, cheetah.alpha_max) == (0.0, (), 0.052, 2.0)
     assert (cheetah.pop, cheetah.split, cheetah.pair_top, cheetah.param) == (66, (1, 64, 1), 4, "plain")
     assert cheetah.isl_config().centre_step == pytest.approx(2 / 3)
     assert (cheetah.test_episodes, cheetah.paired_shift) == (1, False)
     assert (cheetah.archive_size, cheetah.final_select, cheetah.train_horizon) == (10, 20, 250)
-    assert cheetah.rollout_config().train_horizon == 250 and Settings(env="hopper").resolved().train_horizon == 0
-    assert Settings(env="halfcheetah", train_horizon=0).resolved().train_horizon == 0  # a flag wins
+    assert cheetah.rollout_config().train_horizon == 250 and Settings(env="hopper").train_horizon == 0
+    assert Settings(env="halfcheetah", train_horizon=0).train_horizon == 0  # a flag wins
     assert cheetah.isl_config().train_env_steps == 4_000_000 - 10 * 20 * 1000  # the selection's steps kept out
-    assert Settings(env="halfcheetah", final_select=0).resolved().final_select == 0  # a flag wins
-    assert Settings(env="halfcheetah", preset="paper").resolved().final_select == 0
+    assert Settings(env="halfcheetah", final_select=0).final_select == 0  # a flag wins
+    assert Settings(env="halfcheetah", preset="paper").final_select == 0
     # --test-overlap turns paired tests off, and with them the preset's choice of how they re-test.
-    overlap = Settings(env="hopper", test_overlap=True).resolved()
+    overlap = Settings(env="hopper", test_overlap=True)
     assert (overlap.paired_tests, overlap.paired_shift) == (False, True) and overlap.isl_config().test_overlap
     with pytest.raises(ValueError, match="needs paired_tests"):  # the CLI: one line, exit 2
-        Settings(env="hopper", test_overlap=True, paired_shift=False).resolved().isl_config()
-    paper = Settings(env="hopper", preset="paper").resolved()
+        Settings(env="hopper", test_overlap=True, paired_shift=False).isl_config()
+    paper = Settings(env="hopper", preset="paper")
     assert (paper.reward_shift, paper.hidden, paper.test_episodes, paper.alpha_max) == (0.0, (64, 64), 5, 0.1)
     assert paper.isl_config().paired_tests is False and paper.isl_config().paired_shift is True
     # Walker2d's entry: the centre moved by ARS's update over 40 pairs, theta the weights of a linear policy.
-    walker = Settings(env="walker2d").resolved()
+    walker = Settings(env="walker2d")
     assert (walker.pop, walker.split, walker.centre_step, walker.pair_top, walker.imitate_noise) == (
         82, (1, 80, 1), 1.2, 30, "absolute")
     assert (walker.param, walker.hidden, walker.reward_shift, walker.p_full, walker.clip) == (
         "plain", (), 0.95, 1.0, 100.0)
     cfg = walker.isl_config()
     assert (cfg.pop_size, cfg.split, cfg.centre_step, cfg.pair_top) == (82, (1, 80, 1), 1.2, 30)
-    assert Settings(env="walker2d", preset="paper").resolved().isl_config().centre_step == 0.0
-    smaller = Settings(env="walker2d", pop=10, split=(1, 8, 1), pair_top=3).resolved().isl_config()  # flags win
+    assert Settings(env="walker2d", preset="paper").isl_config().centre_step == 0.0
+    smaller = Settings(env="walker2d", pop=10, split=(1, 8, 1), pair_top=3).isl_config()  # flags win
     assert (smaller.pop_size, smaller.split, smaller.pair_top, smaller.centre_step) == (10, (1, 8, 1), 3, 1.2)
     with pytest.raises(ValueError, match=r"pair_top \(30\) must be <= the pairs' count \(4\)"):  # one line, exit 2
-        Settings(env="walker2d", pop=10, split=(1, 8, 1)).resolved().isl_config()
+        Settings(env="walker2d", pop=10, split=(1, 8, 1)).isl_config()
     # Ant's entry: the centre over 40 pairs (all in the estimate) and tested for the archive, the shift of 0.9, the
     # selection, 250-step episodes and a clock of 10 steps; a flag takes the clock off, and the paper's preset has none.
-    ant = Settings(env="ant").resolved()
-    assert ant.clock == (10,) and Settings(env="ant", clock=()).resolved().clock == ()
-    assert Settings(env="ant", preset="paper").resolved().clock == ()
-    assert Settings(env="hopper").resolved().clock == ()
+    ant = Settings(env="ant")
+    assert ant.clock == (10,) and Settings(env="ant", clock=()).clock == ()
+    assert Settings(env="ant", preset="paper").clock == ()
+    assert Settings(env="hopper").clock == ()
     assert (ant.pop, ant.split, ant.centre_step, ant.pair_top, ant.reward_shift, ant.train_horizon) == (
         82, (1, 80, 1), 1.2, 40, 0.9, 250)
     assert ant.test_centre is True and ant.isl_config().test_centre is True
-    assert Settings(env="ant", test_centre=False).resolved().test_centre is False
-    assert Settings(env="ant", preset="paper").resolved().test_centre is False
-    assert Settings(env="walker2d").resolved().test_centre is False
+    assert Settings(env="ant", test_centre=False).test_centre is False
+    assert Settings(env="ant", preset="paper").test_centre is False
+    assert Settings(env="walker2d").test_centre is False
     # Its imitation range narrows with alpha's schedule; a flag keeps it constant, as the paper's preset does.
     assert ant.imitate_schedule == "alpha" and ant.isl_config().imitate_schedule == "alpha"
-    assert Settings(env="ant", imitate_schedule="constant").resolved().isl_config().imitate_schedule == "constant"
-    assert Settings(env="ant", preset="paper").resolved().imitate_schedule == "constant"
-    assert Settings(env="walker2d").resolved().imitate_schedule == "constant"
+    assert Settings(env="ant", imitate_schedule="constant").isl_config().imitate_schedule == "constant"
+    assert Settings(env="ant", preset="paper").imitate_schedule == "constant"
+    assert Settings(env="walker2d").imitate_schedule == "constant"
     # Each pair on a start state of its own, its fitnesses as centred ranks, the glide symmetry; flags undo them.
     assert ant.rollout_config().key_groups == (0, *range(1, 41), *range(1, 41), 0)
     assert ant.isl_config().pair_std == "ranks" and ant.symmetry == "glide"
     assert ant.rollout_config().symmetry == symmetry.tables("ant", "glide", (10,))
-    plain = Settings(env="ant", pair_starts=False, pair_std="all", symmetry="none").resolved()
+    plain = Settings(env="ant", pair_starts=False, pair_std="all", symmetry="none")
     assert plain.rollout_config().key_groups == () and plain.isl_config().pair_std == "all"
     assert plain.rollout_config().symmetry == ()
-    paper = Settings(env="ant", preset="paper").resolved()
+    paper = Settings(env="ant", preset="paper")
     assert (paper.pair_starts, paper.pair_std, paper.rollout_config().symmetry) == (False, "all", ())
     # One start state a generation unless --pair-starts, which needs the pairs and common keys (one line, exit 2).
-    starts = Settings(env="ant", pair_starts=True, pair_std="pairs").resolved()
+    starts = Settings(env="ant", pair_starts=True, pair_std="pairs")
     assert starts.rollout_config().key_groups == (0, *range(1, 41), *range(1, 41), 0)
     assert starts.isl_config().pair_std == "pairs"
     with pytest.raises(ValueError, match="needs centre_step"):
@@ -212,19 +212,19 @@ def test_hoppers_default_is_the_measured_locomotion_setting_and_a_flag_or_the_pa
     assert (ant.archive_size, ant.final_select, ant.hidden, ant.param, ant.imitate_high) == (
         10, 20, (), "plain", 0.0433)
     assert ant.isl_config().train_env_steps == 6_000_000 - 10 * 20 * 1000
-    assert Settings(env="ant", preset="paper").resolved().hidden == (64, 64)
-    other = Settings(env="reacher").resolved()  # reacher keeps the MLP, five tests, alpha_max 0.1
+    assert Settings(env="ant", preset="paper").hidden == (64, 64)
+    other = Settings(env="reacher")  # reacher keeps the MLP, five tests, alpha_max 0.1
     assert (other.reward_shift, other.hidden, other.test_episodes, other.alpha_max) == (0.0, (64, 64), 5, 0.1)
     assert other.paired_shift is True
     # The population, its split, the clamp and p_full are preset fields too (10, 5,3,2, 1.5, 0.5 in both presets).
     for preset in ("default", "paper"):
-        plain = Settings(env="reacher", preset=preset).resolved()
+        plain = Settings(env="reacher", preset=preset)
         assert (plain.pop, plain.split, plain.clip, plain.p_full, plain.centre_step, plain.pair_top) == (
             10, (5, 3, 2), 1.5, 0.5, 0.0, 0)
-    assert Settings(env="reacher", pop=20, split=(10, 6, 4)).resolved().isl_config().split == (10, 6, 4)
+    assert Settings(env="reacher", pop=20, split=(10, 6, 4)).isl_config().split == (10, 6, 4)
     # A run folder saved these settings resolved: it resumes with what it ran, whatever the preset says now.
-    saved = Settings.from_run(Settings(env="hopper", preset="paper").resolved().to_json() | {"preset": "default"})
-    assert (saved.resolved().hidden, saved.resolved().alpha_max) == ((64, 64), 0.1)
+    saved = Settings.from_run(Settings(env="hopper", preset="paper").to_json() | {"preset": "default"})
+    assert (saved.hidden, saved.alpha_max) == ((64, 64), 0.1)
 
 
 # One program shape for the in-process runs below (the compilation cache serves the second).
@@ -373,7 +373,7 @@ def test_each_section_owns_its_settings_validates_them_and_is_read_and_replaced_
     from isl_jax.sections import CLASSES, Policy, Rollout, Search
     from isl_jax.settings import Settings, SettingsError
 
-    s = Settings(env="hopper", pop=12, centre_step=0.02, clock=(10,), unroll=2)
+    s = Settings(env="point", pop=12, centre_step=0.02, clock=(10,), unroll=2)  # point: no entry
     assert (s.search, s.policy, s.rollout) == (Search(centre_step=0.02), Policy(clock=(10,)), Rollout(unroll=2))
     assert (s.pop, s.centre_step, s.clock, s.unroll) == (12, 0.02, (10,), 2)
     t = dataclasses.replace(s, pair_top=4, seed=3)
@@ -382,11 +382,39 @@ def test_each_section_owns_its_settings_validates_them_and_is_read_and_replaced_
     assert Settings.from_dict(s.to_json()) == s and hash(Settings.from_dict(s.to_json())) == hash(s)
     for cls, bad, word in ((Search, {"pair_std": "median"}, "pair_std"), (Policy, {"init_scale": -1.0}, "init_scale"),
                            (Rollout, {"exit_check": -1}, "exit_check"), (Search, {"archive_size": 0}, "archive_size")):
-        for make in (lambda: cls(**bad), lambda: Settings(**bad)):
+        for make in (cls, Settings):
             with pytest.raises(SettingsError, match=word):
-                make()
+                make(**bad)
     with pytest.raises(TypeError, match="nope"):
         Settings(nope=1)
-    with pytest.raises(AttributeError):
-        s.nope
+    assert not hasattr(s, "nope")
     assert max(len(dataclasses.fields(c)) for c in (Settings, *CLASSES.values())) <= 30
+
+
+def test_what_is_built_is_what_runs_a_preset_fills_only_what_is_not_given_and_no_setting_waits_for_it():
+    """A preset fills, at construction, the settings a run does not give (None counts as not given): each task's
+    entry over its preset, the task's episode limit and budget; no default is a placeholder for a preset (None
+    only where it means off or automatic); what a run folder saved (every setting given) is rebuilt as it was,
+    whatever the presets say now, and ``dataclasses.replace`` changes what it names alone."""
+    import dataclasses
+
+    import envs
+    from isl_jax import presets
+    from isl_jax.settings import Settings
+
+    assert {n for n, f in FIELDS.items() if f.default is None} == {
+        "max_steps", "episode_length", "time_limit", "devices", "num_processes", "process_id", "chunk", "agent_chunk"}
+    for preset in presets.PRESETS:
+        for env in ("point", "hopper", "ant", "halfcheetah"):
+            s = Settings(env=env, preset=preset)
+            want = presets.preset_values(preset, env, envs.spec(env).episode_length)
+            assert {k: getattr(s, k) for k in want if k not in ("paired_tests", "paired_shift")} == {
+                k: v for k, v in want.items() if k not in ("paired_tests", "paired_shift")}, (env, preset)
+            assert (s.max_steps, s.episode_length) == (envs.spec(env).max_env_steps, envs.spec(env).episode_length)
+            assert Settings(env=env, preset=preset, pop=None) == s  # None: not given
+    ant = Settings(env="ant")
+    assert ant.symmetry == "glide" and Settings(env="ant", symmetry="none").symmetry == "none"
+    saved = ant.to_json()
+    assert Settings.from_dict({**saved, "pop": 7}).pop == 7 and Settings.from_dict(saved) == ant
+    moved = dataclasses.replace(ant, env="hopper")  # a replaced setting alone: hopper with ant's settings
+    assert (moved.env, moved.symmetry, moved.pop) == ("hopper", "glide", ant.pop)

@@ -48,13 +48,13 @@ def test_a_clocked_policy_with_zero_clock_weights_is_the_plain_policy_on_the_pla
 
 def test_clock_settings_parse_reach_the_env_and_refuse_bad_periods():
     assert Settings.from_dict({"env": "point", "clock": "10,20"}).clock == (10, 20)
-    assert Settings.from_dict({"env": "point", "clock": "none"}).resolved().clock == ()
-    assert Settings(env="point").resolved().clock == ()  # off unless asked for, in both presets
-    assert Settings(env="point", preset="paper").resolved().clock == ()
+    assert Settings.from_dict({"env": "point", "clock": "none"}).clock == ()
+    assert Settings(env="point").clock == ()  # off unless asked for, in both presets
+    assert Settings(env="point", preset="paper").clock == ()
     env = Settings.from_dict({"env": "point", "clock": [6]}).make_env()
     assert envs.observation_size(env) == envs.observation_size(envs.make("point")) + 2
     # A run folder from before the option ran without a clock.
-    assert Settings.from_run({"env": "point"}).resolved().clock == ()
+    assert Settings.from_run({"env": "point"}).clock == ()
     for bad in ("1", "0", "-3", "x", "2.5"):
         with pytest.raises(SettingsError):
             Settings.from_dict({"env": "point", "clock": bad})

@@ -51,7 +51,7 @@ def test_unknown_task_is_measured(monkeypatch):
                                                   ("ant", 1.0, RECIPE_HORIZON), ("halfcheetah", 0.0, RECIPE_HORIZON),
                                                   ("reacher", 0.0, 0)])
 def test_recipe_shift_is_the_alive_bonus_and_horizon_short_where_the_body_stands(name, shift, horizon):
-    s = Settings(env=name, preset="recipe").resolved()
+    s = Settings(env=name, preset="recipe")
     assert (s.reward_shift, s.train_horizon) == (shift, horizon)  # reacher's 50-step episodes stay whole
 
 
@@ -60,7 +60,7 @@ def test_recipe_is_one_configuration_for_every_task():
     rules = {"reward_shift", "train_horizon", "clock", "symmetry", "env", "max_steps", "episode_length"}
     shared = [f.name for f in FIELDS.values() if f.name not in rules]
     tasks = ["hopper", "walker2d", "ant", "halfcheetah", "swimmer", "humanoid", "point"]
-    resolved = [Settings(env=name, preset="recipe").resolved() for name in tasks]
+    resolved = [Settings(env=name, preset="recipe") for name in tasks]
     for s in resolved[1:]:
         assert [getattr(s, k) for k in shared] == [getattr(resolved[0], k) for k in shared], s.env
     ant = resolved[tasks.index("ant")]
@@ -71,12 +71,12 @@ def test_recipe_is_one_configuration_for_every_task():
 
 def test_recipe_rules_fill_only_what_is_unset():
     s = Settings(env="ant", preset="recipe", reward_shift=0.5, train_horizon=100, centre_strides=0,
-                 split=(1, 80, 1)).resolved()
+                 split=(1, 80, 1))
     assert (s.reward_shift, s.train_horizon, s.centre_strides) == (0.5, 100, 0)
-    assert Settings(env="ant", preset="recipe", episode_length=200).resolved().train_horizon == 0
-    assert Settings(env="hopper").resolved().centre_strides == 0  # the other presets: a fixed step
+    assert Settings(env="ant", preset="recipe", episode_length=200).train_horizon == 0
+    assert Settings(env="hopper").centre_strides == 0  # the other presets: a fixed step
     with pytest.raises(SettingsError, match="train_horizon 300 is longer"):
-        Settings(env="ant", preset="recipe", episode_length=200, train_horizon=300).resolved()
+        Settings(env="ant", preset="recipe", episode_length=200, train_horizon=300)
 
 
 def test_recipe_runs_with_its_isl_config():
@@ -104,6 +104,6 @@ def test_the_presets_and_entries_are_data_files_whose_values_the_settings_take(t
             assert k in fields, (p, k)
             assert coerce(fields[k], v) == v and type(coerce(fields[k], v)) is type(v), (p, k, v)
     hopper = presets._read(presets.CONFIGS / "default" / "hopper.yaml")
-    s = Settings(env="hopper").resolved()
+    s = Settings(env="hopper")
     assert all(getattr(s, k) == v for k, v in hopper.items())
     assert s.pop == presets._read(presets.CONFIGS / "default.yaml")["pop"]  # hopper's entry leaves pop to the preset

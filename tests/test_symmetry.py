@@ -78,7 +78,7 @@ def test_symmetry_settings_reach_the_rollout_and_refuse_what_has_none():
     assert cfg.symmetry == symmetry.tables("ant", "glide", (10,))
     assert Settings(env="ant", symmetry="none").rollout_config().symmetry == ()
     assert Settings(env="ant", symmetry="").symmetry == "none"  # how the first run folders wrote none
-    assert Settings(env="ant", preset="paper").resolved().symmetry == "none"
+    assert Settings(env="ant", preset="paper").symmetry == "none"
     with pytest.raises(SettingsError, match="unknown symmetry 'left'"):
         Settings(env="ant", symmetry="left")
     with pytest.raises(SettingsError, match="ant only"):

@@ -161,20 +161,20 @@ def test_paired_tests_meet_the_same_start_states():
 def test_paper_preset_is_the_plain_reading():
     from isl_jax.settings import Settings
 
-    s = Settings(preset="paper").resolved()
+    s = Settings(preset="paper")
     r, c = s.rollout_config(), s.isl_config()
     assert (r.param, r.noise, r.normalize_obs, r.common_keys, r.episodes, c.retest, c.init_scale) == (
         "plain", "state", False, False, 1, False, 1.0)
-    assert Settings(preset="paper", noise="none").resolved().noise == "none"  # a flag beats the preset
+    assert Settings(preset="paper", noise="none").noise == "none"  # a flag beats the preset
 
 
 def test_a_preset_can_choose_per_task():
     from isl_jax.settings import Settings
 
-    assert Settings(env="swimmer").resolved().param == "plain"
-    assert Settings(env="swimmer").resolved().normalize_obs is False
-    assert Settings(env="reacher").resolved().param == "fan_in"
-    assert Settings(env="swimmer", param="fan_in").resolved().param == "fan_in"
+    assert Settings(env="swimmer").param == "plain"
+    assert Settings(env="swimmer").normalize_obs is False
+    assert Settings(env="reacher").param == "fan_in"
+    assert Settings(env="swimmer", param="fan_in").param == "fan_in"
 
 
 def test_step_counts_pass_2_to_the_31_without_wrapping_and_alpha_keeps_falling():
