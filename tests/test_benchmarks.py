@@ -380,5 +380,7 @@ def test_the_ablation_cells_are_data_each_its_bases_settings_then_its_changes(tm
         if "algo" in changes:  # an OpenES cell
             continue
         options = section_options(changes)
-        settings = run.settings_from_args(vars(parser.parse_args(["--env", "point", *options])))
+        # point with whole 1000-step episodes, so that a cell's training horizon (250 steps) fits in one
+        settings = run.settings_from_args(vars(parser.parse_args(["--env", "point", "--episode-length", "1000",
+                                                                  *options])))
         assert settings.pop == changes.get("pop", settings.pop), name
