@@ -74,8 +74,14 @@ HALF_ROWS = tuple((task, "the paper's budget", "recipe-fixed", "recipe-test-half
 OWN_ROWS = tuple((task, "1M steps", "recipe-fixed", "recipe-own-5")
                  for task in ("hopper", "walker2d", "halfcheetah", "ant"))
 
+# The sixth screen's form at the paper's budget (``recipe-full-cpu.json``).
+OWN_FULL_ROWS = (("walker2d", "the paper's budget", "recipe-fixed", "recipe-own-5"),)
+
 # The recipe's population against fewer pairs (hopper: ARS runs 8), at the paper's budget.
 POP_ROWS = (("hopper", "9 pairs (P 24)", "recipe", "recipe-p24"), ("hopper", "19 pairs (P 44)", "recipe", "recipe-p44"))
+
+
+BUDGET_OF = {"1M steps": True, "the paper's budget": False}  # a row's budget label: whether its cells ran 1M steps
 
 
 def table(results: dict, rows=ROWS, label: str = "centre step", columns=("fixed", "with the strides")) -> str:
@@ -86,8 +92,8 @@ def table(results: dict, rows=ROWS, label: str = "centre step", columns=("fixed"
              "|---|---|---|---|---|---|"]
     for task, step, fixed, strided in rows:
         a, b = cells.get(task, {}).get(fixed), cells.get(task, {}).get(strided)
-        if a is None or b is None:
-            continue
+        if a is None or b is None or BUDGET_OF.get(step, a["budget"] == 1_000_000) != (a["budget"] == 1_000_000):
+            continue  # a cell missing, or of another budget than the row names
         x, y = a["final_eval"]["per_seed_mean"], b["final_eval"]["per_seed_mean"]
         mult = ", ".join(f"{m:.2f}" for m in b.get("step_multiplier", [])) or "—"
         lines.append(f"| {task} | {step} | {_fmt(x)} | {_fmt(y)} | {table1.welch(x, y):.2f} | {mult} |")
@@ -111,11 +117,14 @@ def main(argv=None) -> int:
         "recipe-table": table(results, RECIPE_ROWS, "the recipe (centre step 1)"),
         "elements-table": table(results, ELEMENT_ROWS, "the change", ("the entry with the strides", "with the change")),
         "extras-table": table(results, EXTRA_ROWS, "the extra", ("the recipe's form", "with the extra")),
-        "recipe-full-table": table(results, FULL_ROWS, "budget", ("the step fixed", "the recipe (strides)")),
+        "recipe-full-table": table(results, FULL_ROWS, "budget", ("the recipe (the step fixed)",
+                                                                   "its first form (strides)")),
         "recipe-pop-table": table(results, POP_ROWS, "pairs", ("the recipe (38 pairs, P 82)", "fewer pairs")),
         "recipe-half-table": table(results, HALF_ROWS, "budget", ("the step fixed", "the strides tested at half")),
         "recipe-own-table": table(results, OWN_ROWS, "budget", ("the step fixed, 1 ranked learner",
                                                                 "5 learners of their own")),
+        "recipe-own-full-table": table(results, OWN_FULL_ROWS, "budget", ("the step fixed, 1 ranked learner",
+                                                                          "5 learners of their own")),
     }
     tables = {name: text for name, text in tables.items() if text.count("\n") > 1}  # those with a row
     print("\n\n".join(tables.values()))

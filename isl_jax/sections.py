@@ -105,7 +105,7 @@ class Search:
         BASE["centre_strides"],
         "with centre_step: the first N learners test strides of 1/2 to 2 times the centre's last step (one "
         "start state), and the fittest of them sizes its next steps (the log multiplier moves by 0.25 x its log "
-        "stride); 0: a fixed step (unset: the preset's; recipe: 5, else 0)", kind="int",
+        "stride); 0: a fixed step (unset: the preset's, 0)", kind="int",
     )
     stride_test: float = _field(
         BASE["stride_test"],

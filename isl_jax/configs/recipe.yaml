@@ -1,12 +1,13 @@
 # The recipe preset (issue U; the screens: docs/recipe.md): one configuration for every task. A linear
-# policy, 38 antithetic imitation pairs about a centre whose step (1 noise std to start) five learners size
-# by testing strides of it, and one self-study agent. Two settings follow from the task's facts by rules
+# policy, 40 antithetic imitation pairs about a centre moved by their estimate (ARS's update, a step of 1 noise
+# std), one learner and one self-study agent beside them (the stride learners of the first form carried no
+# weight at the paper's budget: docs/recipe.md). Two settings follow from the task's facts by rules
 # written once (presets.recipe_rules, envs.facts), not from this file: reward_shift is the task's alive
 # bonus, and train_horizon is 250 where the body stands at zero action, else 0 (whole episodes). An entry
 # (recipe/<task>.yaml) holds facts about a body only.
 
 pop: 82                       # population size P
-split: [5, 76, 1]             # learn,imitate,self-study: counts summing to --pop, or fractions summing to 1
+split: [1, 80, 1]             # learn,imitate,self-study: counts summing to --pop, or fractions summing to 1
 clip: 100.0                   # clamp factor on best's per-layer bounds
 p_full: 1.0                   # imitation: probability of perturbing every parameter
 centre_step: 1.0              # the styles follow a centre that moves, after every generation, by this x the direction its ...
@@ -16,7 +17,7 @@ test_centre: false            # with centre_step: each generation tests the cent
 pair_starts: false            # with centre_step and common keys: each antithetic imitation pair meets a start state of its own
 pair_std: "all"               # the fitness spread the pairs' estimate is divided by: all
 alpha_schedule: "cos_p2"      # Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2
-centre_strides: 5             # with centre_step: the first N learners test strides of 1/2 to 2 times the centre's last step
+centre_strides: 0             # with centre_step: the first N learners test strides of 1/2 to 2 times the centre's last step
 stride_test: 1.0              # with centre_strides: the learners test strides of X times the centre's last step, so that the ...
 param: "plain"                # theta -> weights: plain (w = theta, the paper) or fan_in (w = gain * theta / sqrt(fan_in))
 hidden_gain: 1.0              # fan_in: gain of the hidden layers
