@@ -84,6 +84,11 @@ POP_ROWS = (("hopper", "9 pairs (P 24)", "recipe", "recipe-p24"), ("hopper", "19
 BUDGET_OF = {"1M steps": True, "the paper's budget": False}  # a row's budget label: whether its cells ran 1M steps
 
 
+def _short(cell: dict) -> bool | None:
+    """Whether ``cell`` ran 1M steps (a screen's), None if it records no budget."""
+    return None if "budget" not in cell else cell["budget"] == 1_000_000
+
+
 def table(results: dict, rows=ROWS, label: str = "centre step", columns=("fixed", "with the strides")) -> str:
     """The markdown table of ``rows``' cells that ``results`` holds: fresh means ± sample std over the seeds,
     Welch's p of the two, and each strides seed's step multiplier at the end of its run."""
@@ -92,8 +97,8 @@ def table(results: dict, rows=ROWS, label: str = "centre step", columns=("fixed"
              "|---|---|---|---|---|---|"]
     for task, step, fixed, strided in rows:
         a, b = cells.get(task, {}).get(fixed), cells.get(task, {}).get(strided)
-        if a is None or b is None or BUDGET_OF.get(step, a["budget"] == 1_000_000) != (a["budget"] == 1_000_000):
-            continue  # a cell missing, or of another budget than the row names
+        if a is None or b is None or _short(a) not in (None, BUDGET_OF.get(step, _short(a))):
+            continue  # a cell missing, or of another budget than the row names (a cell recording none: any)
         x, y = a["final_eval"]["per_seed_mean"], b["final_eval"]["per_seed_mean"]
         mult = ", ".join(f"{m:.2f}" for m in b.get("step_multiplier", [])) or "—"
         lines.append(f"| {task} | {step} | {_fmt(x)} | {_fmt(y)} | {table1.welch(x, y):.2f} | {mult} |")

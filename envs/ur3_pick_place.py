@@ -20,7 +20,7 @@ the cubes as mocap bodies, ``ur3/ur3_pick_place_kinematic.xml``): a cube closed 
 ``near1`` moves with the gripper (at the offset it had when grasped); opened inside ``near2``, it
 is set down on the dot or the cube below. The reward (Eqs. 13-15) is geometric, so the optimiser
 faces the same task; a cube cannot be dropped. About 4x the env steps per second of the contact
-version on a CPU (``benchmarks/ur3_speed.py``).
+version on a CPU (``benchmarks/ur3_speed.py`` as of ef080a0; docs/ur3.md).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 ``--xla_cpu_use_fusion_emitters=false``: XLA's newer CPU fusion emitters compile MJX's body-tree
 kinematics of a deep chain into code about 25x slower than the loop emitters (UR3: 28 vs 470 env
-steps/s at P = 10 on a 2-core CPU; hopper 3,903 vs 5,702; ``benchmarks/ur3_speed.py``). The flag
+steps/s at P = 10 on a 2-core CPU; hopper 3,903 vs 5,702; ``benchmarks/ur3_speed.py`` as of ef080a0). The flag
 only selects the emitter, not the arithmetic, and touches CPU code only. A user's own
 ``XLA_FLAGS`` that name the setting win; set ``ISL_JAX_XLA_DEFAULTS=0`` to leave XLA alone.
 XLA aborts the process on a flag it does not know, and jaxlib 0.11 no longer knows this one, so it

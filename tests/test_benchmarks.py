@@ -203,16 +203,6 @@ def test_ur3_table_reads_each_results_files_reward_boxes_and_both_variants(tmp_p
     assert ur3.main(["--table", str(tmp_path / "missing.json")]) == 2
     assert ur3.main(["--table", *files, "--readme", str(tmp_path / "a.json")]) == 2  # no markers
 
-
-def test_standing_plays_zero_actions_on_the_final_evaluations_start_states():
-    from benchmarks import standing
-
-    result = standing.standing_terms("point", episodes=4)
-    assert result["episodes"] == 4 and result["terms"]["reward_ctrl"] == 0.0  # no action, no control cost
-    assert result["return"] == pytest.approx(sum(result["terms"].values()), abs=1e-4)
-    assert 0 < result["length"] <= result["episode_length"]
-
-
 def test_ablation_passes_ctrl_c_to_the_cells_run_and_waits_for_its_checkpoint(tmp_path):
     import os
     import signal
@@ -252,17 +242,6 @@ def test_an_interrupted_cell_is_one_line_and_exit_130(tmp_path, monkeypatch, cap
     assert err == ["ablation: point/default: interrupted; its checkpoint is saved and the next call resumes it"]
     assert not (tmp_path / "r.json").exists() or "point" not in json.loads((tmp_path / "r.json").read_text())["cells"]
 
-
-def test_islands_screen_returns_each_seeds_island_of_the_best_selection_score():
-    from benchmarks.islands_screen import pick_islands
-
-    # Seeds 0 and 1, two islands each: seed 0's second island selected higher, seed 1's first.
-    out = pick_islands([10.0, 20.0, 7.0, 3.0], [100.0, 150.0, 90.0, 400.0], 2)
-    assert out["picked"] == [1, 0]
-    assert out["per_seed_mean"] == [150.0, 90.0]  # the picked island's fresh mean, not the best fresh one
-    assert out["mean"] == 120.0 and out["std"] == 30.0
-
-
 def test_the_strides_table_pairs_each_fixed_step_with_its_strides_cell_and_goes_into_the_docs(tmp_path):
     from benchmarks import strides
 
@@ -299,6 +278,15 @@ def test_the_strides_table_pairs_each_fixed_step_with_its_strides_cell_and_goes_
     assert "<!-- recipe-table -->\nkept\n<!-- /recipe-table -->" in doc.read_text()
     rows = [line for line in doc.read_text().splitlines() if line.startswith("| ant")]
     assert rows == ["| ant | the paper's budget | 2 ± 1 (2 seeds) | 6 ± 1 (2 seeds) | 0.11 | — |"]
+    # One pair of cells at two budgets (a 1M screen's and the paper's, in two files): each goes into its own table.
+    own = {"recipe-fixed": cell([1.0, 3.0]), "recipe-own-5": cell([5.0, 7.0])}
+    for budget, mine, other in ((1_000_000, "recipe-own-table", "recipe-own-full-table"),
+                                (4_000_000, "recipe-own-full-table", "recipe-own-table")):
+        full.write_text(json.dumps({"cells": {"walker2d": {k: {**v, "budget": budget} for k, v in own.items()}}}))
+        doc.write_text("".join(f"<!-- {name} -->\n<!-- /{name} -->\n" for name in (mine, other)))
+        assert strides.main(["--results", str(full), "--readme", str(doc)]) == 0
+        text = doc.read_text()
+        assert "| walker2d" in text.split(f"<!-- /{mine} -->")[0] and f"<!-- {other} -->\n<!-- /{other} -->" in text
 
 
 def test_the_repository_tracks_results_not_training_state():

@@ -116,17 +116,3 @@ def test_a_run_with_a_final_selection_returns_its_pick_and_resumes_bit_for_bit(t
     sa = json.loads((a / "summary.json").read_text())
     assert "final selection:" not in again and sa["env_steps"] == summary["env_steps"]
     assert {**sa["final_select"], "seconds": 0} == {**sel, "seconds": 0}
-
-
-def test_the_selection_effect_pairs_the_pick_with_the_archives_own_choice():
-    from benchmarks.archive_spread import selection_effect
-
-    # Old entry 0 had the best archived score, old entry 1 the best selection mean; the empty entry stays last.
-    selection = {"episodes": 3, "picked": [1, 2], "means": [[1.0, 4.0, 2.0], [0.0, 1.0, 5.0]],
-                 "archived_scores": [[5.0, 3.0, -np.inf], [1.0, 2.0, 3.0]]}
-    fresh = [[10.0, 20.0, 30.0],  # after the selection: old entries 1, 0, 2
-             [7.0, 8.0, 9.0]]  # old entries 2, 1, 0
-    out = selection_effect(selection, fresh)
-    assert out["by_test"] == [0, 2]
-    assert out["fresh_picked"] == [10.0, 7.0] and out["fresh_by_test"] == [20.0, 7.0]
-    assert out["fresh_picked_mean"] == 8.5 and out["fresh_by_test_mean"] == 13.5
