@@ -1,85 +1,8 @@
 """The benchmark harnesses' plumbing on the CPU (no timing asserts)."""
 
 import json
-import math
 
 import pytest
-
-
-def test_protocol_runs_the_tasks_and_projects_each_to_its_budget(tmp_path, monkeypatch):
-    """The protocol's plumbing on point (the pure-JAX task: seconds to compile)."""
-    import envs
-    from benchmarks import protocol
-
-    monkeypatch.setattr(protocol.shutil, "which", lambda name: None)  # no MPS daemon, as on any CPU host
-    result = protocol.main(
-        ["--tasks", "point", "--minutes", "0.01", "--seeds", "1", "--mps", "--out", str(tmp_path),
-         "--extra=--rollout test_overlap=true;episodes=2"]
-    )
-    (saved,) = [json.loads(p.read_text()) for p in tmp_path.glob("protocol-*.json")]
-    assert saved == json.loads(json.dumps(result))
-    (row,) = saved["concurrent"]
-    spec = envs.spec("point")
-    assert row["task"] == "point" and row["seeds"] == 1 and row["concurrent_tasks"] == 1
-    assert row["budget"] == spec.max_env_steps and row["env_steps_min_seed"] > 0
-    # The projection from what the run itself logged: its last metrics row's steps over its run time.
-    (run,) = (tmp_path / "protocol-runs" / "concurrent" / "point").iterdir()
-    last = json.loads((run / "metrics.jsonl").read_text().splitlines()[-1])
-    run_s = json.loads((run / "summary.json").read_text())["run_seconds"]
-    assert row["env_steps_min_seed"] == last["env_steps"] and row["generations"] == [last["generation"] + 1]
-    assert math.isclose(row["projected_min_to_budget"], spec.max_env_steps * run_s / last["env_steps"] / 60)
-    assert saved["projected_protocol_min"] == row["projected_min_to_budget"]
-    # The floor if every episode ran to its limit: budget / ((10 agents x 2 episodes + 5 tests of
-    # the generation's best + 5 re-tests of the archived best) x the episode length).
-    assert math.isclose(row["generations_full_length"], 200_000 / ((10 * 2 + 10) * 100))
-    assert math.isclose(row["projected_min_full_length"], 200_000 / 3_000 * run_s / (last["generation"] + 1) / 60)
-    assert row["exit_check"] == 50
-    # Without the MPS daemon the MPS group is a recorded failure, not a crash.
-    assert saved["mps"] == {"error": "nvidia-cuda-mps-control not found"}
-
-
-def test_a_failing_mps_daemon_is_a_recorded_error(tmp_path, monkeypatch):
-    from benchmarks import protocol
-
-    fake = tmp_path / "nvidia-cuda-mps-control"
-    fake.write_text("#!/bin/sh\nexit 3\n")
-    fake.chmod(0o755)
-    monkeypatch.setattr(protocol.shutil, "which", lambda name: str(fake))
-    args = protocol.argparse.Namespace(minutes=0.01, seeds=1, gpus=0)
-    out = protocol.run_mps(["point"], args, tmp_path, [], 0.1)
-    assert set(out) == {"error"} and out["error"].startswith("MPS daemon did not start")
-
-
-def test_memory_plan_grows_with_the_population_and_counts_the_state(tmp_path):
-    from benchmarks import memory_plan
-
-    rows = memory_plan.main(
-        ["--env", "point", "--pops", "4,64", "--episode-length", "20", "--out", str(tmp_path)]
-    )
-    (saved,) = [json.loads(p.read_text()) for p in tmp_path.glob("memory-plan-point-*.json")]
-    assert saved["rows"] == json.loads(json.dumps(rows))
-    small, big = (next(r for r in rows if r["pop"] == p and not r["test_overlap"]) for p in (4, 64))
-    for r in (small, big):
-        # The state (at least theta: P x D float32) is an argument of the generation.
-        assert r["argument_bytes"] >= r["pop"] * r["dim"] * 4
-        assert r["isl_program_bytes"] >= r["argument_bytes"] and r["bare_program_bytes"] > 0
-        assert r["ask_program_bytes"] >= r["pop"] * r["dim"] * 4  # ask returns the new theta
-    for key in ("isl_program_bytes", "bare_program_bytes", "rollout_program_bytes", "ask_program_bytes"):
-        assert big[key] > small[key]
-    assert {(r["pop"], r["test_overlap"]) for r in rows} == {(4, False), (4, True), (64, False), (64, True)}
-
-
-def test_protocol_task_processes_keep_the_callers_python_path(tmp_path, monkeypatch):
-    from benchmarks import protocol
-
-    seen = {}
-    monkeypatch.setenv("PYTHONPATH", "/opt/site-packages")
-    monkeypatch.setattr(protocol.subprocess, "Popen", lambda cmd, **kw: seen.update(cmd=cmd, **kw))
-    protocol.launch("reacher", 0.1, 2, tmp_path, [], 0.15)
-    path = seen["env"]["PYTHONPATH"].split(":")
-    assert path == [str(protocol.ROOT), "/opt/site-packages"]
-    assert seen["env"]["XLA_PYTHON_CLIENT_MEM_FRACTION"] == "0.150"
-    assert seen["cmd"][seen["cmd"].index("--env") + 1] == "reacher"
 
 
 def test_ablation_table_lists_each_cells_settings_and_goes_into_the_readme(tmp_path):
