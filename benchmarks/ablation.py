@@ -38,7 +38,7 @@ from benchmarks.harness import (
     write_between_markers,
 )
 from benchmarks.harness import run_isl_cell as _run_isl_cell
-from isl_jax.presets import retired_used
+from isl_jax.presets import RETIRED, retired_used
 
 # The cells, as data: each a settings change over its base cell (none: the task's entry of the default preset), in
 # the order they were added, grouped with the note of what they asked (benchmarks/cells/ablation.json).
@@ -64,7 +64,9 @@ VARIANTS = load_cells()
 # tell what they gave; they no longer run.
 _ORDER = {name: i for i, name in enumerate(VARIANTS)}  # the order the variants were added, the retired ones too
 RETIRED_VARIANTS = {name: v for name, v in VARIANTS.items() if retired_used(v)}
-VARIANTS = {name: v for name, v in VARIANTS.items() if name not in RETIRED_VARIANTS}
+# The others without the removed settings they name at their off value (they ran without them).
+VARIANTS = {name: {k: x for k, x in v.items() if k not in RETIRED} for name, v in VARIANTS.items()
+            if name not in RETIRED_VARIANTS}
 
 
 def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), overrides=None,

@@ -139,7 +139,7 @@ RECORDED_SETTINGS = (
     "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
     "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
     "final_select", "train_horizon", "beta", "centre_step", "pair_top", "clock", "test_centre",
-    "centre_strides", "stride_test", "pair_starts", "pair_std", "alpha_schedule", "alpha_min", "symmetry",
+    "pair_starts", "pair_std", "alpha_schedule", "alpha_min", "symmetry",
 )
 
 
@@ -150,7 +150,7 @@ def record(folder: Path, summary: dict) -> dict:
         for line in f:
             row = json.loads(line)
             curve.append([row["seed"], row["env_steps"], row["best_test_fitness"]])
-            if "step_multiplier" in row:  # --centre-strides: each seed's last
+            if "step_multiplier" in row:  # the retired --centre-strides: each seed's last
                 multiplier[row["seed"]] = row["step_multiplier"]
     extra = {"step_multiplier": [multiplier[s] for s in sorted(multiplier)]} if multiplier else {}
     return {

@@ -716,11 +716,8 @@ def entry_label(task: str, algo: str = "ISL") -> str:
     if not s.centre_step:
         return algo
     learn, pairs, self_study = s.split
-    rest = learn - (s.centre_strides or 0)
-    styles = ", ".join([f"{s.centre_strides} learners size its step"] * bool(s.centre_strides)
-                       + [f"{rest} learning"] * bool(rest))
     return (f"{algo} + ARS update ({pairs} of {s.pop} agents antithetic pairs about a centre moved by their "
-            f"estimate; {styles}, {self_study} self-study)")
+            f"estimate; {learn} learning, {self_study} self-study)")
 
 
 def _current(rec: dict, quick: bool) -> bool:

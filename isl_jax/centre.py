@@ -1,7 +1,6 @@
 """The centre the styles follow when antithetic imitation pairs estimate its ascent (``centre_step > 0``):
-after each style generation it moves along the pairs' estimate (``pair_estimate``), by a step the
-stride learners size (``centre_strides``: ``strides``, ``stride_agents``); ``pair_groups`` gives each pair
-its start state. ``isl`` composes these
+after each style generation it moves along the pairs' estimate (``pair_estimate``); ``pair_groups`` gives
+each pair its start state. ``isl`` composes these
 into ``ask`` and ``tell``; nothing here runs when ``centre_step`` is 0."""
 
 from __future__ import annotations
@@ -10,20 +9,8 @@ import jax
 import jax.numpy as jnp
 
 from isl_jax import styles
-from isl_jax.config import STRIDE_RANGE, STRIDE_RATE, ConfigError, ISLConfig
+from isl_jax.config import ConfigError, ISLConfig
 from isl_jax.styles import sanitize
-
-
-def strides(cfg: ISLConfig) -> jax.Array:
-    """``centre_strides``'s multiples of the centre's last step, geometric from 1/2 to 2."""
-    return 2.0 ** jnp.linspace(-1.0, 1.0, cfg.centre_strides)
-
-
-def stride_agents(state, cfg: ISLConfig) -> jax.Array:
-    """The learners that test the centre's step size: the last centre plus each stride of its last step (times
-    ``stride_test``)."""
-    last = state.stride[1]
-    return (state.centre - last)[None] + (cfg.stride_test * strides(cfg))[:, None] * last[None]
 
 
 def pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
@@ -46,22 +33,10 @@ def pair_groups(cfg: ISLConfig) -> tuple:
 
 
 def after(state, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig, followed: jax.Array):
-    """``(centre, stride)`` after a generation: the centre the pairs stood about moves along their estimate
-    (``centre_step``, times the stride learners' multiplier with ``centre_strides``); both as they were after
-    a sampling generation, and None where their option is off. ``followed``: whom the styles followed
-    (``isl.followed``)."""
-    centre, stride = state.centre, state.stride
-    if centre is None:
-        return centre, stride
+    """The centre after a generation: the one the pairs stood about moved along their estimate by
+    ``centre_step``; as it was after a sampling generation, and None where ``centre_step`` is 0.
+    ``followed``: whom the styles followed (``isl.followed``)."""
+    if state.centre is None:
+        return None
     paired = state.generation >= cfg.init_generations  # a style generation: its imitators were pairs
-    step = cfg.centre_step * pair_estimate(theta, fitness, cfg)
-    if stride is not None:
-        log_m = stride[0]
-        # The fittest stride of a generation that tested them (after the centre's first move) moves it.
-        k = jnp.argmax(sanitize(fitness[: cfg.centre_strides]))
-        low, high = jnp.log(STRIDE_RANGE[0]), jnp.log(STRIDE_RANGE[1])
-        tuned = jnp.clip(log_m + STRIDE_RATE * jnp.log(strides(cfg)[k]), low, high)
-        log_m = jnp.where(state.generation > cfg.init_generations, tuned, log_m)
-        step = jnp.exp(log_m) * step
-        stride = (jnp.where(paired, log_m, stride[0]), jnp.where(paired, step, stride[1]))
-    return jnp.where(paired, followed + step, centre), stride
+    return jnp.where(paired, followed + cfg.centre_step * pair_estimate(theta, fitness, cfg), state.centre)

@@ -43,7 +43,7 @@ def _without_none(tree):
 
 # State fields removed since checkpoints recorded them (always None there: their options are retired, see
 # ``presets.RETIRED``), as paths in the carry's state dict.
-RETIRED_STATE = (("isl", "direction"),)
+RETIRED_STATE = (("isl", "direction"), ("isl", "stride"))
 
 
 def _none_variants(tree):
@@ -111,7 +111,7 @@ def restore_checkpoint(manager, template):
         try:
             return read(step, tree)
         except Exception as err:  # noqa: BLE001
-            # A checkpoint records each field a run leaves None (e.g. ISLState.stride with its option off) as a
+            # A checkpoint records each field a run leaves None (e.g. ISLState.centre with centre_step 0) as a
             # None entry: one from before such a field existed has no entry for it, and one from before a field was
             # removed (``RETIRED_STATE``) has that one's. Read it with the None entries it has.
             for other in _none_variants(tree):

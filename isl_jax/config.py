@@ -14,9 +14,6 @@ LEARNERS = ("own", "ranked")
 IMITATE_SCHEDULES = ("constant", "alpha")
 IMITATE_NOISES = ("relative", "layer", "absolute")
 PAIR_STDS = ("all", "pairs", "ranks")
-# ``centre_strides``: how far one generation's fittest stride moves the log step multiplier, and its bounds.
-STRIDE_RATE = 0.25
-STRIDE_RANGE = (1 / 8, 8.0)
 
 
 class ConfigError(ValueError):
@@ -101,35 +98,6 @@ class ISLConfig:
     # differences), which leaves out how the pairs' start states differ (``Settings.pair_starts``): the step
     # is then the same whether the pairs share one start state or each meets its own.
     pair_std: str = "all"
-    # With ``centre_step``: the first ``centre_strides`` learners are the learning style's test of the
-    # centre's step size. In each style generation after the first, learner k stands at the last centre plus
-    # ``s_k`` times the centre's last step (``s_k`` spaced geometrically from 1/2 to 2; stride 1 is the centre
-    # itself), on one start state; the log of the step's multiplier then moves by ``STRIDE_RATE * log s_k`` of
-    # the fittest of them (kept within ``STRIDE_RANGE``), and the centre's next move is ``centre_step`` times
-    # the multiplier times the estimate. Kept in ``ISLState.stride``. 0: off (a fixed step).
-    centre_strides: int = 0
-    # With ``centre_strides``: the learners test ``s_k * stride_test`` times the centre's last step, so that
-    # where the test's fittest stride is 1 the centre steps 1/stride_test times as far as the step the
-    # test found fittest for one generation (1: as far).
-    stride_test: float = 1.0
-
-    def _check_strides(self, n_learn: int):
-        """``centre_strides`` and ``stride_test``: what they are, and what they need."""
-        strides = self.centre_strides
-        if isinstance(strides, bool) or not isinstance(strides, int) or strides < 0 or strides == 1:
-            raise ConfigError(f"centre_strides must be 0 or an int >= 2 (strides from 1/2 to 2), got {strides!r}")
-        if strides and not self.centre_step:
-            raise ConfigError("centre_strides sizes the step of the centre that centre_step moves: it needs "
-                              "centre_step > 0")
-        if not isinstance(self.stride_test, (int, float)) or isinstance(self.stride_test, bool) or not (
-                math.isfinite(self.stride_test) and self.stride_test > 0):
-            raise ConfigError(f"stride_test must be a finite number > 0, got {self.stride_test!r}")
-        if self.stride_test != 1 and not strides:
-            raise ConfigError("stride_test scales the strides the stride learners test: it needs centre_strides")
-        if strides > n_learn:
-            raise ConfigError(f"centre_strides {strides} tests strides with learners: it needs as many learners, "
-                              f"the split has {n_learn}")
-
     def __post_init__(self):
         counts = self._split_counts()
         object.__setattr__(self, "split", counts)
@@ -186,7 +154,6 @@ class ISLConfig:
             raise ConfigError(f"pair_std must be one of {', '.join(PAIR_STDS)}, got {self.pair_std!r}")
         if self.test_centre and not self.centre_step:
             raise ConfigError("test_centre tests the centre that centre_step moves: it needs centre_step > 0")
-        self._check_strides(counts[0])
         if self.test_centre and self.test_overlap:
             raise ConfigError("test_centre tests this generation's centre: it does not work with test_overlap")
         if self.paired_tests and self.test_overlap:

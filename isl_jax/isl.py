@@ -65,8 +65,6 @@ class ISLState:
     # With ``cfg.centre_step``: the agent the styles follow ``[D]`` (see ``followed``); None otherwise (no leaf,
     # so a state without it has the tree it always had).
     centre: jax.Array | None = None
-    # With ``cfg.centre_strides``: ``(log step multiplier, the centre's last step [D])``; None otherwise.
-    stride: tuple | None = None
 
 
 def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
@@ -97,7 +95,6 @@ def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
         has_pending=jnp.zeros((), bool),
         layer_sizes=layer_sizes,
         centre=jnp.zeros((dim,)) if cfg.centre_step else None,
-        stride=(jnp.zeros(()), jnp.zeros((dim,))) if cfg.centre_strides else None,
     )
 
 
@@ -156,10 +153,6 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     # re-seed it with the imitation rule instead.
     is_best = jnp.all(learners == best, axis=1, keepdims=True)
     learned = jnp.where(is_best, imitate(k_reseed, best, n_learn), learned)
-    if cfg.centre_strides:  # after the centre's first move
-        n = cfg.centre_strides
-        learned = learned.at[:n].set(
-            jnp.where(state.generation > cfg.init_generations, centre.stride_agents(state, cfg), learned[:n]))
     new = jnp.concatenate(
         [
             learned,
@@ -176,7 +169,7 @@ def test_agent(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLCo
     fittest = theta[jnp.argmax(sanitize(fitness))]
     if not cfg.test_centre:
         return fittest
-    moved, _ = centre.after(state, theta, fitness, cfg, followed(state, cfg))
+    moved = centre.after(state, theta, fitness, cfg, followed(state, cfg))
     return jnp.where(state.generation >= cfg.init_generations, moved, fittest)
 
 
@@ -303,12 +296,8 @@ def tell(
         "best_style": best_style(index, state.generation, cfg),
         "nan_count": jnp.sum(~finite).astype(jnp.int32),
     }
-    moved, stride = centre.after(state, theta, fitness, cfg, followed(state, cfg))
-    if stride is not None:
-        metrics["step_multiplier"] = jnp.exp(stride[0])
     new_state = state.replace(
-        centre=moved,
-        stride=stride,
+        centre=centre.after(state, theta, fitness, cfg, followed(state, cfg)),
         theta=theta,
         fitness=fitness,
         archive=archive,

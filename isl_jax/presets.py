@@ -58,15 +58,14 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0, "paired_shift": True, "final_select": 0, "train_horizon": 0,
                        "centre_step": 0.0, "pair_top": 0, "clock": (), "test_centre": False,
-                       "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2", "symmetry": "none",
-                       "centre_strides": 0, "stride_test": 1.0}
+                       "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2", "symmetry": "none"}
 
 # Settings removed (studies no entry kept; docs/ablation.md and docs/locomotion.md keep what they gave), with
 # the value that left them off: a run folder that saved one at that value loads without it.
 RETIRED = {"centre_follows": "none", "leaders": 1, "pair_step": 0.0, "pair_agents": 1, "pair_momentum": 0.0,
            "pair_starts_share": 1.0, "pair_std_late": "", "pair_std_from": 0.0, "pair_drop_early": 0,
            "fall_penalty": 0.0, "reward_shift_end": None, "train_horizon_end": 0, "train_horizon_from": 0.0,
-           "action_std": 0.0}
+           "action_std": 0.0, "centre_strides": 0, "stride_test": 1.0}
 
 
 # Other ways saved settings wrote a removed setting's off value: ``--centre-follows``'s first run folders wrote false.

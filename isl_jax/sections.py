@@ -101,18 +101,6 @@ class Search:
         "the archive instead of the generation's fittest by training fitness (true/false; unset: false, the "
         "paper's, unless the task's entry sets it)", kind="bool"
     )
-    centre_strides: int = _field(
-        BASE["centre_strides"],
-        "with centre_step: the first N learners test strides of 1/2 to 2 times the centre's last step (one "
-        "start state), and the fittest of them sizes its next steps (the log multiplier moves by 0.25 x its log "
-        "stride); 0: a fixed step (unset: the preset's, 0)", kind="int",
-    )
-    stride_test: float = _field(
-        BASE["stride_test"],
-        "with centre_strides: the learners test strides of X times the centre's last step, so that the "
-        "centre steps 1/X times as far as the stride the one-generation test finds fittest (unset: 1)",
-        kind="float",
-    )
     pair_starts: bool = _field(
         BASE["pair_starts"], "with centre_step and common keys: each antithetic imitation pair meets a start "
         "state of its own (its two agents the same one) instead of one start state for the whole generation "

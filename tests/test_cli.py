@@ -407,8 +407,7 @@ BAD_INPUT = [
     (["--search", "centre_step=1"],
      "centre_step draws the imitators in pairs: their count must be even and >= 2, got 3"),
     (["--search", "pair_top=1"], "pair_top picks among the imitation pairs: it needs centre_step > 0"),
-    (["--search", "centre_strides=3"], "centre_strides sizes the step of the centre that centre_step moves"),
-    (["--search", "centre_step=1;centre_strides=4", "--split", "3,6,1"], "centre_strides 4 tests strides with"),
+    (["--search", "centre_strides=3"], "--search: unknown setting 'centre_strides'"),  # retired
     (["--search", "centre_step=1", "--split", "4,4,2", "--search", "pair_top=3"],
      "pair_top (3) must be <= the pairs' count (2)"),
     (["--search", "init_generations=0"], "init_generations must be a positive integer"),

@@ -65,23 +65,21 @@ def test_recipe_is_one_configuration_for_every_task():
         assert [getattr(s, k) for k in shared] == [getattr(resolved[0], k) for k in shared], s.env
     ant = resolved[tasks.index("ant")]
     assert (ant.clock, ant.symmetry) == ((10,), "glide")
-    assert (resolved[0].split, resolved[0].centre_strides, resolved[0].hidden) == ((1, 80, 1), 0, ())
+    assert (resolved[0].split, resolved[0].centre_step, resolved[0].hidden) == ((1, 80, 1), 1.0, ())
     assert "reward_shift" not in PRESETS["recipe"] and "train_horizon" not in PRESETS["recipe"]
 
 
 def test_recipe_rules_fill_only_what_is_unset():
-    s = Settings(env="ant", preset="recipe", reward_shift=0.5, train_horizon=100, centre_strides=5,
-                 split=(5, 76, 1))
-    assert (s.reward_shift, s.train_horizon, s.centre_strides) == (0.5, 100, 5)
+    s = Settings(env="ant", preset="recipe", reward_shift=0.5, train_horizon=100, split=(5, 76, 1))
+    assert (s.reward_shift, s.train_horizon, s.split) == (0.5, 100, (5, 76, 1))
     assert Settings(env="ant", preset="recipe", episode_length=200).train_horizon == 0
-    assert Settings(env="hopper").centre_strides == 0  # the other presets: a fixed step
     with pytest.raises(SettingsError, match="train_horizon 300 is longer"):
         Settings(env="ant", preset="recipe", episode_length=200, train_horizon=300)
 
 
 def test_recipe_runs_with_its_isl_config():
     cfg = Settings(env="hopper", preset="recipe").isl_config()
-    assert (cfg.pop_size, cfg.split, cfg.centre_step, cfg.centre_strides, cfg.pair_top) == (82, (1, 80, 1), 1.0, 0, 0)
+    assert (cfg.pop_size, cfg.split, cfg.centre_step, cfg.pair_top) == (82, (1, 80, 1), 1.0, 0)
     assert envs.spec("hopper").max_env_steps - cfg.train_env_steps == 10 * 20 * 1000  # the final selection's
 
 

@@ -477,48 +477,7 @@ def test_test_centre_archives_the_centre_after_its_move():
         assert holds(plain, plain.theta[int(jnp.argmax(plain.fitness))]) and not holds(plain, plain.centre)
 
 
-@pytest.mark.parametrize("test", [1.0, 0.5])
-def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_next(test):
-    """With centre_strides the first learners stand at the last centre plus 1/2 .. 2 times its last step (stride 1
-    is the centre itself), times stride_test, and the log multiplier of the next step moves by STRIDE_RATE x the
-    fittest one's log stride; the sampling and first style generations leave the multiplier at 1."""
-    from isl_jax.config import STRIDE_RATE
-
-    cfg = _cfg(pop_size=12, split=(4, 6, 2), centre_step=0.7, centre_strides=3, imitate_noise="absolute",
-               imitate_low=-0.1, imitate_high=0.1, p_full=1.0, clip=100.0, stride_test=test)
-    step = jax.jit(isl.step, static_argnums=(2, 3))
-    off = cfg.replace(centre_strides=0, stride_test=1.0)
-    assert isl.init(jax.random.key(0), D, off).stride is None  # none when off
-    np.testing.assert_allclose(centre.strides(cfg), [0.5, 1.0, 2.0])
-    state = isl.init(jax.random.key(0), D, cfg)
-    for key in (1, 2):  # sampling, then the centre's first move (from the leader)
-        followed = isl.followed(state, cfg)
-        state, metrics = step(jax.random.key(key), state, sphere, cfg)
-        assert float(metrics["step_multiplier"]) == 1.0
-    np.testing.assert_allclose(state.stride[1], state.centre - followed, rtol=1e-5, atol=1e-6)
-    seen = set()
-    for key in range(3, 30):
-        last_centre, last_step, log_m = state.centre - state.stride[1], state.stride[1], float(state.stride[0])
-        followed = isl.followed(state, cfg)
-        state, metrics = step(jax.random.key(key), state, sphere, cfg)
-        np.testing.assert_allclose(state.theta[:3], last_centre + test * jnp.array([0.5, 1.0, 2.0])[:, None]
-                                   * last_step, rtol=1e-5, atol=1e-5)
-        if test == 1:  # stride 1: the centre itself
-            np.testing.assert_allclose(state.theta[1], followed, rtol=1e-5, atol=1e-5)
-        k = int(jnp.argmax(state.fitness[:3]))
-        seen.add(k)
-        expected = log_m + STRIDE_RATE * np.log([0.5, 1.0, 2.0][k])
-        assert float(state.stride[0]) == pytest.approx(expected, abs=1e-5)
-        assert float(metrics["step_multiplier"]) == pytest.approx(np.exp(expected), rel=1e-5)
-        estimate = isl.styles.pair_direction(state.theta[4:10], state.fitness[4:10], top=0)
-        np.testing.assert_allclose(state.centre, followed + np.exp(expected) * 0.7 * estimate, rtol=1e-4, atol=1e-5)
-    assert len(seen) >= 2  # the multiplier moved both ways or held
-
-
 @pytest.mark.parametrize(("kw", "match"), [
-    ({"centre_strides": 3}, "centre_strides sizes the step of the centre that centre_step moves"),
-    ({"centre_step": 1.0, "split": (4, 4, 2), "centre_strides": 1}, "centre_strides must be 0 or an int >= 2"),
-    ({"centre_step": 1.0, "split": (4, 4, 2), "centre_strides": 5}, "centre_strides 5 tests strides with learners"),
     ({"centre_step": -1.0}, "centre_step must be a finite number >= 0"),
     ({"centre_step": float("inf")}, "centre_step must be a finite number >= 0"),
     ({"centre_step": 1.0}, "centre_step draws the imitators in pairs: their count must be even"),
@@ -529,8 +488,6 @@ def test_centre_strides_learners_test_the_last_step_and_the_fittest_sizes_the_ne
     ({"centre_step": 1.0, "split": (4, 4, 2), "test_centre": True, "test_overlap": True},
      "test_centre tests this generation's centre: it does not work with test_overlap"),
     ({"test_centre": 1}, "test_centre must be True or False"),
-    ({"stride_test": 0.5}, "stride_test scales the strides the stride learners test: it needs centre_strides"),
-    ({"centre_step": 1.0, "split": (4, 4, 2), "centre_strides": 2, "stride_test": 0.0}, "stride_test must be a finite"),
 ])
 def test_centre_step_config_errors(kw, match):
     with pytest.raises(isl.ConfigError, match=match):

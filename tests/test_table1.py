@@ -425,7 +425,7 @@ def test_ars_plus_is_ars_with_the_extras_of_the_recipe(tmp_path, monkeypatch):
     from isl_jax import presets, rollout
 
     entry = {"clock": (10,), "reward_shift": 0.5, "train_horizon": 30, "centre_step": 1.0, "pop": 10,
-             "split": (1, 8, 1), "centre_strides": 0, "pair_starts": True, "final_select": 2, "archive_size": 3}
+             "split": (1, 8, 1), "pair_starts": True, "final_select": 2, "archive_size": 3}
     monkeypatch.setitem(presets.ENV_PRESETS["recipe"], "point", entry)
     env, rcfg, policy, *_, pop = table1._pop_setup("point", "ARS+", 2000, 1, True)
     assert pop == 4 and rcfg.reward_shift == 0.5 and rcfg.train_horizon == 30 and rcfg.hidden == ()

@@ -220,17 +220,17 @@ def test_a_checkpoint_with_int32_step_counts_still_resumes(tmp_path):
 
 
 def test_a_checkpoint_from_before_an_optional_state_field_still_resumes(tmp_path):
-    """ISLState fields that are None unless their option is on (centre, stride) have no key in a checkpoint
+    """ISLState fields that are None unless their option is on (the centre) have no key in a checkpoint
     written before they existed; it still restores, and a run with them on restores them."""
     trainer = _trainer(toy.ToyEnv())
     carry, _ = jax.jit(trainer.chunk)(trainer.init(train.seed_keys(2, 2)))
-    assert carry.isl.stride is None and carry.isl.centre is None
+    assert carry.isl.centre is None
     manager = checkpoints.checkpoint_manager(tmp_path / "old")
     # no such keys:
     checkpoints.save_checkpoint(manager, 1, checkpoints._without_none(carry), {"chunk": 1, "elapsed": 0.0})
     restored, _, damaged = checkpoints.restore_checkpoint(manager, carry)
     manager.close()
-    assert damaged == [] and restored.isl.stride is None and restored.isl.centre is None
+    assert damaged == [] and restored.isl.centre is None
     jax.tree.map(np.testing.assert_array_equal, restored, carry)
     on = carry.replace(isl=carry.isl.replace(centre=jnp.arange(3.0)))
     manager = checkpoints.checkpoint_manager(tmp_path / "on")
@@ -238,15 +238,15 @@ def test_a_checkpoint_from_before_an_optional_state_field_still_resumes(tmp_path
     restored, _, _ = checkpoints.restore_checkpoint(manager, on)
     manager.close()
     np.testing.assert_array_equal(restored.isl.centre, np.arange(3.0))
-    # One from before a field was added and after one was removed (checkpoints.RETIRED_STATE): it recorded the removed
-    # field's None and the centre's, and has no entry for the stride.
+    # One from before a field was added and after two were removed (checkpoints.RETIRED_STATE): it recorded the
+    # removed fields' None (the pairs' direction, the stride learners' stride) and the centre's.
     old = checkpoints._without_none(carry)
-    old["isl"] = {**old["isl"], "direction": None, "centre": None}
+    old["isl"] = {**old["isl"], "direction": None, "stride": None, "centre": None}
     manager = checkpoints.checkpoint_manager(tmp_path / "older")
     checkpoints.save_checkpoint(manager, 1, old, {"chunk": 1, "elapsed": 0.0})
     restored, _, damaged = checkpoints.restore_checkpoint(manager, carry)
     manager.close()
-    assert damaged == [] and restored.isl.stride is None and restored.isl.centre is None
+    assert damaged == [] and restored.isl.centre is None
     jax.tree.map(np.testing.assert_array_equal, restored, carry)
 
 

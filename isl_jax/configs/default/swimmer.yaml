@@ -13,8 +13,6 @@ test_centre: false            # with centre_step: each generation tests the cent
 pair_starts: false            # with centre_step and common keys: each antithetic imitation pair meets a start state of its own
 pair_std: "all"               # the fitness spread the pairs' estimate is divided by: all
 alpha_schedule: "cos_p2"      # Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2
-centre_strides: 0             # with centre_step: the first N learners test strides of 1/2 to 2 times the centre's last step
-stride_test: 1.0              # with centre_strides: the learners test strides of X times the centre's last step, so that the ...
 param: "plain"                # theta -> weights: plain (w = theta, the paper) or fan_in (w = gain * theta / sqrt(fan_in))
 hidden_gain: 1.0              # fan_in: gain of the hidden layers
 output_gain: 1.0              # fan_in: gain of the output heads
