@@ -199,9 +199,9 @@ def test_rows_are_named_for_what_ran():
     assert label.startswith("ISL + ARS update (80 of 82 agents antithetic pairs")
     assert "1 learning, 1 self-study" in label
     assert table1.entry_label("hopper", "ISL (paper)") == "ISL (paper)"
-    assert table1.entry_label("ant", "ISL (recipe)") == ("ISL (recipe) + ARS update (76 of 82 agents antithetic pairs "
-                                                         "about a centre moved by their estimate; 5 learners size its "
-                                                         "step, 1 self-study)")
+    assert table1.entry_label("ant", "ISL (recipe)") == ("ISL (recipe) + ARS update (80 of 82 agents antithetic pairs "
+                                                         "about a centre moved by their estimate; 1 learning, "
+                                                         "1 self-study)")
 
 
 def _wanted_settings(task: str, algo: str) -> dict:
