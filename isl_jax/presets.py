@@ -73,6 +73,7 @@ RETIRED_OFF_TOO = {"centre_follows": False}
 
 
 def retired_used(data: dict) -> list[str]:
-    """The removed settings (``RETIRED``) that saved settings ``data`` set to anything but off."""
-    return sorted(k for k, off in RETIRED.items()
-                  if k in data and data[k] != off and not (k in RETIRED_OFF_TOO and data[k] is RETIRED_OFF_TOO[k]))
+    """The removed settings (``RETIRED``) that saved settings ``data`` set to anything but off (None: a record of a
+    run folder made before the setting existed, so off)."""
+    return sorted(k for k, off in RETIRED.items() if data.get(k) is not None and data[k] != off
+                  and not (k in RETIRED_OFF_TOO and data[k] is RETIRED_OFF_TOO[k]))

@@ -303,6 +303,7 @@ def test_a_run_folder_with_a_removed_setting_loads_where_it_was_off_and_is_refus
     from isl_jax.presets import retired_used
 
     assert retired_used({"centre_follows": False}) == []  # so Table 1 counts such a seed's record as off
+    assert retired_used({"centre_strides": None}) == []  # a record from before the setting existed
     assert retired_used({"centre_follows": True, "pair_step": 0.0}) == ["centre_follows"]
     for used in (True, "fittest", "leader"):
         with pytest.raises(SettingsError, match="this run folder used centre_follows, removed since"):
