@@ -897,26 +897,32 @@ def comparison(results: dict, tasks=TASKS, quick: bool = False) -> str:
     return "\n".join(lines) + "\n"
 
 
-def summary(results: dict, tasks=TASKS, quick: bool = False) -> str:
-    """README's short results table: per task the entry that ran (named for what it is), its fresh evaluation
-    on the report seeds with its interval and reward terms, and the test against the best other column."""
+SUMMARY_COLUMNS = ("ISL", "ISL (recipe)")  # README's rows: each task's entry, and the one recipe for every task
+
+
+def summary(results: dict, tasks=TASKS, quick: bool = False, columns=SUMMARY_COLUMNS) -> str:
+    """README's short results table: per task and ISL-family column the entry that ran (named for what it is), its
+    fresh evaluation on the report seeds with its interval and reward terms, and the test against the best other
+    column."""
     lines = ["| task | entry that ran | fresh eval. (report seeds) [95% interval] | what the return is made of "
              "| best other column | Welch p |", "|---|---|---|---|---|---|"]
     for task in tasks:
         cells = results.get("cells", {}).get(task, {})
-        isl = cells.get("ISL")
-        if isl is None:
-            lines.append(f"| {task} | {entry_label(task) if not quick else 'ISL'} | not run yet | — | — | — |")
-            continue
-        fe = isl["final_eval"]
-        terms = ", ".join(f"{k.removeprefix('reward_')} {v['mean']:,.0f}" for k, v in fe.get("terms", {}).items())
-        if "length" in fe:
-            terms = f"{terms}; {fe['length']['mean']:.0f} steps" if terms else f"{fe['length']['mean']:.0f} steps"
-        other = best_other(cells, "ISL")
-        p = (welch(fe["per_seed_mean"], cells[other]["final_eval"]["per_seed_mean"]) if other else None)
-        other_text = "—" if other is None else f"{other} {cells[other]['final_eval']['mean']:,.1f}"
-        lines.append(f"| {task} | {entry_label(task) if not quick else 'ISL'} | {_cell_text(isl, False)} | "
-                     f"{terms or '—'} | {other_text} | {_fmt(p, 3)} |")
+        for algo in columns:
+            label = algo if quick else entry_label(task, algo)
+            cell = cells.get(algo)
+            if cell is None:
+                lines.append(f"| {task} | {label} | not run yet | — | — | — |")
+                continue
+            fe = cell["final_eval"]
+            terms = ", ".join(f"{k.removeprefix('reward_')} {v['mean']:,.0f}" for k, v in fe.get("terms", {}).items())
+            if "length" in fe:
+                terms = f"{terms}; {fe['length']['mean']:.0f} steps" if terms else f"{fe['length']['mean']:.0f} steps"
+            other = best_other(cells, algo)
+            p = (welch(fe["per_seed_mean"], cells[other]["final_eval"]["per_seed_mean"]) if other else None)
+            other_text = "—" if other is None else f"{other} {cells[other]['final_eval']['mean']:,.1f}"
+            lines.append(f"| {task} | {label} | {_cell_text(cell, False)} | {terms or '—'} | {other_text} | "
+                         f"{_fmt(p, 3)} |")
     return "\n".join(lines) + "\n"
 
 

@@ -143,6 +143,18 @@ def test_a_cell_has_the_sample_std_the_interval_and_welchs_test():
     assert "**100.4 ± 0.5**" in text and "**3.0" not in text
 
 
+def test_readmes_summary_has_a_row_per_task_and_isl_column_against_the_best_other():
+    """README's results table: each task's entry and the recipe, one row each (a column not run says so), with its
+    cell, its reward terms and Welch's test against the best column outside the ISL family."""
+    recipe = table1.cell_of([_rec("ISL (recipe)", s, 3.0 + s % 2) for s in R])
+    cells = {"ISL (recipe)": recipe, "PPO": table1.cell_of([_rec("PPO", s, 100.0 + s % 2) for s in R]),
+             "SAC": table1.cell_of([_rec("SAC", s, 1.0) for s in R])}
+    rows = table1.summary({"cells": {"reacher": cells}}, ["reacher"], quick=True).splitlines()[2:]
+    assert rows[0] == "| reacher | ISL | not run yet | — | — | — |"
+    assert rows[1].startswith("| reacher | ISL (recipe) | 3.4 ± 0.5 [") and "| PPO 100.4 | 0.000 |" in rows[1]
+    assert "a 2, b 1; 50 steps" in rows[1] and len(rows) == 2
+
+
 def test_a_cell_short_of_its_budget_or_seeds_says_so():
     short = table1.cell_of([_rec("SAC", s, 1.0, steps=500_000) for s in R[:3]])
     assert not table1.full(short)
