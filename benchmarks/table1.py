@@ -800,9 +800,14 @@ def cell_of(recs: list[dict]) -> dict:
 
 def steps_due(algo: str, task: str, budget: int) -> int:
     """The env steps a cell at ``budget`` is due: the budget, except PPO's, which is as many as brax's schedule
-    fits into it (whole training steps of its batch, ``ppo_schedule``)."""
+    fits into it (whole training steps of its batch, ``ppo_schedule``), and an ISL column's with a final
+    selection, whose training is due the budget less the selection's reserve (every selection episode at the
+    episode limit; one that ends early spends less of it)."""
     if algo == "PPO":
         return ppo_schedule(budget, ppo_hparams(task))[0]
+    if algo in ISL_COLUMNS and task in TASKS:
+        reserve = _column_settings(task, algo).final_select_steps()
+        return budget - reserve if reserve < budget else budget
     return budget
 
 

@@ -143,6 +143,16 @@ def test_a_cell_has_the_sample_std_the_interval_and_welchs_test():
     assert "**100.4 ± 0.5**" in text and "**3.0" not in text
 
 
+def test_an_isl_cells_final_selection_reserve_is_not_counted_as_steps_it_is_due():
+    """An ISL column with a final selection keeps archive x episodes x episode limit steps out of training for it;
+    a selection whose episodes end early spends less, and the cell is still at its budget."""
+    reserve = table1._column_settings("walker2d", "ISL (recipe)").final_select_steps()
+    assert reserve == 10 * 20 * 1000
+    assert table1.steps_due("ISL (recipe)", "walker2d", 4_000_000) == 4_000_000 - reserve
+    assert table1.steps_due("ISL (paper)", "walker2d", 4_000_000) == 4_000_000  # no selection
+    assert table1.steps_due("ARS", "walker2d", 4_000_000) == 4_000_000
+
+
 def test_readmes_summary_has_a_row_per_task_and_isl_column_against_the_best_other():
     """README's results table: each task's entry and the recipe, one row each (a column not run says so), with its
     cell, its reward terms and Welch's test against the best column outside the ISL family."""
