@@ -145,14 +145,11 @@ RECORDED_SETTINGS = (
 
 def record(folder: Path, summary: dict) -> dict:
     config = json.loads((folder / "config.json").read_text())
-    curve, multiplier = [], {}
+    curve = []
     with (folder / "metrics.jsonl").open() as f:
         for line in f:
             row = json.loads(line)
             curve.append([row["seed"], row["env_steps"], row["best_test_fitness"]])
-            if "step_multiplier" in row:  # the retired --centre-strides: each seed's last
-                multiplier[row["seed"]] = row["step_multiplier"]
-    extra = {"step_multiplier": [multiplier[s] for s in sorted(multiplier)]} if multiplier else {}
     return {
         "algo": "ISL",
         "settings": {k: config["settings"].get(k) for k in RECORDED_SETTINGS},
@@ -167,7 +164,6 @@ def record(folder: Path, summary: dict) -> dict:
         "run_folder": folder.name,
         "complete": summary["stopped"] == "budget",
         "archived_curve": _thin(curve),
-        **extra,
     }
 
 

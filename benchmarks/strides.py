@@ -97,7 +97,7 @@ def table(results: dict, rows=ROWS, label: str = "centre step", columns=("fixed"
              "|---|---|---|---|---|---|"]
     for task, step, fixed, strided in rows:
         a, b = cells.get(task, {}).get(fixed), cells.get(task, {}).get(strided)
-        if a is None or b is None or _short(a) not in (None, BUDGET_OF.get(step, _short(a))):
+        if a is None or b is None or step in BUDGET_OF and _short(a) not in (None, BUDGET_OF[step]):
             continue  # a cell missing, or of another budget than the row names (a cell recording none: any)
         x, y = a["final_eval"]["per_seed_mean"], b["final_eval"]["per_seed_mean"]
         mult = ", ".join(f"{m:.2f}" for m in b.get("step_multiplier", [])) or "—"

@@ -15,7 +15,7 @@ import numpy as np
 from isl_jax.config import ConfigError
 from isl_jax.presets import ENV_PRESETS, PRESETS, RECIPE_RULES
 from isl_jax.sections import SECTION_OF, SECTIONS, section_values
-from isl_jax.settings import FIELDS, Settings, SettingsError
+from isl_jax.settings import FIELDS, Settings, SettingsError, check_env
 from isl_jax.values import kind, load_file, parse_int
 
 EXIT_USAGE = 2
@@ -148,13 +148,6 @@ def settings_from_args(ns: dict, base: dict | None = None) -> Settings:
         for text in ns.get(section, ()):
             values.update(section_values(section, text))
     return Settings.from_dict(values)
-
-
-def check_env(name: str):
-    import envs
-
-    if name not in envs.names():
-        raise SettingsError(f"unknown env {name!r}; valid: {', '.join(envs.names())}")
 
 
 def main(argv=None) -> int:

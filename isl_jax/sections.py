@@ -16,7 +16,8 @@ from isl_jax.values import SettingsError, positive
 BASE = PRESETS["default"]  # the default preset's values: each setting's default where a preset fills it
 
 
-def _field(default, help: str, **meta):
+def setting(default, help: str, **meta):
+    """A settings field: its default and its one-line help (``--help`` is made from it), ``meta`` its kind."""
     return dataclasses.field(default=default, metadata={"help": help, **meta})
 
 
@@ -37,76 +38,76 @@ def _finite(owner, *names):
 class Search:
     """The optimiser's styles (Eqs. 5-11), its archive and tests, and the centre its antithetic pairs move."""
 
-    alpha_min: float = _field(0.01, "smallest Levy step size (Eq. 10)")
-    alpha_schedule: str = _field(
+    alpha_min: float = setting(0.01, "smallest Levy step size (Eq. 10)")
+    alpha_schedule: str = setting(
         BASE["alpha_schedule"],
         "Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2 (unset: cos_p2 unless the task's entry "
         "sets it)", kind="str"
     )
-    clip: float = _field(BASE["clip"], "clamp factor on best's per-layer bounds", kind="float")
-    p_full: float = _field(
+    clip: float = setting(BASE["clip"], "clamp factor on best's per-layer bounds", kind="float")
+    p_full: float = setting(
         BASE["p_full"], "imitation: probability of perturbing every parameter", kind="float"
     )
-    beta: float = _field(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
-    init_generations: int = _field(
+    beta: float = setting(1.5, "Levy index of the learning style (Eq. 5-6), in (0, 2)")
+    init_generations: int = setting(
         1, "generations of initial sampling (Alg. 1's sampling_num): every agent drawn afresh before the styles start"
     )
-    imitate_low: float = _field(BASE["imitate_low"], "imitation range a of U(a, b) (Eq. 11)", kind="float")
-    imitate_high: float = _field(BASE["imitate_high"], "imitation range b of U(a, b) (Eq. 11)", kind="float")
-    imitate_schedule: str = _field(
+    imitate_low: float = setting(BASE["imitate_low"], "imitation range a of U(a, b) (Eq. 11)", kind="float")
+    imitate_high: float = setting(BASE["imitate_high"], "imitation range b of U(a, b) (Eq. 11)", kind="float")
+    imitate_schedule: str = setting(
         BASE["imitate_schedule"],
         "imitation range over the run: constant (the paper) or alpha (U(a, b) scaled by alpha(t)/alpha_max)",
         kind="str",
     )
-    imitate_noise: str = _field(
+    imitate_noise: str = setting(
         BASE["imitate_noise"],
         "imitation change: relative (best * (1 + U(a, b)), the paper), layer (best + U(a, b) * the RMS "
         "of best's layer: elements may change sign) or absolute (best + U(a, b))", kind="str",
     )
-    learners: str = _field(
+    learners: str = setting(
         BASE["learners"],
         "the agents the learning style moves: own (each its own vector) or ranked (the last generation's fittest)",
         kind="str",
     )
-    archive_size: int = _field(BASE["archive_size"], "agents kept in the archive R (top-k by test return)", kind="int")
-    retest: bool = _field(
+    archive_size: int = setting(BASE["archive_size"], "agents kept in the archive R (top-k by test return)", kind="int")
+    retest: bool = setting(
         BASE["retest"],
         "re-test the archived best every generation; score it by all its tests (true/false)", kind="bool"
     )
-    paired_tests: bool = _field(
+    paired_tests: bool = setting(
         BASE["paired_tests"],
         "with retest: the generation's best and the archived best are tested on the same start states, "
         "the newcomer scored by the best's score plus their paired difference (true/false; unset, false with "
         "test_overlap or retest false)", kind="bool"
     )
-    paired_shift: bool = _field(
+    paired_shift: bool = setting(
         BASE["paired_shift"],
         "with paired_tests: a re-test moves every archive entry's score with the best's (true) or only the "
         "best's own (false)", kind="bool"
     )
-    centre_step: float = _field(
+    centre_step: float = setting(
         BASE["centre_step"],
         "the styles follow a centre that moves, after every generation, by this x the direction its "
         "antithetic imitation pairs measured (ARS's update) "
         "instead of jumping to the archive's best; it starts at the archive's best; 0: off (the paper); needs "
         "an even imitation count", kind="float",
     )
-    pair_top: int = _field(
+    pair_top: int = setting(
         BASE["pair_top"], "with centre_step: only the N pairs with the highest max(f+, f-) enter the "
         "estimate (ARS's top directions); 0: all", kind="int",
     )
-    test_centre: bool = _field(
+    test_centre: bool = setting(
         BASE["test_centre"],
         "with centre_step: each generation tests the centre after its move (the policy ARS returns) for "
         "the archive instead of the generation's fittest by training fitness (true/false; unset: false, the "
         "paper's, unless the task's entry sets it)", kind="bool"
     )
-    pair_starts: bool = _field(
+    pair_starts: bool = setting(
         BASE["pair_starts"], "with centre_step and common keys: each antithetic imitation pair meets a start "
         "state of its own (its two agents the same one) instead of one start state for the whole generation "
         "(true/false; unset: false)", kind="bool"
     )
-    pair_std: str = _field(
+    pair_std: str = setting(
         BASE["pair_std"],
         "the fitness spread the pairs' estimate is divided by: all (the std of every pair's two fitnesses, "
         "ARS's), pairs (their std about each pair's own mean, which leaves out how the pairs' start states "
@@ -130,27 +131,27 @@ class Search:
 class Policy:
     """The policy's parametrisation, training noise, symmetry and inputs."""
 
-    param: str = _field(
+    param: str = setting(
         BASE["param"],
         "theta -> weights: plain (w = theta, the paper) or fan_in (w = gain * theta / sqrt(fan_in))", kind="str"
     )
-    hidden_gain: float = _field(BASE["hidden_gain"], "fan_in: gain of the hidden layers", kind="float")
-    output_gain: float = _field(BASE["output_gain"], "fan_in: gain of the output heads", kind="float")
-    init_scale: float = _field(BASE["init_scale"], "std of the initial N(0, s^2) sampling of theta", kind="float")
-    noise: str = _field(
+    hidden_gain: float = setting(BASE["hidden_gain"], "fan_in: gain of the hidden layers", kind="float")
+    output_gain: float = setting(BASE["output_gain"], "fan_in: gain of the output heads", kind="float")
+    init_scale: float = setting(BASE["init_scale"], "std of the initial N(0, s^2) sampling of theta", kind="float")
+    noise: str = setting(
         BASE["noise"],
         "training action noise: state (log-variance head), bounded (std in [0.01, 0.5]) or none", kind="str"
     )
-    symmetry: str = _field(
+    symmetry: str = setting(
         "none", "the policy's symmetry (ant): mirror (the left legs act as the mirror image of the right ones, at "
         "the same time: f(x) and its mirror averaged), glide (the mirror half a clock period later: needs one "
         "clock of an even period) or none (unset: none, the paper's, unless the task's entry sets it)", kind="str"
     )
-    normalize_obs: bool = _field(
+    normalize_obs: bool = setting(
         BASE["normalize_obs"],
         "normalise observations by running statistics of the training episodes (true/false)", kind="bool"
     )
-    clock: tuple = _field(
+    clock: tuple = setting(
         BASE["clock"],
         "the controller's clock: periods in steps, N,M,..; the policy observes sin and cos of 2 pi t / N "
         "for each (t the episode's step) beside the task's observation, so it can keep a rhythm (a gait); "
@@ -175,19 +176,19 @@ class Policy:
 class Rollout:
     """How episodes are played (the agents' start states and episodes) and compiled."""
 
-    common_keys: bool = _field(
+    common_keys: bool = setting(
         BASE["common_keys"],
         "every agent of a generation meets the same start states and noise (true/false)", kind="bool"
     )
-    episodes: int = _field(BASE["episodes"], "training episodes per agent; its fitness is their mean", kind="int")
-    solver_preset: str = _field("fast", "MJX solver preset: fast or brax")
-    chunk: int | None = _field(None, "generations per jitted call (default: ~100 progress updates)")
-    agent_chunk: int | None = _field(None, "agents per evaluation block (default: all at once)")
-    exit_check: int = _field(
+    episodes: int = setting(BASE["episodes"], "training episodes per agent; its fitness is their mean", kind="int")
+    solver_preset: str = setting("fast", "MJX solver preset: fast or brax")
+    chunk: int | None = setting(None, "generations per jitted call (default: ~100 progress updates)")
+    agent_chunk: int | None = setting(None, "agents per evaluation block (default: all at once)")
+    exit_check: int = setting(
         50, "stop an episode batch once all agents are done, checking every N steps (0: never, one scan)"
     )
-    unroll: int = _field(1, "time steps per iteration of the compiled time loop (lax.scan unroll)")
-    test_overlap: bool = _field(
+    unroll: int = setting(1, "time steps per iteration of the compiled time loop (lax.scan unroll)")
+    test_overlap: bool = setting(
         False, "test each best in the next generation's rollout (one rollout per generation)", flag=True
     )
 

@@ -15,54 +15,50 @@ import math
 
 from isl_jax import presets
 from isl_jax.config import ISLConfig
-from isl_jax.sections import BASE, CLASSES, SECTION_OF, Policy, Rollout, Search
+from isl_jax.sections import BASE, CLASSES, SECTION_OF, Policy, Rollout, Search, setting
 from isl_jax.values import SettingsError, coerce, format_options, parse_options, positive
-
-
-def _field(default, help: str, **meta):
-    return dataclasses.field(default=default, metadata={"help": help, **meta})
 
 
 @dataclasses.dataclass(frozen=True, init=False)
 class Settings:
-    env: str = _field("reacher", "task name (see --list-envs)")
-    env_options: tuple = _field(
+    env: str = setting("reacher", "task name (see --list-envs)")
+    env_options: tuple = setting(
         (), "options of the task's constructor, KEY=VALUE;KEY=VALUE (values: numbers, comma lists of numbers, "
         "true/false or words), e.g. 'near1=0.02,0.02,0.02;obs=full' for ur3_pick_place", kind="options"
     )
-    pop: int = _field(BASE["pop"], "population size P", kind="int")
-    split: tuple = _field(
+    pop: int = setting(BASE["pop"], "population size P", kind="int")
+    split: tuple = setting(
         BASE["split"], "learn,imitate,self-study: counts summing to --pop, or fractions summing to 1",
         kind="split",
     )
-    max_steps: int | None = _field(None, "env-step budget incl. test episodes (default: the paper's per env)")
-    seeds: int = _field(1, "independent seeds, run together in one compiled program")
-    seed: int = _field(0, "base random seed")
-    episode_length: int | None = _field(None, "episode limit (default: 1000; 50 for reacher)")
-    test_episodes: int = _field(BASE["test_episodes"], "test episodes of each generation's best agent", kind="int")
-    hidden: tuple = _field(
+    max_steps: int | None = setting(None, "env-step budget incl. test episodes (default: the paper's per env)")
+    seeds: int = setting(1, "independent seeds, run together in one compiled program")
+    seed: int = setting(0, "base random seed")
+    episode_length: int | None = setting(None, "episode limit (default: 1000; 50 for reacher)")
+    test_episodes: int = setting(BASE["test_episodes"], "test episodes of each generation's best agent", kind="int")
+    hidden: tuple = setting(
         BASE["hidden"], "hidden layer widths of the MLP policy; linear (or none): no hidden layer", kind="hidden"
     )
-    activation: str = _field("tanh", "hidden activation: tanh, relu or elu")
-    alpha_max: float = _field(BASE["alpha_max"], "largest Levy step size (Eq. 10)", kind="float")
-    preset: str = _field(
+    activation: str = setting("tanh", "hidden activation: tanh, relu or elu")
+    alpha_max: float = setting(BASE["alpha_max"], "largest Levy step size (Eq. 10)", kind="float")
+    preset: str = setting(
         "default", "default (the per-task entries), recipe (one configuration for every task, with rules on the "
         "task's facts: docs/recipe.md) or paper (the literal reading): fills the options whose default names "
         "them, where left unset"
     )
-    reward_shift: float = _field(
+    reward_shift: float = setting(
         BASE["reward_shift"],
         "training fitness: subtract this from every step's reward of training and test episodes (ARS's "
         "shift; an alive bonus of this size no longer pays for standing); reported returns use the true reward",
         kind="float",
     )
-    train_horizon: int = _field(
+    train_horizon: int = setting(
         BASE["train_horizon"],
         "training and test episodes end after this many steps (0: the episode limit); the final evaluation, "
         "--final-select, --eval and every reported return run whole episodes", kind="int",
     )
-    final_episodes: int = _field(100, "fresh episodes per seed of the final evaluation of the returned policy")
-    final_select: int = _field(
+    final_episodes: int = setting(100, "fresh episodes per seed of the final evaluation of the returned policy")
+    final_select: int = setting(
         BASE["final_select"],
         "a selection at the budget's end: every archived agent plays this many episodes (the task's own "
         "reward, the same start states for all, keys apart from training's and the final evaluation's) and the "
@@ -70,18 +66,18 @@ class Settings:
         "budget for it; 0: the archive's best by its tests (unset: the preset's, 0; the default preset's halfcheetah "
         "entry: 20)", kind="int"
     )
-    time_limit: float | None = _field(
+    time_limit: float | None = setting(
         None, "stop after the chunk that passes this many minutes of this call's run time (a resume counts afresh)",
         kind="float",
     )
-    checkpoint_every: int = _field(10, "checkpoint every N chunks (and always at the end)")
-    devices: int | None = _field(None, "devices to shard the population over (default: all local ones)")
-    coordinator: str = _field("", "multi-host: coordinator address host:port (process 0's)")
-    num_processes: int | None = _field(None, "multi-host: number of processes")
-    process_id: int | None = _field(None, "multi-host: this process's index, 0 .. num_processes-1")
-    out: str = _field("runs", "parent folder of the run folder <env>-<timestamp>")
-    quiet: bool = _field(False, "one line per chunk instead of a progress bar", flag=True)
-    no_compile_cache: bool = _field(
+    checkpoint_every: int = setting(10, "checkpoint every N chunks (and always at the end)")
+    devices: int | None = setting(None, "devices to shard the population over (default: all local ones)")
+    coordinator: str = setting("", "multi-host: coordinator address host:port (process 0's)")
+    num_processes: int | None = setting(None, "multi-host: number of processes")
+    process_id: int | None = setting(None, "multi-host: this process's index, 0 .. num_processes-1")
+    out: str = setting("runs", "parent folder of the run folder <env>-<timestamp>")
+    quiet: bool = setting(False, "one line per chunk instead of a progress bar", flag=True)
+    no_compile_cache: bool = setting(
         False, "do not use JAX's persistent compilation cache ($JAX_COMPILATION_CACHE_DIR or "
         "~/.cache/isl_jax/jax_compilation_cache)", flag=True
     )
@@ -122,8 +118,9 @@ class Settings:
         object.__setattr__(self, "env_options", parse_options(self.env_options))
         for name in ("seeds", "checkpoint_every", "final_episodes"):
             positive(name, getattr(self, name))
-        optional = ("max_steps", "episode_length", "devices", "num_processes", "test_episodes", "pop")
-        for name in optional:
+        for name in ("max_steps", "episode_length", "test_episodes", "pop"):
+            positive(name, getattr(self, name))
+        for name in ("devices", "num_processes"):  # None: all local devices, one process
             if getattr(self, name) is not None:
                 positive(name, getattr(self, name))
         if self.process_id is not None and self.process_id < 0:
@@ -132,19 +129,16 @@ class Settings:
             raise SettingsError(f"seed must be >= 0, got {self.seed}")
         if self.time_limit is not None and not (math.isfinite(self.time_limit) and self.time_limit > 0):
             raise SettingsError(f"time_limit must be a positive number of minutes, got {self.time_limit}")
-        if self.alpha_max is not None and not math.isfinite(self.alpha_max):
+        if not math.isfinite(self.alpha_max):
             raise SettingsError(f"alpha_max must be finite, got {self.alpha_max}")
-        if self.final_select is not None and (not isinstance(self.final_select, int)
-                                              or isinstance(self.final_select, bool) or self.final_select < 0):
+        if not isinstance(self.final_select, int) or isinstance(self.final_select, bool) or self.final_select < 0:
             raise SettingsError(f"final_select must be a non-negative integer (0: off), got {self.final_select!r}")
         value = self.train_horizon
-        if value is not None and (not isinstance(value, int) or isinstance(value, bool) or value < 0):
+        if not isinstance(value, int) or isinstance(value, bool) or value < 0:
             raise SettingsError(f"train_horizon must be a non-negative integer (0: off), got {value!r}")
-        if self.hidden is not None and any(not isinstance(h, int) or isinstance(h, bool) or h <= 0
-                                           for h in self.hidden):
+        if any(not isinstance(h, int) or isinstance(h, bool) or h <= 0 for h in self.hidden):
             raise SettingsError(f"hidden sizes must be positive integers, got {','.join(map(str, self.hidden))}")
-        if self.preset not in presets.PRESETS:
-            raise SettingsError(f"unknown preset {self.preset!r}; valid: {', '.join(presets.PRESETS)}")
+        _check_preset(self.preset)
         from isl_jax.policy import ACTIVATIONS
 
         if self.activation not in ACTIVATIONS:
@@ -156,48 +150,45 @@ class Settings:
     def isl_config(self) -> ISLConfig:
         """The optimiser's config: every ISLConfig field this run sets (``ISL_NAMES`` maps the
         CLI's names onto its own), per-env and preset defaults filled in."""
-        s = self
-        cfg = _config(ISLConfig, s, ISL_NAMES)
-        reserve = s.final_select_steps()
+        cfg = _config(ISLConfig, self, ISL_NAMES)
+        reserve = self.final_select_steps()
         if reserve:
-            if reserve >= s.max_steps:
-                raise SettingsError(f"final_select {s.final_select} keeps {reserve:,} steps for the selection, not "
-                                    f"less than max_steps {s.max_steps:,}: fewer episodes or a larger budget")
-            cfg = dataclasses.replace(cfg, train_env_steps=s.max_steps - reserve)
+            if reserve >= self.max_steps:
+                raise SettingsError(f"final_select {self.final_select} keeps {reserve:,} steps for the selection, "
+                                    f"not less than max_steps {self.max_steps:,}: fewer episodes or a larger budget")
+            cfg = dataclasses.replace(cfg, train_env_steps=self.max_steps - reserve)
         return cfg
 
     def final_select_steps(self) -> int:
         """The env steps kept out of training's budget for ``--final-select`` (every episode at its limit)."""
-        s = self
-        return s.archive_size * s.final_select * s.episode_length
+        return self.archive_size * self.final_select * self.episode_length
 
     def rollout_config(self, deterministic: bool = False):
         """The episode settings of this run (per-env and preset defaults filled in)."""
         from isl_jax.rollout import RolloutConfig
 
-        s = self
         groups = ()
-        if s.pair_starts:
+        if self.pair_starts:
             from isl_jax import centre
 
-            cfg = s.isl_config()
+            cfg = self.isl_config()
             if not cfg.pairs:
                 raise SettingsError("pair_starts gives each imitation pair its own start state: it needs "
                                     "centre_step (--search)")
-            if not s.common_keys:
+            if not self.common_keys:
                 raise SettingsError("pair_starts shares a start state within each pair: it needs common_keys true "
                                     "(--rollout)")
             groups = centre.pair_groups(cfg)
         tables = ()
-        if s.symmetry not in (None, "none"):
+        if self.symmetry != "none":
             from envs import symmetry
 
             try:
-                tables = symmetry.tables(s.env, s.symmetry, s.clock or ())
+                tables = symmetry.tables(self.env, self.symmetry, self.clock)
             except ValueError as err:
                 raise SettingsError(str(err)) from None
-        return _config(RolloutConfig, s, ROLLOUT_NAMES, deterministic=deterministic, exit_check=s.exit_check or None,
-                       key_groups=groups, symmetry=tables)
+        return _config(RolloutConfig, self, ROLLOUT_NAMES, deterministic=deterministic,
+                       exit_check=self.exit_check or None, key_groups=groups, symmetry=tables)
 
     def make_env(self):
         """The task these settings name, built with their solver preset and ``env_options``;
@@ -205,8 +196,8 @@ class Settings:
         import envs
 
         try:
-            clock = self.clock
-            return envs.make(self.env, solver_preset=self.solver_preset, **({"clock": clock} if clock else {}),
+            return envs.make(self.env, solver_preset=self.solver_preset,
+                             **({"clock": self.clock} if self.clock else {}),
                              **dict(self.env_options))
         except envs.UnknownEnvError as err:
             raise SettingsError(str(err)) from None
@@ -243,6 +234,19 @@ class Settings:
         return cls(**{k: coerce(names[k], v) for k, v in data.items()})
 
 
+def check_env(name: str):
+    """SettingsError (one line) for a task name the registry does not hold."""
+    import envs
+
+    if name not in envs.names():
+        raise SettingsError(f"unknown env {name!r}; valid: {', '.join(envs.names())}")
+
+
+def _check_preset(name: str):
+    if name not in presets.PRESETS:
+        raise SettingsError(f"unknown preset {name!r}; valid: {', '.join(presets.PRESETS)}")
+
+
 def _filled(given: dict) -> dict:
     """What a preset and the task fill of the settings ``given`` leaves out: the preset's values for the task, where
     paired tests cannot run (no re-test, or tests inside the next generation's rollout) paired tests off, and the
@@ -252,10 +256,8 @@ def _filled(given: dict) -> dict:
     import envs
 
     env, preset = given.get("env", OWN["env"].default), given.get("preset", OWN["preset"].default)
-    if env not in envs.names():
-        raise SettingsError(f"unknown env {env!r}; valid: {', '.join(envs.names())}")
-    if preset not in presets.PRESETS:
-        raise SettingsError(f"unknown preset {preset!r}; valid: {', '.join(presets.PRESETS)}")
+    check_env(env)
+    _check_preset(preset)
     spec = envs.spec(env)
     episode_length = given.get("episode_length", spec.episode_length)
     fill = {"episode_length": episode_length, "max_steps": spec.max_env_steps,
