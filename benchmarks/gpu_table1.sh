@@ -11,7 +11,9 @@
 # way to give a gradient seed, which has no checkpoint, more than one call's ten minutes.
 # Finished seeds' records go to runs/gpu/table1/<device>/, resumable state (evosax carries, ISL run
 # folders) to runs/gpu/state/, logs to runs/gpu/logs/. OUT gets records.tgz (the records alone,
-# small), state.tgz (what a later machine resumes from; unpack it into runs/gpu) and logs.tgz.
+# small), logs.tgz and state.tgz.part-aa, -ab, ... (what a later machine resumes from, in parts of 15 MiB,
+# since a file back from the device is at most 16; the finished seeds' state left out). Put the parts in
+# runs/gpu/carry/ and carry that folder: a fresh machine unpacks them; a warm one keeps its own newer state.
 set -u
 OUT=${OUT:-runs/gpu/out}
 mkdir -p runs/gpu/table1 runs/gpu/logs "$OUT"
@@ -21,8 +23,15 @@ export JAX_COMPILATION_CACHE_DIR=$PWD/runs/gpu-cache  # kept on a warm machine b
 pack() {
   tar czf "$OUT/records.tgz" -C runs/gpu table1
   tar czf "$OUT/logs.tgz" -C runs/gpu logs
-  tar czf "$OUT/state.tgz" -C runs/gpu --exclude=tensorboard state 2>/dev/null
-  for f in "$OUT"/*.tgz; do echo "$(du -h "$f")"; done
+  local skip=() d n
+  for d in runs/gpu/state/*/; do  # ant--ARS--1001 and ant--ISL-recipe-seed-1001 are done at ant--*--seed-1001.json
+    n=$(basename "$d")
+    ls runs/gpu/table1/*/"$(echo "$n" | sed -E 's/--([0-9]+)$/--seed-\1/;t;s/-seed-([0-9]+)$/--seed-\1/')".json \
+      > /dev/null 2>&1 && skip+=("--exclude=state/$n")
+  done
+  rm -f "$OUT"/state.tgz.part-*
+  tar cz -C runs/gpu --exclude=tensorboard "${skip[@]}" state 2>/dev/null | split -b 15M - "$OUT/state.tgz.part-"
+  for f in "$OUT"/*; do echo "$(du -h "$f")"; done
   find runs/gpu/table1 -name "*--seed-*.json" -newer runs/gpu/started | sed 's|.*/table1/||' | sort | tr '\n' ' '; echo
   for f in runs/gpu/logs/*.log; do echo "$(basename "$f"): $(tail -c 300 "$f" | tr '\r' '\n' | grep . | tail -1)"; done
 }
@@ -36,7 +45,10 @@ if [ "$1" = wait ]; then
 fi
 
 MIN=$1; shift
-[ -f runs/gpu/state.tgz ] && tar xzf runs/gpu/state.tgz -C runs/gpu
+python3 -c "import mujoco, evosax, isl_jax" 2> /dev/null \
+  || { echo "gpu_table1: error: mujoco, evosax or isl_jax not importable (install .whl, set PYTHONPATH)" >&2; exit 2; }
+[ -d runs/gpu/state ] || { ls runs/gpu/carry/state.tgz.part-* > /dev/null 2>&1 \
+  && mkdir -p runs/gpu && cat runs/gpu/carry/state.tgz.part-* | tar xz -C runs/gpu; }
 # The seeds already committed count as done (their records are where the jobs look).
 cp -rn benchmarks/results/table1/*/ runs/gpu/table1/ 2>/dev/null
 touch runs/gpu/started
