@@ -127,99 +127,50 @@ def plan(results, tasks, variants, runs: Path):
     return left
 
 
-def _other(st: dict) -> str:
-    """The settings a cell changed beyond the table's columns (the paper's values otherwise)."""
+# The settings the ablation table shows in columns of their own.
+COLUMNS = ("preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs", "common_keys",
+           "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low", "imitate_high")
+# The removed settings whose value was "off" at 1.
+NEUTRAL_AT_1 = ("leaders", "pair_agents", "pair_starts_share", "stride_test")
+
+
+def _norm(x):
+    if isinstance(x, (list, tuple, dict)) and not x:
+        return None  # an empty list or mapping: nothing set
+    if isinstance(x, (list, tuple)):
+        return [_norm(v) for v in x]
+    if isinstance(x, dict):
+        return {k: _norm(v) for k, v in sorted(x.items())}
+    return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) else x
+
+
+def _text(x) -> str:
+    x = _norm(x)
+    if x is None:
+        return "none"
+    if isinstance(x, list):
+        return ",".join(map(_text, x)) or "none"
+    if isinstance(x, dict):
+        return ";".join(f"{k}={_text(v)}" for k, v in x.items())
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def changed(st: dict, task: str, preset: str = "paper", shown=COLUMNS) -> str:
+    """The settings a cell's record lists with a value other than ``preset`` gives ``task``, as name=value (a
+    removed setting, ``presets.RETIRED``, where it was on), except those in ``shown``."""
+    from isl_jax.presets import RETIRED
+    from isl_jax.settings import Settings
+
+    base = Settings(env=task, preset=preset)
     out = []
-    if (st.get("episodes") or 1) != 1:
-        out.append(f"{st['episodes']} episodes")
-    if st.get("hidden") is not None and list(st["hidden"]) != [64, 64]:
-        out.append("hidden " + (",".join(map(str, st["hidden"])) or "none (linear)"))
-    if st.get("reward_shift_end") is not None:
-        out.append(f"reward shift {st.get('reward_shift') or 0:g} → {st['reward_shift_end']:g} over the budget")
-    elif st.get("reward_shift"):
-        out.append(f"reward shift {st['reward_shift']:g}")
-    if st.get("pop") not in (None, 10):
-        out.append(f"P {st['pop']} ({','.join(f'{x:g}' for x in st['split'])})")
-    elif st.get("split") and list(st["split"]) != [5, 3, 2]:
-        out.append("split " + ",".join(f"{x:g}" for x in st["split"]))
-    if st.get("alpha_max") not in (None, 0.1):
-        out.append(f"α_max {st['alpha_max']:g}")
-    if st.get("alpha_min") not in (None, 0.01):
-        out.append(f"α_min {st['alpha_min']:g}")
-    if st.get("test_episodes") not in (None, 5):
-        out.append(f"{st['test_episodes']} test episodes")
-    if st.get("activation") not in (None, "tanh"):
-        out.append(st["activation"])
-    if st.get("p_full") not in (None, 0.5):
-        out.append(f"p_full {st['p_full']:g}")
-    if st.get("clip") not in (None, 1.5):
-        out.append(f"clip {st['clip']:g}")
-    if st.get("imitate_schedule") not in (None, "constant"):
-        out.append("a, b × α(t)/α_max")
-    if st.get("init_generations") not in (None, 1):
-        out.append(f"{st['init_generations']} sampling generations")
-    if st.get("action_std"):
-        out.append(f"training action noise std {st['action_std']:g}")
-    if st.get("imitate_noise") not in (None, "relative"):
-        out.append(f"imitation noise {st['imitate_noise']} (best + U(a, b)"
-                   + (" · layer RMS)" if st["imitate_noise"] == "layer" else ")"))
-    if st.get("train_horizon_end"):
-        start = f", moving from {st['train_horizon_from']:.0%} of it" if st.get("train_horizon_from") else ""
-        out.append(f"training and test episodes cut at {st.get('train_horizon') or st.get('episode_length')} steps "
-                   f"at the start, {st['train_horizon_end']} at the end of the budget{start}")
-    elif st.get("train_horizon"):
-        out.append(f"training and test episodes cut at {st['train_horizon']} steps")
-    if st.get("fall_penalty"):
-        out.append(f"a fall costs {st['fall_penalty']:g}")
-    if st.get("clock"):
-        out.append(f"a clock of {', '.join(str(p) for p in st['clock'])} steps (sin, cos)")
-    if st.get("beta") not in (None, 1.5):
-        out.append(f"Lévy β {st['beta']:g}")
-    if st.get("leaders") not in (None, 1):
-        out.append(f"styles follow the mean of the archive's top {st['leaders']}")
-    if st.get("pair_step"):
-        n = st.get("pair_agents") or 1
-        strides = ", ".join(f"{j * st['pair_step']:g}" for j in range(1, n + 1))
-        out.append(f"imitators in antithetic pairs, {n} learner{'s' if n > 1 else ''} step{'' if n > 1 else 's'} "
-                   f"along their estimate ({strides})"
-                   + (f" averaged with momentum {st['pair_momentum']:g}" if st.get("pair_momentum") else ""))
-    if st.get("centre_step"):
-        out.append(f"styles follow a centre moved by {st['centre_step']:.3g} x its pairs' estimate"
-                   + (f" (top {st['pair_top']})" if st.get("pair_top") else ""))
-    if st.get("centre_strides"):
-        out.append(f"{st['centre_strides']} learners test strides of its last step and size the next")
-        if (st.get("stride_test") or 1.0) != 1.0:
-            out.append(f"the learners test {st['stride_test']:g} x its strides")
-    if st.get("test_centre"):
-        out.append("the centre tested for the archive")
-    if st.get("centre_follows") in (True, "fittest"):
-        out.append("the centre jumps to a learner or self-study agent that is the generation's fittest")
-    elif st.get("centre_follows") == "leader":
-        out.append("the centre jumps to a tested agent that tops the archive")
-    if st.get("alpha_schedule") not in (None, "cos_p2"):
-        out.append(f"α schedule {st['alpha_schedule']}")
-    if st.get("pair_starts"):
-        share = st.get("pair_starts_share") or 1.0
-        out.append("each pair its own start state" if share >= 1
-                   else f"{share:.0%} of the pairs their own start states")
-    if st.get("pair_std") == "pairs":
-        out.append("the estimate divided by the spread about each pair's mean")
-    if st.get("pair_std") == "ranks":
-        out.append("the pairs' fitnesses as centred ranks")
-    if st.get("pair_std_late"):
-        late = {"all": "raw", "pairs": "divided by the spread about each pair's mean", "ranks": "as centred ranks"}
-        out.append(f"the pairs' fitnesses {late[st['pair_std_late']]} from {st['pair_std_from']:.0%} of the budget")
-    if st.get("symmetry") not in (None, "", "none"):
-        out.append({"mirror": "the left legs the mirror of the right ones", "glide": "the left legs the mirror of "
-                    "the right ones half a clock period later"}[st["symmetry"]])
-    if st.get("pair_drop_early"):
-        out.append(f"pairs with an agent ended before step {st['pair_drop_early']} left out of the estimate")
-    if st.get("final_select"):
-        out.append(f"final selection over {st['final_select']} episodes per archived agent")
-    if st.get("env_options"):
-        out.append("env " + ";".join(f"{k}={v}" for k, v in st["env_options"].items()))
-    if st.get("seed"):
-        out.append(f"base seed {st['seed']}")
+    for k, v in st.items():
+        if k in shown or v is None:
+            continue
+        if k in RETIRED:
+            if v not in (False, 0, "", [], "none") and not (k in NEUTRAL_AT_1 and v == 1):
+                out.append(f"{k}={_text(v)}")
+        elif _norm(v) != _norm(getattr(base, k, None)):
+            out.append(f"{k}={_text(v)}")
     return ", ".join(out) or "—"
 
 
@@ -262,7 +213,7 @@ def table(results) -> str:
                 retest = f"{yes[st['retest']]}{paired}, {st.get('archive_size') or 1}"
                 cols = (f"{param} | {st['noise']} | {yes[st['normalize_obs']]} | {yes[st['common_keys']]} | {retest} "
                         f"| {st.get('learners') or 'own'} | {st['imitate_low']:g}, {st['imitate_high']:g} "
-                        f"| {_other(st)}")
+                        f"| {changed(st, task)}")
             lines.append(
                 f"| {task} | {variant} | {cols} | **{fe['mean']:.2f} ± {fe['std']:.2f}** ({seeds} seeds) "
                 f"| {terms_text(fe)} | {arch_s} | {steps / 1e6:.2f}M | {wall:.1f} | {c['device'].split(':')[-1]} |"
@@ -304,26 +255,12 @@ def locomotion_summary(results: dict, seeds: int = 5, best: int | None = 3) -> s
             full = {v: c for v, c in full.items() if v in top or v == "default"}
         for variant, c in sorted(full.items(), key=lambda kv: order.get(kv[0], len(order))):
             fe, st = c["final_eval"], c.get("settings", {})
-            setting = [_other(st)] if _other(st) != "—" else []
-            if st.get("imitate_high") is not None and st["imitate_high"] != 0.1:
-                setting.insert(0, f"imitation ±{st['imitate_high']:g}")
-            if st.get("archive_size") not in (None, 5):
-                setting.append(f"archive {st['archive_size']}")
-            if st.get("param") == "plain":
-                setting.append("θ the weights (plain)")
-            elif st.get("output_gain") not in (None, 0.1):
-                setting.append(f"output gain {st['output_gain']:g}")
-            if st.get("init_scale") not in (None, 1.0):
-                setting.append(f"θ from N(0, {st['init_scale']:g}²)")
-            if st.get("paired_tests") and st.get("paired_shift") is False:
-                setting.append("own re-tests")
-            elif st.get("paired_tests") is False:
-                setting.append("unpaired")
+            setting = changed(st, "point", "default", shown=("preset",))  # a task with no entry: the base
             terms = fe.get("terms", {})
             alive = next((v for k, v in terms.items() if "healthy" in k or "survive" in k), None)
             alive_s = "—" if alive is None else f"{alive['mean']:.0f}"
             lines.append(
-                f"| {task} | {variant} | {', '.join(setting) or '—'} | **{fe['mean']:,.0f} ± {fe['std']:,.0f}** "
+                f"| {task} | {variant} | {setting} | **{fe['mean']:,.0f} ± {fe['std']:,.0f}** "
                 f"| {_moving_term(fe)} | {alive_s} |")
     return "\n".join(lines)
 

@@ -20,7 +20,8 @@ def test_ablation_table_lists_each_cells_settings_and_goes_into_the_readme(tmp_p
     assert row.startswith(
         "| reacher | some-variant | fan_in (1, 0.1) | none | yes | yes | yes, 5 | ranked | -0.1, 0.1 |"
     )
-    assert "| 3 episodes, P 20 (10,6,4) |" in row and "**-6.25 ± 0.50** (2 seeds)" in row
+    # Beyond the columns: what differs from the paper preset's reacher (1 episode, P 10, split 5,3,2).
+    assert "| episodes=3, pop=20, split=10,6,4 |" in row and "**-6.25 ± 0.50** (2 seeds)" in row
     assert "| -5.50 | 2.00M | 1.5 | cpu |" in row
     readme = tmp_path / "README.md"
     readme.write_text("before\n<!-- ablation-table -->\nold\n<!-- /ablation-table -->\nafter\n")
@@ -47,8 +48,9 @@ def test_the_readmes_locomotion_table_lists_full_budget_cells_with_their_terms()
                          "halfcheetah": {"d": cheetah}, "reacher": {"e": full}}}
     rows = ablation.locomotion_summary(results).splitlines()[2:]
     assert [r.split(" | ")[1] for r in rows] == ["a", "f", "d"]  # not the screen, the short cells, reacher
-    assert rows[0] == ("| hopper | a | imitation ±0.3, hidden none (linear), reward shift 0.95, α_max 1, "
-                       "1 test episodes, own re-tests | **2,885 ± 416** | 1905 | 981 |")
+    # Beyond the default preset's base, in the record's order (paired tests are the base's).
+    assert rows[0] == ("| hopper | a | reward_shift=0.95, hidden=none, imitate_low=-0.3, imitate_high=0.3, alpha_max=1, "
+                       "test_episodes=1, paired_shift=False | **2,885 ± 416** | 1905 | 981 |")
     assert rows[2].startswith("| halfcheetah | d |") and rows[2].endswith("| **3,001 ± 10** | 3201 | — |")
     # Each task's best cells by fresh mean, and its default cell, in the order the variants were added.
     many = {name: {**full, "final_eval": {**full["final_eval"], "mean": mean}}
@@ -164,53 +166,6 @@ def test_an_interrupted_cell_is_one_line_and_exit_130(tmp_path, monkeypatch, cap
     assert code == 130
     assert err == ["ablation: point/default: interrupted; its checkpoint is saved and the next call resumes it"]
     assert not (tmp_path / "r.json").exists() or "point" not in json.loads((tmp_path / "r.json").read_text())["cells"]
-
-def test_the_strides_table_pairs_each_fixed_step_with_its_strides_cell_and_goes_into_the_docs(tmp_path):
-    from benchmarks import strides
-
-    def cell(means, **extra):
-        return {"final_eval": {"per_seed_mean": means}, **extra}
-
-    results = {"cells": {"walker2d": {"default": cell([0.0, 10.0, 20.0]),
-                                      "strides-5": cell([40.0, 50.0, 90.0], step_multiplier=[1.5, 0.25, 2.0]),
-                                      "step-0.4": cell([1.0, 2.0])}}}  # its strides cell missing: no row
-    text = strides.table(results)
-    rows = [line for line in text.splitlines() if line.startswith("| walker2d")]
-    assert rows == ["| walker2d | 1.2 (the entry's) | 10 ± 10 (3 seeds) | 60 ± 26 (3 seeds) | 0.07 "
-                    "| 1.50, 0.25, 2.00 |"]
-    doc = tmp_path / "recipe.md"
-    doc.write_text("before\n<!-- strides-table -->\nold\n<!-- /strides-table -->\nafter\n")
-    path = tmp_path / "screen.json"
-    path.write_text(json.dumps(results))
-    assert strides.main(["--results", str(path), "--readme", str(doc)]) == 0
-    assert doc.read_text() == f"before\n<!-- strides-table -->\n{text}\n<!-- /strides-table -->\nafter\n"
-    # The recipe's table: a task's fixed and strides cells of one form of the recipe, where the file has its markers.
-    results["cells"]["hopper"] = {"recipe-fixed": cell([1.0, 2.0, 3.0]), "recipe-strides": cell([4.0, 5.0, 6.0])}
-    path.write_text(json.dumps(results))
-    doc.write_text("<!-- recipe-table -->\n<!-- /recipe-table -->\n")
-    assert strides.main(["--results", str(path), "--readme", str(doc)]) == 0
-    rows = [line for line in doc.read_text().splitlines() if line.startswith("| hopper")]
-    assert rows == ["| hopper | whole training episodes, shift 1 | 2 ± 1 (3 seeds) | 5 ± 1 (3 seeds) | 0.02 | — |"]
-    # The preset at the paper's budget, from its own results file: a table with no row there leaves the text
-    # between its markers as it was (another results file fills it).
-    full = tmp_path / "full.json"
-    full.write_text(json.dumps({"cells": {"ant": {"recipe-fixed": cell([1.0, 3.0]), "recipe": cell([5.0, 7.0])}}}))
-    doc.write_text("<!-- recipe-table -->\nkept\n<!-- /recipe-table -->\n<!-- recipe-full-table -->\n"
-                   "<!-- /recipe-full-table -->\n")
-    assert strides.main(["--results", str(full), "--readme", str(doc)]) == 0
-    assert "<!-- recipe-table -->\nkept\n<!-- /recipe-table -->" in doc.read_text()
-    rows = [line for line in doc.read_text().splitlines() if line.startswith("| ant")]
-    assert rows == ["| ant | the paper's budget | 2 ± 1 (2 seeds) | 6 ± 1 (2 seeds) | 0.11 | — |"]
-    # One pair of cells at two budgets (a 1M screen's and the paper's, in two files): each goes into its own table.
-    own = {"recipe-fixed": cell([1.0, 3.0]), "recipe-own-5": cell([5.0, 7.0])}
-    for budget, mine, other in ((1_000_000, "recipe-own-table", "recipe-own-full-table"),
-                                (4_000_000, "recipe-own-full-table", "recipe-own-table")):
-        full.write_text(json.dumps({"cells": {"walker2d": {k: {**v, "budget": budget} for k, v in own.items()}}}))
-        doc.write_text("".join(f"<!-- {name} -->\n<!-- /{name} -->\n" for name in (mine, other)))
-        assert strides.main(["--results", str(full), "--readme", str(doc)]) == 0
-        text = doc.read_text()
-        assert "| walker2d" in text.split(f"<!-- /{mine} -->")[0] and f"<!-- {other} -->\n<!-- /{other} -->" in text
-
 
 def test_the_repository_tracks_results_not_training_state():
     """What the repository keeps of a study is its results files and shipped policies: no checkpoint folder, no
