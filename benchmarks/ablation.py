@@ -90,26 +90,6 @@ def run_openes_cell(task, budget, seeds, runs: Path) -> dict | None:
     return {**cell, "algo": "OpenES", "run_seconds": 60 * cell["wall_minutes"], "jit_seconds": 0.0}
 
 
-def reevaluate(path: Path, tasks, variants, runs: Path, seeds: int):
-    """Finished cells whose final evaluation predates the current protocol (every seed on the
-    same start states): evaluate again, from the cell's last checkpoint (OpenES: rerun)."""
-    from isl_jax import job, train
-
-    for task in tasks:
-        for variant in variants:
-            cell = load_results(path).get("cells", {}).get(task, {}).get(variant)
-            if cell is None or train.eval_protocol(cell["final_eval"]) >= 2:  # distinct episodes per seed
-                continue
-            if cell["algo"] == "OpenES":
-                new = run_openes_cell(task, cell["budget"], seeds, runs)
-                cell = {**new, "budget": cell["budget"]}
-            else:
-                cell = {**cell, "final_eval": job.reevaluate_run(cell_dir(runs, task, variant) / cell["run_folder"])}
-            save_result(path, task, variant, cell)
-            print(f"{task}/{variant}: fresh eval {cell['final_eval']['mean']:.2f} +- {cell['final_eval']['std']:.2f}",
-                  flush=True)
-
-
 def plan(results, tasks, variants, runs: Path):
     left = []
     for task in tasks:
@@ -307,8 +287,6 @@ def main(argv=None) -> int:
     ap.add_argument("--summary", default=None,
                     help="with --table: write the locomotion cells at full budget and 5 seeds into this file "
                     "between its locomotion markers (README.md)")
-    ap.add_argument("--reevaluate", action="store_true",
-                    help="redo the final evaluation of finished cells made with an older protocol, then exit")
     args = ap.parse_args(argv)
     tasks = [t for t in args.tasks.split(",") if t]
     variants = [v for v in args.variants.split(",") if v]
@@ -334,9 +312,6 @@ def main(argv=None) -> int:
     results = load_results(path)
     if args.plan:
         print("\n".join(plan(results, tasks, variants, runs)) or "nothing left")
-        return 0
-    if args.reevaluate:
-        reevaluate(path, tasks, variants, runs, args.seeds)
         return 0
     if args.table:
         text = table(results)

@@ -1,6 +1,6 @@
 """A training job: the run the CLI starts or resumes, given its resolved settings (any object
 with the fields of ``isl_jax.settings.Settings``), and a finished run folder loaded back
-(``load_run``, ``reevaluate_run``). Below it the trainer (``train``) takes configs and the run
+(``load_run``). Below it the trainer (``train``) takes configs and the run
 folder (``outputs``) takes paths and dicts. The CLI (``run``) owns the messages and exit codes:
 errors here are exceptions."""
 
@@ -369,16 +369,3 @@ def load_run(run_dir):
     carry, _, _ = checkpoints.restore_checkpoint(manager, trainer.init(train.seed_keys(settings.seed, settings.seeds)))
     manager.close()
     return settings, env, trainer, carry
-
-
-def reevaluate_run(run_dir) -> dict:
-    """The final evaluation again, from a run folder's last checkpoint (e.g. after the protocol
-    changed): rewrites ``summary.json``'s ``final_eval`` and returns it."""
-    run_dir = Path(run_dir)
-    settings, _, trainer, carry = load_run(run_dir)
-    final = run_final_evaluation(trainer, carry, settings)
-    summary_path = run_dir / "summary.json"
-    summary = json.loads(summary_path.read_text())
-    summary["final_eval"] = final
-    summary_path.write_text(json.dumps(summary, indent=2))
-    return final

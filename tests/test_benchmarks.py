@@ -49,8 +49,8 @@ def test_the_readmes_locomotion_table_lists_full_budget_cells_with_their_terms()
     rows = ablation.locomotion_summary(results).splitlines()[2:]
     assert [r.split(" | ")[1] for r in rows] == ["a", "f", "d"]  # not the screen, the short cells, reacher
     # Beyond the default preset's base, in the record's order (paired tests are the base's).
-    assert rows[0] == ("| hopper | a | reward_shift=0.95, hidden=none, imitate_low=-0.3, imitate_high=0.3, alpha_max=1, "
-                       "test_episodes=1, paired_shift=False | **2,885 ± 416** | 1905 | 981 |")
+    assert rows[0] == ("| hopper | a | reward_shift=0.95, hidden=none, imitate_low=-0.3, imitate_high=0.3, "
+                       "alpha_max=1, test_episodes=1, paired_shift=False | **2,885 ± 416** | 1905 | 981 |")
     assert rows[2].startswith("| halfcheetah | d |") and rows[2].endswith("| **3,001 ± 10** | 3201 | — |")
     # Each task's best cells by fresh mean, and its default cell, in the order the variants were added.
     many = {name: {**full, "final_eval": {**full["final_eval"], "mean": mean}}
