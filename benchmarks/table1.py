@@ -50,7 +50,8 @@ from benchmarks import seeds as report
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
-ALGOS = ("ISL", "ISL (recipe)", "ISL (paper)", "ISL-large", "PPO", "SAC", "DDPG", "EA", "OpenES", "ARS", "ARS+")
+ALGOS = ("ISL", "ISL (recipe)", "recipe (pairs only)", "recipe (no selection)", "ISL (paper)", "ISL-large", "PPO",
+         "SAC", "DDPG", "EA", "OpenES", "ARS", "ARS+")
 PAPER_ALGOS = ("ISL", "DDPG", "SAC", "PPO", "EA")
 POP_LARGE = 256  # ISL-large, EA and OpenES
 POPULATION_ALGOS = ("EA", "OpenES", "ARS", "ARS+")  # evosax's, in one jitted loop over vmapped seeds
@@ -58,6 +59,10 @@ POPULATION_ALGOS = ("EA", "OpenES", "ARS", "ARS+")  # evosax's, in one jitted lo
 ISL_COLUMNS = {
     "ISL": {},
     "ISL (recipe)": {"preset": "recipe"},  # issue U's one configuration for every task
+    # Issue T's controls of the recipe: without its ISL agents (every agent in the centre's antithetic pairs), and
+    # without its archive and final selection (the returned policy the best tested agent).
+    "recipe (pairs only)": {"preset": "recipe", "split": "0,82,0"},
+    "recipe (no selection)": {"preset": "recipe", "final_select": 0, "archive_size": 1},
     "ISL (paper)": {"preset": "paper"},
     "ISL-large": {"pop": POP_LARGE, "split": "0.5,0.3,0.2"},
 }

@@ -226,6 +226,23 @@ def test_rows_are_named_for_what_ran():
                                                          "1 self-study)")
 
 
+def test_the_recipes_controls_take_out_its_isl_agents_or_its_selection_and_nothing_else():
+    recipe = table1._column_settings("hopper", "ISL (recipe)")
+    pairs = table1._column_settings("hopper", "recipe (pairs only)")
+    plain = table1._column_settings("hopper", "recipe (no selection)")
+    assert pairs.split == (0, 82, 0) and pairs.pop == recipe.pop and pairs.centre_step == recipe.centre_step
+    assert (plain.final_select, plain.archive_size) == (0, 1) and recipe.final_select > 0
+    for control, changed in ((pairs, {"split"}), (plain, {"final_select", "archive_size"})):
+        assert {k for k in harness.RECORDED_SETTINGS if getattr(control, k) != getattr(recipe, k)} == changed
+    assert table1.entry_label("hopper", "recipe (pairs only)").endswith("(82 of 82 agents antithetic pairs about a "
+                                                                       "centre moved by their estimate; 0 learning, "
+                                                                       "0 self-study)")
+    assert table1.steps_due("recipe (no selection)", "hopper", 4_000_000) == 4_000_000  # nothing kept for selection
+    # A control is of the ISL family: the recipe is tested against the best column outside it.
+    cells = {"recipe (pairs only)": {"final_eval": {"mean": 9.0}}, "ARS": {"final_eval": {"mean": 1.0}}}
+    assert table1.best_other(cells, "ISL (recipe)") == "ARS"
+
+
 def _wanted_settings(task: str, algo: str) -> dict:
     """The settings an ablation record lists (``harness.record``), as the column runs them."""
     resolved = table1._column_settings(task, algo)
