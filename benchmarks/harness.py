@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from benchmarks import seeds as report
+from isl_jax.settings import COMPUTED
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -133,14 +134,9 @@ def run_cli(cmd):
 
 
 # The settings a cell's record lists (what its variants change, and what Table 1 matches on).
-RECORDED_SETTINGS = (
-    "preset", "param", "hidden_gain", "output_gain", "init_scale", "noise", "normalize_obs",
-    "common_keys", "episodes", "retest", "paired_tests", "paired_shift", "archive_size", "learners", "imitate_low",
-    "imitate_high", "imitate_schedule", "imitate_noise", "init_generations", "clip", "pop", "split", "hidden",
-    "alpha_max", "test_episodes", "p_full", "activation", "test_overlap", "env_options", "seed", "reward_shift",
-    "final_select", "train_horizon", "beta", "centre_step", "pair_top", "clock", "test_centre",
-    "pair_starts", "pair_std", "alpha_schedule", "alpha_min", "symmetry",
-)
+# The settings a cell's record lists: what its run computes (``settings.COMPUTED``), less the task, budget and seeds,
+# which the record keeps apart.
+RECORDED_SETTINGS = tuple(k for k in COMPUTED if k not in ("env", "max_steps", "seeds"))
 
 
 def record(folder: Path, summary: dict) -> dict:

@@ -17,7 +17,8 @@ BASE = PRESETS["default"]  # the default preset's values: each setting's default
 
 
 def setting(default, help: str, **meta):
-    """A settings field: its default and its one-line help (``--help`` is made from it), ``meta`` its kind."""
+    """A settings field: its default and its one-line help (``--help`` is made from it), ``meta`` its kind
+    (``mechanics=True``: how a run is carried out, not what it computes; a record of the run leaves it out)."""
     return dataclasses.field(default=default, metadata={"help": help, **meta})
 
 
@@ -182,12 +183,13 @@ class Rollout:
     )
     episodes: int = setting(BASE["episodes"], "training episodes per agent; its fitness is their mean", kind="int")
     solver_preset: str = setting("fast", "MJX solver preset: fast or brax")
-    chunk: int | None = setting(None, "generations per jitted call (default: ~100 progress updates)")
-    agent_chunk: int | None = setting(None, "agents per evaluation block (default: all at once)")
+    chunk: int | None = setting(None, "generations per jitted call (default: ~100 progress updates)", mechanics=True)
+    agent_chunk: int | None = setting(None, "agents per evaluation block (default: all at once)", mechanics=True)
     exit_check: int = setting(
-        50, "stop an episode batch once all agents are done, checking every N steps (0: never, one scan)"
+        50, "stop an episode batch once all agents are done, checking every N steps (0: never, one scan)",
+        mechanics=True,
     )
-    unroll: int = setting(1, "time steps per iteration of the compiled time loop (lax.scan unroll)")
+    unroll: int = setting(1, "time steps per iteration of the compiled time loop (lax.scan unroll)", mechanics=True)
     test_overlap: bool = setting(
         False, "test each best in the next generation's rollout (one rollout per generation)", flag=True
     )

@@ -69,17 +69,21 @@ class Settings:
     time_limit: float | None = setting(
         None, "stop after the chunk that passes this many minutes of this call's run time (a resume counts afresh)",
         kind="float",
+        mechanics=True,
     )
-    checkpoint_every: int = setting(10, "checkpoint every N chunks (and always at the end)")
-    devices: int | None = setting(None, "devices to shard the population over (default: all local ones)")
-    coordinator: str = setting("", "multi-host: coordinator address host:port (process 0's)")
-    num_processes: int | None = setting(None, "multi-host: number of processes")
-    process_id: int | None = setting(None, "multi-host: this process's index, 0 .. num_processes-1")
-    out: str = setting("runs", "parent folder of the run folder <env>-<timestamp>")
-    quiet: bool = setting(False, "one line per chunk instead of a progress bar", flag=True)
+    checkpoint_every: int = setting(10, "checkpoint every N chunks (and always at the end)", mechanics=True)
+    devices: int | None = setting(
+        None, "devices to shard the population over (default: all local ones)", mechanics=True
+    )
+    coordinator: str = setting("", "multi-host: coordinator address host:port (process 0's)", mechanics=True)
+    num_processes: int | None = setting(None, "multi-host: number of processes", mechanics=True)
+    process_id: int | None = setting(None, "multi-host: this process's index, 0 .. num_processes-1", mechanics=True)
+    out: str = setting("runs", "parent folder of the run folder <env>-<timestamp>", mechanics=True)
+    quiet: bool = setting(False, "one line per chunk instead of a progress bar", flag=True, mechanics=True)
     no_compile_cache: bool = setting(
         False, "do not use JAX's persistent compilation cache ($JAX_COMPILATION_CACHE_DIR or "
-        "~/.cache/isl_jax/jax_compilation_cache)", flag=True
+        "~/.cache/isl_jax/jax_compilation_cache)", flag=True,
+        mechanics=True,
     )
     search: Search = dataclasses.field(default_factory=Search, metadata={"section": True})
     policy: Policy = dataclasses.field(default_factory=Policy, metadata={"section": True})
@@ -272,6 +276,9 @@ def _filled(given: dict) -> dict:
 # The run's own settings, and every setting by its flat name (the run's own and each section's).
 OWN = {f.name: f for f in dataclasses.fields(Settings) if not f.metadata.get("section")}
 FIELDS = {**OWN, **{f.name: f for cls in CLASSES.values() for f in dataclasses.fields(cls)}}
+# What a run computes: every setting but those marked as how it is carried out (``mechanics``: where it writes,
+# how often it checkpoints, how its loops are cut into compiled calls), which give the same numbers either way.
+COMPUTED = tuple(name for name, f in FIELDS.items() if not f.metadata.get("mechanics"))
 # The settings a preset or the task fills where a run leaves them out.
 FILLABLE = {"episode_length", "max_steps", "paired_tests", "paired_shift", *presets.RECIPE_RULES}.union(
     *presets.PRESETS.values(), *(entry for entries in presets.ENV_PRESETS.values() for entry in entries.values()))

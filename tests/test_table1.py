@@ -486,3 +486,13 @@ def test_ars_plus_is_ars_with_the_extras_of_the_recipe(tmp_path, monkeypatch):
     assert table1.assemble([rec], quick=True)["cells"]  # current with today's entry
     monkeypatch.setitem(presets.ENV_PRESETS["recipe"], "point", {**entry, "final_select": 3})
     assert not table1.assemble([rec], quick=True)["cells"]  # the entry moved on: run again
+
+
+def test_a_record_lists_what_its_run_computes_and_a_changed_solver_is_another_run():
+    recorded = set(harness.RECORDED_SETTINGS)
+    assert {"solver_preset", "episode_length", "final_episodes", "centre_step", "pop", "symmetry"} <= recorded
+    assert not {"out", "time_limit", "quiet", "chunk", "exit_check", "unroll", "checkpoint_every"} & recorded
+    wanted = {"settings": _wanted_settings("hopper", "ISL (recipe)")}
+    assert table1.ran_column_settings("hopper", "ISL (recipe)", wanted)
+    brax = {"settings": {**wanted["settings"], "solver_preset": "brax"}}
+    assert not table1.ran_column_settings("hopper", "ISL (recipe)", brax)
