@@ -16,7 +16,7 @@ import jax
 import numpy as np
 
 from isl_jax import checkpoints, outputs, sharding, train
-from isl_jax.settings import Settings
+from isl_jax.settings import SCHEMA, Settings
 
 
 class ResumeError(ValueError):
@@ -69,6 +69,7 @@ def new_run_folder(settings, trainer: train.Trainer, env) -> Path:
         stamp = bytes(np.asarray(code)).decode()
     run_dir = outputs.make_run_folder(settings.out, settings.env, stamp, shared=jax.process_count() > 1)
     config = {
+        "schema": SCHEMA,
         "settings": settings.to_json(),
         "isl_config": dataclasses.asdict(trainer.cfg),
         "solver": envs.solver_settings(env),
@@ -362,7 +363,7 @@ def _loop(job: Job, manager, compiled, carry, say):
 def load_run(run_dir):
     """A run folder's resolved settings, env, trainer and newest readable checkpoint's carry."""
     run_dir = Path(run_dir)
-    settings = Settings.from_run(json.loads((run_dir / "config.json").read_text())["settings"])
+    settings = Settings.from_config(json.loads((run_dir / "config.json").read_text()))
     env = settings.make_env()
     trainer = train.make_trainer(env, settings.isl_config(), settings.rollout_config(), settings.chunk)
     manager = checkpoints.checkpoint_manager(run_dir)

@@ -53,7 +53,8 @@ def preset_values(preset: str, env: str, episode_length: int) -> dict:
     return {**PRESETS[preset], **rules, **ENV_PRESETS[preset].get(env, {})}
 
 
-# Settings added after run folders were first saved, with the value those runs used.
+# Schema 1 of config.json (before it named its schema): the settings added after its first run folders, with the
+# value those runs used. A setting added from now on raises ``settings.SCHEMA`` instead.
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0, "paired_shift": True, "final_select": 0, "train_horizon": 0,

@@ -261,10 +261,11 @@ def load_run_settings(run_dir: Path) -> Settings:
     if not config.is_file():
         raise SettingsError(f"{run_dir} is not a run folder (no config.json)")
     try:
-        data = json.loads(config.read_text())["settings"]
-    except (OSError, ValueError, KeyError) as err:
+        data = json.loads(config.read_text())
+        data["settings"]  # noqa: B018  (a config.json without its settings cannot be read)
+    except (OSError, ValueError, KeyError, TypeError) as err:
         raise SettingsError(f"cannot read {config}: {err}") from None
-    return Settings.from_run(data)
+    return Settings.from_config(data)
 
 
 def evaluate_run(ns: dict) -> int:

@@ -216,10 +216,24 @@ class Settings:
         return out
 
     @classmethod
+    def from_config(cls, config: dict) -> Settings:
+        """The settings of a run folder's ``config.json`` (``{"schema": N, "settings": {...}}``, the schema
+        ``SCHEMA`` or, with none named, 1): a folder of this schema lists every setting (one missing: a damaged
+        file); an older one is read by ``from_run``."""
+        schema, data = config.get("schema", 1), config["settings"]
+        if not isinstance(schema, int) or not 1 <= schema <= SCHEMA:
+            raise SettingsError(f"config.json of schema {schema!r}: this version reads schemas 1 to {SCHEMA}")
+        missing = sorted(set(FIELDS) - set(data))
+        if schema == SCHEMA and missing:
+            raise SettingsError(f"config.json lacks {', '.join(missing)}: a damaged file")
+        return cls.from_run(data)
+
+    @classmethod
     def from_run(cls, data: dict) -> Settings:
-        """The settings a run folder's ``config.json`` saved. A setting added since the run was
-        made takes the value that run used (``presets.RUN_FOLDER_DEFAULTS``), not today's preset; a setting
-        removed since (``presets.RETIRED``) is dropped where the run left it off, and refused where it did not."""
+        """The settings a run folder's ``config.json`` saved (or a record lists). A setting added since the run
+        was made takes the value that run used (``presets.RUN_FOLDER_DEFAULTS``, schema 1's), not today's preset;
+        a setting removed since (``presets.RETIRED``) is dropped where the run left it off, and refused where it
+        did not."""
         used = presets.retired_used(data)
         if used:
             raise SettingsError(f"this run folder used {', '.join(used)}, removed since (docs/ablation.md keeps "
@@ -279,6 +293,10 @@ FIELDS = {**OWN, **{f.name: f for cls in CLASSES.values() for f in dataclasses.f
 # What a run computes: every setting but those marked as how it is carried out (``mechanics``: where it writes,
 # how often it checkpoints, how its loops are cut into compiled calls), which give the same numbers either way.
 COMPUTED = tuple(name for name, f in FIELDS.items() if not f.metadata.get("mechanics"))
+# config.json's layout: 2 names its schema and lists every setting; 1 (no "schema") left out the settings added
+# after it was written (``presets.RUN_FOLDER_DEFAULTS``). A setting added later raises it, with the value older
+# folders ran with.
+SCHEMA = 2
 # The settings a preset or the task fills where a run leaves them out.
 FILLABLE = {"episode_length", "max_steps", "paired_tests", "paired_shift", *presets.RECIPE_RULES}.union(
     *presets.PRESETS.values(), *(entry for entries in presets.ENV_PRESETS.values() for entry in entries.values()))

@@ -297,6 +297,19 @@ def test_eval_of_a_damaged_run_folder_is_one_line(straight, tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and proc.stdout == "" and len(lines) == 1, proc.stderr[-2000:]
     assert "the run's settings do not make the arrays its checkpoint holds" in proc.stderr
+    # A config.json of this schema lists every setting: one missing is a damaged file; a newer schema is refused.
+    config = json.loads((straight / "config.json").read_text())
+    assert config["schema"] == 2 and set(config["settings"]) == set(FIELDS)
+    for name, change in (("lacking", lambda c: c["settings"].pop("pop")), ("newer", lambda c: c.update(schema=3))):
+        folder = tmp_path / name
+        shutil.copytree(straight, folder)
+        changed = json.loads((folder / "config.json").read_text())
+        change(changed)
+        (folder / "config.json").write_text(json.dumps(changed))
+        proc = cli("--eval", str(folder), check=False)
+        assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr[-2000:]
+        assert ("config.json lacks pop: a damaged file" if name == "lacking"
+                else "config.json of schema 3: this version reads schemas 1 to 2") in proc.stderr
 
 
 def test_render_of_a_task_without_a_model_is_one_line(straight):

@@ -276,6 +276,11 @@ def test_env_options_parse_round_trip_and_resume_from_old_run_folders():
     assert Settings.from_run(saved) == s
     old = {k: v for k, v in saved.items() if k != "env_options"}  # a run folder from before the option
     assert Settings.from_run(old).env_options == ()
+    # config.json names its schema: this one lists every setting; one with no schema (1) may lack newer ones.
+    assert Settings.from_config({"schema": 2, "settings": saved}) == s
+    assert Settings.from_config({"settings": old}).env_options == ()
+    with pytest.raises(SettingsError, match="lacks env_options: a damaged file"):
+        Settings.from_config({"schema": 2, "settings": old})
     for bad in ("near1", "=3", "a=1;a=2", "1x=2"):
         with pytest.raises(SettingsError):
             parse_options(bad)
