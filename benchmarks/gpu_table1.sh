@@ -3,6 +3,8 @@
 #   benchmarks/gpu_table1.sh MIN TASK/ALGO/SEED[/COUNT[/cpu]] [...]   run the jobs, wait, pack
 #   DETACH=1 benchmarks/gpu_table1.sh MIN JOB [...]                   start them and return at once
 #   benchmarks/gpu_table1.sh wait SECONDS                              wait for started jobs, then pack
+#   benchmarks/gpu_table1.sh stop                                      end them now (no seed starts after;
+#                                                                      ISL runs checkpoint), then pack
 # Each job runs COUNT seeds from SEED (default 1), one `python -m benchmarks.table1` process per seed,
 # one after another, each cut by --time-limit MIN. GPU jobs share the card under CUDA MPS; a job ending
 # in /cpu runs on two of the machine's CPU cores instead (JAX_PLATFORMS=cpu, taskset): small-P cells
@@ -35,7 +37,16 @@ pack() {
   find runs/gpu/table1 -name "*--seed-*.json" -newer runs/gpu/started | sed 's|.*/table1/||' | sort | tr '\n' ' '; echo
   for f in runs/gpu/logs/*.log; do echo "$(basename "$f"): $(tail -c 300 "$f" | tr '\r' '\n' | grep . | tail -1)"; done
 }
-running() { pgrep -f "python3 -m benchmarks.table1" > /dev/null; }
+running() { pgrep -f "python3 -m benchmarks[.]table1" > /dev/null; }
+
+if [ "$1" = stop ]; then  # SIGTERM: a cell passes it to its ISL run, which saves a checkpoint and exits
+  pkill -f "bash -c .*python3 -m benchmarks[.]table1"  # the job loops first: no seed starts after
+  pkill -TERM -f "python3 -m benchmarks[.]table1"
+  end=$((SECONDS + 90))
+  while running && [ $SECONDS -lt $end ]; do sleep 2; done
+  echo quit | nvidia-cuda-mps-control 2>/dev/null
+  pack; exit 0
+fi
 
 if [ "$1" = wait ]; then
   end=$((SECONDS + $2))
