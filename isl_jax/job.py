@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import signal
 import time
 from pathlib import Path
@@ -110,9 +111,10 @@ def compile_chunk(trainer: train.Trainer, carry, sequential: bool | None = None)
     """``trainer.chunk`` compiled for ``carry``'s shapes (and shardings), and the seconds it took.
 
     ``sequential`` (default: on a CPU, with several seeds and no mesh): compiled for one seed, and each call
-    runs a chunk of every seed short of its budget, one after another (``train.one_seed_at_a_time``): a
-    vmapped batch runs every seed's episode loop until the longest episode of any seed ends, which on a CPU
-    costs more than the batch saves (``benchmarks/seeds_in_one_run.py``)."""
+    runs a chunk of every seed short of its budget, as many seeds at a time as the process has cores, each on
+    a thread of its own (``train.one_seed_at_a_time``): a vmapped batch runs every seed's episode loop until
+    the longest episode of any seed ends, which on a CPU costs more than the batch saves, and one seed's
+    episode loop leaves cores idle (``benchmarks/seeds_in_one_run.py``)."""
     t0 = time.time()
     cpu = jax.default_backend() == "cpu"
     seeds = int(carry.isl.generation.shape[0])
@@ -121,7 +123,8 @@ def compile_chunk(trainer: train.Trainer, carry, sequential: bool | None = None)
     if sequential:
         one = jax.tree.map(lambda x: x[:1], carry)
         compiled = jax.jit(trainer.chunk).lower(one).compile()
-        return train.one_seed_at_a_time(compiled, trainer.cfg), time.time() - t0
+        workers = min(seeds, len(os.sched_getaffinity(0)))
+        return train.one_seed_at_a_time(compiled, trainer.cfg, workers), time.time() - t0
     donate = (0,) if not cpu else ()
     # On a mesh the carry stays replicated from chunk to chunk (the rollout shards the agents
     # inside), so every chunk is called with the shardings it was compiled for.

@@ -322,11 +322,13 @@ def device_slug(name: str | None = None) -> str:
     return (name or device_name()).split(":")[-1].replace(" ", "-")
 
 
-def one_seed_at_a_time(chunk_one, cfg: ISLConfig):
+def one_seed_at_a_time(chunk_one, cfg: ISLConfig, workers: int = 1):
     """A chunk function for a carry of S seeds from ``chunk_one``, a chunk compiled for one: each call runs one
-    chunk of every seed short of its budget, one seed after another (a finished seed is not run, and no seed
-    waits on another's episodes), so each seed has the numbers it has alone. Metrics are ``[K, S]`` as
-    ``Trainer.chunk``'s (a finished seed's rows inactive)."""
+    chunk of every seed short of its budget, ``workers`` seeds at a time on threads of their own (a finished
+    seed is not run, and no seed waits on another's episodes), so each seed has the numbers it has alone.
+    Metrics are ``[K, S]`` as ``Trainer.chunk``'s (a finished seed's rows inactive)."""
+    from concurrent.futures import ThreadPoolExecutor
+
     # Taking seed i out and putting it back: one compiled call each (i traced), not an op per leaf.
     take = jax.jit(lambda carry, i: jax.tree.map(lambda x: jax.lax.dynamic_slice_in_dim(x, i, 1), carry))
     blank = jax.jit(lambda m, seeds: jax.tree.map(lambda x: jnp.zeros(x.shape[:1] + (seeds,) + x.shape[2:], x.dtype),
@@ -338,13 +340,17 @@ def one_seed_at_a_time(chunk_one, cfg: ISLConfig):
         acc = jax.tree.map(lambda a, m: jax.lax.dynamic_update_slice_in_dim(a, m, i, 1), acc, metrics)
         return carry, acc
 
+    pool = ThreadPoolExecutor(workers) if workers > 1 else None
+    run = lambda part: jax.block_until_ready(chunk_one(part))  # noqa: E731  (a thread waits on its own seed)
+
     def chunk(carry: TrainState):
-        short = np.asarray(jax.device_get(carry.isl.env_steps < cfg.training_steps))
+        mask = np.asarray(jax.device_get(carry.isl.env_steps < cfg.training_steps))
+        short = [jnp.int32(i) for i in np.flatnonzero(mask)]
+        parts = [take(carry, i) for i in short]
+        outs = list(pool.map(run, parts)) if pool is not None else [chunk_one(part) for part in parts]
         acc = None
-        for i in np.flatnonzero(short):
-            i = jnp.int32(i)
-            part, metrics = chunk_one(take(carry, i))
-            acc = blank(metrics, short.shape[0]) if acc is None else acc
+        for i, (part, metrics) in zip(short, outs, strict=True):
+            acc = blank(metrics, mask.shape[0]) if acc is None else acc
             carry, acc = put(carry, part, acc, metrics, i)
         return carry, acc
 

@@ -323,3 +323,11 @@ def test_seeds_one_after_another_give_each_seed_the_numbers_of_the_batch():
     key = lambda r: (r["seed"], r["generation"])  # noqa: E731
     assert sorted(map(key, rows_a)) == sorted(map(key, rows_b)) and len(set(map(key, rows_a))) == len(rows_a)
     assert [key(r) for r in rows_a] == [key(r) for r in rows_b]  # a chunk of every running seed per call
+    # Two seeds at a time, each on a thread of its own: the same numbers, bit for bit.
+    carry = trainer.init(train.seed_keys(3, 3))
+    one = jax.tree.map(lambda x: x[:1], carry)
+    chunk = train.one_seed_at_a_time(jax.jit(trainer.chunk).lower(one).compile(), cfg, workers=2)
+    c, why = train.fit(chunk, carry, cfg)
+    assert why == "budget"
+    for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(c), strict=True):
+        np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
