@@ -435,6 +435,9 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
         tmp.replace(ckpt)
     theta, stats = jax.vmap(returned)(carry)
     steps = np.asarray(carry["steps"])
+    # A seed is complete when its training is: ARS+'s selection episodes after it may end early and spend less
+    # than the budget kept for them.
+    trained = steps >= train_budget
     selection = None
     if reserve:
         theta, stats, selection, used = _select(env, rcfg, saved["candidates"], seed_list, task, quick)
@@ -452,7 +455,7 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
         ev = seed_eval(returns[i], lengths[i], {k: v[i] for k, v in terms.items()})
         out.append({
             "task": task, "algo": algo, "seed": seed, "train_seeds": [seed], "budget": budget,
-            "env_steps": steps[i], "complete": steps[i] >= budget,
+            "env_steps": steps[i], "complete": bool(trained[i]),
             "wall_seconds": (saved["run_seconds"] + saved["jit_seconds"]) / seeds, "device": device_name(),
             "eval": {**ev, "keys": eval_seed_note(seed), "seconds": seconds / seeds},
             "paper_max_test_return": max(y for _, y in curve),
@@ -807,12 +810,14 @@ def steps_due(algo: str, task: str, budget: int) -> int:
     """The env steps a cell at ``budget`` is due: the budget, except PPO's, which is as many as brax's schedule
     fits into it (whole training steps of its batch, ``ppo_schedule``), and an ISL column's with a final
     selection, whose training is due the budget less the selection's reserve (every selection episode at the
-    episode limit; one that ends early spends less of it)."""
+    episode limit; one that ends early spends less of it), and ARS+'s the same way."""
     if algo == "PPO":
         return ppo_schedule(budget, ppo_hparams(task))[0]
     if algo in ISL_COLUMNS and task in TASKS:
         reserve = _column_settings(task, algo).final_select_steps()
         return budget - reserve if reserve < budget else budget
+    if algo == "ARS+" and task in TASKS:  # its final selection as the recipe's: the same reserve
+        return budget - selection_reserve(task, algo, budget, False)
     return budget
 
 
@@ -912,17 +917,20 @@ SUMMARY_COLUMNS = ("ISL", "ISL (recipe)")  # README's rows: each task's entry, a
 
 def summary(results: dict, tasks=TASKS, quick: bool = False, columns=SUMMARY_COLUMNS) -> str:
     """README's short results table: per task and ISL-family column the entry that ran (named for what it is), its
-    fresh evaluation on the report seeds with its interval and reward terms, and the test against the best other
-    column."""
+    fresh evaluation on the report seeds with its interval and reward terms, the test against the best other
+    column and, for the recipe, against ARS+ (ARS with the recipe's extras); below it, where both cells are
+    complete, whether ISL's own parts add anything measurable."""
     lines = ["| task | entry that ran | fresh eval. (report seeds) [95% interval] | what the return is made of "
-             "| best other column | Welch p |", "|---|---|---|---|---|---|"]
+             "| best other column | Welch p | ARS+ (the recipe's extras) | Welch p |",
+             "|---|---|---|---|---|---|---|---|"]
+    level, above = [], []
     for task in tasks:
         cells = results.get("cells", {}).get(task, {})
         for algo in columns:
             label = algo if quick else entry_label(task, algo)
             cell = cells.get(algo)
             if cell is None:
-                lines.append(f"| {task} | {label} | not run yet | — | — | — |")
+                lines.append(f"| {task} | {label} | not run yet | — | — | — | — | — |")
                 continue
             fe = cell["final_eval"]
             terms = ", ".join(f"{k.removeprefix('reward_')} {v['mean']:,.0f}" for k, v in fe.get("terms", {}).items())
@@ -931,9 +939,22 @@ def summary(results: dict, tasks=TASKS, quick: bool = False, columns=SUMMARY_COL
             other = best_other(cells, algo)
             p = (welch(fe["per_seed_mean"], cells[other]["final_eval"]["per_seed_mean"]) if other else None)
             other_text = "—" if other is None else f"{other} {cells[other]['final_eval']['mean']:,.1f}"
+            plus, plus_p = cells.get("ARS+") if algo == ARS_PLUS_OF else None, None
+            if plus is not None:
+                plus_p = welch(fe["per_seed_mean"], plus["final_eval"]["per_seed_mean"])
+                if full(cell) and full(plus):
+                    better = fe["mean"] > plus["final_eval"]["mean"] and plus_p < 0.05
+                    (above if better else level).append(task)
+            plus_text = "—" if plus is None else _cell_text(plus, False)
             lines.append(f"| {task} | {label} | {_cell_text(cell, False)} | {terms or '—'} | {other_text} | "
-                         f"{_fmt(p, 3)} |")
-    return "\n".join(lines) + "\n"
+                         f"{_fmt(p, 3)} | {plus_text} | {_fmt(plus_p, 3)} |")
+    text = "\n".join(lines) + "\n"
+    if level:
+        text += (f"\nOn {', '.join(level)}, ISL's own parts add nothing measurable: ARS with the recipe's extras "
+                 "(ARS+) does as well as the recipe, or better (5 report seeds each, Welch p ≥ 0.05 or ARS+ ahead).\n")
+    if above:
+        text += f"\nOn {', '.join(above)}, the recipe is above ARS+ (Welch p < 0.05).\n"
+    return text
 
 
 def plot_curves(results: dict, out_dir: Path, stem: str, quick: bool = False) -> list[Path]:

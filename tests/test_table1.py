@@ -149,6 +149,7 @@ def test_an_isl_cells_final_selection_reserve_is_not_counted_as_steps_it_is_due(
     reserve = table1._column_settings("walker2d", "ISL (recipe)").final_select_steps()
     assert reserve == 10 * 20 * 1000
     assert table1.steps_due("ISL (recipe)", "walker2d", 4_000_000) == 4_000_000 - reserve
+    assert table1.steps_due("ARS+", "walker2d", 4_000_000) == 4_000_000 - reserve  # ARS+ selects as the recipe
     assert table1.steps_due("ISL (paper)", "walker2d", 4_000_000) == 4_000_000  # no selection
     assert table1.steps_due("ARS", "walker2d", 4_000_000) == 4_000_000
 
@@ -159,10 +160,19 @@ def test_readmes_summary_has_a_row_per_task_and_isl_column_against_the_best_othe
     recipe = table1.cell_of([_rec("ISL (recipe)", s, 3.0 + s % 2) for s in R])
     cells = {"ISL (recipe)": recipe, "PPO": table1.cell_of([_rec("PPO", s, 100.0 + s % 2) for s in R]),
              "SAC": table1.cell_of([_rec("SAC", s, 1.0) for s in R])}
-    rows = table1.summary({"cells": {"reacher": cells}}, ["reacher"], quick=True).splitlines()[2:]
-    assert rows[0] == "| reacher | ISL | not run yet | — | — | — |"
-    assert rows[1].startswith("| reacher | ISL (recipe) | 3.4 ± 0.5 [") and "| PPO 100.4 | 0.000 |" in rows[1]
-    assert "a 2, b 1; 50 steps" in rows[1] and len(rows) == 2
+    text = table1.summary({"cells": {"reacher": cells}}, ["reacher"], quick=True)
+    rows = text.splitlines()[2:]
+    assert rows[0] == "| reacher | ISL | not run yet | — | — | — | — | — |"
+    assert rows[1].startswith("| reacher | ISL (recipe) | 3.4 ± 0.5 [") and "| PPO 100.4 | 0.000 | — | — |" in rows[1]
+    assert "a 2, b 1; 50 steps" in rows[1] and len(rows) == 2 and "ISL's own parts" not in text
+    # Beside ARS+ (ARS with the recipe's extras), complete cells both: the sentence below says what the parts add.
+    for plus, said in ((3.0, "On reacher, ISL's own parts add nothing measurable"),  # level: p >= 0.05
+                       (5.0, "On reacher, ISL's own parts add nothing measurable"),  # ARS+ ahead
+                       (1.0, "On reacher, the recipe is above ARS+ (Welch p < 0.05)")):
+        cells["ARS+"] = table1.cell_of([_rec("ARS+", s, plus + s % 2) for s in R])
+        text = table1.summary({"cells": {"reacher": cells}}, ["reacher"], quick=True)
+        assert said in text and text.count("On reacher") == 1
+        assert f"| {table1._cell_text(cells['ARS+'], False)} |" in text.splitlines()[3]
 
 
 def test_a_cell_short_of_its_budget_or_seeds_says_so():
