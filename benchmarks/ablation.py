@@ -19,6 +19,7 @@ resumes from its last checkpoint on the next call. Results merge into
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import time
@@ -135,13 +136,17 @@ def _text(x) -> str:
     return f"{x:g}" if isinstance(x, float) else str(x)
 
 
+@functools.cache
+def _preset_settings(task: str, preset: str):
+    from isl_jax.settings import Settings
+
+    return Settings(env=task, preset=preset)
+
+
 def changed(st: dict, task: str, preset: str = "paper", shown=COLUMNS) -> str:
     """The settings a cell's record lists with a value other than ``preset`` gives ``task``, as name=value (a
     removed setting, ``presets.RETIRED``, where it was on), except those in ``shown``."""
-    from isl_jax.presets import RETIRED
-    from isl_jax.settings import Settings
-
-    base = Settings(env=task, preset=preset)
+    base = _preset_settings(task, preset)
     out = []
     for k, v in st.items():
         if k in shown or v is None:

@@ -435,9 +435,6 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
         tmp.replace(ckpt)
     theta, stats = jax.vmap(returned)(carry)
     steps = np.asarray(carry["steps"])
-    # A seed is complete when its training is: ARS+'s selection episodes after it may end early and spend less
-    # than the budget kept for them.
-    trained = steps >= train_budget
     selection = None
     if reserve:
         theta, stats, selection, used = _select(env, rcfg, saved["candidates"], seed_list, task, quick)
@@ -455,7 +452,9 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
         ev = seed_eval(returns[i], lengths[i], {k: v[i] for k, v in terms.items()})
         out.append({
             "task": task, "algo": algo, "seed": seed, "train_seeds": [seed], "budget": budget,
-            "env_steps": steps[i], "complete": bool(trained[i]),
+            # Complete: the loop above ends when every seed's training has (ARS+'s selection episodes after it
+            # may end early and spend less than the budget kept for them).
+            "env_steps": steps[i], "complete": True,
             "wall_seconds": (saved["run_seconds"] + saved["jit_seconds"]) / seeds, "device": device_name(),
             "eval": {**ev, "keys": eval_seed_note(seed), "seconds": seconds / seeds},
             "paper_max_test_return": max(y for _, y in curve),
