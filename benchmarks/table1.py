@@ -949,11 +949,16 @@ def summary(results: dict, tasks=TASKS, quick: bool = False, columns=SUMMARY_COL
                          f"{_fmt(p, 3)} | {plus_text} | {_fmt(plus_p, 3)} |")
     text = "\n".join(lines) + "\n"
     if level:
-        text += (f"\nOn {', '.join(level)}, ISL's own parts add nothing measurable: ARS with the recipe's extras "
+        text += (f"\nOn {_and(level)}, ISL's own parts add nothing measurable: ARS with the recipe's extras "
                  "(ARS+) does as well as the recipe, or better (5 report seeds each, Welch p ≥ 0.05 or ARS+ ahead).\n")
     if above:
-        text += f"\nOn {', '.join(above)}, the recipe is above ARS+ (Welch p < 0.05).\n"
+        text += f"\nOn {_and(above)}, the recipe is above ARS+ (Welch p < 0.05).\n"
     return text
+
+
+def _and(names: list[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
 
 
 def plot_curves(results: dict, out_dir: Path, stem: str, quick: bool = False) -> list[Path]:
