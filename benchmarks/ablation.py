@@ -1,6 +1,6 @@
 """What ISL needs to learn: variants x tasks x 5 seeds, each scored by a fresh evaluation.
 
-Every ISL cell is one CLI run (``python -m isl_jax.run``, all seeds vmapped in one program) of the
+Every ISL cell is one training job (``harness.run_isl_cell``: the CLI's run, in process) of the
 ``default`` preset with one or more settings changed, so each variant isolates one choice (the cells are
 data: ``benchmarks/cells/ablation.json``, a cell's changes over its base, with a note per group); its
 score is the run's final evaluation (100 fresh episodes per seed, mean action, keys never used in

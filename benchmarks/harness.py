@@ -1,4 +1,4 @@
-"""The harness the benchmarks share: a cell's ISL run through the CLI (resumed from its run folder,
+"""The harness the benchmarks share: a cell's ISL run through the job API (resumed from its run folder,
 its settings checked against what the cell asks for), its record, and the results file it merges
 into under a lock. ``ablation`` (screens and ablations on tuning seeds) and ``table1`` (report seeds)
 both run their ISL cells through ``run_isl_cell``."""
@@ -6,9 +6,6 @@ both run their ISL cells through ``run_isl_cell``."""
 from __future__ import annotations
 
 import json
-import signal
-import subprocess
-import sys
 from pathlib import Path
 
 from benchmarks import seeds as report
@@ -63,74 +60,51 @@ def run_folder(parent: Path) -> Path | None:
 
 def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra, overrides: dict,
                  record_cut: bool = False) -> dict | None:
-    """One CLI run (resumed if its folder exists); the record, or None if cut by the time limit
-    (with ``record_cut``, the record of where it got: the CLI evaluates a cut run's policy too).
-    ``overrides``: the CLI settings of the cell, over the task's entry; ``variant`` names its folder."""
+    """One ISL run through the job API, in this process (resumed if its folder exists); the record, or None if
+    cut by the time limit (with ``record_cut``, the record of where it got: a cut run's policy is evaluated too).
+    ``overrides``: the cell's CLI settings over the task's entry, ``extra`` more CLI options; ``variant`` names
+    its folder. Ctrl-C or SIGTERM checkpoints the run and raises CellInterrupted."""
+    import dataclasses
+    import shutil
+
+    from isl_jax import cache, job
+    from isl_jax.run import build_parser, load_run_settings, settings_from_args
     from isl_jax.sections import section_options
 
     parent = cell_dir(runs, task, variant)
     parent.mkdir(parents=True, exist_ok=True)
     folder = run_folder(parent)
-    options = ["--env", task, "--seeds", str(seeds), "--max-steps", str(budget)]
-    options += section_options(overrides)
-    options += list(extra)
+    options = ["--env", task, "--seeds", str(seeds), "--max-steps", str(budget), *section_options(overrides),
+               *extra, "--out", str(parent)]
     if folder is not None:
         ran = json.loads((folder / "config.json").read_text())["settings"]
         if not ran_settings(task, ran, options):
             folder = None  # another budget, seed count or settings (a default moved on): a new run folder beside it
-    base = [sys.executable, "-m", "isl_jax.run", "--quiet", "--time-limit", f"{minutes:.4g}"]
     if folder is not None and (folder / "summary.json").is_file():
         summary = json.loads((folder / "summary.json").read_text())
         if summary["stopped"] == "budget":
             return record(folder, summary)
     if folder is not None and not any(p.name.isdigit() for p in (folder / "checkpoints").glob("*")):
-        import shutil
-
         shutil.rmtree(folder)  # cut before its first checkpoint: start the cell again
         folder = None
-    if folder is not None:
-        cmd = base + ["--resume", str(folder)]
-    else:
-        cmd = base + [*options, "--out", str(parent)]
-    print(" ".join(cmd[1:]), flush=True)
-    stdout, stderr, returncode = run_cli(cmd)
-    lines = [ln for ln in (stdout + stderr).splitlines() if "warp" not in ln.lower()]
-    print("\n".join(lines[-2:]), flush=True)
-    if returncode == EXIT_INTERRUPTED:
+    settings = load_run_settings(folder) if folder is not None else settings_from_args(
+        vars(build_parser().parse_args(options)))
+    settings = dataclasses.replace(settings, time_limit=minutes, quiet=True)  # the call's limit, as --resume's
+    cache.enable()
+    print(f"{task}/{variant}: {'resuming ' + str(folder) if folder else 'a new run under ' + str(parent)}", flush=True)
+    try:
+        summary, folder = job.train_run(settings, folder, say=lambda *_: None,
+                                        warn=lambda m: print(f"{task}/{variant}: warning: {m}", flush=True))
+    except (job.Interrupted, KeyboardInterrupt):
         raise CellInterrupted(f"{task}/{variant}: interrupted; its checkpoint is saved and the next call resumes it")
-    if returncode != 0:
-        raise RuntimeError(f"{task}/{variant}: exit {returncode}: {lines[-1] if lines else ''}")
-    folder = run_folder(parent)
-    summary = json.loads((folder / "summary.json").read_text())
     return record(folder, summary) if summary["stopped"] == "budget" or record_cut else None
 
 
-EXIT_INTERRUPTED = 130  # the CLI's exit code after Ctrl-C or SIGTERM (its checkpoint saved)
+EXIT_INTERRUPTED = 130  # after Ctrl-C or SIGTERM, a cell's checkpoint saved
 
 
 class CellInterrupted(Exception):
-    """A cell's CLI run stopped by Ctrl-C or SIGTERM: the harness says so in one line, exit 130."""
-
-
-def run_cli(cmd):
-    """Run a cell's CLI command; Ctrl-C or SIGTERM here is passed on to it (the CLI checkpoints and exits 130;
-    a second signal only repeats the request), and the call waits for it to finish."""
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    term = signal.signal(signal.SIGTERM, lambda *_: proc.send_signal(signal.SIGTERM))
-    try:
-        try:
-            stdout, stderr = proc.communicate()
-        except KeyboardInterrupt:
-            proc.send_signal(signal.SIGINT)
-            while True:
-                try:
-                    stdout, stderr = proc.communicate()
-                    break
-                except KeyboardInterrupt:
-                    continue
-    finally:
-        signal.signal(signal.SIGTERM, term)
-    return stdout, stderr, proc.returncode
+    """A cell's run stopped by Ctrl-C or SIGTERM: the harness says so in one line, exit 130."""
 
 
 # The settings a cell's record lists (what its variants change, and what Table 1 matches on).

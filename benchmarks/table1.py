@@ -10,7 +10,7 @@ cell is its seeds' records: mean +- sample std over seeds, the 95% interval of t
 test against the best column outside the ISL family. The paper's statistic, the maximum test return
 seen during training, is kept in each record, labelled so.
 
-Seeds are resumable jobs: ISL seeds are CLI runs (``python -m isl_jax.run --seed s --seeds 1``, run
+Seeds are resumable jobs: ISL seeds are training jobs in process (the CLI's ``--seed s --seeds 1``, run
 folders under ``--runs``, cut by ``--time-limit`` and resumed from their last checkpoint); EA, OpenES and
 ARS (evosax's, the asked seeds vmapped) run in jitted chunks and checkpoint their carry after each; a PPO,
 SAC or DDPG seed restarts if cut.
@@ -154,7 +154,7 @@ def budget_for(task: str) -> int:
 
 
 # ---------------------------------------------------------------------------------------------
-# ISL: CLI runs.
+# ISL: training jobs (the CLI's runs, in process).
 
 
 # What --quick changes in an ISL column's runs.
@@ -652,7 +652,7 @@ def one_seed_eval(fe: dict) -> dict:
 
 
 def run_isl_seed(task, algo, budget, seed, runs: Path, minutes, quick) -> dict | None:
-    """One report seed of an ISL column: a CLI run with ``--seed seed --seeds 1`` (resumed if its folder
+    """One report seed of an ISL column: the run of ``--seed seed --seeds 1`` (resumed if its folder
     exists); its seed record, or None if cut by the time limit."""
     from isl_jax.sections import section_options
 
@@ -1083,7 +1083,7 @@ def main(argv=None) -> int:
         t0 = time.time()
         try:
             n = run_seeds(task, algo, budgets[task], ss, folder, runs, minutes, args.quick)
-        except harness.CellInterrupted as err:  # an ISL seed's CLI run stopped by a signal, its checkpoint saved
+        except harness.CellInterrupted as err:  # an ISL seed's run stopped by a signal, its checkpoint saved
             print(f"table1: {err}", file=sys.stderr)
             return harness.EXIT_INTERRUPTED
         left = len(ss) - n

@@ -128,44 +128,48 @@ def test_ur3_table_reads_each_results_files_reward_boxes_and_both_variants(tmp_p
     assert ur3.main(["--table", str(tmp_path / "missing.json")]) == 2
     assert ur3.main(["--table", *files, "--readme", str(tmp_path / "a.json")]) == 2  # no markers
 
-def test_ablation_passes_ctrl_c_to_the_cells_run_and_waits_for_its_checkpoint(tmp_path):
+def test_an_isl_cell_runs_in_process_as_the_cli_runs_it_and_resumes_after_ctrl_c(tmp_path, monkeypatch, capsys):
+    """A cell's ISL run goes through the job API in the harness's own process: Ctrl-C during training (SIGINT,
+    after the first chunk) checkpoints it, the ablation says so in one line and exits 130 with no cell written;
+    the next call resumes it, and the cell's numbers are those of the same run made by the CLI."""
     import os
     import signal
-    import sys
-    import threading
 
-    from benchmarks import harness
+    from benchmarks import ablation
+    from isl_jax import job, run
 
-    # A stand-in for the CLI: on SIGINT it "saves" (writes a file), prints, and exits 130.
-    saved = tmp_path / "saved"
-    child = (f"import signal, sys, time, pathlib\n"
-             f"def stop(*_):\n    time.sleep(0.5); pathlib.Path({str(saved)!r}).write_text('ok')\n"
-             f"    print('checkpoint saved'); sys.exit(130)\n"
-             f"signal.signal(signal.SIGINT, stop)\nprint('ready', flush=True)\n"
-             f"while True: time.sleep(0.05)\n")
-    timer = threading.Timer(1.5, os.kill, (os.getpid(), signal.SIGINT))  # Ctrl-C to the harness alone
-    # A test runner's worker may ignore SIGINT (pytest-xdist's can): Ctrl-C as a terminal delivers it.
-    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
-    timer.start()
-    try:
-        stdout, _, code = harness.run_cli([sys.executable, "-c", child])
-    finally:
-        timer.cancel()
-        signal.signal(signal.SIGINT, handler)
-    assert code == harness.EXIT_INTERRUPTED and saved.read_text() == "ok"
-    assert stdout.split() == ["ready", "checkpoint", "saved"]
+    budget = "20000"
+    cli = tmp_path / "cli"
+    assert run.main(["--env", "point", "--seeds", "1", "--max-steps", budget, "--quiet", "--out", str(cli)]) == 0
+    expected = json.loads(next(cli.glob("point-*/summary.json")).read_text())
 
+    progress = job.Progress.__call__
 
-def test_an_interrupted_cell_is_one_line_and_exit_130(tmp_path, monkeypatch, capsys):
-    from benchmarks import ablation, harness
+    def ctrl_c_after_the_first_chunk(self, *args):
+        progress(self, *args)
+        if self.job.chunk_index == 1:
+            os.kill(os.getpid(), signal.SIGINT)
 
-    monkeypatch.setattr(harness, "run_cli", lambda cmd: ("", "interrupted: checkpoint saved\n", 130))
-    code = ablation.main(["--tasks", "point", "--variants", "default", "--seeds", "1", "--budget", "1000",
-                          "--runs", str(tmp_path / "runs"), "--results", str(tmp_path / "r.json")])
-    err = capsys.readouterr().err.strip().splitlines()
-    assert code == 130
-    assert err == ["ablation: point/default: interrupted; its checkpoint is saved and the next call resumes it"]
-    assert not (tmp_path / "r.json").exists() or "point" not in json.loads((tmp_path / "r.json").read_text())["cells"]
+    monkeypatch.setattr(job.Progress, "__call__", ctrl_c_after_the_first_chunk)
+    results = tmp_path / "r.json"
+    args = ["--tasks", "point", "--variants", "default", "--seeds", "1", "--budget", budget,
+            "--runs", str(tmp_path / "runs"), "--results", str(results)]
+    capsys.readouterr()
+    assert ablation.main(args) == 130
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "ablation: point/default: interrupted; its checkpoint is saved and the next call resumes it"]
+    assert not results.exists()
+    monkeypatch.undo()
+    assert ablation.main(args) == 0
+    cell = json.loads(results.read_text())["cells"]["point"]["default"]
+    # Resumed in its folder from the checkpoint, not run again beside it.
+    assert [p.name for p in (tmp_path / "runs" / "point--default").iterdir()] == [cell["run_folder"]]
+    assert 1 < cell["generations"][0] == expected["generations"][0]
+    assert cell["env_steps"] == expected["env_steps"] and cell["train_seeds"] == [0]
+    for k in ("per_seed_mean", "per_seed_std", "terms"):
+        assert cell["final_eval"][k] == expected["final_eval"][k]
+    assert cell["archived_best_test_return"] == expected["best_test_return"]
+
 
 def test_the_repository_tracks_results_not_training_state():
     """What the repository keeps of a study is its results files and shipped policies: no checkpoint folder, no
@@ -242,7 +246,7 @@ def test_the_ablation_cells_are_data_each_its_bases_settings_then_its_changes(tm
     cells = ablation.load_cells()
     assert {"default", "recipe", "recipe-fixed"} <= set(ablation.VARIANTS) and set(ablation.VARIANTS) <= set(cells)
     parser = run.build_parser()
-    for name, changes in ablation.VARIANTS.items():  # an ISL cell's, as harness.run_isl_cell passes them to the CLI
+    for name, changes in ablation.VARIANTS.items():  # an ISL cell's, as harness.run_isl_cell parses them
         if "algo" in changes:  # an OpenES cell
             continue
         options = section_options(changes)
