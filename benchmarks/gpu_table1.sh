@@ -39,7 +39,7 @@ pack() {
 }
 running() { pgrep -f "python3 -m benchmarks[.]table1" > /dev/null; }
 
-if [ "$1" = stop ]; then  # SIGTERM: a cell passes it to its ISL run, which saves a checkpoint and exits
+if [ "$1" = stop ]; then  # SIGTERM: a cell's ISL run saves a checkpoint and exits
   pkill -f "bash -c .*python3 -m benchmarks[.]table1"  # the job loops first: no seed starts after
   pkill -TERM -f "python3 -m benchmarks[.]table1"
   end=$((SECONDS + 90))
