@@ -96,7 +96,8 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra, overr
         summary, folder = job.train_run(settings, folder, say=lambda *_: None,
                                         warn=lambda m: print(f"{task}/{variant}: warning: {m}", flush=True))
     except (job.Interrupted, KeyboardInterrupt):
-        raise CellInterrupted(f"{task}/{variant}: interrupted; its checkpoint is saved and the next call resumes it")
+        raise CellInterrupted(f"{task}/{variant}: interrupted; its checkpoint is saved and the next call resumes it") \
+            from None
     return record(folder, summary) if summary["stopped"] == "budget" or record_cut else None
 
 

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
 import pickle
 import sys
@@ -49,52 +50,19 @@ from benchmarks import seeds as report
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-TASKS = ("halfcheetah", "swimmer", "hopper", "ant", "walker2d", "reacher")
-ALGOS = ("ISL", "ISL (recipe)", "recipe (pairs only)", "recipe (no selection)", "ISL (paper)", "ISL-large", "PPO",
-         "SAC", "DDPG", "EA", "OpenES", "ARS", "ARS+")
-PAPER_ALGOS = ("ISL", "DDPG", "SAC", "PPO", "EA")
-POP_LARGE = 256  # ISL-large, EA and OpenES
+# The table's cells as data: columns, the ISL columns' settings, the baselines' hyperparameters, the paper's table.
+CELLS = json.loads((Path(__file__).parent / "cells" / "table1.json").read_text())
+_data = lambda name: {k: v for k, v in CELLS[name].items() if k not in ("note", "fields")}  # noqa: E731
+TASKS, ALGOS, PAPER_ALGOS = tuple(CELLS["tasks"]), tuple(CELLS["columns"]), tuple(CELLS["paper_columns"])
+ISL_COLUMNS = _data("isl_columns")  # CLI settings over the default preset
+ARS_PLUS_OF = CELLS["ars_plus_of"]  # the column whose extras ARS+ takes (issue U: the recipe against ARS+)
+POP_LARGE = CELLS["pop_large"]  # ISL-large, EA and OpenES
 POPULATION_ALGOS = ("EA", "OpenES", "ARS", "ARS+")  # evosax's, in one jitted loop over vmapped seeds
-# ISL columns: CLI settings over the default preset.
-ISL_COLUMNS = {
-    "ISL": {},
-    "ISL (recipe)": {"preset": "recipe"},  # issue U's one configuration for every task
-    # Issue T's controls of the recipe: without its ISL agents (every agent in the centre's antithetic pairs), and
-    # without its archive and final selection (the returned policy the best tested agent).
-    "recipe (pairs only)": {"preset": "recipe", "split": "0,82,0"},
-    "recipe (no selection)": {"preset": "recipe", "final_select": 0, "archive_size": 1},
-    "ISL (paper)": {"preset": "paper"},
-    "ISL-large": {"pop": POP_LARGE, "split": "0.5,0.3,0.2"},
-}
-ARS_PLUS_OF = "ISL (recipe)"  # the column whose extras ARS+ takes (issue U: the recipe against ARS with its extras)
 CURVE_EPISODES = 10  # fresh episodes per curve point of EA and OpenES (counted for nobody)
-
-# brax's published hyperparameters (brax/notebooks/training.ipynb, "train_fn" per env).
-# Envs without an entry there use the halfcheetah (PPO) / hopper (SAC) settings.
-PPO_HPARAMS = {
-    "halfcheetah": dict(reward_scaling=1, unroll_length=20, num_minibatches=32, num_updates_per_batch=8,
-                        discounting=0.95, learning_rate=3e-4, entropy_cost=1e-3, num_envs=2048, batch_size=512),
-    "ant": dict(reward_scaling=10, unroll_length=5, num_minibatches=32, num_updates_per_batch=4,
-                discounting=0.97, learning_rate=3e-4, entropy_cost=1e-2, num_envs=4096, batch_size=2048),
-    "reacher": dict(reward_scaling=5, unroll_length=50, num_minibatches=32, num_updates_per_batch=8,
-                    discounting=0.95, learning_rate=3e-4, entropy_cost=1e-3, num_envs=2048, batch_size=256),
-}
-# ARS (evosax's, ``ars_strategy``: a linear policy from zeros, observation normalisation) with
-# the ARS paper's per-task settings (Mania et al. 2018, Table 9, ARS V2-t: directions N, top
-# directions b, step size alpha, noise nu; the training reward shifted by 1 where the task pays an
-# alive bonus). Reacher has no entry there: hopper's N, b, alpha, nu without a shift.
-_ARS_TABLE = {  # task: (N, b, alpha, nu, shift)
-    "swimmer": (1, 1, 0.02, 0.01, 0.0),
-    "hopper": (8, 4, 0.01, 0.025, 1.0),
-    "halfcheetah": (32, 4, 0.02, 0.03, 0.0),
-    "walker2d": (40, 30, 0.03, 0.025, 1.0),
-    "ant": (60, 20, 0.015, 0.025, 1.0),
-    "reacher": (8, 4, 0.01, 0.025, 0.0),
-}
-ARS_HPARAMS = {
-    task: dict(number_of_directions=n, top_directions=b, step_size=alpha, exploration_noise_std=nu, reward_shift=shift)
-    for task, (n, b, alpha, nu, shift) in _ARS_TABLE.items()
-}
+PPO_HPARAMS, SAC_HPARAMS, PAPER_MAXIMUM = _data("ppo"), _data("sac"), _data("paper_maximum")
+# ARS (evosax's, ``ars_strategy``: a linear policy from zeros, observation normalisation) with the ARS paper's
+# per-task settings.
+ARS_HPARAMS = {task: dict(zip(CELLS["ars"]["fields"], row, strict=True)) for task, row in _data("ars").items()}
 
 
 def ars_hparams(task: str, quick: bool = False) -> dict:
@@ -126,31 +94,7 @@ def ars_strategy(hp: dict, solution):
     return strategy
 
 
-SAC_HPARAMS = {
-    "hopper": dict(reward_scaling=30, discounting=0.997, learning_rate=6e-4, num_envs=128, batch_size=512,
-                   grad_updates_per_step=64, max_replay_size=1_048_576, min_replay_size=8192),
-}
-
-
-# The paper's Table 1 as published ("Maximum": the best test return seen in training, Gym's
-# MuJoCo tasks), quoted for the comparison under our table; our cells never come from it.
-PAPER_MAXIMUM = {
-    "halfcheetah": {"DDPG": 10800.67, "SAC": 10012.22, "PPO": 4636.03, "EA": 1948.76, "ISL": 3908.96},
-    "swimmer": {"DDPG": 146.74, "SAC": 65.47, "PPO": 109.63, "EA": 350.85, "ISL": 354.49},
-    "hopper": {"DDPG": 2296.12, "SAC": 1304.93, "PPO": 3012.16, "EA": 1235.58, "ISL": 2901.73},
-    "ant": {"DDPG": 2229.42, "SAC": 5988.86, "PPO": 4165.46, "EA": 1097.0, "ISL": 2365.39},
-    "walker2d": {"DDPG": 3796.61, "SAC": 4402.99, "PPO": 4160.82, "EA": 1289.27, "ISL": 2534.69},
-    "reacher": {"DDPG": -4.87, "SAC": -21.62, "PPO": -4.05, "EA": -6.02, "ISL": -1.57},
-}
-
-
 slug = report.slug
-
-
-def budget_for(task: str) -> int:
-    import envs
-
-    return int(envs.spec(task).max_env_steps)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -193,17 +137,13 @@ def ran_column_settings(task: str, algo: str, rec: dict, quick: bool = False) ->
     return all(getattr(ran, k) == getattr(wanted, k) for k in harness.RECORDED_SETTINGS if k not in ("preset", "seed"))
 
 
-# What EA and OpenES take from ISL's default settings (their policy and training fitness), with the
-# values cells recorded before a setting was listed ran with.
-POP_POLICY = {"param": None, "output_gain": None, "normalize_obs": None, "common_keys": None,
-              "hidden": [64, 64], "reward_shift": 0.0, "clock": [], "symmetry": "none"}
+# What EA and OpenES take from ISL's default settings (their policy and training fitness), as a record lists it.
+POP_POLICY = ("param", "output_gain", "normalize_obs", "common_keys", "hidden", "reward_shift")
 
 
 def _policy_of(rcfg, clock=(), symmetry="none") -> dict:
-    """The ``POP_POLICY`` entries of a rollout config, the controller's clock and the policy's symmetry, as a
-    record lists them."""
-    out = {k: list(getattr(rcfg, k)) if k == "hidden" else getattr(rcfg, k) for k in POP_POLICY
-           if k not in ("clock", "symmetry")}
+    """The ``POP_POLICY`` entries of a rollout config, the controller's clock and the policy's symmetry."""
+    out = {k: list(getattr(rcfg, k)) if k == "hidden" else getattr(rcfg, k) for k in POP_POLICY}
     return {**out, "clock": list(clock), "symmetry": symmetry}
 
 
@@ -226,15 +166,9 @@ def pop_policy(task: str, quick: bool = False) -> dict:
     return _policy_of(settings.rollout_config(), settings.clock, settings.symmetry)
 
 
-def _as_ran(listed: dict, today: dict) -> dict:
-    """What a record or carry that lists ``listed`` ran: an entry it does not list is the value of
-    the time before it was listed (``POP_POLICY``), or today's where that has none."""
-    return {k: next(v for v in (listed.get(k), old, today[k]) if v is not None) for k, old in POP_POLICY.items()}
-
-
 def _ran_pop_policy(task: str, cell: dict, quick: bool = False) -> bool:
     today = pop_policy(task, quick)
-    return _as_ran(cell["settings"], today) == today
+    return {k: cell["settings"].get(k) for k in today} == today
 
 
 def ars_rollout(rcfg, hp: dict):
@@ -396,7 +330,7 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
              "candidates": []}
     if ckpt.is_file():
         old = pickle.loads(ckpt.read_bytes())
-        if old.get("budget") == budget and _as_ran(old.get("policy", {}), policy) == policy:  # else: start again
+        if old.get("budget") == budget and old.get("policy") == policy:  # else: start again
             saved = {"candidates": [], **old}
             carry = jax.tree.unflatten(jax.tree.structure(carry), [jnp.asarray(x) for x in saved.pop("leaves")])
     t0 = time.time()
@@ -1044,7 +978,7 @@ def main(argv=None) -> int:
         return 2
     from isl_jax.train import device_slug
 
-    budgets = {t: 2000 if args.quick else int(args.budget or budget_for(t)) for t in tasks}
+    budgets = {t: 2000 if args.quick else int(args.budget or harness.budget(t)) for t in tasks}
     top = RESULTS / ("table1-quick" if args.quick else "table1")
     folder = Path(args.results) if args.results else top / device_slug()
     for f in (args.readme, args.summary):

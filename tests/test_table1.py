@@ -198,12 +198,14 @@ def test_a_cell_takes_only_report_seeds_and_each_columns_current_settings():
     assert set(cells) == {"ISL", "PPO"} and cells["PPO"]["train_seeds"] == [R[0]]
     assert cells["ISL"]["train_seeds"] == R
     # EA and OpenES act with the policy ISL's default has: a record of another one is not current.
-    ran = {"param": "fan_in", "output_gain": 0.1, "normalize_obs": True, "common_keys": True, "hidden": None,
-           "reward_shift": None}
+    ran = {"param": "fan_in", "output_gain": 0.1, "normalize_obs": True, "common_keys": True, "hidden": [64, 64],
+           "reward_shift": 0.0, "clock": [], "symmetry": "none"}
     assert table1.pop_policy("hopper")["hidden"] == [] and table1.pop_policy("hopper")["reward_shift"] == 0.95
     assert not table1.assemble([_rec("EA", R[0], 1.0, task="hopper", settings=ran)])["cells"]
     assert table1.assemble([_rec("EA", R[0], 1.0, task="hopper", settings=table1.pop_policy("hopper"))])["cells"]
     assert table1.assemble([_rec("EA", R[0], 1.0, task="reacher", settings=ran)])["cells"]  # reacher's is that one
+    unlisted = {k: v for k, v in ran.items() if k != "reward_shift"}  # a record must list what it ran
+    assert not table1.assemble([_rec("EA", R[0], 1.0, task="reacher", settings=unlisted)])["cells"]
     # Ant's controller has a clock; ARS, with its own policy of the task's observation alone, plays without it.
     assert table1.pop_policy("ant")["clock"] == [10] and table1._pop_settings_today("ant", "ARS", False).clock == ()
     # ARS as ARS runs: each rollout from its own start state; a record of the shared-start variant is another one.
