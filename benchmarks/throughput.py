@@ -155,37 +155,6 @@ def measure_isl(name, pop, episode_length, repeats, chunk_size, preset, exit_che
     return row
 
 
-def measure_protocol(name, seeds, pop, overlap, preset, generations=1):
-    """The paper protocol's program for one task: ``seeds`` x P agents in one vmapped trainer
-    chunk. Time per generation, and the whole run projected from it when every episode runs
-    to the limit (fewer generations than real: early-ending episodes stretch the budget)."""
-    from isl_jax.train import make_trainer, seed_keys, steps_per_generation
-
-    spec = envs.spec(name)
-    env = envs.make(name, solver_preset=preset)
-    rcfg = rollout.RolloutConfig(episode_length=spec.episode_length)
-    cfg = isl.ISLConfig(pop_size=pop, max_env_steps=spec.max_env_steps, test_overlap=overlap)
-    trainer = make_trainer(env, cfg, rcfg, generations)
-    carry = trainer.init(seed_keys(0, seeds))
-    compiled, jit_s = timed_compile(jax.jit(trainer.chunk), carry)
-    t, _ = median_time(compiled, (carry,), 2)
-    per_gen = t / generations
-    full_gens = spec.max_env_steps / steps_per_generation(cfg, spec.episode_length)
-    return {
-        "env": name,
-        "seeds": seeds,
-        "pop": pop,
-        "test_overlap": overlap,
-        "episode_length": spec.episode_length,
-        "budget": spec.max_env_steps,
-        "jit_s": jit_s,
-        "generation_s": per_gen,
-        "generations_full_length": full_gens,
-        "projected_min_full_length": per_gen * full_gens / 60,
-        "xla_flags": xla_flags(),
-    }
-
-
 def measure_presets(name, pop, episode_length, repeats, presets=envs.PRESETS):
     """Step latency of the presets and the change of a fixed policy's return between them."""
     out = {"env": name, "pop": pop, "episode_length": episode_length}
@@ -235,9 +204,6 @@ def main():
     p.add_argument("--overlap", action="store_true", help="also time ISLConfig(test_overlap=True)")
     p.add_argument("--unroll", default="1", help="comma list of time-loop unrolls to time (1 = plain scan)")
     p.add_argument("--variant-max-pop", type=int, default=10**9, help="time the variants only up to this P")
-    p.add_argument("--protocol-envs", default="", help="envs for the paper-protocol timing ('' = none)")
-    p.add_argument("--protocol-seeds", type=int, default=5)
-    p.add_argument("--protocol-variants", default="base,overlap", help="base (Alg. 1 as written), overlap")
     p.add_argument("--merge", default="", help="results JSON to start from: its rows stay unless re-measured")
     args = p.parse_args()
 
@@ -310,72 +276,9 @@ def main():
                 add_row(row)
                 print(json.dumps(row), flush=True)
                 save()
-    for name in [n for n in args.protocol_envs.split(",") if n]:
-        if time.time() - t_start > args.budget_s:
-            break
-        for overlap in [{"base": False, "overlap": True}[v] for v in args.protocol_variants.split(",") if v]:
-            if time.time() - t_start > args.budget_s:
-                break
-            row = measure_protocol(name, args.protocol_seeds, 10, overlap, args.preset)
-            result.setdefault("protocol", [])
-            result["protocol"] = [
-                r for r in result["protocol"]
-                if (r["env"], r["test_overlap"], r.get("xla_flags", "")) != (name, overlap, xla_flags())
-            ] + [row]
-            print(json.dumps(row), flush=True)
-            save()
     plot(result, out / f"throughput-{slug}.png")
 
-    print(f"\ndevice: {device}")
-    if result["presets"]:
-        print(f"{'env':12s} {'brax ms/step':>12s} {'fast ms/step':>12s} {'speedup':>8s} {'ret change (median)':>20s}")
-        for r in result["presets"]:
-            if "speedup_fast_over_brax" not in r:
-                for preset in envs.PRESETS:
-                    if preset in r:
-                        print(
-                            f"{r['env']:12s} {preset}: {r[preset]['sim_sps']:,.0f} env steps/s at P={r['pop']}, "
-                            f"{r[preset]['ms_per_step']:.2f} ms/step"
-                        )
-                continue
-            print(
-                f"{r['env']:12s} {r['brax']['ms_per_step']:12.2f} {r['fast']['ms_per_step']:12.2f} "
-                f"{r['speedup_fast_over_brax']:8.1f} {r['return_rel_change_median']:20.3f}"
-            )
-    if result.get("protocol"):
-        print(
-            f"{'protocol':12s} {'seeds x P':>9s} {'overlap':>7s} {'s/gen':>7s} {'gens (full length)':>18s} "
-            f"{'min':>7s}"
-        )
-        for r in result["protocol"]:
-            print(
-                f"{r['env']:12s} {r['seeds']:>4d} x {r['pop']:<3d} {'yes' if r['test_overlap'] else 'no':>7s} "
-                f"{r['generation_s']:7.3f} {r['generations_full_length']:18,.0f} {r['projected_min_full_length']:7.1f} "
-                f"{r.get('xla_flags', '')}"
-            )
-        for overlap in (False, True):
-            rs = [r for r in result["protocol"] if r["test_overlap"] == overlap]
-            if rs:
-                total = sum(r["projected_min_full_length"] for r in rs)
-                print(f"  total over {len(rs)} tasks (overlap {overlap}): {total:.1f} min")
-    print(
-        f"{'env':12s} {'P':>6s} {'exit':>5s} {'ovl':>4s} {'unr':>3s} {'bare sps':>12s} {'ISL sps':>12s} "
-        f"{'ISL/bare':>8s} {'gen/s':>7s} "
-        f"{'jit cold':>8s} {'jit warm':>8s} {'peak MB':>8s} {'prog MB':>8s} XLA_FLAGS"
-    )
-    for r in result["rows"]:
-        if "error" in r:
-            print(f"{r['env']:12s} {r['pop']:6d} error: {r['error'][:60]}")
-            continue
-        mb = (r["peak_bytes"] or 0) / 2**20
-        prog = (r.get("isl_program_bytes") or 0) / 2**20
-        print(
-            f"{r['env']:12s} {r['pop']:6d} {r.get('exit_check') or '-'!s:>5s} "
-            f"{'yes' if r.get('test_overlap') else '-':>4s} {r.get('unroll', 1):3d} "
-            f"{r['bare_sim_sps']:12,.0f} {r['isl_sim_sps']:12,.0f} "
-            f"{r['isl_over_bare']:8.2f} {r['isl_generations_per_s']:7.2f} {r['isl_jit_cold_s']:8.1f} "
-            f"{r.get('isl_jit_warm_s', float('nan')):8.1f} {mb:8.0f} {prog:8.0f} {r.get('xla_flags', '')}"
-        )
+    print(f"device: {device}; wrote {path}")
 
 
 def plot(result, path):

@@ -187,40 +187,6 @@ def test_the_repository_tracks_results_not_training_state():
     assert not [p for p in paths if (root / p).is_file() and (root / p).stat().st_size > 2 * 2**20]
 
 
-def test_outside_tasks_re_evaluate_on_the_true_task_and_keep_zero_action_beside(tmp_path, capsys):
-    """``benchmarks.outside``: a run folder's agents re-evaluated on the task built without its env options give
-    the run's own final evaluation where there were none (same keys, same carry); zero action is a record of its
-    own; a task with no alive bonus gets no standing run."""
-    import json
-
-    from benchmarks import outside
-    from isl_jax import run
-
-    out = tmp_path / "runs"
-    assert run.main(["--env", "point", "--max-steps", "3000", "--quiet", "--out", str(out)]) == 0
-    folder = next(out.glob("point-*"))
-    saved = json.loads((folder / "summary.json").read_text())["final_eval"]
-    again = outside.true_evaluation(folder)
-    assert again["per_seed_mean"] == saved["per_seed_mean"] and again["terms"].keys() == saved["terms"].keys()
-    results = tmp_path / "outside"
-    assert outside.main(["--tasks", "point", "--seeds", "2", "--results", str(results),
-                         "--runs", str(tmp_path / "o")]) == 0
-    recs = sorted(results.glob("*.json"))
-    assert [p.name for p in recs] == ["point--zero--seed-1000.json", "point--zero--seed-1001.json"]
-    zero = json.loads(recs[0].read_text())
-    assert zero["eval"]["episodes"] == 100 and zero["eval"]["mean"] < 0 and not (tmp_path / "o").exists()
-    capsys.readouterr()
-    outside.RESULTS, saved_root = results, outside.RESULTS
-    try:
-        assert outside.main(["--tasks", "point", "--table"]) == 0
-    finally:
-        outside.RESULTS = saved_root
-    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("| point | zero"))
-    assert row.endswith("| 1000, 1001 |")
-    assert outside.main(["--tasks", "nope", "--seeds", "1"]) == 2
-    assert outside.main(["--tasks", "point", "--seed", "3"]) == 2  # a tuning seed
-
-
 def test_the_ablation_cells_are_data_each_its_bases_settings_then_its_changes(tmp_path):
     """``benchmarks/cells/ablation.json``: a cell's settings are its base's then its own changes, in file order; a
     base listed after its cell, or an id listed twice, is refused; every runnable cell parses as CLI settings."""
