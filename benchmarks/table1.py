@@ -21,15 +21,7 @@ SAC or DDPG seed restarts if cut.
     python -m benchmarks.table1 --table --readme docs/table1.md --summary README.md   # tables and curves
     python -m benchmarks.table1 --quick --tasks point --seeds 2                   # small budgets (CPU smoke)
 
-Fairness (docs/table1.md): the population methods (ISL, EA, OpenES) act with one policy
-definition, issue I's default (64-64 tanh, ``fan_in`` parameterisation, output gain 0.1,
-observation normalisation, deterministic training episodes, common start states per generation),
-and start from theta ~ N(0, 1). Every episode an algorithm runs to choose its returned policy counts
-against its budget (ISL's test episodes; EA's and OpenES's training episodes); the harness's curve
-points count for nobody. ARS acts with its own policy (linear from zeros, observation normalisation),
-whole episodes and the ARS paper's per-task settings and training shift (``ARS_HPARAMS``), in the same rollout.
-PPO and SAC are brax's trainers with brax's published hyperparameters and networks; DDPG is
-``benchmarks/baselines/ddpg.py``.
+How each column runs, and what makes the comparison fair: docs/table1.md.
 """
 
 from __future__ import annotations

@@ -14,7 +14,9 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from isl_jax import archive as archives
 from isl_jax import centre, params, styles
+from isl_jax.archive import Archive
 from isl_jax.config import ISLConfig
 from isl_jax.count import Count
 from isl_jax.levy import alpha_schedule
@@ -24,29 +26,6 @@ from isl_jax.styles import sanitize
 STYLE_INIT, STYLE_LEARN, STYLE_IMITATE, STYLE_SELF_STUDY = -1, 0, 1, 2
 STYLE_NAMES = {-1: "init", 0: "learn", 1: "imitate", 2: "self_study"}
 FitnessFn = Callable[[jax.Array, jax.Array], tuple[jax.Array, jax.Array]]
-
-
-@struct.dataclass
-class Archive:
-    """The storage space R: the top-k agents by test fitness, best first. ``theta: [k, D]``.
-
-    ``test_count: [k]`` is how many test episodes an entry's score averages (more than
-    ``test_episodes`` once ``ISLConfig.retest`` has re-tested it). ``context`` is whatever else the
-    fitness of an entry was measured with (a pytree of ``[k, ...]`` leaves, e.g. observation
-    statistics; ``{}`` when the fitness depends on theta alone)."""
-
-    theta: jax.Array
-    test_fitness: jax.Array
-    test_count: jax.Array
-    context: object = struct.field(default_factory=dict)
-
-    @property
-    def best(self) -> jax.Array:
-        return self.theta[0]
-
-    @property
-    def best_test_fitness(self) -> jax.Array:
-        return self.test_fitness[0]
 
 
 @struct.dataclass
@@ -76,13 +55,7 @@ def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
         layer_sizes = params.flatten(template)[1].layer_sizes
     dim = sum(layer_sizes)
     theta = cfg.init_scale * jax.random.normal(key, (cfg.pop_size, dim))
-    k = cfg.archive_size
-    archive = Archive(
-        theta=jnp.zeros((k, dim)),
-        test_fitness=jnp.full((k,), -jnp.inf, jnp.float32),
-        test_count=jnp.zeros((k,), jnp.float32),
-        context=jax.tree.map(lambda x: jnp.broadcast_to(jnp.asarray(x), (k, *jnp.shape(x))), context or {}),
-    )
+    archive = archives.empty(cfg.archive_size, dim, context)
     zero = jnp.zeros((), jnp.int32)
     return ISLState(
         theta=theta,
@@ -196,45 +169,6 @@ def best_style(index: jax.Array, generation: jax.Array, cfg: ISLConfig) -> jax.A
     return jnp.where(generation < cfg.init_generations, STYLE_INIT, style).astype(jnp.int32)
 
 
-def _sorted(archive: Archive, order: jax.Array) -> Archive:
-    return jax.tree.map(lambda x: x[order], archive)
-
-
-def _push(archive: Archive, theta: jax.Array, test_fitness: jax.Array, count, context) -> Archive:
-    """Insert an entry and keep the top-k; a non-finite entry is never kept."""
-    entry = Archive(
-        theta=theta,
-        test_fitness=sanitize(test_fitness),
-        test_count=jnp.asarray(count, jnp.float32),
-        context=context,
-    )
-    both = jax.tree.map(lambda a, e: jnp.concatenate([a, jnp.asarray(e, a.dtype)[None]]), archive, entry)
-    k = archive.test_fitness.shape[0]
-    # Stable descending order: on ties the older entry stays first.
-    return _sorted(both, jnp.argsort(-both.test_fitness, stable=True)[:k])
-
-
-def _retest(archive: Archive, retest_fitness: jax.Array, context, paired: bool = False) -> tuple[Archive, jax.Array]:
-    """Fold fresh test episodes of the best entry into its score (the mean of all its test
-    episodes), give it the context they ran with, and re-sort. ``paired``: every other entry's
-    score moves with the best's (their order relative to it was set by paired comparisons).
-    Returns the archive and the re-tested entry's new score."""
-    n = retest_fitness.shape[0]
-    count = archive.test_count[0]
-    score = (archive.test_fitness[0] * count + jnp.sum(sanitize(retest_fitness))) / (count + n)
-    score = jnp.where(jnp.isfinite(score), score, -jnp.inf)
-    scores = archive.test_fitness.at[0].set(score)
-    if paired:
-        shift = score - archive.test_fitness[0]
-        scores = jnp.where(jnp.isfinite(score), archive.test_fitness + shift, scores)
-    updated = archive.replace(
-        test_fitness=scores,
-        test_count=archive.test_count.at[0].add(n),
-        context=jax.tree.map(lambda a, c: a.at[0].set(c), archive.context, context),
-    )
-    return _sorted(updated, jnp.argsort(-updated.test_fitness, stable=True)), score
-
-
 def tell(
     state: ISLState,
     theta: jax.Array,
@@ -263,26 +197,8 @@ def tell(
         tested, valid = state.pending, state.has_pending
     else:
         tested, valid = (theta[index] if tested is None else tested), jnp.ones((), bool)
-    if context is None:
-        context = jax.tree.map(lambda x: x[0], state.archive.context)
-    archive = state.archive
-    tests = jnp.where(valid, jnp.sum(test_steps), 0).astype(jnp.int32)
-    if cfg.retest:
-        has_best = jnp.isfinite(archive.best_test_fitness)
-        retested, retested_score = _retest(archive, retest_fitness, context, cfg.paired_tests and cfg.paired_shift)
-        archive = jax.tree.map(lambda new, old: jnp.where(has_best, new, old), retested, archive)
-        tests = tests + jnp.where(has_best, jnp.sum(retest_steps), 0).astype(jnp.int32)
-    mean_test = jnp.where(valid, jnp.mean(test_fitness), -jnp.inf)
-    if cfg.paired_tests:
-        # The newcomer's score: the (re-tested) best's plus their mean difference on the same
-        # start states; its own mean where there is nothing finite to pair with.
-        # The re-tested entry's score: with the shift it is still the top one (every entry moved with
-        # it); without, the re-sort may have put another entry above it.
-        against = archive.best_test_fitness if cfg.paired_shift else retested_score
-        paired = against + jnp.mean(sanitize(test_fitness) - retest_fitness)
-        pairable = has_best & jnp.all(jnp.isfinite(retest_fitness))  # then the re-tested score is finite too
-        mean_test = jnp.where(valid & pairable, paired, mean_test)
-    archive = _push(archive, tested, mean_test, test_fitness.shape[0], context)
+    archive, mean_test, tests = archives.record(
+        state.archive, tested, valid, test_fitness, test_steps, cfg, retest_fitness, retest_steps, context)
     train = jnp.sum(steps).astype(jnp.int32)
     metrics = {
         "generation": state.generation,
