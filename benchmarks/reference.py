@@ -1,6 +1,6 @@
 """Reference runs: a change that must not move a number is checked by these runs' fingerprints before and after
-it, on the same machine (point, reacher and hopper at a short budget, the ``default`` and ``paper`` presets,
-2 seeds each, run through the CLI as a user runs it).
+it, on the same machine (point, reacher and hopper at a short budget, the ``default`` and ``paper`` presets, and
+point with the ``recipe`` (the hybrid); 2 seeds each, run through the CLI as a user runs it).
 
     python -m benchmarks.reference --write benchmarks/results/reference-cpu.json   # before the change
     python -m benchmarks.reference --check benchmarks/results/reference-cpu.json   # after: exit 1 on a difference
@@ -22,7 +22,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNS = [(env, preset) for env in ("point", "reacher", "hopper") for preset in ("default", "paper")]
-BUDGET = {"point": 20_000, "reacher": 20_000, "hopper": 30_000}
+RUNS.append(("point", "recipe"))  # the hybrid (ISL + ARS update)
+BUDGET = {"point": 20_000, "reacher": 20_000, "hopper": 30_000, ("point", "recipe"): 30_000}  # recipe: its selection
 TIMES = ("wall_time", "elapsed", "run_seconds", "jit_seconds", "seconds")
 
 
@@ -57,7 +58,7 @@ def run_all() -> dict:
         for env, preset in RUNS:
             parent = Path(tmp) / f"{env}-{preset}"
             cmd = [sys.executable, "-m", "isl_jax.run", "--env", env, "--preset", preset, "--seeds", "2",
-                   "--max-steps", str(BUDGET[env]), "--quiet", "--out", str(parent)]
+                   "--max-steps", str(BUDGET.get((env, preset), BUDGET[env])), "--quiet", "--out", str(parent)]
             subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
             (folder,) = [p for p in parent.iterdir() if p.is_dir()]
             out[f"{env}/{preset}"] = fingerprint(folder)

@@ -93,7 +93,7 @@ class ISLConfig:
     # policy ARS returns) instead of the generation's fittest by training fitness (the largest of P one-episode
     # scores, the luckiest as much as the best). The sampling generations test their fittest as without it.
     test_centre: bool = False
-    # The fitness spread the pairs' estimate is divided by (``styles.pair_direction``): "all", the std of the
+    # The fitness spread the pairs' estimate is divided by (``ars.direction``): "all", the std of the
     # 2m fitnesses (ARS's sigma_R); "pairs", their std about each pair's own mean (the RMS of the half
     # differences), which leaves out how the pairs' start states differ (``Settings.pair_starts``): the step
     # is then the same whether the pairs share one start state or each meets its own.

@@ -15,7 +15,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from isl_jax import archive as archives
-from isl_jax import centre, params, styles
+from isl_jax import params, styles
 from isl_jax.archive import Archive
 from isl_jax.config import ISLConfig
 from isl_jax.count import Count
@@ -41,8 +41,8 @@ class ISLState:
     pending: jax.Array  # [D]: the last generation's best by training fitness
     has_pending: jax.Array  # bool: ``pending`` is set (and, with test_overlap, not yet tested)
     layer_sizes: tuple = struct.field(pytree_node=False, default=())
-    # With ``cfg.centre_step``: the agent the styles follow ``[D]`` (see ``followed``); None otherwise (no leaf,
-    # so a state without it has the tree it always had).
+    # The hybrid's centre (``isl_jax.hybrid``, with ``cfg.centre_step``): the agent its styles follow ``[D]``;
+    # None otherwise (no leaf, so a state without it has the tree it always had).
     centre: jax.Array | None = None
 
 
@@ -67,7 +67,6 @@ def init(key, template, cfg: ISLConfig, context=None) -> ISLState:
         pending=jnp.zeros((dim,)),
         has_pending=jnp.zeros((), bool),
         layer_sizes=layer_sizes,
-        centre=jnp.zeros((dim,)) if cfg.centre_step else None,
     )
 
 
@@ -93,18 +92,10 @@ def leader(state: ISLState, cfg: ISLConfig) -> jax.Array:
     return jnp.where(jnp.isfinite(archive.best_test_fitness), archive.best, state.pending)
 
 
-def followed(state: ISLState, cfg: ISLConfig) -> jax.Array:
-    """Whom the styles follow: the ``leader``, or with ``cfg.centre_step`` the centre from the second
-    style generation on (in the first, the leader: where the centre starts)."""
-    if cfg.centre_step == 0:
-        return leader(state, cfg)
-    return jnp.where(state.generation > cfg.init_generations, state.centre, leader(state, cfg))
-
-
-def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
-    """Alg. 3: learning, imitation and self-study groups from the archive's best, clamped."""
+def _styles(key, state: ISLState, cfg: ISLConfig, best: jax.Array, pairs: bool) -> jax.Array:
+    """Alg. 3: learning, imitation and self-study groups from ``best`` (the archive's best), clamped; with
+    ``pairs`` the imitators are antithetic pairs about it."""
     k_learn, k_imitate, k_self, k_reseed = jax.random.split(key, 4)
-    best = followed(state, cfg)
     n_learn, n_imitate, n_self = cfg.split
     a = alpha(state, cfg)
     width = a / cfg.alpha_max if cfg.imitate_schedule == "alpha" else 1.0
@@ -116,7 +107,6 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
     imitate = partial(
         styles.imitate, low=width * cfg.imitate_low, high=width * cfg.imitate_high, p_full=cfg.p_full, scale=scale
     )
-    pairs = cfg.pairs
     if cfg.learners == "ranked":  # the last generation's n_learn fittest, fittest first
         learners = state.theta[jnp.argsort(-sanitize(state.fitness), stable=True)[:n_learn]]
     else:  # each learner's own vector
@@ -137,21 +127,19 @@ def _styles(key, state: ISLState, cfg: ISLConfig) -> jax.Array:
 
 
 def test_agent(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
-    """The agent a generation tests for the archive: its fittest by training fitness, or with
-    ``cfg.test_centre`` after a style generation the centre as it moved after it (``centre.after``)."""
-    fittest = theta[jnp.argmax(sanitize(fitness))]
-    if not cfg.test_centre:
-        return fittest
-    moved = centre.after(state, theta, fitness, cfg, followed(state, cfg))
-    return jnp.where(state.generation >= cfg.init_generations, moved, fittest)
+    """The agent a generation tests for the archive: its fittest by training fitness."""
+    return theta[jnp.argmax(sanitize(fitness))]
 
 
-def ask(key, state: ISLState, cfg: ISLConfig) -> tuple[jax.Array, ISLState]:
-    """The next population ``theta: [P, D]``: initial sampling, then the style phase."""
+def ask(key, state: ISLState, cfg: ISLConfig, follow: jax.Array | None = None,
+        pairs: bool = False) -> tuple[jax.Array, ISLState]:
+    """The next population ``theta: [P, D]``: initial sampling, then the style phase, whose styles follow
+    ``follow`` (default: the ``leader``); ``pairs``: the imitators in antithetic pairs about it."""
+    follow = leader(state, cfg) if follow is None else follow
     theta = jax.lax.cond(
         state.generation < cfg.init_generations,
-        partial(_sample_initial, cfg=cfg),
-        partial(_styles, cfg=cfg),
+        lambda k, s: _sample_initial(k, s, cfg),
+        lambda k, s: _styles(k, s, cfg, follow, pairs),
         key,
         state,
     )
@@ -189,7 +177,7 @@ def tell(
     With ``cfg.retest``, ``retest_fitness: [T]`` are fresh test returns of the archive's best
     (ignored while the archive is empty). ``context``: stored beside the tested agent (and the
     re-tested best); default: the archive's own (``{}``). ``tested``: the agent the test returns
-    scored where it is not the generation's best (``cfg.test_centre``: see ``test_agent``)."""
+    scored where it is not the generation's best (the hybrid's ``test_agent``, ``cfg.test_centre``)."""
     clean = sanitize(fitness)
     index = jnp.argmax(clean)
     finite = jnp.isfinite(fitness)
@@ -213,7 +201,6 @@ def tell(
         "nan_count": jnp.sum(~finite).astype(jnp.int32),
     }
     new_state = state.replace(
-        centre=centre.after(state, theta, fitness, cfg, followed(state, cfg)),
         theta=theta,
         fitness=fitness,
         archive=archive,
@@ -224,78 +211,3 @@ def tell(
         has_pending=jnp.ones((), bool),
     )
     return new_state, metrics
-
-
-def step(
-    key,
-    state: ISLState,
-    fitness_fn: FitnessFn,
-    cfg: ISLConfig,
-    test_fn: FitnessFn | None = None,
-    has_aux: bool = False,
-    context=None,
-):
-    """One generation: ask, evaluate all P agents, test the generation's best ``test_episodes``
-    times (in one batched call of ``test_fn``, default ``fitness_fn``), tell.
-
-    With ``cfg.test_overlap`` the test episodes of the *last* generation's best run in the same
-    call as the population: ``fitness_fn(key, theta: [P + T, D], test_mask=[P + T] bool)``
-    (``rollout.fitness_fn`` accepts it; masked rows are test episodes), ``test_fn`` unused.
-    One sequential rollout per generation instead of two; the archive, and with it the agent
-    the styles follow, lags one generation behind, and the last generation's best is never
-    tested. With ``cfg.retest`` the archive's best is tested again in the same call as the
-    generation's best (T more rows).
-
-    ``has_aux``: ``fitness_fn`` returns ``(fitness, steps, aux)`` (``test_fn`` too, its aux
-    ignored) and ``step`` returns ``(state, metrics, aux)`` with the population call's aux.
-    ``context`` is stored beside the tested agents in the archive (see ``Archive``)."""
-    k_ask, k_eval, k_test = jax.random.split(key, 3)
-    theta, state = ask(k_ask, state, cfg)
-    pop, tests, dim = theta.shape[0], cfg.test_episodes, theta.shape[1]
-    retest_rows = [jnp.broadcast_to(state.archive.best, (tests, dim))] if cfg.retest else []
-    if cfg.test_overlap:
-        rows = [theta, jnp.broadcast_to(state.pending, (tests, dim)), *retest_rows]
-        batch = jnp.concatenate(rows)
-        out = fitness_fn(k_eval, batch, test_mask=jnp.arange(batch.shape[0]) >= pop)
-        fitness, steps = out[0][:pop], out[1][:pop]
-        test_fitness, test_steps = out[0][pop:], out[1][pop:]
-    else:
-        out = fitness_fn(k_eval, theta)
-        fitness, steps = out[0], out[1]
-        best = test_agent(state, theta, fitness, cfg)
-        test_fn = fitness_fn if test_fn is None else test_fn
-        if cfg.paired_tests:
-            # One batched call, the key shared by both halves: episode i of the newcomer and of the
-            # archive's best meet the same start state.
-            pair = jnp.stack([jnp.broadcast_to(best, (tests, dim)), retest_rows[0]])
-            test_fitness, test_steps = (
-                x.reshape(-1) for x in jax.vmap(lambda rows: test_fn(k_test, rows)[:2])(pair)
-            )
-        else:
-            batch = jnp.concatenate([jnp.broadcast_to(best, (tests, dim)), *retest_rows])
-            test_out = test_fn(k_test, batch)
-            test_fitness, test_steps = test_out[0], test_out[1]
-    retest = {}
-    if cfg.retest:
-        retest = {"retest_fitness": test_fitness[tests:], "retest_steps": test_steps[tests:]}
-    state, metrics = tell(
-        state, theta, fitness, steps, test_fitness[:tests], test_steps[:tests], cfg, context=context,
-        tested=None if cfg.test_overlap else best, **retest
-    )
-    return (state, metrics, out[2]) if has_aux else (state, metrics)
-
-
-def evolve(
-    key,
-    state: ISLState,
-    fitness_fn: FitnessFn,
-    cfg: ISLConfig,
-    num_generations: int,
-    test_fn: FitnessFn | None = None,
-) -> tuple[ISLState, dict]:
-    """``num_generations`` generations as one ``lax.scan``; metrics are stacked ``[G]``."""
-
-    def body(state, key):
-        return step(key, state, fitness_fn, cfg, test_fn)
-
-    return jax.lax.scan(body, state, jax.random.split(key, num_generations))

@@ -51,7 +51,7 @@ class RolloutConfig:
     symmetry: tuple = ()
     # Selection noise: every agent of a fitness call meets the same episode keys; episodes per agent.
     common_keys: bool = False
-    # With ``common_keys``: each training row's group (``centre.pair_groups``); rows of one group share their
+    # With ``common_keys``: each training row's group (``hybrid.pair_groups``); rows of one group share their
     # episode keys, groups differ. (): one group, every row the same keys. Rows past its end are group 0.
     key_groups: tuple = ()
     episodes: int = 1

@@ -173,7 +173,7 @@ class Settings:
 
         groups = ()
         if self.pair_starts:
-            from isl_jax import centre
+            from isl_jax import hybrid
 
             cfg = self.isl_config()
             if not cfg.pairs:
@@ -182,7 +182,7 @@ class Settings:
             if not self.common_keys:
                 raise SettingsError("pair_starts shares a start state within each pair: it needs common_keys true "
                                     "(--rollout)")
-            groups = centre.pair_groups(cfg)
+            groups = hybrid.pair_groups(cfg)
         tables = ()
         if self.symmetry != "none":
             from envs import symmetry

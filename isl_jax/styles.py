@@ -53,47 +53,6 @@ def imitate(
     return jnp.where(mask, changed, best)
 
 
-def pair_direction(theta: jax.Array, fitness: jax.Array, top: int = 0, spread: str = "all") -> jax.Array:
-    """The ascent direction that antithetic pairs measure (ARS's update, Mania et al. 2018):
-    ``sum_i (f+_i - f-_i) (theta+_i - theta-_i) / 2 / (m * std(f))`` over the ``m`` pairs of
-    ``theta: [2m, D]`` (rows ``i`` and ``i + m`` a pair, as ``imitate(antithetic=True)`` draws
-    them) with fitness ``f: [2m]``. A pair with a non-finite fitness counts zero; all equal: zero.
-    ``top > 0``: only the ``top`` pairs with the highest ``max(f+, f-)`` count (ARS's b), the sum
-    divided by ``top`` and the std taken over theirs. ``spread="pairs"``: the std about each pair's own
-    mean instead, ``sqrt(mean_i ((f+_i - f-_i) / 2)^2)`` over the counted pairs, which leaves out how the
-    pairs' start states differ. ``spread="ranks"``: the counted agents' fitnesses replaced by their centred
-    ranks in [-0.5, 0.5] (ties share their mean rank; OpenES's shaping), then as ``"all"``: a pair whose
-    agent falls counts as much as one whose agent runs a little faster, not the whole step."""
-    m = theta.shape[0] // 2
-    finite = jnp.isfinite(fitness)
-    ok = finite[:m] & finite[m:]
-    count = m
-    if top:
-        best_of_pair = jnp.where(ok, jnp.maximum(fitness[:m], fitness[m:]), -jnp.inf)
-        ok = ok & jnp.zeros((m,), bool).at[jnp.argsort(-best_of_pair, stable=True)[:top]].set(True)
-        count = top
-    f = jnp.where(finite, fitness, 0.0)
-    if spread == "ranks":
-        f = centred_ranks(f, jnp.concatenate([ok, ok]))
-    diff = jnp.where(ok, f[:m] - f[m:], 0.0)
-    if spread == "pairs":
-        std = jnp.sqrt(jnp.sum(jnp.square(diff / 2)) / jnp.maximum(jnp.sum(ok), 1))
-    else:
-        std = jnp.std(f, where=jnp.concatenate([ok, ok]))  # NaN with no finite pair: then zero below
-    half = (theta[:m] - theta[m:]) / 2
-    return jnp.where(std > 0, diff @ half / (count * jnp.maximum(std, 1e-12)), 0.0)
-
-
-def centred_ranks(f: jax.Array, valid: jax.Array) -> jax.Array:
-    """``f: [n]``'s ranks among its ``valid`` entries, scaled to [-0.5, 0.5] (ties share their mean rank;
-    one valid entry: 0); invalid entries 0."""
-    below = jnp.sum(valid[None, :] & (f[None, :] < f[:, None]), axis=1)
-    tied = jnp.sum(valid[None, :] & (f[None, :] == f[:, None]), axis=1)
-    n = jnp.sum(valid)
-    rank = below + (tied - 1) / 2  # 0 .. n - 1
-    return jnp.where(valid, rank / jnp.maximum(n - 1, 1) - 0.5 * (n > 1), 0.0)
-
-
 def self_study(key, best: jax.Array, n: int, layer_sizes: tuple) -> jax.Array:
     """Self-study style, Eq. 12: each layer drawn from N(mean, var) of best's layer. ``[n, D]``."""
     mean, var = params.layer_mean_var(best, layer_sizes)

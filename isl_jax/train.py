@@ -18,7 +18,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from isl_jax import isl, normalizer, rollout
+from isl_jax import isl, normalizer, rollout, search
 from isl_jax.config import ConfigError, ISLConfig
 
 INT32_MAX = 2**31 - 1
@@ -63,7 +63,7 @@ class Trainer:
     skip_finished: bool = True
 
     def fitness_fns(self):
-        """(fitness_fn, test_fn) of ``isl.step``: sharded over ``mesh`` when there is one."""
+        """(fitness_fn, test_fn) of ``search.step``: sharded over ``mesh`` when there is one."""
         if self.mesh is not None:
             from isl_jax import sharding
 
@@ -77,7 +77,7 @@ class Trainer:
             k_init, k_run = jax.random.split(key)
             stats = normalizer.init(self.policy.observation_size)
             context = stats if self.rollout_cfg.normalize_obs else None
-            state = isl.init(k_init, self.policy.template, self.cfg, context)
+            state = search.init(k_init, self.policy.template, self.cfg, context)
             return TrainState(isl=state, key=jax.random.key_data(k_run), obs_stats=stats)
 
         return jax.vmap(one)(seed_keys)
@@ -97,12 +97,12 @@ class Trainer:
             # training episodes' observations are merged in afterwards.
             fitness_fn = partial(fitness_fn, obs_stats=carry.obs_stats)
             test_fn = partial(test_fn, obs_stats=carry.obs_stats)
-            new, metrics, seen = isl.step(
+            new, metrics, seen = search.step(
                 sub, carry.isl, fitness_fn, self.cfg, test_fn, has_aux=True, context=carry.obs_stats
             )
             obs_stats = normalizer.merge(carry.obs_stats, seen)
         else:
-            new, metrics = isl.step(sub, carry.isl, fitness_fn, self.cfg, test_fn)
+            new, metrics = search.step(sub, carry.isl, fitness_fn, self.cfg, test_fn)
         state, obs_stats = jax.tree.map(
             lambda n, o: jnp.where(active, n, o), (new, obs_stats), (carry.isl, carry.obs_stats)
         )

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import isl_jax as isl
-from isl_jax import centre
+from isl_jax import ars, hybrid
 from isl_jax import rollout as isl_rollout
 from isl_jax.count import Count
 
@@ -392,16 +392,16 @@ def test_pair_direction_is_ars_estimate_and_ignores_broken_pairs():
     theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [-1.0, 0.0], [0.0, -2.0]])  # pairs (0, 2), (1, 3)
     fitness = jnp.array([3.0, 1.0, -1.0, 1.0])
     # ARS: sum_i (f+ - f-) delta_i / (m std f): deltas (1, 0) and (0, 2), differences 4 and 0.
-    np.testing.assert_allclose(isl.styles.pair_direction(theta, fitness), [4 / (2 * float(jnp.std(fitness))), 0.0],
+    np.testing.assert_allclose(ars.direction(theta, fitness), [4 / (2 * float(jnp.std(fitness))), 0.0],
                                rtol=1e-6)
     # A pair with a non-finite fitness counts zero; the std is the finite pairs'.
     broken = fitness.at[3].set(-jnp.inf)
-    np.testing.assert_allclose(isl.styles.pair_direction(theta, broken), [4 / (2 * 2.0), 0.0], rtol=1e-6)
-    np.testing.assert_array_equal(isl.styles.pair_direction(theta, jnp.ones(4)), [0.0, 0.0])
+    np.testing.assert_allclose(ars.direction(theta, broken), [4 / (2 * 2.0), 0.0], rtol=1e-6)
+    np.testing.assert_array_equal(ars.direction(theta, jnp.ones(4)), [0.0, 0.0])
     # On a linear fitness with many pairs the estimate points along its gradient.
     w = jax.random.normal(jax.random.key(3), (20,))
     rows = isl.styles.imitate(jax.random.key(4), jnp.ones(20), 400, -0.3, 0.3, p_full=1.0, antithetic=True)
-    g = isl.styles.pair_direction(rows, rows @ w)
+    g = ars.direction(rows, rows @ w)
     assert float(g @ w / (jnp.linalg.norm(g) * jnp.linalg.norm(w))) > 0.9
 
 
@@ -409,10 +409,10 @@ def test_pair_top_keeps_the_pairs_with_the_highest_return():
     theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [-1.0, 0.0], [0.0, -2.0]])  # pairs (0, 2), (1, 3)
     fitness = jnp.array([3.0, 0.0, 1.0, 5.0])  # max of pair 0: 3, of pair 1: 5
     top = fitness[jnp.array([1, 3])]
-    np.testing.assert_allclose(isl.styles.pair_direction(theta, fitness, top=1),
+    np.testing.assert_allclose(ars.direction(theta, fitness, top=1),
                                [0.0, (0.0 - 5.0) * 2.0 / float(jnp.std(top))], rtol=1e-6)
-    np.testing.assert_allclose(isl.styles.pair_direction(theta, fitness, top=2),
-                               isl.styles.pair_direction(theta, fitness))
+    np.testing.assert_allclose(ars.direction(theta, fitness, top=2),
+                               ars.direction(theta, fitness))
 
 
 def test_absolute_imitation_adds_the_same_range_to_every_element():
@@ -447,7 +447,7 @@ def test_centre_step_moves_the_followed_centre_by_the_pairs_estimate():
         state, _ = isl.step(jax.random.key(key), state, sphere, cfg)
         imitators = state.theta[2:8]
         np.testing.assert_allclose(imitators[:3] + imitators[3:], 2 * jnp.broadcast_to(followed, (3, D)), atol=1e-5)
-        estimate = isl.styles.pair_direction(imitators, state.fitness[2:8], top=2)
+        estimate = ars.direction(imitators, state.fitness[2:8], top=2)
         assert float(jnp.abs(estimate).max()) > 0
         np.testing.assert_allclose(state.centre, followed + 0.7 * estimate, rtol=1e-5, atol=1e-6)
     assert not np.allclose(state.centre, isl.leader(state, cfg))  # the archive's best is not what moves it
@@ -498,21 +498,21 @@ def test_pair_std_pairs_divides_by_the_spread_about_each_pairs_mean():
     theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [-1.0, 0.0], [0.0, -2.0]])  # pairs (0, 2), (1, 3)
     fitness = jnp.array([3.0, 1.0, -1.0, 2.0])  # differences 4 and -1: half differences 2 and -0.5
     spread = float(np.sqrt((2.0**2 + 0.5**2) / 2))
-    np.testing.assert_allclose(isl.styles.pair_direction(theta, fitness, spread="pairs"),
+    np.testing.assert_allclose(ars.direction(theta, fitness, spread="pairs"),
                                [4 / (2 * spread), -1 * 2 / (2 * spread)], rtol=1e-6)
     # A start state of its own for each pair moves both its fitnesses alike: the "pairs" estimate does not
     # change; the std of all four ("all", ARS's) counts the offset and shrinks the step.
     offset = fitness + jnp.array([100.0, -50.0, 100.0, -50.0])
-    np.testing.assert_allclose(isl.styles.pair_direction(theta, offset, spread="pairs"),
-                               isl.styles.pair_direction(theta, fitness, spread="pairs"), rtol=1e-6)
-    assert float(jnp.linalg.norm(isl.styles.pair_direction(theta, offset))) < 0.1 * float(
-        jnp.linalg.norm(isl.styles.pair_direction(theta, fitness)))
-    np.testing.assert_array_equal(isl.styles.pair_direction(theta, jnp.ones(4), spread="pairs"), [0.0, 0.0])
+    np.testing.assert_allclose(ars.direction(theta, offset, spread="pairs"),
+                               ars.direction(theta, fitness, spread="pairs"), rtol=1e-6)
+    assert float(jnp.linalg.norm(ars.direction(theta, offset))) < 0.1 * float(
+        jnp.linalg.norm(ars.direction(theta, fitness)))
+    np.testing.assert_array_equal(ars.direction(theta, jnp.ones(4), spread="pairs"), [0.0, 0.0])
     # The config carries it to the centre's estimate; an unknown name is refused.
     cfg = _cfg(pop_size=8, split=(2, 4, 2), centre_step=1.0, clip=100.0, pair_std="pairs")
     rows = jnp.concatenate([jnp.zeros((2, 2)), theta, jnp.zeros((2, 2))])
-    estimate = centre.pair_estimate(rows, jnp.concatenate([jnp.zeros(2), offset, jnp.zeros(2)]), cfg)
-    np.testing.assert_allclose(estimate, isl.styles.pair_direction(theta, fitness, spread="pairs"), rtol=1e-6)
+    estimate = hybrid.pair_estimate(rows, jnp.concatenate([jnp.zeros(2), offset, jnp.zeros(2)]), cfg)
+    np.testing.assert_allclose(estimate, ars.direction(theta, fitness, spread="pairs"), rtol=1e-6)
     with pytest.raises(isl.ConfigError, match="pair_std must be one of all, pairs, ranks"):
         _cfg(pair_std="mean")
 
@@ -520,32 +520,32 @@ def test_pair_std_pairs_divides_by_the_spread_about_each_pairs_mean():
 def test_pair_std_ranks_takes_the_fitnesses_centred_ranks():
     theta = jnp.array([[1.0, 0.0], [0.0, 2.0], [0.0, 0.0], [-1.0, 0.0], [0.0, -2.0], [0.0, 0.0]])  # pairs (i, i + 3)
     fitness = jnp.array([3.0, 1.0, 2.0, -1.0, 2.0, 2.0])
-    ranks = isl.styles.centred_ranks(fitness, jnp.ones(6, bool))
+    ranks = ars.centred_ranks(fitness, jnp.ones(6, bool))
     np.testing.assert_allclose(ranks, [0.5, -0.3, 0.1, -0.5, 0.1, 0.1], rtol=1e-6)  # the three 2s share rank 2
-    direction = isl.styles.pair_direction(theta, fitness, spread="ranks")
-    np.testing.assert_allclose(direction, isl.styles.pair_direction(theta, ranks), rtol=1e-6)
+    direction = ars.direction(theta, fitness, spread="ranks")
+    np.testing.assert_allclose(direction, ars.direction(theta, ranks), rtol=1e-6)
     # Any increasing transform of the fitnesses leaves it unchanged (the raw estimate follows the largest gap).
-    np.testing.assert_allclose(isl.styles.pair_direction(theta, jnp.exp(fitness), spread="ranks"), direction,
+    np.testing.assert_allclose(ars.direction(theta, jnp.exp(fitness), spread="ranks"), direction,
                                rtol=1e-6)
-    raw = isl.styles.pair_direction(theta, fitness)
-    assert not np.allclose(isl.styles.pair_direction(theta, jnp.exp(fitness)), raw)
+    raw = ars.direction(theta, fitness)
+    assert not np.allclose(ars.direction(theta, jnp.exp(fitness)), raw)
     # One pair whose agent falls (-1000) weighs as one rank step, not the whole estimate.
     fell = fitness.at[4].set(-1000.0)
-    raw, ranked = (isl.styles.pair_direction(theta, fell, spread=s) for s in ("all", "ranks"))
+    raw, ranked = (ars.direction(theta, fell, spread=s) for s in ("all", "ranks"))
     assert abs(float(raw[1])) > 10 * abs(float(raw[0])) and abs(float(ranked[1])) < 3 * abs(float(ranked[0]))
     # A pair left out (non-finite) gets no rank and counts zero; all equal: zero.
-    np.testing.assert_array_equal(isl.styles.centred_ranks(fitness, jnp.array([1, 0, 0, 0, 0, 0], bool)),
+    np.testing.assert_array_equal(ars.centred_ranks(fitness, jnp.array([1, 0, 0, 0, 0, 0], bool)),
                                   jnp.zeros(6))
-    np.testing.assert_array_equal(isl.styles.pair_direction(theta, jnp.ones(6), spread="ranks"), [0.0, 0.0])
+    np.testing.assert_array_equal(ars.direction(theta, jnp.ones(6), spread="ranks"), [0.0, 0.0])
     assert _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0, pair_std="ranks").pair_std == "ranks"
 
 
 def test_pair_groups_give_each_antithetic_pair_a_start_state_of_its_own():
     cfg = _cfg(pop_size=8, split=(1, 6, 1), centre_step=1.0, clip=100.0)
-    assert centre.pair_groups(cfg) == (0, 1, 2, 3, 1, 2, 3, 0)  # imitators: rows 1..3 and their partners 4..6
+    assert hybrid.pair_groups(cfg) == (0, 1, 2, 3, 1, 2, 3, 0)  # imitators: rows 1..3 and their partners 4..6
     with pytest.raises(isl.ConfigError, match="need antithetic imitation pairs"):
-        centre.pair_groups(_cfg(pop_size=10, split=(4, 4, 2)))
-    rcfg = isl_rollout.RolloutConfig(common_keys=True, key_groups=centre.pair_groups(cfg))
+        hybrid.pair_groups(_cfg(pop_size=10, split=(4, 4, 2)))
+    rcfg = isl_rollout.RolloutConfig(common_keys=True, key_groups=hybrid.pair_groups(cfg))
     mask = jnp.arange(10) >= 8  # two test rows appended
     drawn = isl_rollout.agent_keys(jax.random.key(0), 10, rcfg, mask)
     keys = [tuple(k) for k in np.asarray(jax.random.key_data(drawn))]
@@ -556,3 +556,29 @@ def test_pair_groups_give_each_antithetic_pair_a_start_state_of_its_own():
     # The same groups without common keys, or in a test call, leave every row its own key.
     plain = isl_rollout.agent_keys(jax.random.key(0), 8, rcfg.replace(common_keys=False))
     assert len({tuple(k) for k in np.asarray(jax.random.key_data(plain))}) == 8
+
+
+def test_ars_is_a_strategy_of_its_own_with_v2ts_update():
+    """``ars.ask`` draws N antithetic rows about the mean; ``ars.tell`` moves it by alpha / (b sigma_R) sum
+    (r+ - r-) delta over the b pairs with the highest max(r+, r-) (the ARS paper's V2-t, computed here by hand);
+    on a linear fitness it climbs."""
+    state = ars.init(jnp.zeros(3))
+    theta = ars.ask(jax.random.key(0), state, 4, 0.1)
+    delta = (theta[:4] - state.mean) / 0.1
+    np.testing.assert_allclose(theta[4:], state.mean - 0.1 * delta, atol=1e-6)
+    w = jnp.array([1.0, -2.0, 0.5])
+    f = theta @ w + jnp.array([0.0, 3.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0])
+    new = ars.tell(state, theta, f, step_size=0.02, noise=0.1, top=2)
+    rp, rm = np.asarray(f[:4]), np.asarray(f[4:])
+    keep = np.argsort(-np.maximum(rp, rm))[:2]
+    sigma = np.std(np.concatenate([rp[keep], rm[keep]]))
+    np.testing.assert_allclose(new.mean, 0.02 / (2 * sigma) * ((rp - rm)[keep] @ np.asarray(delta)[keep]),
+                               rtol=1e-5, atol=1e-7)
+    assert int(new.generation) == 1
+
+    def generation(s, key):
+        rows = ars.ask(key, s, 8, 0.05)
+        return ars.tell(s, rows, rows @ w, 0.05, 0.05), None
+
+    end, _ = jax.lax.scan(generation, state, jax.random.split(jax.random.key(1), 50))
+    assert float(end.mean @ w) > 1.0
