@@ -2,8 +2,7 @@
 
 For each env and population size P: simulated env steps/s of both, generations/s of ISL,
 compile time (cold, and warm from the persistent compilation cache) and peak device memory.
-Also the solver presets ("brax" as shipped vs "fast") per env: step latency and how much a
-fixed policy's return changes between them. Writes ``throughput-<device>.json`` and a plot.
+Writes ``throughput-<device>.json`` and a plot.
 
     python -m benchmarks.throughput --envs ant,halfcheetah,hopper --pops 10,1024,16384
 """
@@ -20,7 +19,6 @@ from pathlib import Path
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 import envs
 import isl_jax as isl
@@ -155,38 +153,6 @@ def measure_isl(name, pop, episode_length, repeats, chunk_size, preset, exit_che
     return row
 
 
-def measure_presets(name, pop, episode_length, repeats, presets=envs.PRESETS):
-    """Step latency of the presets and the change of a fixed policy's return between them."""
-    out = {"env": name, "pop": pop, "episode_length": episode_length}
-    returns = {}
-    for preset in presets:
-        env = envs.make(name, solver_preset=preset)
-        rcfg = rollout.RolloutConfig(episode_length=episode_length, deterministic=True)
-        policy = rollout.policy_for(env, rcfg)
-        # Fixed policies: small weights so the agents act smoothly rather than bang-bang.
-        theta = 0.3 * jax.random.normal(jax.random.key(42), (pop, policy.dim))
-        fn = jax.jit(rollout.fitness_fn(env, rcfg))
-        compiled, jit_s = timed_compile(fn, jax.random.key(1), theta)
-        t, (ret, steps) = median_time(compiled, (jax.random.key(1), theta), repeats)
-        returns[preset] = np.asarray(ret)
-        out[preset] = {
-            "solver": envs.solver_settings(env),
-            "jit_s": jit_s,
-            "ms_per_step": 1000 * t / episode_length,
-            "sim_sps": pop * episode_length / t,
-            "mean_return": float(np.mean(ret)),
-            "mean_steps": float(np.mean(steps)),
-        }
-    if len(returns) < 2:
-        return out
-    diff = np.abs(returns["fast"] - returns["brax"])
-    scale = np.maximum(np.abs(returns["brax"]), 1.0)
-    out["return_rel_change_median"] = float(np.median(diff / scale))
-    out["return_rel_change_max"] = float(np.max(diff / scale))
-    out["speedup_fast_over_brax"] = out["fast"]["sim_sps"] / out["brax"]["sim_sps"]
-    return out
-
-
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--envs", default="ant,halfcheetah,hopper")
@@ -196,9 +162,6 @@ def main():
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--chunk-size", type=int, default=None, help="agents per block above 16384")
     p.add_argument("--exit-check", default="", help="comma list of early-exit blocks to compare ('' = off)")
-    p.add_argument("--preset-envs", default="", help="envs for the preset comparison ('' = none)")
-    p.add_argument("--preset-pop", type=int, default=16)
-    p.add_argument("--presets", default=",".join(envs.PRESETS), help="presets to time (both: also compare returns)")
     p.add_argument("--out", default="benchmarks/results")
     p.add_argument("--budget-s", type=float, default=1e9, help="stop starting new rows after this")
     p.add_argument("--overlap", action="store_true", help="also time ISLConfig(test_overlap=True)")
@@ -236,15 +199,6 @@ def main():
     def add_row(row):
         result["rows"] = [r for r in result["rows"] if row_key(r) != row_key(row)] + [row]
 
-    for name in [n for n in args.preset_envs.split(",") if n]:
-        if time.time() - t_start > args.budget_s:
-            break
-        length = envs.spec(name).episode_length
-        presets = tuple(x for x in args.presets.split(",") if x)
-        row = measure_presets(name, args.preset_pop, min(length, args.episode_length), args.repeats, presets)
-        result["presets"] = [r for r in result["presets"] if r["env"] != name] + [row]
-        print(json.dumps(row), flush=True)
-        save()
     variants = [(None, False, 1)] + [(int(x), False, 1) for x in args.exit_check.split(",") if x]
     if args.overlap:
         variants.append((None, True, 1))
