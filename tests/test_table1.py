@@ -266,6 +266,25 @@ def test_table1_refuses_unknown_names(capsys):
     assert "A2C" in capsys.readouterr().err
 
 
+def test_the_cells_file_names_a_runner_for_every_column_and_the_papers_table_for_every_task():
+    """benchmarks/cells/table1.json is the table's data: each column runs as an ISL column, a population
+    strategy or a gradient trainer; every task has ARS settings and the paper's row; the ISL columns' settings
+    are the CLI's."""
+    from isl_jax.run import build_parser, settings_from_args
+    from isl_jax.sections import section_options
+
+    runners = set(table1.ISL_COLUMNS) | set(table1.POPULATION_ALGOS) | {"PPO", "SAC", "DDPG"}
+    assert set(table1.ALGOS) == runners and len(table1.ALGOS) == len(set(table1.ALGOS))
+    assert set(table1.PAPER_ALGOS) <= set(table1.ALGOS) and table1.ARS_PLUS_OF in table1.ISL_COLUMNS
+    for task in table1.TASKS:
+        assert set(table1.PAPER_MAXIMUM[task]) == set(table1.PAPER_ALGOS)
+        assert set(table1.ars_hparams(task)) == {"number_of_directions", "top_directions", "step_size",
+                                                 "exploration_noise_std", "reward_shift"}
+    for algo in table1.ISL_COLUMNS:
+        options = ["--env", "hopper", *section_options(table1.isl_column("hopper", algo))]
+        settings_from_args(vars(build_parser().parse_args(options)))  # raises on a setting the CLI does not know
+
+
 def test_ppo_schedule_keeps_brax_ppo_within_the_budget():
     """brax's PPO runs at least (num_evals - 1) training steps: the schedule fits them in."""
     hp = table1.PPO_HPARAMS["reacher"]
