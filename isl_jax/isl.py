@@ -1,4 +1,5 @@
-"""Intelligent Social Learning (paper Alg. 1 and 3) as pure ``init / ask / tell / step``.
+"""Intelligent Social Learning (paper Alg. 1 and 3) as a strategy: pure ``init / ask / tell``, its archive the layer
+of ``isl_jax.archive`` (``isl_jax.search.step`` runs a generation: ask, evaluate, test, tell).
 
 Fitness is maximised. Any fitness function ``f(key, theta: [P, D]) -> (fitness: [P], steps: [P])``
 works; ``isl_jax.rollout`` builds one from an MJX environment. All functions are jittable,
