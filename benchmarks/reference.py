@@ -21,9 +21,9 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-RUNS = [(env, preset) for env in ("point", "reacher", "hopper") for preset in ("default", "paper")]
-RUNS.append(("point", "recipe"))  # the hybrid (ISL + ARS update)
-BUDGET = {"point": 20_000, "reacher": 20_000, "hopper": 30_000, ("point", "recipe"): 30_000}  # recipe: its selection
+BUDGET = {"point": 20_000, "reacher": 20_000, "hopper": 30_000}
+# (env, preset, budget); the recipe (the hybrid, ISL + ARS update) needs room for its final selection.
+RUNS = [(env, preset, BUDGET[env]) for env in BUDGET for preset in ("default", "paper")] + [("point", "recipe", 30_000)]
 TIMES = ("wall_time", "elapsed", "run_seconds", "jit_seconds", "seconds")
 
 
@@ -55,10 +55,10 @@ def fingerprint(folder: Path) -> dict:
 def run_all() -> dict:
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for env, preset in RUNS:
+        for env, preset, budget in RUNS:
             parent = Path(tmp) / f"{env}-{preset}"
             cmd = [sys.executable, "-m", "isl_jax.run", "--env", env, "--preset", preset, "--seeds", "2",
-                   "--max-steps", str(BUDGET.get((env, preset), BUDGET[env])), "--quiet", "--out", str(parent)]
+                   "--max-steps", str(budget), "--quiet", "--out", str(parent)]
             subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True)
             (folder,) = [p for p in parent.iterdir() if p.is_dir()]
             out[f"{env}/{preset}"] = fingerprint(folder)

@@ -34,22 +34,24 @@ def ask(key, state: ISLState, cfg: ISLConfig) -> tuple[jax.Array, ISLState]:
     return isl.ask(key, state, cfg, follow=followed(state, cfg), pairs=True)
 
 
+def _pairs(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> tuple[jax.Array, jax.Array]:
+    """A generation's imitation pairs (rows ``n_learn .. n_learn + n_imitate``) and their sanitized fitness."""
+    n_learn, n_imitate, _ = cfg.split
+    rows = slice(n_learn, n_learn + n_imitate)
+    return theta[rows], sanitize(fitness[rows])
+
+
 def pair_estimate(theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
     """The ascent direction measured by a generation's imitation pairs (``ars.direction``), divided by the
     spread ``cfg.pair_std``."""
-    n_learn, n_imitate, _ = cfg.split
-    rows = slice(n_learn, n_learn + n_imitate)
-    return ars.direction(theta[rows], sanitize(fitness[rows]), cfg.pair_top, cfg.pair_std)
+    return ars.direction(*_pairs(theta, fitness, cfg), cfg.pair_top, cfg.pair_std)
 
 
 def after(state: ISLState, theta: jax.Array, fitness: jax.Array, cfg: ISLConfig) -> jax.Array:
     """The centre after a generation: the one the pairs stood about moved by ``centre_step`` times their
     estimate (``ars.move``); as it was after a sampling generation."""
     paired = state.generation >= cfg.init_generations  # a style generation: its imitators were pairs
-    n_learn, n_imitate, _ = cfg.split
-    rows = slice(n_learn, n_learn + n_imitate)
-    moved = ars.move(followed(state, cfg), theta[rows], sanitize(fitness[rows]), cfg.centre_step, cfg.pair_top,
-                     cfg.pair_std)
+    moved = ars.move(followed(state, cfg), *_pairs(theta, fitness, cfg), cfg.centre_step, cfg.pair_top, cfg.pair_std)
     return jnp.where(paired, moved, state.centre)
 
 
