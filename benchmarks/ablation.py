@@ -32,13 +32,14 @@ from benchmarks.harness import (
     CellInterrupted,
     budget,
     cell_dir,
+    error,
     load_results,
     run_folder,
+    run_isl_cell,
     run_settings,
     save_result,
     write_between_markers,
 )
-from benchmarks.harness import run_isl_cell as _run_isl_cell
 from isl_jax.presets import RETIRED, retired_used
 
 # The cells, as data: each a settings change over its base cell (none: the task's entry of the default preset), in
@@ -70,13 +71,6 @@ VARIANTS = {name: {k: x for k, x in v.items() if k not in RETIRED} for name, v i
             if name not in RETIRED_VARIANTS}
 
 
-def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra=(), overrides=None,
-                 record_cut: bool = False) -> dict | None:
-    """``harness.run_isl_cell`` of a variant (its settings ``VARIANTS[variant]`` unless ``overrides``)."""
-    return _run_isl_cell(task, variant, budget, seeds, runs, minutes, extra,
-                         VARIANTS[variant] if overrides is None else overrides, record_cut)
-
-
 def run_openes_cell(task, budget, seeds, runs: Path) -> dict | None:
     """Table 1's OpenES (``table1.run_population``: evosax Open_ES, P = 256, acting with ISL's
     default policy and training fitness) at this cell's budget, scored like ISL's cells; None if
@@ -98,13 +92,7 @@ def plan(results, tasks, variants, runs: Path):
             if variant in results.get("cells", {}).get(task, {}):
                 continue
             folder = run_folder(cell_dir(runs, task, variant))
-            state = "not started"
-            if folder is not None and (folder / "metrics.jsonl").is_file():
-                rows = (folder / "metrics.jsonl").read_text().splitlines()
-                if rows:
-                    last = json.loads(rows[-1])
-                    state = f"at {last['env_steps']:,} of {budget(task):,} steps, {last['wall_time']/60:.1f} min run"
-            left.append(f"{task}/{variant}: {state}")
+            left.append(f"{task}/{variant}: " + (f"resumes {folder}" if folder else "not started"))
     return left
 
 
@@ -209,13 +197,6 @@ def table(results) -> str:
 LOCOMOTION = ("hopper", "walker2d", "ant", "halfcheetah")
 
 
-def _moving_term(final: dict) -> str:
-    """The reward term that pays for moving (brax's ``reward_forward``, halfcheetah's ``reward_run``)."""
-    terms = final.get("terms", {})
-    name = next((k for k in terms if "forward" in k or k.endswith("_run")), None)
-    return f"{terms[name]['mean']:.0f}" if name else "—"
-
-
 def locomotion_summary(results: dict, seeds: int = 5, best: int | None = 3) -> str:
     """The README's table: the locomotion cells at their task's full budget and ``seeds`` seeds (each
     task's ``best`` by fresh mean and its ``default`` cell; None: all), in the order the variants were
@@ -243,10 +224,12 @@ def locomotion_summary(results: dict, seeds: int = 5, best: int | None = 3) -> s
             setting = changed(st, "point", "default", shown=("preset",))  # a task with no entry: the base
             terms = fe.get("terms", {})
             alive = next((v for k, v in terms.items() if "healthy" in k or "survive" in k), None)
-            alive_s = "—" if alive is None else f"{alive['mean']:.0f}"
+            # The term that pays for moving: brax's reward_forward, halfcheetah's reward_run.
+            moving = next((v for k, v in terms.items() if "forward" in k or k.endswith("_run")), None)
+            alive_s, moving_s = ("—" if t is None else f"{t['mean']:.0f}" for t in (alive, moving))
             lines.append(
                 f"| {task} | {variant} | {setting} | **{fe['mean']:,.0f} ± {fe['std']:,.0f}** "
-                f"| {_moving_term(fe)} | {alive_s} |")
+                f"| {moving_s} | {alive_s} |")
     return "\n".join(lines)
 
 
@@ -300,13 +283,11 @@ def main(argv=None) -> int:
     retired = [v for v in variants if v in RETIRED_VARIANTS]
     if retired:
         removed = sorted({k for v in retired for k in retired_used(RETIRED_VARIANTS[v])})
-        print(f"ablation: error: {', '.join(retired)} used settings removed since ({', '.join(removed)}): their "
-              "cells stay in the results files", file=sys.stderr)
-        return 2
+        return error("ablation", f"{', '.join(retired)} used settings removed since ({', '.join(removed)}): their "
+                     "cells stay in the results files")
     unknown = [v for v in variants if v not in VARIANTS] + [t for t in tasks if t not in envs.SPECS]
     if unknown:
-        print(f"ablation: error: unknown task or variant: {', '.join(unknown)}", file=sys.stderr)
-        return 2
+        return error("ablation", f"unknown task or variant: {', '.join(unknown)}")
     if args.results:
         path = Path(args.results)
     else:
@@ -322,10 +303,13 @@ def main(argv=None) -> int:
         text = table(results)
         print(text)
         plot(results, path.with_suffix(".png"))
-        if args.readme:
-            write_between_markers(Path(args.readme), "ablation-table", text)
-        if args.summary:
-            write_between_markers(Path(args.summary), "locomotion", locomotion_summary(results))
+        try:
+            if args.readme:
+                write_between_markers(Path(args.readme), "ablation-table", text)
+            if args.summary:
+                write_between_markers(Path(args.summary), "locomotion", locomotion_summary(results))
+        except (OSError, ValueError) as e:
+            return error("ablation", str(e))
         return 0
     try:
         return _run_cells(args, tasks, variants, path, runs)
@@ -351,7 +335,7 @@ def _run_cells(args, tasks, variants, path, runs) -> int:
                 record = run_openes_cell(task, cell_budget, args.seeds, runs)
             else:
                 record = run_isl_cell(task, variant, cell_budget, args.seeds, runs, minutes, args.extra.split(),
-                                      record_cut=cut)
+                                      VARIANTS[variant], record_cut=cut)
             if record is None:
                 print(f"{task}/{variant}: cut by the time limit; resumes next call", flush=True)
                 return 0

@@ -5,17 +5,13 @@
 #   benchmarks/gpu_table1.sh wait SECONDS                              wait for started jobs, then pack
 #   benchmarks/gpu_table1.sh stop                                      end them now (no seed starts after;
 #                                                                      ISL runs checkpoint), then pack
-# Each job runs COUNT seeds from SEED (default 1), one `python -m benchmarks.table1` process per seed,
-# one after another, each cut by --time-limit MIN. GPU jobs share the card under CUDA MPS; a job ending
-# in /cpu runs on two of the machine's CPU cores instead (JAX_PLATFORMS=cpu, taskset): small-P cells
-# (ISL (paper), ARS) are latency-bound on a GPU. Detached jobs run in sessions of their own, so they
-# outlive the call that started them for as long as the machine is held (back-to-back calls): the
-# way to give a gradient seed, which has no checkpoint, more than one call's ten minutes.
-# Finished seeds' records go to runs/gpu/table1/<device>/, resumable state (evosax carries, ISL run
-# folders) to runs/gpu/state/, logs to runs/gpu/logs/. OUT gets records.tgz (the records alone,
-# small), logs.tgz and state.tgz.part-aa, -ab, ... (what a later machine resumes from, in parts of 15 MiB,
-# since a file back from the device is at most 16; the finished seeds' state left out). Put the parts in
-# runs/gpu/carry/ and carry that folder: a fresh machine unpacks them; a warm one keeps its own newer state.
+# A job runs COUNT seeds from SEED (default 1) one after another, a `python -m benchmarks.table1` process each, cut
+# by --time-limit MIN; GPU jobs share the card under CUDA MPS, a job ending in /cpu runs on two of the machine's
+# cores (small-P cells are latency-bound on a GPU). Detached jobs outlive the call that started them while the
+# machine is held (back-to-back calls): the way to give a gradient seed, which has no checkpoint, more than ten
+# minutes. Records go to runs/gpu/table1/<device>/, resumable state to runs/gpu/state/, logs to runs/gpu/logs/;
+# OUT gets records.tgz, logs.tgz and state.tgz.part-aa, -ab, ... (15 MiB parts: a file back from the device is at
+# most 16). Put the parts in runs/gpu/carry/ and carry that folder: a fresh machine unpacks them.
 set -u
 OUT=${OUT:-runs/gpu/out}
 mkdir -p runs/gpu/table1 runs/gpu/logs "$OUT"

@@ -6,6 +6,7 @@ both run their ISL cells through ``run_isl_cell``."""
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from benchmarks import seeds as report
@@ -13,6 +14,12 @@ from isl_jax.settings import COMPUTED
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
+
+
+def error(prog: str, message: str) -> int:
+    """A harness's one-line error on stderr; its exit status, 2."""
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    return 2
 
 
 def budget(task: str) -> int:
@@ -108,7 +115,6 @@ class CellInterrupted(Exception):
     """A cell's run stopped by Ctrl-C or SIGTERM: the harness says so in one line, exit 130."""
 
 
-# The settings a cell's record lists (what its variants change, and what Table 1 matches on).
 # The settings a cell's record lists: what its run computes (``settings.COMPUTED``), less the task, budget and seeds,
 # which the record keeps apart.
 RECORDED_SETTINGS = tuple(k for k in COMPUTED if k not in ("env", "max_steps", "seeds"))
@@ -175,5 +181,7 @@ def write_between_markers(path: Path, name: str, text: str):
     """Replace what lies between ``<!-- name -->`` and ``<!-- /name -->`` in ``path``."""
     doc = path.read_text()
     start, end = f"<!-- {name} -->\n", f"<!-- /{name} -->"
+    if start not in doc or end not in doc:
+        raise ValueError(f"{path} has no <!-- {name} --> ... <!-- /{name} --> markers")
     i, j = doc.index(start) + len(start), doc.index(end)
     path.write_text(doc[:i] + text + "\n" + doc[j:])

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks import harness, table1
 from benchmarks import seeds as report
-from benchmarks import table1
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -34,8 +34,7 @@ def main(argv=None) -> int:
     try:
         seeds = report.check_report(range(args.seed, args.seed + args.seeds))
     except report.TuningSeedError as e:
-        print(f"main_command: error: {e}", file=sys.stderr)
-        return 2
+        return harness.error("main_command", str(e))
     runs = []
     with tempfile.TemporaryDirectory() as out:
         for seed in seeds:

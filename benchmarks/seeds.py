@@ -31,9 +31,8 @@ def is_report(seed: int) -> bool:
 def check_report(seeds) -> list[int]:
     """``seeds`` as a list, if every one is a report seed; else ``TuningSeedError``."""
     seeds = [int(s) for s in seeds]
-    bad = [s for s in seeds if not is_report(s)]
-    if bad:
-        raise TuningSeedError(f"seed {', '.join(map(str, bad))} is a tuning seed: Table 1 cells take only the "
+    if bad := [str(s) for s in seeds if not is_report(s)]:
+        raise TuningSeedError(f"seed {', '.join(bad)} is a tuning seed: Table 1 cells take only the "
                               f"report seeds {REPORT_SEEDS[0]}-{REPORT_SEEDS[-1]}")
     return seeds
 
@@ -41,10 +40,8 @@ def check_report(seeds) -> list[int]:
 def check_tuning(seeds) -> list[int]:
     """``seeds`` as a list, if none of them is a report seed (what a screen or ablation may use)."""
     seeds = [int(s) for s in seeds]
-    bad = [s for s in seeds if is_report(s)]
-    if bad:
-        raise ValueError(f"seed {', '.join(map(str, bad))} is a report seed: screens and ablations take tuning "
-                         f"seeds only")
+    if bad := [str(s) for s in seeds if is_report(s)]:
+        raise ValueError(f"seed {', '.join(bad)} is a report seed: screens and ablations take tuning seeds only")
     return seeds
 
 

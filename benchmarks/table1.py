@@ -158,11 +158,6 @@ def pop_policy(task: str, quick: bool = False) -> dict:
     return _policy_of(settings.rollout_config(), settings.clock, settings.symmetry)
 
 
-def _ran_pop_policy(task: str, cell: dict, quick: bool = False) -> bool:
-    today = pop_policy(task, quick)
-    return {k: cell["settings"].get(k) for k in today} == today
-
-
 def ars_rollout(rcfg, hp: dict):
     """ARS's rollout from ISL's: its own policy (theta the weight matrix of a linear policy, so ARS's
     steps and noise are in weight units; observation normalisation; the mean action), its own shift,
@@ -294,6 +289,17 @@ def _pop_settings(task: str, algo: str, quick: bool) -> dict:
     return {"init": "theta ~ N(0, 1)", "sigma": 0.1, "returned": "fittest agent by training return"}
 
 
+def seed_record(task, algo, seed, budget, env_steps, wall_seconds, device, ev, curve, curve_kind, max_note,
+                settings, complete=True, **more) -> dict:
+    """One report seed's record: its fresh evaluation ``ev``, the paper's statistic (the best point of ``curve``,
+    ``[[steps, return]]``, what ``max_note`` says it is), the settings it ran and ``more``."""
+    finite = [y for _, y in curve if y is not None and math.isfinite(y)]
+    return {"task": task, "algo": algo, "seed": seed, "train_seeds": [seed], "budget": budget,
+            "env_steps": env_steps, "complete": complete, "wall_seconds": wall_seconds, "device": device, "eval": ev,
+            "paper_max_test_return": max(finite, default=None), "paper_max_note": max_note, "settings": settings,
+            **more, "curve": {"kind": curve_kind, "points": curve}}
+
+
 def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) -> list[dict] | None:
     """The report seeds ``seed_list`` of an evosax cell, vmapped in one program, resumed from their carry;
     their seed records, or None if cut by the time limit (the carry kept for the next call)."""
@@ -376,19 +382,15 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
     for i, seed in enumerate(seed_list):
         curve = [[c[0][i], c[1][i]] for c in saved["curve"]]
         ev = seed_eval(returns[i], lengths[i], {k: v[i] for k, v in terms.items()})
-        out.append({
-            "task": task, "algo": algo, "seed": seed, "train_seeds": [seed], "budget": budget,
-            # Complete: the loop above ends when every seed's training has (ARS+'s selection episodes after it
-            # may end early and spend less than the budget kept for them).
-            "env_steps": steps[i], "complete": True,
-            "wall_seconds": (saved["run_seconds"] + saved["jit_seconds"]) / seeds, "device": device_name(),
-            "eval": {**ev, "keys": eval_seed_note(seed), "seconds": seconds / seeds},
-            "paper_max_test_return": max(y for _, y in curve),
-            "paper_max_note": f"the best curve point ({CURVE_EPISODES} fresh episodes each, after every chunk)",
-            "settings": settings, "seeds_together": list(seed_list),
-            **({"final_select": {k: v[i] for k, v in selection.items()}} if selection else {}),
-            "curve": {"kind": f"fresh evaluation, {CURVE_EPISODES} episodes", "points": curve},
-        })
+        # Complete: the loop above ends when every seed's training has (ARS+'s selection episodes after it may
+        # end early and spend less than the budget kept for them).
+        out.append(seed_record(
+            task, algo, seed, budget, steps[i], (saved["run_seconds"] + saved["jit_seconds"]) / seeds, device_name(),
+            {**ev, "keys": eval_seed_note(seed), "seconds": seconds / seeds}, curve,
+            f"fresh evaluation, {CURVE_EPISODES} episodes",
+            f"the best curve point ({CURVE_EPISODES} fresh episodes each, after every chunk)", settings,
+            seeds_together=list(seed_list),
+            **({"final_select": {k: v[i] for k, v in selection.items()}} if selection else {})))
     return out
 
 
@@ -430,13 +432,9 @@ def _patch_jax_for_brax():
     import jax
     import jax.numpy as jnp
 
-    try:
-        jax.device_put_replicated  # noqa: B018
-    except AttributeError:
-        def device_put_replicated(x, devices):
-            return jax.tree.map(lambda a: jnp.stack([jnp.asarray(a)] * len(devices)), x)
-
-        jax.device_put_replicated = device_put_replicated
+    if not hasattr(jax, "device_put_replicated"):
+        jax.device_put_replicated = lambda x, devices: jax.tree.map(
+            lambda a: jnp.stack([jnp.asarray(a)] * len(devices)), x)
 
 
 def ppo_hparams(task: str) -> dict:
@@ -555,26 +553,13 @@ def run_gradient_seed(task, algo, budget, seed, quick, length) -> dict:
     train_s = time.time() - t0
     t = time.time()
     ev = evaluate_act(env, act, eval_seed_key(seed), length)
-    finite = [y for _, y in curve if math.isfinite(y)]
-    return {
-        "task": task, "algo": algo, "seed": seed, "train_seeds": [seed], "budget": budget,
-        "env_steps": curve[-1][0] if curve else 0, "complete": True,
-        "wall_seconds": train_s, "device": device_name(),
-        "eval": {**ev, "keys": eval_seed_note(seed), "seconds": time.time() - t},
-        "paper_max_test_return": max(finite) if finite else None,
-        "paper_max_note": f"the best of the trainer's evaluations ({CURVE_EPISODES} episodes each, deterministic)",
-        "settings": {"library": "benchmarks/baselines/ddpg.py" if algo == "DDPG" else "brax.training",
-                     "hyperparameters": hp, "normalize_obs": algo != "DDPG",
-                     "returned": "the final parameters, mean action"},
-        "curve": {"kind": f"the trainer's evaluations, {CURVE_EPISODES} episodes", "points": curve},
-    }
-
-
-def one_seed_eval(fe: dict) -> dict:
-    """A seed record's ``eval`` from a one-seed run's ``final_eval`` (``summary.json``'s format)."""
-    return {"episodes": fe["episodes"], "mean": fe["per_seed_mean"][0], "std": fe["per_seed_std"][0],
-            "length": fe["length"]["per_seed_mean"][0] if "length" in fe else None,
-            "terms": {k: v["per_seed_mean"][0] for k, v in fe.get("terms", {}).items()}, "keys": fe.get("keys")}
+    return seed_record(
+        task, algo, seed, budget, curve[-1][0] if curve else 0, train_s, device_name(),
+        {**ev, "keys": eval_seed_note(seed), "seconds": time.time() - t}, curve,
+        f"the trainer's evaluations, {CURVE_EPISODES} episodes",
+        f"the best of the trainer's evaluations ({CURVE_EPISODES} episodes each, deterministic)",
+        {"library": "benchmarks/baselines/ddpg.py" if algo == "DDPG" else "brax.training", "hyperparameters": hp,
+         "normalize_obs": algo != "DDPG", "returned": "the final parameters, mean action"})
 
 
 def run_isl_seed(task, algo, budget, seed, runs: Path, minutes, quick) -> dict | None:
@@ -587,17 +572,16 @@ def run_isl_seed(task, algo, budget, seed, runs: Path, minutes, quick) -> dict |
                                 {**isl_column(task, algo), "seed": seed})
     if rec is None:
         return None
-    ev = one_seed_eval(rec["final_eval"])
+    fe = rec["final_eval"]  # a one-seed run's (summary.json's format)
+    ev = {"episodes": fe["episodes"], "mean": fe["per_seed_mean"][0], "std": fe["per_seed_std"][0],
+          "length": fe["length"]["per_seed_mean"][0] if "length" in fe else None,
+          "terms": {k: v["per_seed_mean"][0] for k, v in fe.get("terms", {}).items()}, "keys": fe.get("keys")}
     curve = next(iter(rec.get("archived_curve", {}).values()), [])
-    return {
-        "task": task, "algo": algo, "seed": seed, "train_seeds": [seed], "budget": budget,
-        "env_steps": rec["env_steps"][0], "complete": rec.get("complete", True),
-        "wall_seconds": rec["run_seconds"] + rec["jit_seconds"], "device": rec["device"], "eval": ev,
-        "paper_max_test_return": max((y for _, y in curve), default=None),
-        "paper_max_note": "the archive's best test return over training (5 test episodes per generation)",
-        "generations": rec["generations"], "settings": rec["settings"],
-        "curve": {"kind": "archived best test return", "points": curve},
-    }
+    return seed_record(
+        task, algo, seed, budget, rec["env_steps"][0], rec["run_seconds"] + rec["jit_seconds"], rec["device"], ev,
+        curve, "archived best test return",
+        "the archive's best test return over training (5 test episodes per generation)", rec["settings"],
+        complete=rec.get("complete", True), generations=rec["generations"])
 
 
 def seed_done(folder: Path, task: str, algo: str, seed: int, budget: int, quick: bool = False) -> bool:
@@ -657,7 +641,8 @@ def _current(rec: dict, quick: bool) -> bool:
     """Whether a seed record ran its column's settings as they stand today."""
     task, algo = rec["task"], rec["algo"]
     if algo in ("EA", "OpenES"):
-        return _ran_pop_policy(task, rec, quick)
+        today = pop_policy(task, quick)
+        return {k: rec["settings"].get(k) for k in today} == today
     if algo in ISL_COLUMNS:
         return ran_column_settings(task, algo, rec, quick)
     if algo == "ARS":  # a record from the time ARS's rollouts shared one start state per iteration is another variant
@@ -958,16 +943,13 @@ def main(argv=None) -> int:
     # The table's tasks; any other task of envs.names() runs too (e.g. point, the harness's smoke test).
     bad = [a for a in algos if a not in ALGOS] + [t for t in tasks if t not in TASKS and t not in envs.names()]
     if bad:
-        print(f"table1: error: unknown task or algorithm: {', '.join(bad)}", file=sys.stderr)
-        return 2
+        return harness.error("table1", f"unknown task or algorithm: {', '.join(bad)}")
     if args.seeds <= 0 or (args.budget is not None and args.budget <= 0) or args.time_limit <= 0:
-        print("table1: error: --seeds, --budget and --time-limit must be positive", file=sys.stderr)
-        return 2
+        return harness.error("table1", "--seeds, --budget and --time-limit must be positive")
     try:
         seed_list = report.check_report(range(args.seed, args.seed + args.seeds))
     except report.TuningSeedError as e:
-        print(f"table1: error: {e}", file=sys.stderr)
-        return 2
+        return harness.error("table1", str(e))
     from isl_jax.train import device_slug
 
     budgets = {t: 2000 if args.quick else int(args.budget or harness.budget(t)) for t in tasks}
@@ -975,18 +957,20 @@ def main(argv=None) -> int:
     folder = Path(args.results) if args.results else top / device_slug()
     for f in (args.readme, args.summary):
         if f and not Path(f).is_file():
-            print(f"table1: error: no such file: {f}", file=sys.stderr)
-            return 2
+            return harness.error("table1", f"no such file: {f}")
     if args.table:
         results = assemble(report.load_seeds(Path(args.results) if args.results else top), args.quick)
         text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)
         text += "\n" + comparison(results, tasks, args.quick)
         print(text)
         plot_curves(results, folder if args.results else top, "table1", args.quick)
-        if args.readme:
-            harness.write_between_markers(Path(args.readme), "table1", text)
-        if args.summary:
-            harness.write_between_markers(Path(args.summary), "results", summary(results, quick=args.quick))
+        try:
+            if args.readme:
+                harness.write_between_markers(Path(args.readme), "table1", text)
+            if args.summary:
+                harness.write_between_markers(Path(args.summary), "results", summary(results, quick=args.quick))
+        except ValueError as e:
+            return harness.error("table1", str(e))
         return 0
     todo = {(t, a): [s for s in seed_list if not seed_done(folder, t, a, s, budgets[t], args.quick)]
             for t in tasks for a in algos}

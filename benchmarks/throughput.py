@@ -81,11 +81,6 @@ def program_bytes(compiled):
         return None
 
 
-def peak_bytes():
-    stats = jax.devices()[0].memory_stats() or {}
-    return stats.get("peak_bytes_in_use")
-
-
 def measure_bare(name, pop, episode_length, repeats, preset):
     """The bare loop's simulated steps/s for one env and P."""
     env = envs.make(name, solver_preset=preset)
@@ -101,15 +96,6 @@ def measure_bare(name, pop, episode_length, repeats, preset):
         "dim": policy.dim,
         "bare_program_bytes": program_bytes(compiled),
     }
-
-
-def measure_pop(name, pop, episode_length, repeats, chunk_size, preset, exit_check=None, overlap=False,
-                bare=None, warm=True, unroll=1):
-    """A full ISL generation against the bare loop (``bare``: its row, measured here if None; it
-    is never unrolled: it stays the floor every variant is compared with)."""
-    bare = bare or measure_bare(name, pop, episode_length, repeats, preset)
-    row = measure_isl(name, pop, episode_length, repeats, chunk_size, preset, exit_check, overlap, warm, unroll)
-    return {**row, **bare, "isl_over_bare": row["isl_sim_sps"] / bare["bare_sim_sps"]}
 
 
 def measure_isl(name, pop, episode_length, repeats, chunk_size, preset, exit_check=None, overlap=False,
@@ -149,7 +135,8 @@ def measure_isl(name, pop, episode_length, repeats, chunk_size, preset, exit_che
     row["isl_real_steps"] = int(metrics["env_steps"])
     row["isl_real_sps"] = int(metrics["env_steps"]) / t
     row["isl_program_bytes"] = program_bytes(compiled)
-    row["peak_bytes"] = peak_bytes()  # process-wide: includes every earlier row of this process
+    # process-wide: includes every earlier row of this process
+    row["peak_bytes"] = (jax.devices()[0].memory_stats() or {}).get("peak_bytes_in_use")
     return row
 
 
@@ -161,9 +148,7 @@ def main():
     p.add_argument("--episode-length", type=int, default=1000)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--chunk-size", type=int, default=None, help="agents per block above 16384")
-    p.add_argument("--exit-check", default="", help="comma list of early-exit blocks to compare ('' = off)")
     p.add_argument("--out", default="benchmarks/results")
-    p.add_argument("--budget-s", type=float, default=1e9, help="stop starting new rows after this")
     p.add_argument("--overlap", action="store_true", help="also time ISLConfig(test_overlap=True)")
     p.add_argument("--unroll", default="1", help="comma list of time-loop unrolls to time (1 = plain scan)")
     p.add_argument("--variant-max-pop", type=int, default=10**9, help="time the variants only up to this P")
@@ -176,7 +161,6 @@ def main():
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
     device = device_name()
-    t_start = time.time()
     result = {"device": device, "jax": jax.__version__, "rows": [], "presets": []}
     slug = device_slug(device)
     out = Path(args.out)
@@ -199,7 +183,8 @@ def main():
     def add_row(row):
         result["rows"] = [r for r in result["rows"] if row_key(r) != row_key(row)] + [row]
 
-    variants = [(None, False, 1)] + [(int(x), False, 1) for x in args.exit_check.split(",") if x]
+    # (exit_check, test_overlap, unroll): the bare loop is never unrolled, the floor every variant is compared with.
+    variants = [(None, False, 1)]
     if args.overlap:
         variants.append((None, True, 1))
     for unroll in [int(x) for x in args.unroll.split(",") if x and int(x) != 1]:
@@ -207,8 +192,6 @@ def main():
     for name in [n for n in args.envs.split(",") if n]:
         first = True
         for pop in [int(x) for x in args.pops.split(",") if x]:
-            if time.time() - t_start > args.budget_s:
-                break
             chunk = args.chunk_size if (args.chunk_size and pop > 16384) else None
             try:
                 bare = measure_bare(name, pop, args.episode_length, args.repeats, args.preset)
@@ -222,8 +205,9 @@ def main():
                 try:
                     if "error" in bare:
                         raise RuntimeError(f"bare loop: {bare['error']}")
-                    row = measure_pop(name, pop, args.episode_length, args.repeats, chunk, args.preset,
-                                      exit_check, overlap, bare, warm=first, unroll=unroll)
+                    row = measure_isl(name, pop, args.episode_length, args.repeats, chunk, args.preset,
+                                      exit_check, overlap, warm=first, unroll=unroll)
+                    row = {**row, **bare, "isl_over_bare": row["isl_sim_sps"] / bare["bare_sim_sps"]}
                     first = False
                 except Exception as err:  # noqa: BLE001 - an OOM at large P is a result, not a crash
                     row = {**key, "error": str(err).splitlines()[0][:300]}

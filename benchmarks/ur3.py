@@ -9,14 +9,6 @@ seeds; the run's env steps and wall time.
 
     python -m benchmarks.ur3 --run runs/ur3/ur3_pick_place_kinematic-2026...   # -> results/ur3-<device>.json
 
-A learning curve of cubes placed against env steps: while a run trains, ``--watch`` copies each of
-its checkpoints as it is written (the run keeps only its last two) into a folder of one-checkpoint
-run folders; ``--curve`` then evaluates each of them on fresh episodes (the trained-on variant) and
-writes the points and a PNG.
-
-    python -m benchmarks.ur3 --watch runs/abl/ur3_pick_place_kinematic--default --into runs/ur3-snapshots
-    python -m benchmarks.ur3 --curve runs/ur3-snapshots --episodes 20 --out benchmarks/results/ur3-curve-cpu.json
-
 A table of results files (the trained-on variant's reward and boxes, how far each run got, both
 variants' cubes placed), printed and written into docs/ur3.md between ``<!-- ur3-study -->`` markers:
 
@@ -32,6 +24,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+from benchmarks.harness import error, write_between_markers
 
 ROOT = Path(__file__).resolve().parents[1]
 VARIANTS = ("ur3_pick_place_kinematic", "ur3_pick_place")
@@ -94,97 +88,6 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
     }
 
 
-def snapshot(run_dir: Path, into: Path) -> list[int]:
-    """Copy each finished checkpoint of ``run_dir`` not yet in ``into`` as a run folder of its
-    own (``config.json`` and that one checkpoint); the steps copied."""
-    import shutil
-
-    copied = []
-    for ck in sorted((run_dir / "checkpoints").glob("*")):
-        dest = into / f"step-{ck.name.zfill(6)}"
-        if not ck.name.isdigit() or not (ck / "commit_success.txt").is_file() or dest.exists():
-            continue
-        tmp = into / f".tmp-{ck.name}"
-        shutil.rmtree(tmp, ignore_errors=True)
-        try:
-            shutil.copytree(ck, tmp / "checkpoints" / ck.name)
-        except (FileNotFoundError, shutil.Error):  # removed by the run meanwhile (it keeps two)
-            shutil.rmtree(tmp, ignore_errors=True)
-            continue
-        shutil.copy2(run_dir / "config.json", tmp / "config.json")
-        tmp.rename(dest)
-        copied.append(int(ck.name))
-    return copied
-
-
-def watch(parent: Path, into: Path, every_s: float) -> None:
-    """Snapshot the newest run folder under ``parent`` (or ``parent`` itself, if it is one) every
-    ``every_s`` seconds until its run has stopped at its budget."""
-    import time
-
-    while True:
-        runs = [parent] if (parent / "config.json").is_file() else sorted(
-            f.parent for f in parent.glob("*/config.json"))
-        if runs:
-            run = runs[-1]
-            for step in snapshot(run, into):
-                print(f"copied checkpoint {step} of {run.name}", flush=True)
-            summary = run / "summary.json"
-            if summary.is_file() and json.loads(summary.read_text()).get("stopped") == "budget":
-                snapshot(run, into)
-                return
-        time.sleep(every_s)
-
-
-def learning_curve(snapshots: Path, episodes: int) -> dict:
-    """Cubes placed, grasps, closest approach and return of every snapshot's policies on fresh
-    episodes of the variant they trained on, by env steps."""
-    points = []
-    for folder in sorted(f.parent for f in snapshots.glob("*/config.json")):
-        config = json.loads((folder / "config.json").read_text())
-        r = evaluate_run(folder, episodes, (config["settings"]["env"],))
-        ev = next(iter(r["fresh_evaluation"].values()))
-        points.append({"env_steps_mean": float(np.mean(r["env_steps"])), "env_steps": r["env_steps"],
-                       "cubes_placed": ev["cubes_placed"], "share_of_episodes_with_a_grasp":
-                       ev["share_of_episodes_with_a_grasp"], "closest_distance_m": ev["closest_distance_m"],
-                       "return": ev["return"], "snapshot": folder.name})
-        print(f"{points[-1]['env_steps_mean']:,.0f} steps: cubes {ev['cubes_placed']['mean']:.2f}, grasp share "
-              f"{ev['share_of_episodes_with_a_grasp']:.2f}, closest {100 * ev['closest_distance_m']['mean']:.1f} cm, "
-              f"return {ev['return']['mean']:.1f}", flush=True)
-    from isl_jax.train import device_name, eval_keys_note
-
-    return {"snapshots": str(snapshots), "episodes_per_seed": episodes, "device": device_name(),
-            "keys": eval_keys_note(0), "points": points}
-
-
-def plot_curve(curve: dict, path: Path, title: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    pts = curve["points"]
-    x = [p["env_steps_mean"] / 1e6 for p in pts]
-    fig, axes = plt.subplots(1, 4, figsize=(14, 3.2))
-    axes[1].plot(x, [100 * p["share_of_episodes_with_a_grasp"] for p in pts], marker="o", ms=3)
-    axes[1].set_ylabel("episodes with a grasp (%, all seeds)")
-    for ax, key, label, scale in ((axes[0], "cubes_placed", "cubes placed per episode", 1),
-                                  (axes[2], "closest_distance_m", "closest approach (cm)", 100),
-                                  (axes[3], "return", "return", 1)):
-        per_seed = np.array([p[key]["per_seed_mean"] for p in pts]) * scale
-        m, sd = per_seed.mean(1), per_seed.std(1)
-        ax.plot(x, m, marker="o", ms=3)
-        ax.fill_between(x, m - sd, m + sd, alpha=0.2)
-        ax.set_ylabel(label)
-    for ax in axes:
-        ax.set_xlabel("env steps per seed (M)")
-        ax.grid(alpha=0.3)
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-
-
 def table(paths: list[Path]) -> str:
     """A markdown table of UR3 results files (``--run``'s): the reward and boxes each run trained
     with, how far it got, and its fresh evaluation on the variant it trained on and on the other."""
@@ -228,60 +131,27 @@ def main(argv=None) -> int:
     p.add_argument("--run", help="the training run's folder")
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--out", default=None, help="results file (default: results/ur3-<device>.json)")
-    p.add_argument("--watch", default=None, help="a run folder (or its parent) to copy checkpoints from as it trains")
-    p.add_argument("--into", default=None, help="with --watch: the snapshots' folder")
-    p.add_argument("--every", type=float, default=2.0, help="with --watch: minutes between looks")
-    p.add_argument("--curve", default=None, help="a snapshots' folder (--watch's --into) to evaluate as a curve")
-    p.add_argument("--title", default=None, help="with --curve: the plot's title")
     p.add_argument("--table", nargs="+", default=None, metavar="FILE",
                    help="print a markdown table of these results files (--run's) and exit")
     p.add_argument("--readme", default=None,
                    help="with --table: also write it into this file between <!-- ur3-study --> markers")
     args = p.parse_args(argv)
     if args.table:
-        paths = [Path(f) for f in args.table]
-        missing = [str(f) for f in paths if not f.is_file()]
-        if missing:
-            print(f"ur3: error: no such results file: {', '.join(missing)}", file=sys.stderr)
-            return 2
-        text = table(paths)
+        if missing := [f for f in args.table if not Path(f).is_file()]:
+            return error("ur3", f"no such results file: {', '.join(missing)}")
+        text = table([Path(f) for f in args.table])
         print(text)
-        if args.readme:
-            readme = Path(args.readme)
-            start, end = "<!-- ur3-study -->", "<!-- /ur3-study -->"
-            doc = readme.read_text()
-            if start not in doc or end not in doc:
-                print(f"ur3: error: {readme} has no {start} ... {end} markers", file=sys.stderr)
-                return 2
-            before, rest = doc.split(start, 1)
-            readme.write_text(before + start + "\n" + text + "\n" + end + rest.split(end, 1)[1])
-        return 0
-    if args.watch:
-        if not args.into or args.every <= 0:
-            print("ur3: error: --watch needs --into and a positive --every", file=sys.stderr)
-            return 2
-        watch(Path(args.watch), Path(args.into), 60 * args.every)
-        return 0
-    if args.curve:
-        snaps = Path(args.curve)
-        if not any(snaps.glob("*/config.json")) or args.episodes <= 0 or not args.out:
-            print(f"ur3: error: {args.curve} holds no snapshots, or --episodes <= 0, or no --out", file=sys.stderr)
-            return 2
-        curve = learning_curve(snaps, args.episodes)
-        out = Path(args.out)
-        out.write_text(json.dumps(curve, indent=1))
-        title = args.title or f"UR3 ({snaps.name})"
-        plot_curve(curve, out.with_suffix(".png"), f"{title}: {args.episodes} fresh episodes per seed and point, "
-                   "mean ± std over seeds")
-        print(f"wrote {out} and {out.with_suffix('.png')}")
+        try:
+            if args.readme:
+                write_between_markers(Path(args.readme), "ur3-study", text)
+        except ValueError as e:
+            return error("ur3", str(e))
         return 0
     if not args.run:
-        print("ur3: error: give --run, --watch or --curve", file=sys.stderr)
-        return 2
+        return error("ur3", "give --run or --table")
     run_dir = Path(args.run).resolve()
     if not (run_dir / "config.json").is_file() or args.episodes <= 0:
-        print(f"ur3: error: {args.run} is not a run folder (no config.json), or --episodes <= 0", file=sys.stderr)
-        return 2
+        return error("ur3", f"{args.run} is not a run folder (no config.json), or --episodes <= 0")
     from isl_jax.train import device_slug
 
     result = evaluate_run(run_dir, args.episodes)

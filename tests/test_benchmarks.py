@@ -60,44 +60,6 @@ def test_the_readmes_locomotion_table_lists_full_budget_cells_with_their_terms()
     assert len(ablation.locomotion_summary({"cells": {"hopper": many}}, best=None).splitlines()) == 2 + 5
 
 
-def test_ur3_snapshots_each_finished_checkpoint_once_and_curves_them_in_step_order(tmp_path, monkeypatch):
-    from benchmarks import ur3
-
-    run = tmp_path / "parent" / "ur3-run"
-    (run / "checkpoints").mkdir(parents=True)
-    (run / "config.json").write_text(json.dumps({"settings": {"env": "ur3_pick_place_kinematic"}}))
-    for step, committed in (("10", True), ("20", True), ("30", False)):  # 30: still being written
-        (run / "checkpoints" / step / "state").mkdir(parents=True)
-        (run / "checkpoints" / step / "state" / "x").write_text(step)
-        if committed:
-            (run / "checkpoints" / step / "commit_success.txt").write_text("")
-    snaps = tmp_path / "snaps"
-    assert ur3.snapshot(run, snaps) == [10, 20]
-    assert ur3.snapshot(run, snaps) == []  # copied once
-    assert (snaps / "step-000020" / "checkpoints" / "20" / "state" / "x").read_text() == "20"
-    assert (snaps / "step-000020" / "config.json").is_file()
-    (run / "checkpoints" / "30" / "commit_success.txt").write_text("")
-    (run / "summary.json").write_text(json.dumps({"stopped": "budget"}))
-    ur3.watch(tmp_path / "parent", snaps, 0.01)  # returns once the run stopped at its budget
-    assert sorted(p.name for p in snaps.iterdir()) == ["step-000010", "step-000020", "step-000030"]
-
-    def fake_eval(folder, episodes, env_names):
-        step = int(folder.name.split("-")[1])
-        seeds = {"per_seed_mean": [step / 10, step / 10 + 1], "mean": step / 10 + 0.5, "std": 0.5}
-        return {"env_steps": [step * 1000] * 2, "fresh_evaluation": {env_names[0]: {
-            "cubes_placed": seeds, "share_of_episodes_with_a_grasp": 0.0, "closest_distance_m": seeds,
-            "return": seeds}}}
-
-    monkeypatch.setattr(ur3, "evaluate_run", fake_eval)
-    out = tmp_path / "curve.json"
-    assert ur3.main(["--curve", str(snaps), "--episodes", "3", "--out", str(out)]) == 0
-    curve = json.loads(out.read_text())
-    assert [p["env_steps_mean"] for p in curve["points"]] == [10_000, 20_000, 30_000]
-    assert curve["episodes_per_seed"] == 3 and out.with_suffix(".png").read_bytes()[:4] == b"\x89PNG"
-    assert ur3.main(["--curve", str(tmp_path / "empty"), "--out", str(out)]) == 2
-    assert ur3.main(["--watch", str(run)]) == 2
-
-
 def test_ur3_table_reads_each_results_files_reward_boxes_and_both_variants(tmp_path, capsys):
     from benchmarks import ur3
 

@@ -54,6 +54,9 @@ def test_table1_quick_seeds_hold_a_fresh_evaluation_and_are_not_run_twice(tmp_pa
     assert "old" not in text and text.startswith("x\n") and text.endswith("y\n")
     assert (out / "table1-point.png").read_bytes()[:4] == b"\x89PNG"
     assert table1.main(args + ["--table", "--readme", str(tmp_path / "missing.md")]) == 2
+    capsys.readouterr()
+    assert table1.main(args + ["--table", "--summary", str(readme)]) == 2  # no results markers
+    assert capsys.readouterr().err.startswith("table1: error:") and readme.read_text() == text
 
 
 def test_table1_refuses_a_tuning_seed_in_one_line(tmp_path, capsys):

@@ -63,27 +63,13 @@ def train(env, num_timesteps, episode_length, seed, cfg: DDPGConfig, num_evals=2
     critic_p = critic.init(k_c, jnp.zeros(obs_size), jnp.zeros(act_size))
     a_opt, c_opt = optax.adam(cfg.lr), optax.adam(cfg.lr)
     size = min(cfg.buffer_size, num_timesteps)
-    buffer = {
-        "obs": jnp.zeros((size, obs_size)),
-        "act": jnp.zeros((size, act_size)),
-        "rew": jnp.zeros(size),
-        "next": jnp.zeros((size, obs_size)),
-        "done": jnp.zeros(size),
-    }
-    carry = {
-        "actor": actor_p,
-        "critic": critic_p,
-        "actor_t": actor_p,
-        "critic_t": critic_p,
-        "a_opt": a_opt.init(actor_p),
-        "c_opt": c_opt.init(critic_p),
-        "buffer": buffer,
-        "ptr": jnp.zeros((), jnp.int32),
-        "filled": jnp.zeros((), jnp.int32),
-        "env": train_env.reset(jax.random.split(jax.random.key_data(k_env), cfg.num_envs)),
-        "steps": jnp.zeros((), jnp.int32),
-        "key": key,
-    }
+    buffer = {"obs": jnp.zeros((size, obs_size)), "act": jnp.zeros((size, act_size)), "rew": jnp.zeros(size),
+              "next": jnp.zeros((size, obs_size)), "done": jnp.zeros(size)}
+    zero = jnp.zeros((), jnp.int32)
+    carry = {"actor": actor_p, "critic": critic_p, "actor_t": actor_p, "critic_t": critic_p,
+             "a_opt": a_opt.init(actor_p), "c_opt": c_opt.init(critic_p), "buffer": buffer, "ptr": zero,
+             "filled": zero, "env": train_env.reset(jax.random.split(jax.random.key_data(k_env), cfg.num_envs)),
+             "steps": zero, "key": key}
 
     def update(c, key):
         idx = jax.random.randint(key, (cfg.batch_size,), 0, jnp.maximum(c["filled"], 1))
@@ -104,15 +90,9 @@ def train(env, num_timesteps, episode_length, seed, cfg: DDPGConfig, num_evals=2
         au, a_state = a_opt.update(ag, c["a_opt"])
         actor_p = optax.apply_updates(c["actor"], au)
         soft = lambda t, s: (1 - cfg.tau) * t + cfg.tau * s  # noqa: E731
-        return {
-            **c,
-            "actor": actor_p,
-            "critic": critic_p,
-            "a_opt": a_state,
-            "c_opt": c_state,
-            "actor_t": jax.tree.map(soft, c["actor_t"], actor_p),
-            "critic_t": jax.tree.map(soft, c["critic_t"], critic_p),
-        }
+        return {**c, "actor": actor_p, "critic": critic_p, "a_opt": a_state, "c_opt": c_state,
+                "actor_t": jax.tree.map(soft, c["actor_t"], actor_p),
+                "critic_t": jax.tree.map(soft, c["critic_t"], critic_p)}
 
     def iteration(c, _):
         key, k_noise, k_rand, k_upd = jax.random.split(c["key"], 4)
@@ -127,27 +107,13 @@ def train(env, num_timesteps, episode_length, seed, cfg: DDPGConfig, num_evals=2
         next_obs = nxt.obs
         truncated = nxt.info.get("truncation", jnp.zeros_like(nxt.done))
         idx = (c["ptr"] + jnp.arange(cfg.num_envs)) % size
-        buf = c["buffer"]
-        buf = {
-            "obs": buf["obs"].at[idx].set(state.obs),
-            "act": buf["act"].at[idx].set(act),
-            "rew": buf["rew"].at[idx].set(nxt.reward),
-            "next": buf["next"].at[idx].set(next_obs),
-            "done": buf["done"].at[idx].set(nxt.done * (1 - truncated)),
-        }
-        c = {
-            **c,
-            "buffer": buf,
-            "env": nxt,
-            "ptr": (c["ptr"] + cfg.num_envs) % size,
-            "filled": jnp.minimum(c["filled"] + cfg.num_envs, size),
-            "steps": c["steps"] + cfg.num_envs,
-            "key": key,
-        }
+        new = {"obs": state.obs, "act": act, "rew": nxt.reward, "next": next_obs, "done": nxt.done * (1 - truncated)}
+        buf = {k: c["buffer"][k].at[idx].set(v) for k, v in new.items()}
+        c = {**c, "buffer": buf, "env": nxt, "ptr": (c["ptr"] + cfg.num_envs) % size,
+             "filled": jnp.minimum(c["filled"] + cfg.num_envs, size), "steps": c["steps"] + cfg.num_envs, "key": key}
         ready = c["steps"] >= jnp.minimum(cfg.warmup_steps, num_timesteps // 10)
-        updated, _ = jax.lax.scan(
-            lambda c, k: (update(c, k), None), c, jax.random.split(k_upd, cfg.updates_per_iteration)
-        )
+        keys = jax.random.split(k_upd, cfg.updates_per_iteration)
+        updated, _ = jax.lax.scan(lambda c, k: (update(c, k), None), c, keys)
         return jax.tree.map(lambda u, o: jnp.where(ready, u, o), updated, c), None
 
     iters_per_chunk = max(1, num_timesteps // (num_evals * cfg.num_envs))
