@@ -13,7 +13,7 @@ resumes from its last checkpoint on the next call. Results merge into
 
     python -m benchmarks.ablation --tasks reacher --variants default,paper --time-limit 60
     python -m benchmarks.ablation --plan          # what is left
-    python -m benchmarks.ablation --table --readme docs/ablation.md   # the table and plot from the results file
+    python -m benchmarks.ablation --table --readme docs/ablation.md   # the table from the results file
 """
 
 from __future__ import annotations
@@ -233,26 +233,6 @@ def locomotion_summary(results: dict, seeds: int = 5, best: int | None = 3) -> s
     return "\n".join(lines)
 
 
-def plot(results, path: Path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    cells = results.get("cells", {})
-    fig, axes = plt.subplots(1, max(1, len(cells)), figsize=(5 * max(1, len(cells)), 4), squeeze=False)
-    for ax, (task, variants) in zip(axes[0], cells.items(), strict=False):
-        names = list(variants)
-        means = [variants[v]["final_eval"]["mean"] for v in names]
-        stds = [variants[v]["final_eval"]["std"] for v in names]
-        ax.barh(names, means, xerr=stds, color=["C1" if v == "default" else "C0" for v in names])
-        ax.set_title(f"{task}: fresh evaluation, mean ± std over seeds", fontsize=9)
-        ax.tick_params(labelsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.ablation", description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", default="reacher")
@@ -269,7 +249,7 @@ def main(argv=None) -> int:
     ap.add_argument("--extra", default="",
                     help="more CLI options for new ISL cells, e.g. \"--rollout test_overlap=true\"")
     ap.add_argument("--plan", action="store_true", help="print the cells not yet done and exit")
-    ap.add_argument("--table", action="store_true", help="print the markdown table, write the plot, exit")
+    ap.add_argument("--table", action="store_true", help="print the markdown table, exit")
     ap.add_argument("--readme", default=None,
                     help="with --table: also write the table into this file between its ablation-table markers")
     ap.add_argument("--summary", default=None,
@@ -302,7 +282,6 @@ def main(argv=None) -> int:
     if args.table:
         text = table(results)
         print(text)
-        plot(results, path.with_suffix(".png"))
         try:
             if args.readme:
                 write_between_markers(Path(args.readme), "ablation-table", text)

@@ -44,20 +44,34 @@ def train_seeds(record: dict) -> list[int]:
 
 
 def save_result(path: Path, task: str, variant: str, record: dict):
-    """Merge one cell into the results file: re-read and replaced under a lock, so processes that
-    fill other cells of the same file at the same time lose nothing. The cell lists its ``train_seeds``;
-    a cell trained from a report seed is refused (screens and ablations choose on tuning seeds only)."""
+    """Merge one cell into the results file (``update_json``: processes that fill other cells of the same file at
+    the same time lose nothing). The cell lists its ``train_seeds``; a cell trained from a report seed is refused
+    (screens and ablations choose on tuning seeds only)."""
+    record = {**record, "train_seeds": report.check_tuning(record.get("train_seeds") or train_seeds(record))}
+    update_json(path, lambda results: results.setdefault("cells", {}).setdefault(task, {}).update({variant: record}))
+
+
+def update_json(path: Path, change, empty=None):
+    """Re-read the JSON file ``path`` (``empty``, default ``{"cells": {}}``, if there is none), ``change`` it in place
+    and write it back, under a lock: processes that fill the same file at the same time lose nothing."""
     import fcntl
 
-    record = {**record, "train_seeds": report.check_tuning(record.get("train_seeds") or train_seeds(record))}
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_name(path.name + ".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        results = load_results(path)
-        results.setdefault("cells", {}).setdefault(task, {})[variant] = record
+        data = json.loads(path.read_text()) if path.is_file() else (empty or {"cells": {}})
+        change(data)
         tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(results, indent=1))
+        tmp.write_text(json.dumps(data, indent=1))
         tmp.replace(path)
+
+
+def merge_row(path: Path, row: dict, keys: tuple, **head):
+    """``update_json`` that puts ``row`` into the file's ``rows`` in place of any with the same ``keys``; ``head``:
+    the file's other entries."""
+    same = lambda r: [r.get(k) for k in keys]  # noqa: E731
+    update_json(path, lambda d: d.update(head, rows=[r for r in d["rows"] if same(r) != same(row)] + [row]),
+                {"rows": []})
 
 
 def run_folder(parent: Path) -> Path | None:

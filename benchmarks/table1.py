@@ -189,7 +189,7 @@ def selection_reserve(task: str, algo: str, budget: int, quick: bool) -> int:
     return min(settings.final_select_steps(), budget // 2)
 
 
-def _pop_setup(task, algo, budget, seeds, quick):
+def _pop_setup(task, algo, budget, seeds, quick, ars=None):
     import evosax.algorithms as ea
     import jax
     import jax.numpy as jnp
@@ -201,7 +201,7 @@ def _pop_setup(task, algo, budget, seeds, quick):
     # ISL's default policy and rollout (its clock too), one training episode per agent; ARS its own policy (linear,
     # from zeros, normalised observations, deterministic) and training shift, in the same rollout.
     rcfg = settings.rollout_config().replace(episodes=1)
-    hp = ars_hparams(task, quick) if algo in ("ARS", "ARS+") else None
+    hp = {**ars_hparams(task, quick), **(ars or {})} if algo in ("ARS", "ARS+") else None  # ars: the race's
     if algo == "ARS":
         rcfg = ars_rollout(rcfg, hp)
     elif algo == "ARS+":

@@ -114,7 +114,7 @@ def compile_chunk(trainer: train.Trainer, carry, sequential: bool | None = None)
     runs a chunk of every seed short of its budget, as many seeds at a time as the process has cores, each on
     a thread of its own (``train.one_seed_at_a_time``): a vmapped batch runs every seed's episode loop until
     the longest episode of any seed ends, which on a CPU costs more than the batch saves, and one seed's
-    episode loop leaves cores idle (``benchmarks/seeds_in_one_run.py``)."""
+    episode loop leaves cores idle (``benchmarks/cli_runs.py seeds-in-one-run``)."""
     t0 = time.time()
     cpu = jax.default_backend() == "cpu"
     seeds = int(carry.isl.generation.shape[0])

@@ -182,3 +182,51 @@ def test_the_ablation_cells_are_data_each_its_bases_settings_then_its_changes(tm
         settings = run.settings_from_args(vars(parser.parse_args(["--env", "point", "--episode-length", "1000",
                                                                   *options])))
         assert settings.pop == changes.get("pop", settings.pop), name
+
+
+def test_the_race_keeps_the_returned_policy_by_wall_time_and_scores_it_on_fresh_episodes(tmp_path, monkeypatch,
+                                                                                         capsys):
+    """ISL's last kept policy is the run's returned one: its 100 fresh episodes give the CLI's final evaluation of
+    the same run. ARS's and PPO's points come in order of wall time and steps, with the population each ran; a run
+    again replaces its row; a tuning seed or an unknown algorithm is a one-line error."""
+    from benchmarks import race, table1
+    from isl_jax import run
+
+    cli = tmp_path / "cli"
+    assert run.main(["--env", "point", "--seed", "1000", "--seeds", "1", "--max-steps", "20000", "--quiet", "--out",
+                     str(cli)]) == 0
+    expected = json.loads(next(cli.glob("point-*/summary.json")).read_text())
+    out = tmp_path / "race.json"
+    common = ["--task", "point", "--seed", "1000", "--every", "0.5", "--results", str(out)]
+    monkeypatch.setattr(table1, "ppo_hparams", lambda task: dict(
+        num_envs=8, batch_size=8, num_minibatches=2, unroll_length=5, num_updates_per_batch=1, learning_rate=3e-4,
+        entropy_cost=1e-2, discounting=0.97, reward_scaling=1.0))
+    for args in (["--algo", "ISL", "--", "--max-steps", "20000"], ["--algo", "ARS", "--pop", "4", "--steps", "30000"],
+                 ["--algo", "PPO", "--steps", "2000"], ["--algo", "ARS", "--pop", "4", "--steps", "30000"]):
+        assert race.main([*common, *args]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["algorithm"] for r in rows] == ["ISL", "PPO", "ARS"]  # the second ARS run replaced the first
+    isl, ppo, ars = ({k: r[k] for k in ("population", "curve", "train_seeds")} for r in rows)
+    assert isl["curve"][-1][1] == expected["env_steps"][0] and isl["population"] == 10
+    assert isl["curve"][-1][2] == pytest.approx(expected["final_eval"]["mean"], rel=1e-5)
+    assert ars["population"] == 4 and ars["curve"][-1][1] >= 30000 and ppo["population"] == 8
+    assert ppo["curve"][0][1] == 0  # brax's first parameters, before any training
+    for r in (isl, ppo, ars):
+        walls, steps = [p[0] for p in r["curve"]], [p[1] for p in r["curve"]]
+        assert len(walls) >= 2 and walls == sorted(walls) and steps == sorted(set(steps)) and r["train_seeds"] == [1000]
+    capsys.readouterr()
+    assert race.main([*common[:2], "--seed", "3"]) == 2 and race.main([*common[:2], "--algo", "SAC"]) == 2
+    assert [line.split(":")[0] for line in capsys.readouterr().err.strip().splitlines()] == ["race", "race"]
+
+
+def test_throughput_times_an_entrys_generation_beside_the_bare_loop(tmp_path):
+    from benchmarks import throughput
+
+    out = tmp_path / "t.json"
+    args = ["--tasks", "point", "--repeats", "1", "--results", str(out), "--", "--max-steps", "20000"]
+    assert throughput.main(args) == 0 and throughput.main(args) == 0  # measured again: its row replaced
+    (row,) = json.loads(out.read_text())["rows"]
+    assert row["pop"] == 10 and row["episode_length"] == 100 and row["options"] == ["--max-steps", "20000"]
+    assert row["generation_s"] * row["generations_per_s"] == pytest.approx(1.0)
+    assert row["real_steps_per_s"] > 0 and row["bare_sim_steps_per_s"] > 0 and row["compile_cold_s"] > 0
+    assert throughput.main(["--tasks", "nope"]) == 2

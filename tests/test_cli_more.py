@@ -140,12 +140,12 @@ def test_a_resume_with_no_readable_checkpoint_is_one_line(straight, tmp_path):
 
 
 def test_the_reference_fingerprint_ignores_wall_time_and_sees_any_change_of_a_number(straight, tmp_path):
-    """``benchmarks.reference``'s fingerprint of a run (what a change that must not move a number is checked by)
+    """The reference runs' fingerprint of a run (what a change that must not move a number is checked by)
     is the same for a copy whose times differ, and differs where a metric, the final evaluation or a policy byte
     does."""
     import shutil
 
-    from benchmarks.reference import fingerprint
+    from benchmarks.cli_runs import fingerprint
 
     want = fingerprint(straight)
     copy = tmp_path / "copy"
