@@ -42,7 +42,7 @@ def _keeper(t0: float, every: float):
 
 def isl_run(task, seed, seconds, every, options):
     """ISL with the CLI settings ``options`` over the task's entry, ``--seed seed --seeds 1``; (kept policies: (wall s,
-    env steps, theta [1, D], stats or None), env, rcfg, population), the archive's best after each chunk."""
+    env steps, theta [1, D], stats or None), env, rcfg, P): the archive's best after each chunk (no final selection)."""
     import jax
 
     from isl_jax import job, sharding, train
