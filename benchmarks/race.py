@@ -34,8 +34,9 @@ def _keeper(t0: float, every: float):
     kept = []
 
     def offer(steps, fetch, last=False):
-        if not kept or (kept[-1][1] != steps if last else time.time() - t0 - kept[-1][0] >= every):
-            kept.append((time.time() - t0, int(steps), *fetch()))
+        steps, now = int(steps), time.time() - t0  # int() waits for the device: the time is the work's end
+        if not kept or (kept[-1][1] != steps if last else now - kept[-1][0] >= every):
+            kept.append((now, steps, *fetch()))
 
     return kept, offer
 
