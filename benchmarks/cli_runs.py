@@ -34,6 +34,7 @@ import numpy as np
 
 from benchmarks import harness, table1
 from benchmarks import seeds as report
+from isl_jax.train import device_slug
 
 ROOT = harness.ROOT
 BUDGET = {"point": 20_000, "reacher": 20_000, "hopper": 30_000}
@@ -50,10 +51,6 @@ def cli_run(args: list[str], out: Path) -> tuple[Path, dict, float, str]:
                           capture_output=True, text=True, check=True)
     (folder,) = [p for p in out.iterdir() if p.is_dir() and p not in before]
     return folder, json.loads((folder / "summary.json").read_text()), time.time() - t0, proc.stdout.strip()
-
-
-def _device(summary: dict) -> str:
-    return summary["device"].split(":")[-1].replace(" ", "-")
 
 
 def main_command(args) -> int:
@@ -74,7 +71,7 @@ def main_command(args) -> int:
               "train_seeds": seeds, "final_eval_mean": float(finals.mean()),
               "final_eval_std_over_seeds": float(finals.std(ddof=1)), "ci95": [lo, hi],
               "episodes_per_seed": 100, "runs": runs}
-    path = harness.RESULTS / f"main-command-{args.env}-{args.preset}-report-{_device(runs[0])}.json"
+    path = harness.RESULTS / f"main-command-{args.env}-{args.preset}-report-{device_slug(runs[0]['device'])}.json"
     path.write_text(json.dumps(result, indent=1))
     print(f"{args.env} ({args.preset}): final evaluation {finals.mean():.2f} +- {finals.std(ddof=1):.2f} "
           f"[{lo:.2f}, {hi:.2f}] over report seeds {seeds[0]}-{seeds[-1]}; wrote {path}")
@@ -98,7 +95,7 @@ def seeds_in_one_run(args) -> int:
               "run_seconds": {"one_run": together["run_seconds"], "single_seed_runs": total["run_seconds"]},
               "wall_seconds": {"one_run": together["wall_seconds"], "single_seed_runs": total["wall_seconds"]},
               "device": together["device"]}
-    path = harness.RESULTS / f"seeds-in-one-run-{args.env}-{_device(together)}.json"
+    path = harness.RESULTS / f"seeds-in-one-run-{args.env}-{device_slug(together['device'])}.json"
     path.write_text(json.dumps(result, indent=1))
     print(f"{args.env}: --seeds {args.seeds}: {together['run_seconds']:.0f} s run + {together['jit_seconds']:.0f} s "
           f"compile ({together['wall_seconds']:.0f} s wall); {args.seeds} single-seed runs: {total['run_seconds']:.0f}"
