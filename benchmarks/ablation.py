@@ -240,14 +240,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--budget", type=float, default=None, help="env steps per seed (default: the paper's, envs.SPECS)")
     ap.add_argument("--time-limit", type=float, default=60.0, help="minutes for this call, all cells together")
-    ap.add_argument("--cell-minutes", type=float, default=None,
-                    help="a screen: each cell's run stops after this many minutes of run time and is recorded "
-                         "where it got (its env steps say how far; a seed that keeps falling at once needs "
-                         "thousands of generations to spend its budget)")
     ap.add_argument("--runs", default=str(ROOT / "runs" / "ablation"), help="parent of the cells' run folders")
     ap.add_argument("--results", default=None, help="results file (default: results/ablation-<device>.json)")
-    ap.add_argument("--extra", default="",
-                    help="more CLI options for new ISL cells, e.g. \"--rollout test_overlap=true\"")
     ap.add_argument("--plan", action="store_true", help="print the cells not yet done and exit")
     ap.add_argument("--table", action="store_true", help="print the markdown table, exit")
     ap.add_argument("--readme", default=None,
@@ -268,12 +262,9 @@ def main(argv=None) -> int:
     unknown = [v for v in variants if v not in VARIANTS] + [t for t in tasks if t not in envs.SPECS]
     if unknown:
         return error("ablation", f"unknown task or variant: {', '.join(unknown)}")
-    if args.results:
-        path = Path(args.results)
-    else:
-        from isl_jax.train import device_slug
+    from isl_jax.train import device_slug
 
-        path = RESULTS / f"ablation-{device_slug()}.json"
+    path = Path(args.results) if args.results else RESULTS / f"ablation-{device_slug()}.json"
     runs = Path(args.runs)
     results = load_results(path)
     if args.plan:
@@ -308,13 +299,10 @@ def _run_cells(args, tasks, variants, path, runs) -> int:
             if minutes < 1:
                 print("time limit reached", flush=True)
                 return 0
-            cut = args.cell_minutes is not None and args.cell_minutes < minutes
-            minutes = min(minutes, args.cell_minutes or minutes)
             if VARIANTS[variant].get("algo") == "OpenES":
                 record = run_openes_cell(task, cell_budget, args.seeds, runs)
             else:
-                record = run_isl_cell(task, variant, cell_budget, args.seeds, runs, minutes, args.extra.split(),
-                                      VARIANTS[variant], record_cut=cut)
+                record = run_isl_cell(task, variant, cell_budget, args.seeds, runs, minutes, [], VARIANTS[variant])
             if record is None:
                 print(f"{task}/{variant}: cut by the time limit; resumes next call", flush=True)
                 return 0

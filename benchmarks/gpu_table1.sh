@@ -5,13 +5,11 @@
 #   benchmarks/gpu_table1.sh wait SECONDS                              wait for started jobs, then pack
 #   benchmarks/gpu_table1.sh stop                                      end them now (no seed starts after;
 #                                                                      ISL runs checkpoint), then pack
-# A job runs COUNT seeds from SEED (default 1) one after another, a `python -m benchmarks.table1` process each, cut
-# by --time-limit MIN; GPU jobs share the card under CUDA MPS, a job ending in /cpu runs on two of the machine's
-# cores (small-P cells are latency-bound on a GPU). Detached jobs outlive the call that started them while the
-# machine is held (back-to-back calls): the way to give a gradient seed, which has no checkpoint, more than ten
-# minutes. Records go to runs/gpu/table1/<device>/, resumable state to runs/gpu/state/, logs to runs/gpu/logs/;
-# OUT gets records.tgz, logs.tgz and state.tgz.part-aa, -ab, ... (15 MiB parts: a file back from the device is at
-# most 16). Put the parts in runs/gpu/carry/ and carry that folder: a fresh machine unpacks them.
+# A job: COUNT seeds from SEED (default 1) in sequence, a `python -m benchmarks.table1 --time-limit MIN` each, under
+# CUDA MPS (/cpu: on two cores). Detached jobs outlive their call while the machine is held: how a gradient seed (no
+# checkpoint) gets over ten minutes. Records: runs/gpu/table1/<device>/, state: runs/gpu/state/, logs: runs/gpu/logs/
+# (pack prints each job's last line and its pace now); OUT gets records.tgz, logs.tgz, state.tgz.part-aa, -ab, ...
+# (15 MiB: a file back from the device is at most 16): put them in runs/gpu/carry/, carried, a fresh machine unpacks them.
 set -u
 OUT=${OUT:-runs/gpu/out}
 mkdir -p runs/gpu/table1 runs/gpu/logs "$OUT"
@@ -31,7 +29,9 @@ pack() {
   tar cz -C runs/gpu --exclude=tensorboard "${skip[@]}" state 2>/dev/null | split -b 15M - "$OUT/state.tgz.part-"
   for f in "$OUT"/*; do echo "$(du -h "$f")"; done
   find runs/gpu/table1 -name "*--seed-*.json" -newer runs/gpu/started | sed 's|.*/table1/||' | sort | tr '\n' ' '; echo
-  for f in runs/gpu/logs/*.log; do echo "$(basename "$f"): $(tail -c 300 "$f" | tr '\r' '\n' | grep . | tail -1)"; done
+  for f in runs/gpu/logs/*.log; do echo "$(basename "$f"): $(tail -c 300 "$f" | tr '\r' '\n' | grep . | tail -1)$(tr '\r' '\n' \
+    < "$f" | grep -E '[0-9] steps, eval' | tail -2 | tr -d , | awk '{s[NR] = $4; t[NR] = $(NF - 1)} END {if (NR == 2 \
+    && t[2] > t[1]) printf "  [now %d steps/s]", (s[2] - s[1]) / (t[2] - t[1])}')"; done
 }
 running() { pgrep -f "python3 -m benchmarks[.]table1" > /dev/null; }
 

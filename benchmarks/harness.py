@@ -79,10 +79,9 @@ def run_folder(parent: Path) -> Path | None:
     return folders[-1] if folders else None
 
 
-def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra, overrides: dict,
-                 record_cut: bool = False) -> dict | None:
+def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra, overrides: dict) -> dict | None:
     """One ISL run through the job API, in this process (resumed if its folder exists); the record, or None if
-    cut by the time limit (with ``record_cut``, the record of where it got: a cut run's policy is evaluated too).
+    cut by the time limit.
     ``overrides``: the cell's CLI settings over the task's entry, ``extra`` more CLI options; ``variant`` names
     its folder. Ctrl-C or SIGTERM checkpoints the run and raises CellInterrupted."""
     import dataclasses
@@ -119,7 +118,7 @@ def run_isl_cell(task, variant, budget, seeds, runs: Path, minutes, extra, overr
     except (job.Interrupted, KeyboardInterrupt):
         raise CellInterrupted(f"{task}/{variant}: interrupted; its checkpoint is saved and the next call resumes it") \
             from None
-    return record(folder, summary) if summary["stopped"] == "budget" or record_cut else None
+    return record(folder, summary) if summary["stopped"] == "budget" else None
 
 
 EXIT_INTERRUPTED = 130  # after Ctrl-C or SIGTERM, a cell's checkpoint saved

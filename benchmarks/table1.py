@@ -923,7 +923,6 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=report.REPORT_SEEDS[0],
                    help=f"the first report seed (report seeds: {', '.join(map(str, report.REPORT_SEEDS))})")
     p.add_argument("--seeds", type=int, default=5, help="how many report seeds from --seed")
-    p.add_argument("--budget", type=float, default=None, help="env steps per seed (default: the paper's per task)")
     p.add_argument("--time-limit", type=float, default=60.0, help="minutes for this call, all cells together")
     p.add_argument("--runs", default=str(ROOT / "runs" / "table1"), help="parent of the cells' resumable state")
     p.add_argument("--results", default=None,
@@ -944,15 +943,15 @@ def main(argv=None) -> int:
     bad = [a for a in algos if a not in ALGOS] + [t for t in tasks if t not in TASKS and t not in envs.names()]
     if bad:
         return harness.error("table1", f"unknown task or algorithm: {', '.join(bad)}")
-    if args.seeds <= 0 or (args.budget is not None and args.budget <= 0) or args.time_limit <= 0:
-        return harness.error("table1", "--seeds, --budget and --time-limit must be positive")
+    if args.seeds <= 0 or args.time_limit <= 0:
+        return harness.error("table1", "--seeds and --time-limit must be positive")
     try:
         seed_list = report.check_report(range(args.seed, args.seed + args.seeds))
     except report.TuningSeedError as e:
         return harness.error("table1", str(e))
     from isl_jax.train import device_slug
 
-    budgets = {t: 2000 if args.quick else int(args.budget or harness.budget(t)) for t in tasks}
+    budgets = {t: 2000 if args.quick else harness.budget(t) for t in tasks}
     top = RESULTS / ("table1-quick" if args.quick else "table1")
     folder = Path(args.results) if args.results else top / device_slug()
     for f in (args.readme, args.summary):

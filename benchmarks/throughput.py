@@ -5,10 +5,9 @@ Per row: the chunk's compile seconds (cold, then warm from the persistent compil
 generation and generations/s (the median of ``--repeats`` chunks after a warm-up one), real env steps/s (as the run
 counts them, test episodes included), the bare loop's simulated steps/s (``jit(vmap(scan(policy + env.step)))`` over
 the same P agents and episode length, no early exit) and the chunk's device memory by XLA's analysis. ``--trace DIR``
-also writes a profiler trace of one chunk (TensorBoard's profile plugin or Perfetto reads it): where a generation's
-time goes. Rows merge into ``benchmarks/results/throughput-entries-<device>.json``, one per task, options and
-``XLA_FLAGS``. (The study of a generation against the bare loop up to P = 65,536, docs/throughput.md, ran
-``git show 1611e12:benchmarks/throughput.py``.)
+also writes a profiler trace of one chunk (TensorBoard's profile plugin or Perfetto reads it) and puts its summary
+in the row (``trace_summary``: each timeline's event count, busy seconds and span, its costliest event names): where a
+generation's time goes. Rows: ``results/throughput-entries-<device>.json``, one per task, options and ``XLA_FLAGS``.
 
     python -m benchmarks.throughput --tasks hopper,ant
     python -m benchmarks.throughput --tasks ant -- --pop 1026 --split 1,1024,1 --pair-top 0
@@ -44,6 +43,25 @@ def bare_loop(env, policy, episode_length):
         return jax.lax.scan(body, state, jnp.arange(episode_length))[1].sum()
 
     return jax.jit(lambda key, theta: jax.vmap(one)(jax.random.split(key, theta.shape[0]), theta))
+
+
+def trace_summary(trace: Path, top: int = 8) -> dict:
+    """Each timeline (plane/line) of the newest trace under ``trace``: events, busy and spanned seconds (busy / span
+    is a device stream's use), and its ``top`` costliest event names as [name, count, seconds]."""
+    from jax.profiler import ProfileData
+
+    out = {}
+    for plane in ProfileData.from_file(str(max(trace.rglob("*.xplane.pb"), key=lambda p: p.stat().st_mtime))).planes:
+        for line in plane.lines:
+            if events := [(e.name, e.start_ns, e.duration_ns) for e in line.events]:
+                names = {n: [n, 0, 0.0] for n, *_ in events}
+                for n, _, ns in events:
+                    names[n][1:] = [names[n][1] + 1, names[n][2] + ns / 1e9]
+                out[f"{plane.name}/{line.name}"] = {
+                    "events": len(events), "busy_s": sum(d for *_, d in events) / 1e9,
+                    "span_s": (max(s + d for _, s, d in events) - min(s for _, s, _ in events)) / 1e9,
+                    "top": sorted(names.values(), key=lambda v: -v[2])[:top]}
+    return out
 
 
 def measure(task: str, options: list[str], repeats: int, trace: Path | None = None) -> dict:
@@ -84,7 +102,8 @@ def measure(task: str, options: list[str], repeats: int, trace: Path | None = No
             "episode_length": length, "dim": trainer.policy.dim, "generations_per_chunk": gens,
             "compile_cold_s": cold, "compile_warm_s": warm, "generation_s": statistics.median(times) / gens,
             "generations_per_s": gens / statistics.median(times), "real_steps_per_s": real,
-            "bare_sim_steps_per_s": pop * length / statistics.median(bare_times[1:]), "chunk_bytes": memory}
+            "bare_sim_steps_per_s": pop * length / statistics.median(bare_times[1:]), "chunk_bytes": memory,
+            "trace_summary": trace and trace_summary(trace)}
 
 
 def main(argv=None) -> int:

@@ -224,8 +224,12 @@ def test_throughput_times_an_entrys_generation_beside_the_bare_loop(tmp_path):
 
     out = tmp_path / "t.json"
     args = ["--tasks", "point", "--repeats", "1", "--results", str(out), "--", "--max-steps", "20000"]
-    assert throughput.main(args) == 0 and throughput.main(args) == 0  # measured again: its row replaced
+    assert throughput.main(args) == 0 and json.loads(out.read_text())["rows"][0]["trace_summary"] is None
+    assert throughput.main(["--trace", str(tmp_path / "tr"), *args]) == 0  # measured again: its row replaced
     (row,) = json.loads(out.read_text())["rows"]
+    lines = row["trace_summary"]  # the traced chunk is on the host's python timeline, among its costliest events
+    assert any(n.startswith("PjitFunction(jit(chunk") and c >= 1 for t in lines.values() for n, c, _ in t["top"])
+    assert all(t["events"] >= 1 and t["span_s"] >= 0 and t["busy_s"] >= 0 for t in lines.values())
     assert row["pop"] == 10 and row["episode_length"] == 100 and row["options"] == ["--max-steps", "20000"]
     assert row["generation_s"] * row["generations_per_s"] == pytest.approx(1.0)
     assert row["real_steps_per_s"] > 0 and row["bare_sim_steps_per_s"] > 0 and row["compile_cold_s"] > 0
