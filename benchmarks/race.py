@@ -3,8 +3,9 @@
 A run trains one report seed for ``--seconds`` of wall time from the call that builds it (compiling included),
 keeping its returned policy every ``--every`` seconds; after the run, off the clock, each kept policy plays 100 fresh
 episodes on the seed's final-evaluation keys (``train.eval_keys(seed, 1)``), the mean action, the true reward.
-Rows merge into ``benchmarks/results/race-<device>.json``: task, algorithm, population, seed, device and the curve
-as ``[wall seconds, env steps, fresh mean]`` points.
+Rows merge into ``benchmarks/results/race-<device>.json`` (a report seed's; a tuning seed's run, a screen's, into
+``race-screen-<device>.json``): task, algorithm, population, seed, device, the curve as ``[wall seconds, env steps,
+fresh mean]`` points.
 
     python -m benchmarks.race --task ant --algo ISL --seed 1000 --seconds 300              # the task's entry
     python -m benchmarks.race --task ant --algo ISL --seed 1000 -- --pop 1026 --split 1,1024,1 --pair-top 0
@@ -144,7 +145,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.race", description=__doc__.splitlines()[0])
     ap.add_argument("--task", default="ant")
     ap.add_argument("--algo", default="ISL", help=f"one of {', '.join(ALGOS)}")
-    ap.add_argument("--seed", type=int, default=report.REPORT_SEEDS[0], help="a report seed")
+    ap.add_argument("--seed", type=int, default=report.REPORT_SEEDS[0], help="a report seed (a tuning seed: a screen)")
     ap.add_argument("--seconds", type=float, default=300.0, help="wall time of the run, compiling included")
     ap.add_argument("--every", type=float, default=10.0, help="seconds between kept policies")
     ap.add_argument("--pop", type=int, default=0, help="ARS: 2 x its directions (ISL: give --pop after --)")
@@ -161,10 +162,6 @@ def main(argv=None) -> int:
             or (args.isl and args.algo != "ISL")):
         return harness.error("race", "--seconds, --every and --steps (below 2^31) must be positive, ARS needs "
                                      "--pop >= 2, options after -- are ISL's")
-    try:
-        report.check_report([args.seed])
-    except report.TuningSeedError as e:
-        return harness.error("race", str(e))
     from isl_jax import cache
     from isl_jax.train import device_name, device_slug
 
@@ -179,7 +176,8 @@ def main(argv=None) -> int:
     row = {"task": args.task, "algorithm": args.algo, "population": pop, "seed": args.seed, "train_seeds": [args.seed],
            "device": device_name(), "options": args.isl, "seconds": args.seconds, "episodes": EPISODES,
            "curve": score(args.task, args.algo, args.seed, kept, env, rcfg)}
-    path = Path(args.results) if args.results else harness.RESULTS / f"race-{device_slug()}.json"
+    screen = "" if report.is_report(args.seed) else "-screen"  # a tuning seed's run is a screen's, in its own file
+    path = Path(args.results) if args.results else harness.RESULTS / f"race{screen}-{device_slug()}.json"
     harness.merge_row(path, row, ("task", "algorithm", "population", "seed", "options"))  # runs beside it under MPS
     last = row["curve"][-1]
     print(f"{args.task}/{args.algo} P={pop} seed {args.seed}: {last[2]:.1f} at {last[0]:.0f} s ({last[1]:,} steps); "

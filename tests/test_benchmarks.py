@@ -188,7 +188,7 @@ def test_the_race_keeps_the_returned_policy_by_wall_time_and_scores_it_on_fresh_
                                                                                          capsys):
     """ISL's last kept policy is the run's returned one: its 100 fresh episodes give the CLI's final evaluation of
     the same run. ARS's and PPO's points come in order of wall time and steps, with the population each ran; a run
-    again replaces its row; a tuning seed or an unknown algorithm is a one-line error."""
+    again replaces its row; a tuning seed's run goes to the screens' file; a bad option is a one-line error."""
     from benchmarks import race, table1
     from isl_jax import run
 
@@ -214,8 +214,12 @@ def test_the_race_keeps_the_returned_policy_by_wall_time_and_scores_it_on_fresh_
     for r in (isl, ppo, ars):
         walls, steps = [p[0] for p in r["curve"]], [p[1] for p in r["curve"]]
         assert len(walls) >= 2 and walls == sorted(walls) and steps == sorted(set(steps)) and r["train_seeds"] == [1000]
+    monkeypatch.setattr(race.harness, "RESULTS", tmp_path)  # a tuning seed's run is a screen's, in its own file
+    assert race.main(["--task", "point", "--seed", "3", "--every", "5", "--", "--max-steps", "20000"]) == 0
+    (screen,) = tmp_path.glob("race-*.json")
+    assert screen.name.startswith("race-screen-") and json.loads(screen.read_text())["rows"][0]["train_seeds"] == [3]
     capsys.readouterr()
-    assert race.main([*common[:2], "--seed", "3"]) == 2 and race.main([*common[:2], "--algo", "SAC"]) == 2
+    assert race.main([*common[:2], "--every", "0"]) == 2 and race.main([*common[:2], "--algo", "SAC"]) == 2
     assert [line.split(":")[0] for line in capsys.readouterr().err.strip().splitlines()] == ["race", "race"]
 
 

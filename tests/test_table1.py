@@ -103,6 +103,9 @@ def test_the_committed_results_keep_the_two_seed_sets_apart():
     for rec in records:
         assert rec["train_seeds"] == [rec["seed"]] and rec["seed"] in R
     assert not {s for r in records for s in r["train_seeds"]} & tuning
+    for path in results.glob("race-*.json"):  # the race's report seeds; its screens' tuning seeds
+        rows = json.loads(path.read_text())["rows"]
+        assert all(report.is_report(r["seed"]) != path.name.startswith("race-screen-") for r in rows), path.name
 
 
 def test_a_report_seed_gives_the_same_numbers_whatever_runs_beside_it(tmp_path):
