@@ -43,7 +43,7 @@ def _without_none(tree):
 
 # State fields removed since checkpoints recorded them (always None there: their options are retired, see
 # ``presets.RETIRED``), as paths in the carry's state dict.
-RETIRED_STATE = (("isl", "direction"), ("isl", "stride"))
+RETIRED_STATE = (("isl", "direction"),)
 
 
 def _none_variants(tree):

@@ -14,6 +14,9 @@ LEARNERS = ("own", "ranked")
 IMITATE_SCHEDULES = ("constant", "alpha")
 IMITATE_NOISES = ("relative", "layer", "absolute")
 PAIR_STDS = ("all", "pairs", "ranks")
+# ``step_tests``: how far one generation's fittest stride moves the log step multiplier, and its bounds.
+STEP_RATE = 0.25
+STEP_RANGE = (1 / 8, 8.0)
 
 
 class ConfigError(ValueError):
@@ -98,6 +101,13 @@ class ISLConfig:
     # differences), which leaves out how the pairs' start states differ (``Settings.pair_starts``): the step
     # is then the same whether the pairs share one start state or each meets its own.
     pair_std: str = "all"
+    # With ``centre_step``: the learners size the centre's step, a line search by the learning style. Each of
+    # ``step_tests`` strides s_k (geometric from 1/2 to 2) of the centre's last move, from where it stood, is
+    # played by n_learn / step_tests learners (replicate j on pair j's start state with ``pair_starts``); the log
+    # of the step's multiplier then moves by ``STEP_RATE * log s_k`` of the stride with the best mean (within
+    # ``STEP_RANGE``), and the centre's next move is ``centre_step`` times the multiplier times the estimate.
+    # Kept in ``ISLState.stride``. 0: off (a fixed step).
+    step_tests: int = 0
     def __post_init__(self):
         counts = self._split_counts()
         object.__setattr__(self, "split", counts)
@@ -201,6 +211,12 @@ class ISLConfig:
             raise ConfigError("pair_top picks among the imitation pairs: it needs centre_step > 0")
         if pairs and self.pair_top > counts[1] // 2:
             raise ConfigError(f"pair_top ({self.pair_top}) must be <= the pairs' count ({counts[1] // 2})")
+        k = self.step_tests
+        if not _is_int(k) or k < 0 or k == 1:
+            raise ConfigError(f"step_tests must be 0 or an integer >= 2 (strides from 1/2 to 2), got {k!r}")
+        if k and not (pairs and counts[0] >= k and counts[0] % k == 0):
+            raise ConfigError(f"step_tests sizes the step of the centre that centre_step moves, with its learners: "
+                              f"it needs centre_step > 0 and a multiple of {k} learners, got {counts[0]}")
         if pairs and (counts[1] < 2 or counts[1] % 2):
             raise ConfigError(f"centre_step draws the imitators in pairs: their count must be even and >= 2, "
                               f"got {counts[1]}")

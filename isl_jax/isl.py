@@ -45,6 +45,8 @@ class ISLState:
     # The hybrid's centre (``isl_jax.hybrid``, with ``cfg.centre_step``): the agent its styles follow ``[D]``;
     # None otherwise (no leaf, so a state without it has the tree it always had).
     centre: jax.Array | None = None
+    # With ``cfg.step_tests``: ``(log step multiplier, the centre's last move [D])``; None otherwise.
+    stride: tuple | None = None
 
 
 def init(key, template, cfg: ISLConfig, context=None) -> ISLState:

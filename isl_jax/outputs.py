@@ -39,6 +39,8 @@ def metric_rows(metrics: dict, wall_time: float) -> list[dict]:
     for g, s in zip(*np.nonzero(m["active"]), strict=True):
         row = {"seed": int(s), "generation": int(m["generation"][g, s])}
         row.update({k: _clean(m[k][g, s]) for k in METRIC_KEYS})
+        if "step_multiplier" in m:  # the centre's step size, sized by its learners (``--search step_tests=N``)
+            row["step_multiplier"] = round(float(m["step_multiplier"][g, s]), 6)
         row["best_style"] = STYLE_NAMES[int(m["best_style"][g, s])]
         row["wall_time"] = round(wall_time, 3)
         rows.append(row)

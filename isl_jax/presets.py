@@ -59,7 +59,8 @@ RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imita
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0, "paired_shift": True, "final_select": 0, "train_horizon": 0,
                        "centre_step": 0.0, "pair_top": 0, "clock": (), "test_centre": False,
-                       "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2", "symmetry": "none"}
+                       "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2", "symmetry": "none",
+                       "step_tests": 0}
 
 # Settings removed (studies no entry kept; docs/ablation.md and docs/locomotion.md keep what they gave), with
 # the value that left them off: a run folder that saved one at that value loads without it.

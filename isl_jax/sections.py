@@ -108,6 +108,13 @@ class Search:
         "state of its own (its two agents the same one) instead of one start state for the whole generation "
         "(true/false; unset: false)", kind="bool"
     )
+    step_tests: int = setting(
+        BASE["step_tests"],
+        "with centre_step: the learners test N strides of 1/2 to 2 times the centre's last move (n_learn / N "
+        "each, replicate j on pair j's start state with pair_starts), and the stride with the best mean sizes its "
+        "next steps (the log multiplier moves by 0.25 x its log stride, within 1/8 to 8); 0: a fixed step",
+        kind="int",
+    )
     pair_std: str = setting(
         BASE["pair_std"],
         "the fitness spread the pairs' estimate is divided by: all (the std of every pair's two fitnesses, "

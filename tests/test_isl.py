@@ -477,6 +477,47 @@ def test_test_centre_archives_the_centre_after_its_move():
         assert holds(plain, plain.theta[int(jnp.argmax(plain.fitness))]) and not holds(plain, plain.centre)
 
 
+def test_step_tests_learners_size_the_centres_step_by_its_last_move():
+    """With step_tests the learners play strides 1/2..2 of the centre's last move from where it stood (stride r %
+    K in row r), from its second move on; the log multiplier moves by STEP_RATE x the log of the stride whose
+    learners' mean is the best, within STEP_RANGE, and scales the next move; replicate j shares pair j's start."""
+    cfg = _cfg(pop_size=12, split=(6, 4, 2), centre_step=0.7, step_tests=3, imitate_noise="absolute",
+               imitate_low=-0.1, imitate_high=0.1, p_full=1.0, clip=100.0)
+    np.testing.assert_allclose(hybrid.strides(cfg), [0.5, 1.0, 2.0])
+    assert hybrid.pair_groups(cfg) == (1, 1, 1, 2, 2, 2, 1, 2, 1, 2, 0, 0)
+    assert isl.init(jax.random.key(0), D, cfg.replace(step_tests=0)).stride is None  # no leaf when off
+    state = isl.init(jax.random.key(0), D, cfg)
+    for key in (1, 2):  # sampling, then the centre's first move (its multiplier 1: no strides tested yet)
+        before = isl.followed(state, cfg)
+        state, metrics = isl.step(jax.random.key(key), state, sphere, cfg)
+        assert float(metrics["step_multiplier"]) == 1.0
+    np.testing.assert_allclose(state.stride[1], state.centre - before, atol=1e-6)
+    last, start = state.stride[1], state.centre - state.stride[1]
+    theta, _ = isl.ask(jax.random.key(3), state, cfg)
+    for r in range(6):
+        np.testing.assert_allclose(theta[r], start + [0.5, 1.0, 2.0][r % 3] * last, rtol=1e-5, atol=1e-6)
+    # Stride 2's learners have the best mean (one of stride 1/2's alone is higher): the multiplier goes up.
+    fitness = jnp.array([5.0, 0.0, 3.0, -9.0, 0.0, 3.0, 0, 0, 0, 0, 0, 0])
+    log_m = hybrid.multiplier(state, fitness, cfg)
+    assert float(log_m) == pytest.approx(0.25 * np.log(2.0))
+    top = state.replace(stride=(jnp.log(jnp.float32(8.0)), last))
+    assert float(hybrid.multiplier(top, fitness, cfg)) == pytest.approx(np.log(8.0))  # at STEP_RANGE's top
+    moved, stride = hybrid.after(state, theta, fitness, cfg)
+    plain, _ = hybrid.after(state, theta, fitness, cfg.replace(step_tests=0))
+    np.testing.assert_allclose(moved - state.centre, 2**0.25 * (plain - state.centre), rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(stride[1], moved - state.centre, atol=1e-6)
+
+
+@pytest.mark.parametrize(("kw", "match"), [
+    ({"centre_step": 1.0, "split": (4, 4, 2), "step_tests": 1}, "step_tests must be 0 or an integer >= 2"),
+    ({"step_tests": 2}, "step_tests sizes the step of the centre that centre_step moves"),
+    ({"centre_step": 1.0, "split": (3, 4, 3), "step_tests": 2}, "a multiple of 2 learners, got 3"),
+])
+def test_step_tests_config_errors(kw, match):
+    with pytest.raises(isl.ConfigError, match=match):
+        _cfg(**kw)
+
+
 @pytest.mark.parametrize(("kw", "match"), [
     ({"centre_step": -1.0}, "centre_step must be a finite number >= 0"),
     ({"centre_step": float("inf")}, "centre_step must be a finite number >= 0"),

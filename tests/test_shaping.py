@@ -152,15 +152,15 @@ def test_a_shaped_linear_run_resumes_bit_for_bit_and_reports_the_true_return(tmp
 
 
 def test_a_centre_run_resumes_bit_for_bit(tmp_path, capsys):
-    """A run whose styles follow a centre (its pairs' start states, its tested centre) resumes from its
-    checkpoint to the bit, and reports the true reward."""
-    args = [*BASE, "--search", "centre_step=0.5;pair_top=1;test_centre=true;pair_starts=true",
+    """A run whose styles follow a centre (its pairs' start states, its tested centre, its step sized by its
+    learners) resumes from its checkpoint to the bit, and reports the true reward."""
+    args = [*BASE, "--search", "centre_step=0.5;pair_top=1;test_centre=true;pair_starts=true;step_tests=3",
             "--search", "pair_std=pairs"]
     a, b = _straight_and_resumed(capsys, tmp_path, *args)
     rows = _rows(a)
-    assert rows == _rows(b)
+    assert rows == _rows(b) and len({r["step_multiplier"] for r in rows}) > 1  # the step sized by its learners
     settings = json.loads((a / "config.json").read_text())["settings"]
-    assert (settings["centre_step"], settings["pair_top"]) == (0.5, 1)
+    assert (settings["centre_step"], settings["pair_top"], settings["step_tests"]) == (0.5, 1, 3)
     assert settings["test_centre"] is True and (settings["pair_starts"], settings["pair_std"]) == (True, "pairs")
     # The reported return is the true one: the terms sum to it.
     fa = json.loads((a / "summary.json").read_text())["final_eval"]

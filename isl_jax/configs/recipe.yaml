@@ -15,6 +15,7 @@ pair_top: 0                   # with centre_step: only the N pairs with the high
 clock: []                     # the controller's clock: periods in steps, N,M,..
 test_centre: false            # with centre_step: each generation tests the centre after its move
 pair_starts: false            # with centre_step and common keys: each antithetic imitation pair meets a start state of its own
+step_tests: 0                 # with centre_step: the learners test N strides of 1/2 to 2 times the centre's last move ...
 pair_std: "all"               # the fitness spread the pairs' estimate is divided by: all
 alpha_schedule: "cos_p2"      # Eq. 10 reading: cos_p2 = cos(pi/2 p^2), cos2 = cos(pi/2 p)^2
 param: "plain"                # theta -> weights: plain (w = theta, the paper) or fan_in (w = gain * theta / sqrt(fan_in))
