@@ -8,7 +8,7 @@ Rows merge into ``benchmarks/results/race-<device>.json`` (a report seed's; a tu
 fresh mean]`` points.
 
     python -m benchmarks.race --task ant --algo ISL --seed 1000 --seconds 300              # the task's entry
-    python -m benchmarks.race --task ant --algo ISL --seed 1000 -- --pop 1026 --split 1,1024,1 --pair-top 0
+    python -m benchmarks.race --task ant --algo ISL --seed 1000 -- --pop 1026 --split 1,1024,1 --search pair_top=0
     python -m benchmarks.race --task ant --algo PPO --seed 1000 --seconds 300
     python -m benchmarks.race --task ant --algo ARS --pop 1024 --seed 1000 --seconds 300   # 512 directions
 """

@@ -10,7 +10,7 @@ in the row (``trace_summary``: each timeline's event count, busy seconds and spa
 generation's time goes. Rows: ``results/throughput-entries-<device>.json``, one per task, options and ``XLA_FLAGS``.
 
     python -m benchmarks.throughput --tasks hopper,ant
-    python -m benchmarks.throughput --tasks ant -- --pop 1026 --split 1,1024,1 --pair-top 0
+    python -m benchmarks.throughput --tasks ant -- --pop 1026 --split 1,1024,1 --search pair_top=0
     python -m benchmarks.throughput --tasks hopper --repeats 2 --trace runs/trace-hopper
 """
 
