@@ -508,6 +508,21 @@ def test_step_tests_learners_size_the_centres_step_by_its_last_move():
     np.testing.assert_allclose(stride[1], moved - state.centre, atol=1e-6)
 
 
+def test_step_tests_grow_a_step_too_short_and_shrink_one_too_long():
+    """On a sphere the learners' strides size the centre's step: from a step far too short the multiplier grows
+    (to STEP_RANGE's top), from one far too long it shrinks."""
+    ends = []
+    for step in (0.01, 50.0):
+        cfg = _cfg(pop_size=44, split=(8, 32, 4), centre_step=step, step_tests=4, imitate_noise="absolute",
+                   imitate_low=-0.1, imitate_high=0.1, p_full=1.0, clip=100.0, max_env_steps=10**6)
+        state = isl.init(jax.random.key(0), D, cfg)
+        run = jax.jit(lambda k, s, cfg=cfg: isl.step(k, s, sphere, cfg))
+        for g in range(30):
+            state, metrics = run(jax.random.key(g + 1), state)
+        ends.append(float(metrics["step_multiplier"]))
+    assert ends[0] > 4.0 and ends[1] < 0.25
+
+
 @pytest.mark.parametrize(("kw", "match"), [
     ({"centre_step": 1.0, "split": (4, 4, 2), "step_tests": 1}, "step_tests must be 0 or an integer >= 2"),
     ({"step_tests": 2}, "step_tests sizes the step of the centre that centre_step moves"),
