@@ -23,6 +23,7 @@ import statistics
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 from benchmarks import harness
@@ -54,13 +55,13 @@ def trace_summary(trace: Path, top: int = 8) -> dict:
     for plane in ProfileData.from_file(str(max(trace.rglob("*.xplane.pb"), key=lambda p: p.stat().st_mtime))).planes:
         for line in plane.lines:
             if events := [(e.name, e.start_ns, e.duration_ns) for e in line.events]:
-                names = {n: [n, 0, 0.0] for n, *_ in events}
+                count, secs = Counter(n for n, *_ in events), Counter()
                 for n, _, ns in events:
-                    names[n][1:] = [names[n][1] + 1, names[n][2] + ns / 1e9]
+                    secs[n] += ns / 1e9
                 out[f"{plane.name}/{line.name}"] = {
                     "events": len(events), "busy_s": sum(d for *_, d in events) / 1e9,
                     "span_s": (max(s + d for _, s, d in events) - min(s for _, s, _ in events)) / 1e9,
-                    "top": sorted(names.values(), key=lambda v: -v[2])[:top]}
+                    "top": [[n, count[n], t] for n, t in secs.most_common(top)]}
     return out
 
 
