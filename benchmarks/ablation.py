@@ -25,21 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-from benchmarks.harness import (
-    EXIT_INTERRUPTED,
-    RESULTS,
-    ROOT,
-    CellInterrupted,
-    budget,
-    cell_dir,
-    error,
-    load_results,
-    run_folder,
-    run_isl_cell,
-    run_settings,
-    save_result,
-    write_between_markers,
-)
+from benchmarks import harness
 from isl_jax.presets import RETIRED, retired_used
 
 # The cells, as data: each a settings change over its base cell (none: the task's entry of the default preset), in
@@ -91,7 +77,7 @@ def plan(results, tasks, variants, runs: Path):
         for variant in variants:
             if variant in results.get("cells", {}).get(task, {}):
                 continue
-            folder = run_folder(cell_dir(runs, task, variant))
+            folder = harness.run_folder(harness.cell_dir(runs, task, variant))
             left.append(f"{task}/{variant}: " + (f"resumes {folder}" if folder else "not started"))
     return left
 
@@ -212,9 +198,9 @@ def locomotion_summary(results: dict, seeds: int = 5, best: int | None = 3) -> s
             fe, st = c["final_eval"], c.get("settings", {})
             # A cell with --final-select stops training that selection's steps early; where episodes fall,
             # the selection's own steps add less than it kept.
-            reserve = run_settings(task, st).final_select_steps()
+            reserve = harness.run_settings(task, st).final_select_steps()
             if not (c.get("algo") == "OpenES" or not c.get("complete", True) or len(fe["per_seed_mean"]) != seeds
-                    or min(c["env_steps"]) < budget(task) - reserve):
+                    or min(c["env_steps"]) < harness.budget(task) - reserve):
                 full[variant] = c
         if best is not None:
             top = sorted(full, key=lambda v: -full[v]["final_eval"]["mean"])[:best]
@@ -240,7 +226,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--budget", type=float, default=None, help="env steps per seed (default: the paper's, envs.SPECS)")
     ap.add_argument("--time-limit", type=float, default=60.0, help="minutes for this call, all cells together")
-    ap.add_argument("--runs", default=str(ROOT / "runs" / "ablation"), help="parent of the cells' run folders")
+    ap.add_argument("--runs", default=str(harness.ROOT / "runs" / "ablation"), help="parent of the cells' run folders")
     ap.add_argument("--results", default=None, help="results file (default: results/ablation-<device>.json)")
     ap.add_argument("--plan", action="store_true", help="print the cells not yet done and exit")
     ap.add_argument("--table", action="store_true", help="print the markdown table, exit")
@@ -257,16 +243,16 @@ def main(argv=None) -> int:
     retired = [v for v in variants if v in RETIRED_VARIANTS]
     if retired:
         removed = sorted({k for v in retired for k in retired_used(RETIRED_VARIANTS[v])})
-        return error("ablation", f"{', '.join(retired)} used settings removed since ({', '.join(removed)}): their "
-                     "cells stay in the results files")
+        return harness.error("ablation", f"{', '.join(retired)} used settings removed since ({', '.join(removed)}): "
+                             "their cells stay in the results files")
     unknown = [v for v in variants if v not in VARIANTS] + [t for t in tasks if t not in envs.SPECS]
     if unknown:
-        return error("ablation", f"unknown task or variant: {', '.join(unknown)}")
+        return harness.error("ablation", f"unknown task or variant: {', '.join(unknown)}")
     from isl_jax.train import device_slug
 
-    path = Path(args.results) if args.results else RESULTS / f"ablation-{device_slug()}.json"
+    path = Path(args.results) if args.results else harness.RESULTS / f"ablation-{device_slug()}.json"
     runs = Path(args.runs)
-    results = load_results(path)
+    results = harness.load_results(path)
     if args.plan:
         print("\n".join(plan(results, tasks, variants, runs)) or "nothing left")
         return 0
@@ -275,25 +261,25 @@ def main(argv=None) -> int:
         print(text)
         try:
             if args.readme:
-                write_between_markers(Path(args.readme), "ablation-table", text)
+                harness.write_between_markers(Path(args.readme), "ablation-table", text)
             if args.summary:
-                write_between_markers(Path(args.summary), "locomotion", locomotion_summary(results))
+                harness.write_between_markers(Path(args.summary), "locomotion", locomotion_summary(results))
         except (OSError, ValueError) as e:
-            return error("ablation", str(e))
+            return harness.error("ablation", str(e))
         return 0
     try:
         return _run_cells(args, tasks, variants, path, runs)
-    except CellInterrupted as err:
+    except harness.CellInterrupted as err:
         print(f"ablation: {err}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return harness.EXIT_INTERRUPTED
 
 
 def _run_cells(args, tasks, variants, path, runs) -> int:
     t_end = time.time() + 60 * args.time_limit
     for task in tasks:
-        cell_budget = int(args.budget or budget(task))
+        cell_budget = int(args.budget or harness.budget(task))
         for variant in variants:
-            if variant in load_results(path).get("cells", {}).get(task, {}):
+            if variant in harness.load_results(path).get("cells", {}).get(task, {}):
                 continue
             minutes = (t_end - time.time()) / 60
             if minutes < 1:
@@ -302,12 +288,13 @@ def _run_cells(args, tasks, variants, path, runs) -> int:
             if VARIANTS[variant].get("algo") == "OpenES":
                 record = run_openes_cell(task, cell_budget, args.seeds, runs)
             else:
-                record = run_isl_cell(task, variant, cell_budget, args.seeds, runs, minutes, [], VARIANTS[variant])
+                record = harness.run_isl_cell(task, variant, cell_budget, args.seeds, runs, minutes, [],
+                                              VARIANTS[variant])
             if record is None:
                 print(f"{task}/{variant}: cut by the time limit; resumes next call", flush=True)
                 return 0
             record["budget"] = cell_budget
-            save_result(path, task, variant, record)
+            harness.save_result(path, task, variant, record)
             fe = record["final_eval"]
             print(f"{task}/{variant}: fresh eval {fe['mean']:.2f} +- {fe['std']:.2f}", flush=True)
     return 0

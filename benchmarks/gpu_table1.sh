@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
 # Table 1's report seeds on a GPU machine, several processes at once, over calls of a few minutes:
-#   benchmarks/gpu_table1.sh MIN TASK/ALGO/SEED[/COUNT[/cpu]] [...]   run the jobs, wait, pack
+#   benchmarks/gpu_table1.sh MIN TASK/ALGO/SEED[/COUNT[/cpu|/one]] [...] run the jobs, wait, pack
 #   DETACH=1 benchmarks/gpu_table1.sh MIN JOB [...]                   start them and return at once
 #   benchmarks/gpu_table1.sh wait SECONDS                              wait for started jobs, then pack
 #   benchmarks/gpu_table1.sh stop                                      end them now (no seed starts after;
 #                                                                      ISL runs checkpoint), then pack
 # A job: COUNT seeds from SEED (default 1) in sequence, a `python -m benchmarks.table1 --time-limit MIN` each, under
-# CUDA MPS (/cpu: on two cores). Detached jobs outlive their call while the machine is held: how a gradient seed (no
-# checkpoint) gets over ten minutes. Records: runs/gpu/table1/<device>/, state: runs/gpu/state/, logs: runs/gpu/logs/
-# (pack prints each job's last line and its pace now); OUT gets records.tgz, logs.tgz, state.tgz.part-aa, -ab, ...
-# (15 MiB: a file back from the device is at most 16): put them in runs/gpu/carry/, carried, a fresh machine unpacks them.
+# CUDA MPS (/cpu: on two cores; /one: all in one process, DDPG's vmapped). Detached jobs outlive their call while the
+# machine is held: how a gradient seed (no checkpoint) gets over ten minutes. Records: runs/gpu/table1/<device>/,
+# state: runs/gpu/state/, logs: runs/gpu/logs/ (pack prints each job's last line and its pace now); OUT gets
+# records.tgz, logs.tgz, state.tgz.part-aa, -ab, ... (15 MiB: a file back from the device is at most 16): put them in
+# runs/gpu/carry/, carried, a fresh machine unpacks them.
 set -u
 OUT=${OUT:-runs/gpu/out}
 mkdir -p runs/gpu/table1 runs/gpu/logs "$OUT"
@@ -73,10 +74,10 @@ for job in "$@"; do
     pre=(env JAX_PLATFORMS=cpu taskset -c "$core-$((core + 1))"); core=$((core - 2)); [ $core -lt 0 ] && core=$((ncores - 2))
     dir=cpu
   fi
-  cmd=""
-  for ((s = seed; s < seed + ${count:-1}; s++)); do
+  cmd=""; n=1; [ "${where:-}" = one ] && n=${count:-1}  # /one: the COUNT seeds in one process (DDPG's vmapped)
+  for ((s = seed; s < seed + ${count:-1}; s += n)); do
     cmd+="${pre[*]} timeout $((60 * MIN + 45)) python3 -m benchmarks.table1 --tasks '$task' --algos '$algo' \
-      --seed $s --seeds 1 --time-limit $MIN --runs runs/gpu/state --results runs/gpu/table1/$dir; "
+      --seed $s --seeds $n --time-limit $MIN --runs runs/gpu/state --results runs/gpu/table1/$dir; "
   done
   if [ -n "${DETACH:-}" ]; then
     setsid nohup bash -c "$cmd" > "runs/gpu/logs/$name.log" 2>&1 < /dev/null &

@@ -7,8 +7,9 @@ README's headline figures come from them, after every choice is made, and no tun
 A report seed ``s`` trains and evaluates as the CLI's ``--seed s --seeds 1`` does, whatever else
 runs beside it: training from ``fold_in(key(s), 0)`` (brax's trainers and DDPG from their own
 ``seed=s``), the final evaluation from ``train.eval_keys(s, 1)``, whose root ``key(s)`` no tuning run
-shares. So a cell's seeds can run in one process or in five, on one call or over many, and give the
-same numbers; each finished seed is one file, ``<task>--<algo>--seed-<s>.json``, under the
+shares. So a cell's seeds can run in one process or in five, on one call or over many, with the same keys
+(DDPG's seeds vmapped in one program on a GPU: floats of batched matmuls, which differ from one seed's and
+grow over training); each finished seed is one file, ``<task>--<algo>--seed-<s>.json``, under the
 device's folder of ``benchmarks/results/table1/``.
 """
 

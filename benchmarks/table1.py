@@ -13,7 +13,7 @@ seen during training, is kept in each record, labelled so.
 Seeds are resumable jobs: ISL seeds are training jobs in process (the CLI's ``--seed s --seeds 1``, run
 folders under ``--runs``, cut by ``--time-limit`` and resumed from their last checkpoint); EA, OpenES and
 ARS (evosax's, the asked seeds vmapped) run in jitted chunks and checkpoint their carry after each; a PPO,
-SAC or DDPG seed restarts if cut.
+SAC or DDPG seed restarts if cut (DDPG's seeds on a GPU: vmapped in one program).
 
     python -m benchmarks.table1 --tasks reacher --algos ISL,EA,OpenES --time-limit 60
     python -m benchmarks.table1 --plan
@@ -427,8 +427,7 @@ def _select(env, rcfg, candidates, seed_list, task, quick):
 
 
 def _patch_jax_for_brax():
-    """brax 0.14.2's trainers call ``jax.device_put_replicated``, which jax 0.10 removed; give
-    them the drop-in replacement (a leading device axis, as pmap expects)."""
+    """brax 0.14.2's trainers call ``jax.device_put_replicated``, removed in jax 0.10: its drop-in (a device axis)."""
     import jax
     import jax.numpy as jnp
 
@@ -456,16 +455,15 @@ def ppo_schedule(budget: int, hp: dict, max_evals: int = 20) -> tuple[int, int]:
     return e * (k // e) * s, e + 1
 
 
-def _gradient_seed(env, task, algo, budget, length, seed, quick):
-    """Train one seed; returns (act(obs) -> mean action, curve [(steps, return)], hyperparameters)."""
-    curve = []
-
-    t0 = time.time()
+def _gradient_seeds(env, task, algo, budget, length, seeds, quick):
+    """Train ``seeds`` (one, or DDPG's several side by side in one program); for each, (act(obs) -> mean action,
+    curve [(steps, return)], hyperparameters)."""
+    curves, t0 = [[] for _ in seeds], time.time()
 
     def progress(step, metrics):
-        curve.append([int(step), float(metrics.get("eval/episode_reward", float("nan")))])
-        print(f"{task}/{algo} seed {seed}: {int(step):,} steps, eval {curve[-1][1]:.1f}, {time.time() - t0:.0f} s",
-              flush=True)
+        for s, c, r in zip(seeds, curves, np.ravel(metrics.get("eval/episode_reward", np.nan)), strict=True):
+            c.append([int(step), float(r)])
+            print(f"{task}/{algo} seed {s}: {int(step):,} steps, eval {r:.1f}, {time.time() - t0:.0f} s", flush=True)
 
     if algo == "DDPG":
         from benchmarks.baselines import ddpg
@@ -473,10 +471,12 @@ def _gradient_seed(env, task, algo, budget, length, seed, quick):
         cfg = ddpg.DDPGConfig()
         if quick:
             cfg = dataclasses.replace(cfg, num_envs=8, updates_per_iteration=1, batch_size=32, warmup_steps=200)
-        actor_params = ddpg.train(env, budget, length, seed, cfg, num_evals=6 if quick else 20,
-                                  eval_episodes=CURVE_EPISODES, progress_fn=progress)
-        actor = ddpg.Actor(env.action_size)
-        return (lambda obs: actor.apply(actor_params, obs)), curve, dataclasses.asdict(cfg)
+        trained = ddpg.train(env, budget, length, seeds if len(seeds) > 1 else seeds[0], cfg,
+                             num_evals=6 if quick else 20, eval_episodes=CURVE_EPISODES, progress_fn=progress)
+        actor, hp = ddpg.Actor(env.action_size), dataclasses.asdict(cfg)
+        return [(lambda obs, p=p: actor.apply(p, obs), c, hp)
+                for p, c in zip(trained if len(seeds) > 1 else [trained], curves, strict=True)]
+    (seed,) = seeds
     _patch_jax_for_brax()
     if algo == "PPO":
         from brax.training.agents.ppo import train as trainer
@@ -502,7 +502,7 @@ def _gradient_seed(env, task, algo, budget, length, seed, quick):
     policy = make_policy(params, deterministic=True)
     import jax
 
-    return (lambda obs: policy(obs, jax.random.key(0))[0]), curve, hp
+    return [((lambda obs: policy(obs, jax.random.key(0))[0]), curves[0], hp)]
 
 
 def eval_seed_key(seed: int):
@@ -542,24 +542,27 @@ def seed_eval(returns, steps, terms) -> dict:
             "length": float(np.mean(steps)), "terms": {k: float(np.mean(v)) for k, v in sorted(terms.items())}}
 
 
-def run_gradient_seed(task, algo, budget, seed, quick, length) -> dict:
-    """One report seed of a gradient method, trained and evaluated: its seed record."""
+def run_gradient_seeds(task, algo, budget, seeds, quick, length) -> list[dict]:
+    """Report seeds of a gradient method, trained (one, or DDPG's several in one program: their records say so,
+    each the program's wall time over the seeds, as the population cells') and evaluated: their seed records."""
     import envs
     from isl_jax.train import device_name
 
-    env = envs.make(task)
-    t0 = time.time()
-    act, curve, hp = _gradient_seed(env, task, algo, budget, length, seed, quick)
-    train_s = time.time() - t0
-    t = time.time()
-    ev = evaluate_act(env, act, eval_seed_key(seed), length)
-    return seed_record(
-        task, algo, seed, budget, curve[-1][0] if curve else 0, train_s, device_name(),
-        {**ev, "keys": eval_seed_note(seed), "seconds": time.time() - t}, curve,
-        f"the trainer's evaluations, {CURVE_EPISODES} episodes",
-        f"the best of the trainer's evaluations ({CURVE_EPISODES} episodes each, deterministic)",
-        {"library": "benchmarks/baselines/ddpg.py" if algo == "DDPG" else "brax.training", "hyperparameters": hp,
-         "normalize_obs": algo != "DDPG", "returned": "the final parameters, mean action"})
+    env, t0 = envs.make(task), time.time()
+    trained = _gradient_seeds(env, task, algo, budget, length, seeds, quick)
+    train_s, recs = (time.time() - t0) / len(seeds), []
+    for s, (act, curve, hp) in zip(seeds, trained, strict=True):
+        t = time.time()
+        ev = evaluate_act(env, act, eval_seed_key(s), length)
+        recs.append(seed_record(
+            task, algo, s, budget, curve[-1][0] if curve else 0, train_s, device_name(),
+            {**ev, "keys": eval_seed_note(s), "seconds": time.time() - t}, curve,
+            f"the trainer's evaluations, {CURVE_EPISODES} episodes",
+            f"the best of the trainer's evaluations ({CURVE_EPISODES} episodes each, deterministic)",
+            {"library": "benchmarks/baselines/ddpg.py" if algo == "DDPG" else "brax.training", "hyperparameters": hp,
+             "normalize_obs": algo != "DDPG", "returned": "the final parameters, mean action"},
+            **({"seeds_together": list(seeds)} if len(seeds) > 1 else {})))
+    return recs
 
 
 def run_isl_seed(task, algo, budget, seed, runs: Path, minutes, quick) -> dict | None:
@@ -596,12 +599,15 @@ def seed_done(folder: Path, task: str, algo: str, seed: int, budget: int, quick:
 def run_seeds(task, algo, budget, todo, folder: Path, runs: Path, minutes, quick) -> int:
     """Run the report seeds ``todo`` of one cell, saving each finished seed's record under ``folder``;
     the number saved. A gradient seed starts only if the time left covers the last one's measured time."""
+    import jax
+
     import envs
 
     length = 50 if quick else envs.spec(task).episode_length
     t_end = time.time() + 60 * minutes
-    if algo in POPULATION_ALGOS:
-        recs = run_population(task, algo, budget, todo, runs, minutes, quick) or []
+    if algo in POPULATION_ALGOS or algo == "DDPG" and len(todo) > 1 and jax.default_backend() != "cpu":
+        recs = (run_population(task, algo, budget, todo, runs, minutes, quick) or [] if algo in POPULATION_ALGOS
+                else run_gradient_seeds(task, algo, budget, list(todo), quick, length))  # DDPG's, on a GPU
         for rec in recs:
             report.save_seed(folder, rec)
         return len(recs)
@@ -613,7 +619,7 @@ def run_seeds(task, algo, budget, todo, folder: Path, runs: Path, minutes, quick
         if algo in ISL_COLUMNS:
             rec = run_isl_seed(task, algo, budget, seed, runs, left, quick)
         else:
-            rec = run_gradient_seed(task, algo, budget, seed, quick, length)
+            (rec,) = run_gradient_seeds(task, algo, budget, [seed], quick, length)
         if rec is None:
             break
         report.save_seed(folder, rec)
@@ -888,8 +894,7 @@ def plot_curves(results: dict, out_dir: Path, stem: str, quick: bool = False) ->
         fig, ax = plt.subplots(figsize=(6, 4))
         for algo, cell in cells.items():
             pts = [np.asarray(p, float) for p in cell.get("curve", {}).get("points", {}).values() if len(p)]
-            pts = [p[np.isfinite(p[:, 1])] for p in pts]
-            pts = [p for p in pts if len(p)]
+            pts = [q for p in pts if len(q := p[np.isfinite(p[:, 1])])]
             line = None
             if pts:
                 lo, hi = max(p[0, 0] for p in pts), min(p[-1, 0] for p in pts)
@@ -903,8 +908,7 @@ def plot_curves(results: dict, out_dir: Path, stem: str, quick: bool = False) ->
             ax.errorbar([x], [fe["mean"]], yerr=[fe["std"]], fmt="o", ms=4, capsize=3,
                         color=None if line is None else line.get_color(),
                         label=None if line is not None else f"{algo} (fresh evaluation)")
-        ax.set_xlabel("env steps per seed")
-        ax.set_ylabel("return")
+        ax.set(xlabel="env steps per seed", ylabel="return")
         ax.set_title(f"{task}: curves (report seeds); points = final fresh evaluation (100 episodes/seed)", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6)
@@ -925,9 +929,8 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=5, help="how many report seeds from --seed")
     p.add_argument("--time-limit", type=float, default=60.0, help="minutes for this call, all cells together")
     p.add_argument("--runs", default=str(ROOT / "runs" / "table1"), help="parent of the cells' resumable state")
-    p.add_argument("--results", default=None,
-                   help="folder of the seed records (default: results/table1/<device>; --table reads every "
-                        "device's folder under results/table1)")
+    p.add_argument("--results", default=None, help="folder of the seed records (default: results/table1/<device>; "
+                   "--table reads every device's folder under results/table1)")
     p.add_argument("--quick", action="store_true", help="2,000-step budgets, 50-step episodes (smoke run)")
     p.add_argument("--plan", action="store_true", help="print the seeds not yet done, exit")
     p.add_argument("--table", action="store_true", help="print the markdown table, write the curves, exit")

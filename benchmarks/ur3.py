@@ -62,8 +62,7 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
             "cubes_placed": {"per_seed_mean": per_seed_cubes.tolist(), "mean": float(per_seed_cubes.mean()),
                              "std": float(per_seed_cubes.std())},
             "share_of_episodes": {str(n): float((cubes == n).mean()) for n in range(4)},
-            "drops_per_episode": float(drops.mean()),
-            "grasps_per_episode": float(grasps.mean()),
+            "drops_per_episode": float(drops.mean()), "grasps_per_episode": float(grasps.mean()),
             "share_of_episodes_with_a_grasp": float((grasps > 0).mean()),
             # How far it gets: the closest the gripper came to its current target (the first cube,
             # while nothing is grasped), per seed, in m.
@@ -80,9 +79,7 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
                      "env_options": config["settings"].get("env_options", {})},
         "env_steps": [int(x) for x in np.asarray(carry.isl.env_steps)],
         "budget": settings.max_steps,
-        "stopped": summary.get("stopped"),
-        "run_seconds": summary.get("run_seconds"),
-        "device": summary.get("device"),
+        **{k: summary.get(k) for k in ("stopped", "run_seconds", "device")},
         "keys": train.eval_keys_note(settings.seed),
         "fresh_evaluation": out,
     }

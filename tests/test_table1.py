@@ -316,6 +316,28 @@ def test_table1_gradient_seed_runs_within_its_budget(tmp_path):
     assert set(recs[0]["eval"]["terms"]) == {"reward_ctrl", "reward_distance"}
 
 
+def test_ddpg_seeds_in_one_program_train_as_their_own_runs():
+    """DDPG's seeds side by side in one program (vmapped, as Table 1 runs them on a GPU): each lane is its seed's
+    own run (its first evaluation, before float differences of the batched matmuls grow, the single-seed run's),
+    with a record of its own that names the program's seeds."""
+    import dataclasses
+
+    import envs
+    from benchmarks.baselines import ddpg
+
+    recs = table1.run_gradient_seeds("point", "DDPG", 2000, R[:2], True, 50)
+    assert [r["seed"] for r in recs] == R[:2] and all(r["eval"]["episodes"] == 100 for r in recs)
+    assert all(r["seeds_together"] == R[:2] and r["eval"]["keys"] == table1.eval_seed_note(r["seed"])
+               for r in recs)  # each seed its own evaluation keys
+    first = [r["curve"]["points"][0] for r in recs]
+    assert first[0][1] != first[1][1] and recs[0]["eval"]["mean"] != recs[1]["eval"]["mean"]
+    cfg = dataclasses.replace(ddpg.DDPGConfig(), num_envs=8, updates_per_iteration=1, batch_size=32, warmup_steps=200)
+    alone = []
+    ddpg.train(envs.make("point"), 2000, 50, R[1], cfg, num_evals=6, eval_episodes=table1.CURVE_EPISODES,
+               progress_fn=lambda step, m: alone.append([step, m["eval/episode_reward"]]))
+    assert first[1][0] == alone[0][0] and first[1][1] == pytest.approx(alone[0][1], rel=1e-4)
+
+
 def test_ars_is_v2t_with_the_papers_settings_and_its_column_runs_seeds_at_once(tmp_path):
     import jax
     import jax.numpy as jnp

@@ -53,23 +53,31 @@ class DDPGConfig:
 
 
 def train(env, num_timesteps, episode_length, seed, cfg: DDPGConfig, num_evals=20, eval_episodes=10, progress_fn=None):
-    """Train DDPG; ``progress_fn(env_steps, {"eval/episode_reward": ...})`` after each chunk."""
+    """Train DDPG; ``progress_fn(env_steps, {"eval/episode_reward": ...})`` after each chunk. ``seed`` a list:
+    those seeds side by side in one program (vmapped; where one seed's small kernels leave a GPU idle, several
+    cost about one), the actors and the rewards listed in its order."""
     obs_size, act_size = int(jax.eval_shape(env.reset, jax.random.key(0)).obs.shape[-1]), env.action_size
     train_env = wrap(env, episode_length=episode_length)
     actor, critic = Actor(act_size), Critic()
-    key = jax.random.key(seed)
-    k_a, k_c, k_env, key = jax.random.split(key, 4)
-    actor_p = actor.init(k_a, jnp.zeros(obs_size))
-    critic_p = critic.init(k_c, jnp.zeros(obs_size), jnp.zeros(act_size))
     a_opt, c_opt = optax.adam(cfg.lr), optax.adam(cfg.lr)
     size = min(cfg.buffer_size, num_timesteps)
-    buffer = {"obs": jnp.zeros((size, obs_size)), "act": jnp.zeros((size, act_size)), "rew": jnp.zeros(size),
-              "next": jnp.zeros((size, obs_size)), "done": jnp.zeros(size)}
-    zero = jnp.zeros((), jnp.int32)
-    carry = {"actor": actor_p, "critic": critic_p, "actor_t": actor_p, "critic_t": critic_p,
-             "a_opt": a_opt.init(actor_p), "c_opt": c_opt.init(critic_p), "buffer": buffer, "ptr": zero,
-             "filled": zero, "env": train_env.reset(jax.random.split(jax.random.key_data(k_env), cfg.num_envs)),
-             "steps": zero, "key": key}
+    many = isinstance(seed, (list, tuple))
+    over_seeds = jax.vmap if many else (lambda f: f)  # noqa: E731
+
+    def init(seed):
+        k_a, k_c, k_env, key = jax.random.split(jax.random.key(seed), 4)
+        actor_p = actor.init(k_a, jnp.zeros(obs_size))
+        critic_p = critic.init(k_c, jnp.zeros(obs_size), jnp.zeros(act_size))
+        buffer = {"obs": jnp.zeros((size, obs_size)), "act": jnp.zeros((size, act_size)), "rew": jnp.zeros(size),
+                  "next": jnp.zeros((size, obs_size)), "done": jnp.zeros(size)}
+        zero = jnp.zeros((), jnp.int32)
+        return key, {"actor": actor_p, "critic": critic_p, "actor_t": actor_p, "critic_t": critic_p,
+                     "a_opt": a_opt.init(actor_p), "c_opt": c_opt.init(critic_p), "buffer": buffer, "ptr": zero,
+                     "filled": zero, "env": train_env.reset(jax.random.split(jax.random.key_data(k_env), cfg.num_envs)),
+                     "steps": zero, "key": key}
+
+    inits = [init(s) for s in (seed if many else [seed])]
+    keys, carry = [k for k, _ in inits], jax.tree.map(lambda *x: jnp.stack(x) if many else x[0], *[c for _, c in inits])
 
     def update(c, key):
         idx = jax.random.randint(key, (cfg.batch_size,), 0, jnp.maximum(c["filled"], 1))
@@ -118,11 +126,10 @@ def train(env, num_timesteps, episode_length, seed, cfg: DDPGConfig, num_evals=2
 
     iters_per_chunk = max(1, num_timesteps // (num_evals * cfg.num_envs))
 
-    @jax.jit
-    def chunk(c):
-        return jax.lax.scan(iteration, c, None, iters_per_chunk)[0]
+    chunk = jax.jit(over_seeds(lambda c: jax.lax.scan(iteration, c, None, iters_per_chunk)[0]))
 
     @jax.jit
+    @over_seeds
     def evaluate(params, key):
         def one(key):  # rollout.play: the episode loop ISL's evaluations run
             return rollout.play(key, env, lambda _, obs: actor.apply(params, obs), episode_length).ret
@@ -130,9 +137,11 @@ def train(env, num_timesteps, episode_length, seed, cfg: DDPGConfig, num_evals=2
         return jax.vmap(one)(jax.random.split(key, eval_episodes)).mean()
 
     t0 = time.time()
-    while int(carry["steps"]) < num_timesteps:
+    steps = lambda: int(jnp.ravel(carry["steps"])[0])  # noqa: E731  (the same for every seed)
+    while steps() < num_timesteps:
         carry = chunk(carry)
-        ret = float(evaluate(carry["actor"], jax.random.fold_in(key, int(carry["steps"]))))
+        at = [jax.random.fold_in(k, steps()) for k in keys]
+        ret = evaluate(carry["actor"], jnp.stack(at) if many else at[0]).tolist()
         if progress_fn is not None:
-            progress_fn(int(carry["steps"]), {"eval/episode_reward": ret, "time": time.time() - t0})
-    return carry["actor"]
+            progress_fn(steps(), {"eval/episode_reward": ret, "time": time.time() - t0})
+    return [jax.tree.map(lambda x, i=i: x[i], carry["actor"]) for i in range(len(seed))] if many else carry["actor"]
