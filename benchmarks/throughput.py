@@ -48,19 +48,22 @@ def bare_loop(env, policy, episode_length):
 
 def trace_summary(trace: Path, top: int = 8) -> dict:
     """Each timeline (plane/line) of the newest trace under ``trace``: events, busy and spanned seconds (busy / span
-    is a device stream's use), and its ``top`` costliest event names as [name, count, seconds]."""
+    is a device stream's use), the median and 90th-percentile idle gap between events in microseconds (a few: launch
+    latency; tens or more: the host waits), and its ``top`` costliest event names as [name, count, seconds]."""
     from jax.profiler import ProfileData
 
     out = {}
     for plane in ProfileData.from_file(str(max(trace.rglob("*.xplane.pb"), key=lambda p: p.stat().st_mtime))).planes:
         for line in plane.lines:
             if events := [(e.name, e.start_ns, e.duration_ns) for e in line.events]:
-                count, secs = Counter(n for n, *_ in events), Counter()
+                count, secs, spans = Counter(n for n, *_ in events), Counter(), sorted((s, s + d) for _, s, d in events)
                 for n, _, ns in events:
                     secs[n] += ns / 1e9
+                gaps = sorted(max(0, b[0] - a[1]) / 1e3 for a, b in zip(spans, spans[1:], strict=False)) or [0.0]
                 out[f"{plane.name}/{line.name}"] = {
                     "events": len(events), "busy_s": sum(d for *_, d in events) / 1e9,
-                    "span_s": (max(s + d for _, s, d in events) - min(s for _, s, _ in events)) / 1e9,
+                    "span_s": (max(e for _, e in spans) - spans[0][0]) / 1e9,
+                    "gap_us": [statistics.median(gaps), gaps[int(0.9 * (len(gaps) - 1))]],
                     "top": [[n, count[n], t] for n, t in secs.most_common(top)]}
     return out
 

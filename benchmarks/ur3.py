@@ -64,8 +64,7 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
             "share_of_episodes": {str(n): float((cubes == n).mean()) for n in range(4)},
             "drops_per_episode": float(drops.mean()), "grasps_per_episode": float(grasps.mean()),
             "share_of_episodes_with_a_grasp": float((grasps > 0).mean()),
-            # How far it gets: the closest the gripper came to its current target (the first cube,
-            # while nothing is grasped), per seed, in m.
+            # How far it gets: the gripper's closest to its current target (the first cube, nothing grasped), m.
             "closest_distance_m": {"per_seed_mean": closest.mean(1).tolist(), "mean": float(closest.mean())},
             "return": {"per_seed_mean": ret.mean(1).tolist(), "mean": float(ret.mean(1).mean()),
                        "std": float(ret.mean(1).std())},

@@ -234,6 +234,8 @@ def test_throughput_times_an_entrys_generation_beside_the_bare_loop(tmp_path):
     lines = row["trace_summary"]  # the traced chunk is on the host's python timeline, among its costliest events
     assert any(n.startswith("PjitFunction(jit(chunk") and c >= 1 for t in lines.values() for n, c, _ in t["top"])
     assert all(t["events"] >= 1 and t["span_s"] >= 0 and t["busy_s"] >= 0 for t in lines.values())
+    assert all(0 <= t["gap_us"][0] <= t["gap_us"][1] <= t["span_s"] * 1e6 for t in lines.values())  # median, p90
+    assert any(t["gap_us"][1] > 0 for t in lines.values())
     assert row["pop"] == 10 and row["episode_length"] == 100 and row["options"] == ["--max-steps", "20000"]
     assert row["generation_s"] * row["generations_per_s"] == pytest.approx(1.0)
     assert row["real_steps_per_s"] > 0 and row["bare_sim_steps_per_s"] > 0 and row["compile_cold_s"] > 0
