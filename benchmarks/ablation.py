@@ -27,6 +27,7 @@ from pathlib import Path
 
 from benchmarks import harness
 from isl_jax.presets import RETIRED, retired_used
+from isl_jax.values import SettingsError
 
 # The cells, as data: each a settings change over its base cell (none: the task's entry of the default preset), in
 # the order they were added, grouped with the note of what they asked (benchmarks/cells/ablation.json).
@@ -230,8 +231,7 @@ def main(argv=None) -> int:
     ap.add_argument("--results", default=None, help="results file (default: results/ablation-<device>.json)")
     ap.add_argument("--plan", action="store_true", help="print the cells not yet done and exit")
     ap.add_argument("--table", action="store_true", help="print the markdown table, exit")
-    ap.add_argument("--readme", default=None,
-                    help="with --table: also write the table into this file between its ablation-table markers")
+    ap.add_argument("--readme", default=None, help="with --table: also write it into the file's ablation-table markers")
     ap.add_argument("--summary", default=None,
                     help="with --table: write the locomotion cells at full budget and 5 seeds into this file "
                     "between its locomotion markers (README.md)")
@@ -272,6 +272,8 @@ def main(argv=None) -> int:
     except harness.CellInterrupted as err:
         print(f"ablation: {err}", file=sys.stderr)
         return harness.EXIT_INTERRUPTED
+    except SettingsError as err:  # a run folder under --runs this version cannot resume
+        return harness.error("ablation", str(err))
 
 
 def _run_cells(args, tasks, variants, path, runs) -> int:

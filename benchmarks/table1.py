@@ -39,6 +39,7 @@ import numpy as np
 
 from benchmarks import harness
 from benchmarks import seeds as report
+from isl_jax.values import SettingsError
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -935,8 +936,7 @@ def main(argv=None) -> int:
     p.add_argument("--plan", action="store_true", help="print the seeds not yet done, exit")
     p.add_argument("--table", action="store_true", help="print the markdown table, write the curves, exit")
     p.add_argument("--readme", default=None, help="with --table: also write the table into this file's table1 markers")
-    p.add_argument("--summary", default=None,
-                   help="with --table: also write the short results table into this file's results markers")
+    p.add_argument("--summary", default=None, help="with --table: the short table into the file's results markers too")
     args = p.parse_args(argv)
     tasks = [t for t in args.tasks.split(",") if t]
     algos = [a.strip() for a in args.algos.split(",") if a.strip()]
@@ -957,9 +957,8 @@ def main(argv=None) -> int:
     budgets = {t: 2000 if args.quick else harness.budget(t) for t in tasks}
     top = RESULTS / ("table1-quick" if args.quick else "table1")
     folder = Path(args.results) if args.results else top / device_slug()
-    for f in (args.readme, args.summary):
-        if f and not Path(f).is_file():
-            return harness.error("table1", f"no such file: {f}")
+    if missing := [f for f in (args.readme, args.summary) if f and not Path(f).is_file()]:
+        return harness.error("table1", f"no such file: {missing[0]}")
     if args.table:
         results = assemble(report.load_seeds(Path(args.results) if args.results else top), args.quick)
         text = markdown(results, tasks, [a for a in ALGOS if a in algos], args.quick)
@@ -998,6 +997,8 @@ def main(argv=None) -> int:
         except harness.CellInterrupted as err:  # an ISL seed's run stopped by a signal, its checkpoint saved
             print(f"table1: {err}", file=sys.stderr)
             return harness.EXIT_INTERRUPTED
+        except SettingsError as err:  # a run folder under --runs this version cannot resume
+            return harness.error("table1", f"{task}/{algo}: {err}")
         left = len(ss) - n
         print(f"{task}/{algo}: {n} seed{'s' * (n != 1)} done ({time.time() - t0:.0f} s)"
               + (f"; {left} left, resumed next call" if left else ""), flush=True)

@@ -73,14 +73,12 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
     summary = json.loads((run_dir / "summary.json").read_text()) if (run_dir / "summary.json").is_file() else {}
     return {
         "run": str(run_dir.relative_to(ROOT)) if run_dir.is_relative_to(ROOT) else str(run_dir),
-        "trained_on": settings.env,
+        "trained_on": settings.env, "budget": settings.max_steps,
         "settings": {**{k: config["settings"].get(k) for k in ("pop", "split", "seeds", "preset", "test_overlap")},
                      "env_options": config["settings"].get("env_options", {})},
         "env_steps": [int(x) for x in np.asarray(carry.isl.env_steps)],
-        "budget": settings.max_steps,
         **{k: summary.get(k) for k in ("stopped", "run_seconds", "device")},
-        "keys": train.eval_keys_note(settings.seed),
-        "fresh_evaluation": out,
+        "keys": train.eval_keys_note(settings.seed), "fresh_evaluation": out,
     }
 
 
@@ -129,8 +127,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=None, help="results file (default: results/ur3-<device>.json)")
     p.add_argument("--table", nargs="+", default=None, metavar="FILE",
                    help="print a markdown table of these results files (--run's) and exit")
-    p.add_argument("--readme", default=None,
-                   help="with --table: also write it into this file between <!-- ur3-study --> markers")
+    p.add_argument("--readme", default=None, help="with --table: also write it into this file's ur3-study markers")
     args = p.parse_args(argv)
     if args.table:
         if missing := [f for f in args.table if not Path(f).is_file()]:

@@ -54,13 +54,14 @@ def preset_values(preset: str, env: str, episode_length: int) -> dict:
 
 
 # Schema 1 of config.json (before it named its schema): the settings added after its first run folders, with the
-# value those runs used. A setting added from now on raises ``settings.SCHEMA`` instead.
+# value those runs used. A setting added from now on raises ``settings.SCHEMA`` and goes in ``ADDED_IN``.
 RUN_FOLDER_DEFAULTS = {"learners": "own", "imitate_schedule": "constant", "imitate_noise": "relative",
                        "env_options": {}, "paired_tests": False, "init_generations": 1,
                        "reward_shift": 0.0, "paired_shift": True, "final_select": 0, "train_horizon": 0,
                        "centre_step": 0.0, "pair_top": 0, "clock": (), "test_centre": False,
-                       "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2", "symmetry": "none",
-                       "step_tests": 0}
+                       "pair_starts": False, "pair_std": "all", "alpha_schedule": "cos_p2", "symmetry": "none"}
+# The settings each later schema added, with the value the folders of the schemas before it ran with.
+ADDED_IN = {3: {"step_tests": 0}}
 
 # Settings removed (studies no entry kept; docs/ablation.md and docs/locomotion.md keep what they gave), with
 # the value that left them off: a run folder that saved one at that value loads without it.

@@ -218,20 +218,22 @@ class Settings:
     @classmethod
     def from_config(cls, config: dict) -> Settings:
         """The settings of a run folder's ``config.json`` (``{"schema": N, "settings": {...}}``, the schema
-        ``SCHEMA`` or, with none named, 1): a folder of this schema lists every setting (one missing: a damaged
-        file); an older one is read by ``from_run``."""
+        ``SCHEMA`` or, with none named, 1): a folder of schema 2 or later lists every setting of its schema (one
+        missing: a damaged file), the settings later schemas added (``presets.ADDED_IN``) taking the value it ran
+        with; schema 1's are read by ``from_run``."""
         schema, data = config.get("schema", 1), config["settings"]
         if not isinstance(schema, int) or not 1 <= schema <= SCHEMA:
             raise SettingsError(f"config.json of schema {schema!r}: this version reads schemas 1 to {SCHEMA}")
-        missing = sorted(set(FIELDS) - set(data))
-        if schema == SCHEMA and missing:
+        later = {k for n, added in presets.ADDED_IN.items() if n > schema for k in added}
+        missing = sorted(set(FIELDS) - set(data) - later)
+        if schema > 1 and missing:
             raise SettingsError(f"config.json lacks {', '.join(missing)}: a damaged file")
         return cls.from_run(data)
 
     @classmethod
     def from_run(cls, data: dict) -> Settings:
         """The settings a run folder's ``config.json`` saved (or a record lists). A setting added since the run
-        was made takes the value that run used (``presets.RUN_FOLDER_DEFAULTS``, schema 1's), not today's preset;
+        was made takes the value that run used (``presets.RUN_FOLDER_DEFAULTS``, ``ADDED_IN``), not today's preset;
         a setting removed since (``presets.RETIRED``) is dropped where the run left it off, and refused where it
         did not."""
         used = presets.retired_used(data)
@@ -239,7 +241,8 @@ class Settings:
             raise SettingsError(f"this run folder used {', '.join(used)}, removed since (docs/ablation.md keeps "
                                 "its studies): it cannot be resumed or re-evaluated by this version")
         data = {k: v for k, v in data.items() if k not in presets.RETIRED}
-        return cls.from_dict({**presets.RUN_FOLDER_DEFAULTS, **data})
+        added = {k: v for later in presets.ADDED_IN.values() for k, v in later.items()}
+        return cls.from_dict({**presets.RUN_FOLDER_DEFAULTS, **added, **data})
 
     @classmethod
     def from_dict(cls, data: dict) -> Settings:
@@ -295,8 +298,8 @@ FIELDS = {**OWN, **{f.name: f for cls in CLASSES.values() for f in dataclasses.f
 COMPUTED = tuple(name for name, f in FIELDS.items() if not f.metadata.get("mechanics"))
 # config.json's layout: 2 names its schema and lists every setting; 1 (no "schema") left out the settings added
 # after it was written (``presets.RUN_FOLDER_DEFAULTS``). A setting added later raises it, with the value older
-# folders ran with.
-SCHEMA = 2
+# folders ran with (``presets.ADDED_IN``): 3 added step_tests.
+SCHEMA = 3
 # The settings a preset or the task fills where a run leaves them out.
 FILLABLE = {"episode_length", "max_steps", "paired_tests", "paired_shift", *presets.RECIPE_RULES}.union(
     *presets.PRESETS.values(), *(entry for entries in presets.ENV_PRESETS.values() for entry in entries.values()))

@@ -122,6 +122,14 @@ def test_an_isl_cell_runs_in_process_as_the_cli_runs_it_and_resumes_after_ctrl_c
         "ablation: point/default: interrupted; its checkpoint is saved and the next call resumes it"]
     assert not results.exists()
     monkeypatch.undo()
+    # A run folder this version cannot resume (here: a newer config.json schema) is one line, exit 2, no traceback.
+    (config,) = (tmp_path / "runs" / "point--default").glob("*/config.json")
+    saved = config.read_text()
+    config.write_text(json.dumps({**json.loads(saved), "schema": 99}))
+    assert ablation.main(args) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "ablation: error: config.json of schema 99: this version reads schemas 1 to 3"]
+    config.write_text(saved)
     assert ablation.main(args) == 0
     cell = json.loads(results.read_text())["cells"]["point"]["default"]
     # Resumed in its folder from the checkpoint, not run again beside it.

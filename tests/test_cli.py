@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from isl_jax.sections import SECTION_OF
-from isl_jax.settings import FIELDS, Settings
+from isl_jax.settings import FIELDS, SCHEMA, Settings
 
 # Plumbing runs on ``point`` (pure JAX, compiles in seconds; the physics is tested in
 # test_envs.py), all with the same program shape (P = 10, 100-step episodes, one generation per
@@ -299,8 +299,8 @@ def test_eval_of_a_damaged_run_folder_is_one_line(straight, tmp_path):
     assert "the run's settings do not make the arrays its checkpoint holds" in proc.stderr
     # A config.json of this schema lists every setting: one missing is a damaged file; a newer schema is refused.
     config = json.loads((straight / "config.json").read_text())
-    assert config["schema"] == 2 and set(config["settings"]) == set(FIELDS)
-    for name, change in (("lacking", lambda c: c["settings"].pop("pop")), ("newer", lambda c: c.update(schema=3))):
+    assert config["schema"] == SCHEMA == 3 and set(config["settings"]) == set(FIELDS)
+    for name, change in (("lacking", lambda c: c["settings"].pop("pop")), ("newer", lambda c: c.update(schema=4))):
         folder = tmp_path / name
         shutil.copytree(straight, folder)
         changed = json.loads((folder / "config.json").read_text())
@@ -309,7 +309,7 @@ def test_eval_of_a_damaged_run_folder_is_one_line(straight, tmp_path):
         proc = cli("--eval", str(folder), check=False)
         assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr[-2000:]
         assert ("config.json lacks pop: a damaged file" if name == "lacking"
-                else "config.json of schema 3: this version reads schemas 1 to 2") in proc.stderr
+                else "config.json of schema 4: this version reads schemas 1 to 3") in proc.stderr
 
 
 def test_render_of_a_task_without_a_model_is_one_line(straight):

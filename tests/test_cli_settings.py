@@ -277,10 +277,15 @@ def test_env_options_parse_round_trip_and_resume_from_old_run_folders():
     old = {k: v for k, v in saved.items() if k != "env_options"}  # a run folder from before the option
     assert Settings.from_run(old).env_options == ()
     # config.json names its schema: this one lists every setting; one with no schema (1) may lack newer ones.
-    assert Settings.from_config({"schema": 2, "settings": saved}) == s
+    assert Settings.from_config({"schema": 3, "settings": saved}) == s
     assert Settings.from_config({"settings": old}).env_options == ()
     with pytest.raises(SettingsError, match="lacks env_options: a damaged file"):
         Settings.from_config({"schema": 2, "settings": old})
+    # A folder of schema 2 lacks only what schema 3 added (step_tests), which its run had off.
+    before = {k: v for k, v in saved.items() if k != "step_tests"}
+    assert Settings.from_config({"schema": 2, "settings": before}) == s and s.step_tests == 0
+    with pytest.raises(SettingsError, match="lacks step_tests: a damaged file"):
+        Settings.from_config({"schema": 3, "settings": before})
     for bad in ("near1", "=3", "a=1;a=2", "1x=2"):
         with pytest.raises(SettingsError):
             parse_options(bad)
