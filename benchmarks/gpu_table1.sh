@@ -31,8 +31,8 @@ pack() {
   for f in "$OUT"/*; do echo "$(du -h "$f")"; done
   find runs/gpu/table1 -name "*--seed-*.json" -newer runs/gpu/started | sed 's|.*/table1/||' | sort | tr '\n' ' '; echo
   for f in runs/gpu/logs/*.log; do echo "$(basename "$f"): $(tail -c 300 "$f" | tr '\r' '\n' | grep . | tail -1)$(tr '\r' '\n' \
-    < "$f" | grep -E '[0-9] steps, eval' | tail -2 | tr -d , | awk '{s[NR] = $4; t[NR] = $(NF - 1)} END {if (NR == 2 \
-    && t[2] > t[1]) printf "  [now %d steps/s]", (s[2] - s[1]) / (t[2] - t[1])}')"; done
+    < "$f" | grep -E '[0-9] steps, eval' | tr -d , | awk '$4 != s2 {s1 = s2; t1 = t2; s2 = $4} {t2 = $(NF - 1)} END \
+    {if (t1 != "" && t2 > t1) printf "  [now %d steps/s]", (s2 - s1) / (t2 - t1)}')"; done  # /one: seeds share steps
 }
 running() { pgrep -f "python3 -m benchmarks[.]table1" > /dev/null; }
 
