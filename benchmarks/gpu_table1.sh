@@ -5,12 +5,11 @@
 #   benchmarks/gpu_table1.sh wait SECONDS                              wait for started jobs, then pack
 #   benchmarks/gpu_table1.sh stop                                      end them now (no seed starts after;
 #                                                                      ISL runs checkpoint), then pack
-# A job: COUNT seeds from SEED (default 1) in sequence, a `python -m benchmarks.table1 --time-limit MIN` each, under
-# CUDA MPS (/cpu: on two cores; /one: all in one process, DDPG's vmapped). Detached jobs outlive their call while the
-# machine is held: how a gradient seed (no checkpoint) gets over ten minutes. Records: runs/gpu/table1/<device>/,
-# state: runs/gpu/state/, logs: runs/gpu/logs/ (pack prints each job's last line and its pace now); OUT gets
-# records.tgz, logs.tgz, state.tgz.part-aa, -ab, ... (15 MiB: a file back from the device is at most 16): put them in
-# runs/gpu/carry/, carried, a fresh machine unpacks them.
+# A job: COUNT seeds from SEED (default 1) in turn, each a `python -m benchmarks.table1 --time-limit MIN` under CUDA
+# MPS (/cpu: two cores; /one: all in one process, DDPG's vmapped); detached, it outlives its call while the machine is
+# held (how a gradient seed, no checkpoint, gets past ten minutes). Records runs/gpu/table1/<device>/, state
+# runs/gpu/state/, logs runs/gpu/logs/; OUT gets records.tgz, logs.tgz, state.tgz.part-aa, ... (15 MiB parts): carry
+# them back in runs/gpu/carry/, and a fresh machine unpacks them. XLA_FLAGS pass through (records list GPU ones).
 set -u
 OUT=${OUT:-runs/gpu/out}
 mkdir -p runs/gpu/table1 runs/gpu/logs "$OUT"
@@ -44,14 +43,12 @@ if [ "$1" = stop ]; then  # SIGTERM: a cell's ISL run saves a checkpoint and exi
   echo quit | nvidia-cuda-mps-control 2>/dev/null
   pack; exit 0
 fi
-
 if [ "$1" = wait ]; then
   end=$((SECONDS + $2))
   while running && [ $SECONDS -lt $end ]; do sleep 5; done
   running || { echo quit | nvidia-cuda-mps-control 2>/dev/null; echo "all jobs done"; }
   pack; exit 0
 fi
-
 MIN=$1; shift
 python3 -c "import mujoco, evosax, isl_jax" 2> /dev/null \
   || { echo "gpu_table1: error: mujoco, evosax or isl_jax not importable (install .whl, set PYTHONPATH)" >&2; exit 2; }

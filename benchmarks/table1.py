@@ -30,6 +30,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import pickle
 import sys
 import time
@@ -293,12 +294,14 @@ def _pop_settings(task: str, algo: str, quick: bool) -> dict:
 def seed_record(task, algo, seed, budget, env_steps, wall_seconds, device, ev, curve, curve_kind, max_note,
                 settings, complete=True, **more) -> dict:
     """One report seed's record: its fresh evaluation ``ev``, the paper's statistic (the best point of ``curve``,
-    ``[[steps, return]]``, what ``max_note`` says it is), the settings it ran and ``more``."""
+    ``[[steps, return]]``, what ``max_note`` says it is), the settings it ran, any XLA GPU flags, and ``more``."""
     finite = [y for _, y in curve if y is not None and math.isfinite(y)]
+    gpu_flags = [f for f in os.environ.get("XLA_FLAGS", "").split() if f.startswith("--xla_gpu")]
     return {"task": task, "algo": algo, "seed": seed, "train_seeds": [seed], "budget": budget,
             "env_steps": env_steps, "complete": complete, "wall_seconds": wall_seconds, "device": device, "eval": ev,
             "paper_max_test_return": max(finite, default=None), "paper_max_note": max_note, "settings": settings,
-            **more, "curve": {"kind": curve_kind, "points": curve}}
+            **more, **({"xla_gpu_flags": gpu_flags} if gpu_flags else {}),
+            "curve": {"kind": curve_kind, "points": curve}}
 
 
 def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) -> list[dict] | None:

@@ -555,3 +555,13 @@ def test_a_record_lists_what_its_run_computes_and_a_changed_solver_is_another_ru
     assert table1.ran_column_settings("hopper", "ISL (recipe)", wanted)
     brax = {"settings": {**wanted["settings"], "solver_preset": "brax"}}
     assert not table1.ran_column_settings("hopper", "ISL (recipe)", brax)
+
+
+def test_a_seed_record_names_the_xla_gpu_flags_it_ran_under(monkeypatch):
+    def rec():
+        return table1.seed_record("hopper", "SAC", 1000, 10, 10, 1.0, "gpu:x", {}, [[0, 1.0]], "k", "n", {})
+
+    monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_use_fusion_emitters=false")
+    assert "xla_gpu_flags" not in rec()  # the package's own CPU flag is not a choice of the run's
+    monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_use_fusion_emitters=false --xla_gpu_enable_command_buffer=+WHILE")
+    assert rec()["xla_gpu_flags"] == ["--xla_gpu_enable_command_buffer=+WHILE"]
