@@ -1,18 +1,14 @@
 """What ISL needs to learn: variants x tasks x 5 seeds, each scored by a fresh evaluation.
 
-Every ISL cell is one training job (``harness.run_isl_cell``: the CLI's run, in process) of the
-``default`` preset with one or more settings changed, so each variant isolates one choice (the cells are
-data: ``benchmarks/cells/ablation.json``, a cell's changes over its base, with a note per group); its
-score is the run's final evaluation (100 fresh episodes per seed, mean action, keys never used in
-training), mean +- std over seeds. An OpenES cell runs Table 1's OpenES (``table1.run_population``)
-at the cell's budget and is scored the same way.
+Every ISL cell is one training job (``harness.run_isl_cell``: the CLI's run, in process) of the ``default`` preset
+with one or more settings changed, so each variant isolates one choice (the cells are data:
+``benchmarks/cells/ablation.json``, a cell's changes over its base, with a note per group); its score is the run's
+final evaluation (100 fresh episodes per seed, mean action, keys never used in training), mean +- std over seeds.
+An OpenES cell runs Table 1's OpenES (``table1.run_population``) at the cell's budget, scored the same way. A cell's
+run folder lives under ``--runs``; one cut by ``--time-limit`` resumes from its last checkpoint on the next call.
+Results merge into ``benchmarks/results/ablation-<device>.json`` as each cell finishes.
 
-Cells are resumable: a cell's run folder lives under ``--runs`` and a cell cut by ``--time-limit``
-resumes from its last checkpoint on the next call. Results merge into
-``benchmarks/results/ablation-<device>.json`` as each cell finishes.
-
-    python -m benchmarks.ablation --tasks reacher --variants default,paper --time-limit 60
-    python -m benchmarks.ablation --plan          # what is left
+    python -m benchmarks.ablation --tasks reacher --variants default,paper --time-limit 60   # --plan: what is left
     python -m benchmarks.ablation --table --readme docs/ablation.md   # the table from the results file
 """
 
@@ -64,8 +60,7 @@ def run_openes_cell(task, budget, seeds, runs: Path) -> dict | None:
     cut (it resumes from its folder under ``runs``)."""
     from benchmarks import table1
 
-    recs = table1.run_population(task, "OpenES", budget, list(range(seeds)), runs / "openes", minutes=1e9,
-                                 quick=False)
+    recs = table1.run_population(task, "OpenES", budget, list(range(seeds)), runs / "openes", minutes=1e9, quick=False)
     if recs is None:
         return None
     cell = table1.cell_of(recs)

@@ -5,18 +5,14 @@
     python -m benchmarks.cli_runs reference --write benchmarks/results/reference-cpu.json   # before a change
     python -m benchmarks.cli_runs reference --check benchmarks/results/reference-cpu.json  # after (exit 1: a change)
 
-``main-command``: the README's main command once per report seed (``--seed 1000 .. 1004``), each scored by its own
-final evaluation (100 fresh episodes): ``results/main-command-<env>-<preset>-report-<device>.json``, mean ± sample
-std over the seeds and the 95% interval of the mean.
-
+``main-command``: the README's main command once per report seed, each scored by its own final evaluation:
+``results/main-command-<env>-<preset>-report-<device>.json``, mean ± sample std over the seeds, the 95% interval.
 ``seeds-in-one-run`` (issue W's item 4): ``--seeds N`` against N single-seed runs of the same command, their run,
-compile and wall seconds: ``results/seeds-in-one-run-<env>-<device>.json``.
-
-``reference``: a change that must not move a number is checked by these runs' fingerprints before and after it, on
-the same machine (point, reacher and hopper at a short budget, the ``default`` and ``paper`` presets, and point with
-the ``recipe`` (the hybrid); 2 seeds each). A run's fingerprint is the SHA-256 of its metrics (every line of
-``metrics.jsonl`` and ``true_curve.jsonl`` without its wall time), of its final evaluation (without its time) and of
-its policy's bytes (``best_policy.msgpack``, ``obs_stats.msgpack``).
+compile and wall seconds: ``results/seeds-in-one-run-<env>-<device>.json``. ``reference``: a change that must not
+move a number is checked by these runs' fingerprints before and after it, on the same machine (point, reacher and
+hopper at a short budget, the ``default`` and ``paper`` presets, point with the ``recipe``; 2 seeds each): the
+SHA-256 of a run's metrics (``metrics.jsonl``, ``true_curve.jsonl``, without wall times), of its final evaluation
+(without its time) and of its policy's bytes (``best_policy.msgpack``, ``obs_stats.msgpack``).
 """
 
 from __future__ import annotations

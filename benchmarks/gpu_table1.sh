@@ -38,14 +38,12 @@ running() { pgrep -f "python3 -m benchmarks[.]table1" > /dev/null; }
 if [ "$1" = stop ]; then  # SIGTERM: a cell's ISL run saves a checkpoint and exits
   pkill -f "bash -c .*python3 -m benchmarks[.]table1"  # the job loops first: no seed starts after
   pkill -TERM -f "python3 -m benchmarks[.]table1"
-  end=$((SECONDS + 90))
-  while running && [ $SECONDS -lt $end ]; do sleep 2; done
+  end=$((SECONDS + 90)); while running && [ $SECONDS -lt $end ]; do sleep 2; done
   echo quit | nvidia-cuda-mps-control 2>/dev/null
   pack; exit 0
 fi
 if [ "$1" = wait ]; then
-  end=$((SECONDS + $2))
-  while running && [ $SECONDS -lt $end ]; do sleep 5; done
+  end=$((SECONDS + $2)); while running && [ $SECONDS -lt $end ]; do sleep 5; done
   running || { echo quit | nvidia-cuda-mps-control 2>/dev/null; echo "all jobs done"; }
   pack; exit 0
 fi

@@ -140,21 +140,11 @@ def record(folder: Path, summary: dict) -> dict:
         for line in f:
             row = json.loads(line)
             curve.append([row["seed"], row["env_steps"], row["best_test_fitness"]])
-    return {
-        "algo": "ISL",
-        "settings": {k: config["settings"].get(k) for k in RECORDED_SETTINGS},
-        "final_eval": summary["final_eval"],
-        "archived_best_test_return": summary["best_test_return"],
-        "env_steps": summary["env_steps"],
-        "train_steps": summary["train_steps"],
-        "generations": summary["generations"],
-        "run_seconds": summary["run_seconds"],
-        "jit_seconds": summary["jit_seconds"],
-        "device": summary["device"],
-        "run_folder": folder.name,
-        "complete": summary["stopped"] == "budget",
-        "archived_curve": _thin(curve),
-    }
+    return {"algo": "ISL", "settings": {k: config["settings"].get(k) for k in RECORDED_SETTINGS},
+            "final_eval": summary["final_eval"], "archived_best_test_return": summary["best_test_return"],
+            **{k: summary[k] for k in ("env_steps", "train_steps", "generations", "run_seconds", "jit_seconds",
+                                       "device")},
+            "run_folder": folder.name, "complete": summary["stopped"] == "budget", "archived_curve": _thin(curve)}
 
 
 def _thin(curve, points=40):

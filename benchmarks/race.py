@@ -1,21 +1,20 @@
 """Return against wall time on one device: ISL at any population, brax's PPO and ARS at any number of directions.
 
-A run trains one report seed for ``--seconds`` of wall time from the call that builds it (compiling included),
-keeping its returned policy every ``--every`` seconds; after the run, off the clock, each kept policy plays 100 fresh
-episodes on the seed's final-evaluation keys (``train.eval_keys(seed, 1)``), the mean action, the true reward.
-Rows merge into ``benchmarks/results/race-<device>.json`` (a report seed's; a tuning seed's run, a screen's, into
-``race-screen-<device>.json``): task, algorithm, population, seed, device, the curve as ``[wall seconds, env steps,
-fresh mean]`` points.
+A run trains one seed for ``--seconds`` of wall time from the call that builds it (compiling included), keeping its
+returned policy every ``--every`` seconds; after it, off the clock, each kept policy plays 100 fresh episodes on the
+seed's final-evaluation keys (``train.eval_keys(seed, 1)``), the mean action, the true reward. Rows (task, algorithm,
+population, seed, device, the curve as ``[wall seconds, env steps, fresh mean]``) merge into
+``results/race-<device>.json`` (a tuning seed's run, a screen's: ``race-screen-<device>.json``).
 
-    python -m benchmarks.race --task ant --algo ISL --seed 1000 --seconds 300              # the task's entry
     python -m benchmarks.race --task ant --algo ISL --seed 1000 -- --pop 1026 --split 1,1024,1 --search pair_top=0
-    python -m benchmarks.race --task ant --algo PPO --seed 1000 --seconds 300
-    python -m benchmarks.race --task ant --algo ARS --pop 1024 --seed 1000 --seconds 300   # 512 directions
+    python -m benchmarks.race --task ant --algo PPO --seed 1000 --seconds 300    # ARS: --pop 1024, 512 directions
+    python -m benchmarks.race --table benchmarks/results/race-NVIDIA-H200.json --summary README.md  # tables, plot
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -109,8 +108,7 @@ def ppo_run(task, seed, seconds, every, steps):
 
     try:  # 100 epochs of steps / 100 env steps each
         ppo.train(environment=env, num_timesteps=steps, episode_length=envs.spec(task).episode_length, num_evals=100,
-                  normalize_observations=True, action_repeat=1, seed=seed, run_evals=False, policy_params_fn=keep,
-                  **hp)
+                  normalize_observations=True, action_repeat=1, seed=seed, run_evals=False, policy_params_fn=keep, **hp)
     except TimeoutError:
         pass
     offer(latest[0], lambda: (jax.device_get(latest[1]), latest[2]), last=True)
@@ -141,6 +139,48 @@ def score(task, algo, seed, kept, env, rcfg=None) -> list[list[float]]:
             for wall, steps, params, extra in kept]
 
 
+def by_run(rows, task):
+    """``task``'s runs by (algorithm, population, options), in the order the file first lists them."""
+    out = {}
+    for r in (r for r in rows if r["task"] == task):
+        out.setdefault((r["algorithm"], r["population"], " ".join(r["options"])), []).append(r)
+    return out
+
+
+def table(rows, task, targets=(2000, 3000), seconds=300.0) -> str:
+    """Per algorithm, population and options on ``task``: the seeds' mean wall time to each target (where every
+    seed reached it), and the fresh mean of each seed's last kept point by ``seconds`` (mean ± sample std)."""
+    out = [f"| {task} | P | options | seeds | " + " | ".join(f"time to {t:,}" for t in targets)
+           + f" | return at {seconds:.0f} s |", "|---" * (5 + len(targets)) + "|"]
+    for (algo, pop, opts), rs in by_run(rows, task).items():
+        times = [[next((w for w, _, m in r["curve"] if m >= t), None) for r in rs] for t in targets]
+        at = [next((m for w, _, m in reversed(r["curve"]) if w <= seconds), np.nan) for r in rs]
+        spread = f" ± {np.std(at, ddof=1):,.0f}" if len(at) > 1 else ""
+        out.append(f"| {algo} | {pop:,} | {opts or '—'} | {len(rs)} | " + " | ".join(
+            f"{np.mean(ts):.0f} s" if None not in ts else f"{len(ts) - ts.count(None)} of {len(ts)} seeds"
+            for ts in times) + f" | {np.mean(at):,.0f}{spread} |")
+    return "\n".join(out)
+
+
+def plot(rows, path: Path):
+    """Each task's fresh return against wall time, one line a seed, one colour a run's algorithm, P and options."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tasks = list(dict.fromkeys(r["task"] for r in rows))
+    fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.6), squeeze=False)
+    for ax, task in zip(axes[0], tasks, strict=True):
+        for i, ((algo, pop, opts), rs) in enumerate(by_run(rows, task).items()):
+            for j, r in enumerate(rs):
+                ax.plot(*np.asarray(r["curve"])[:, [0, 2]].T, color=f"C{i}", lw=1,
+                        label=None if j else f"{algo} P={pop} {opts}".strip())
+        ax.set(title=task, xlabel="wall seconds (compiling included)", ylabel="fresh return (100 episodes)")
+        ax.legend(fontsize=6)
+    fig.savefig(path, dpi=90, bbox_inches="tight")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.race", description=__doc__.splitlines()[0])
     ap.add_argument("--task", default="ant")
@@ -152,8 +192,20 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=float, default=2e8, help="PPO's num_timesteps (100 epochs), ARS's most env steps "
                     "(ISL: --max-steps after --)")
     ap.add_argument("--results", default=None, help="results file (default: results/race-<device>.json)")
+    ap.add_argument("--table", type=Path, help="print this results file's tables, write its plot beside it, exit")
+    ap.add_argument("--summary", type=Path, help="with --table: ant's table into this file's race markers too")
     ap.add_argument("isl", nargs="*", help="after --: ISL's CLI options over the task's entry")
     args = ap.parse_args(argv)
+    if args.table:
+        try:
+            rows = json.loads(args.table.read_text())["rows"]
+            print("\n\n".join(table(rows, t) for t in dict.fromkeys(r["task"] for r in rows)))
+            plot(rows, args.table.with_suffix(".png"))
+            if args.summary:
+                harness.write_between_markers(args.summary, "race", table(rows, "ant"))
+        except (OSError, KeyError, ValueError) as e:  # no such file, not a results file, no race markers
+            return harness.error("race", f"--table: {e}")
+        return 0
     import envs
 
     if args.algo not in ALGOS or args.task not in envs.names():

@@ -1,22 +1,15 @@
-"""The paper's Table 1, side by side: ISL vs PPO, SAC, DDPG and EA (+ ISL (paper), ISL-large, OpenES, ARS).
+"""The paper's Table 1 on the report seeds: ISL's columns beside PPO, SAC, DDPG, EA, OpenES, ARS and ARS+.
 
-Every algorithm runs on the same MJX envs (``envs.make``, the same solver preset and episode
-length), with the paper's step budgets, on the **report seeds** of ``benchmarks/seeds.py`` only (the
-harness refuses any other). A cell is one task x algorithm, its seeds one record each
-(``benchmarks/results/table1/<device>/<task>--<algo>--seed-<s>.json``, written as each seed finishes);
-a seed's headline is the **fresh evaluation** of its returned policy (100 episodes on the start states
-of ``train.eval_keys(s, 1)``, which no training uses, mean action, the true reward and its terms). A
-cell is its seeds' records: mean +- sample std over seeds, the 95% interval of the mean, and Welch's
-test against the best column outside the ISL family. The paper's statistic, the maximum test return
-seen during training, is kept in each record, labelled so.
-
-Seeds are resumable jobs: ISL seeds are training jobs in process (the CLI's ``--seed s --seeds 1``, run
-folders under ``--runs``, cut by ``--time-limit`` and resumed from their last checkpoint); EA, OpenES and
-ARS (evosax's, the asked seeds vmapped) run in jitted chunks and checkpoint their carry after each; a PPO,
+Every column runs the same MJX envs (``envs.make``), the paper's step budgets and only the report seeds of
+``benchmarks/seeds.py``. Each finished seed is one record, ``results/table1/<device>/<task>--<algo>--seed-<s>.json``,
+headed by the fresh evaluation of its returned policy (100 episodes on ``train.eval_keys(s, 1)``'s start states,
+which no training uses, the mean action, the true reward and its terms; the paper's statistic, the maximum test
+return seen in training, beside it, labelled so). A cell: mean +- sample std over its seeds, the 95% interval of the
+mean, Welch's test against the best column outside the ISL family. Seeds resume: ISL's are the CLI's runs in
+process (``--runs``, ``--time-limit``), evosax's (EA, OpenES, ARS) vmapped and checkpointed after each chunk; a PPO,
 SAC or DDPG seed restarts if cut (DDPG's seeds on a GPU: vmapped in one program).
 
-    python -m benchmarks.table1 --tasks reacher --algos ISL,EA,OpenES --time-limit 60
-    python -m benchmarks.table1 --plan
+    python -m benchmarks.table1 --tasks reacher --algos ISL,EA,OpenES --time-limit 60   # --plan: what is left
     python -m benchmarks.table1 --tasks hopper --algos SAC --seed 1002 --seeds 1    # one seed (one process each)
     python -m benchmarks.table1 --table --readme docs/table1.md --summary README.md   # tables and curves
     python -m benchmarks.table1 --quick --tasks point --seeds 2                   # small budgets (CPU smoke)
@@ -91,11 +84,7 @@ def ars_strategy(hp: dict, solution):
 slug = report.slug
 
 
-# ---------------------------------------------------------------------------------------------
-# ISL: training jobs (the CLI's runs, in process).
-
-
-# What --quick changes in an ISL column's runs.
+# ISL: training jobs (the CLI's runs, in process). What --quick changes in an ISL column's runs:
 QUICK_ISL = {"episode_length": 50, "test_episodes": 2}
 
 
@@ -178,8 +167,7 @@ def ars_plus_rollout(rcfg, hp: dict, settings):
     (``ars_plus_candidates``)."""
     n = hp["number_of_directions"]
     groups = tuple(range(1, n + 1)) * 2 if settings.pair_starts else ()  # evosax's pair j: rows j and j + n
-    return rcfg.replace(hidden=(), param="plain", output_gain=1.0, normalize_obs=True, noise="none",
-                        key_groups=groups)
+    return rcfg.replace(hidden=(), param="plain", output_gain=1.0, normalize_obs=True, noise="none", key_groups=groups)
 
 
 def selection_reserve(task: str, algo: str, budget: int, quick: bool) -> int:
@@ -328,8 +316,7 @@ def run_population(task, algo, budget, seed_list, runs: Path, minutes, quick) ->
     carry = jax.vmap(init)(keys)
     today = _pop_settings_today(task, algo, quick)
     policy = _policy_of(rcfg, today.clock, today.symmetry)
-    saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0, "budget": budget, "policy": policy,
-             "candidates": []}
+    saved = {"curve": [], "run_seconds": 0.0, "jit_seconds": 0.0, "budget": budget, "policy": policy, "candidates": []}
     if ckpt.is_file():
         old = pickle.loads(ckpt.read_bytes())
         if old.get("budget") == budget and old.get("policy") == policy:  # else: start again
@@ -426,7 +413,6 @@ def _select(env, rcfg, candidates, seed_list, task, quick):
     return theta, picked_stats, record, np.sum(used, axis=0).astype(int)
 
 
-# ---------------------------------------------------------------------------------------------
 # Gradient methods: brax's PPO and SAC, our DDPG; seed by seed.
 
 
@@ -558,8 +544,7 @@ def run_gradient_seeds(task, algo, budget, seeds, quick, length) -> list[dict]:
     for s, (act, curve, hp) in zip(seeds, trained, strict=True):
         t = time.time()
         ev = evaluate_act(env, act, eval_seed_key(s), length)
-        recs.append(seed_record(
-            task, algo, s, budget, curve[-1][0] if curve else 0, train_s, device_name(),
+        recs.append(seed_record(task, algo, s, budget, curve[-1][0] if curve else 0, train_s, device_name(),
             {**ev, "keys": eval_seed_note(s), "seconds": time.time() - t}, curve,
             f"the trainer's evaluations, {CURVE_EPISODES} episodes",
             f"the best of the trainer's evaluations ({CURVE_EPISODES} episodes each, deterministic)",
@@ -631,7 +616,6 @@ def run_seeds(task, algo, budget, todo, folder: Path, runs: Path, minutes, quick
     return n
 
 
-# ---------------------------------------------------------------------------------------------
 # Cells from seed records; statistics; tables.
 
 
@@ -711,19 +695,13 @@ def cell_of(recs: list[dict]) -> dict:
         fe["length"] = _spread([e["length"] for e in evs])
     names = sorted(set.intersection(*(set(e.get("terms", {})) for e in evs)))
     fe["terms"] = {k: _spread([e["terms"][k] for e in evs]) for k in names}
-    return {
-        "task": recs[0]["task"], "algo": recs[0]["algo"],
-        "final_eval": fe,
-        "train_seeds": [r["seed"] for r in recs],
-        "budget": recs[0]["budget"],
-        "env_steps": [r["env_steps"] for r in recs],
-        "complete": all(r["complete"] for r in recs),
-        "wall_minutes": sum(r["wall_seconds"] for r in recs) / 60,
-        "device": ", ".join(sorted({r["device"] for r in recs})),
-        "settings": recs[0]["settings"],
-        "paper_max_test_return": [r.get("paper_max_test_return") for r in recs],
-        "curve": {"kind": recs[0]["curve"]["kind"], "points": {str(r["seed"]): r["curve"]["points"] for r in recs}},
-    }
+    return {"task": recs[0]["task"], "algo": recs[0]["algo"], "final_eval": fe,
+            "train_seeds": [r["seed"] for r in recs], "budget": recs[0]["budget"],
+            "env_steps": [r["env_steps"] for r in recs],
+            "complete": all(r["complete"] for r in recs), "wall_minutes": sum(r["wall_seconds"] for r in recs) / 60,
+            "device": ", ".join(sorted({r["device"] for r in recs})), "settings": recs[0]["settings"],
+            "paper_max_test_return": [r.get("paper_max_test_return") for r in recs],
+            "curve": {"kind": recs[0]["curve"]["kind"], "points": {str(r["seed"]): r["curve"]["points"] for r in recs}}}
 
 
 def steps_due(algo: str, task: str, budget: int) -> int:

@@ -3,13 +3,11 @@ e.g. a larger population) against the bare loop of the same population and polic
 
 Per row: the chunk's compile seconds (cold, then warm from the persistent compilation cache), seconds per
 generation and generations/s (the median of ``--repeats`` chunks after a warm-up one), real env steps/s (as the run
-counts them, test episodes included), the bare loop's simulated steps/s (``jit(vmap(scan(policy + env.step)))`` over
-the same P agents and episode length, no early exit) and the chunk's device memory by XLA's analysis. ``--trace DIR``
-also writes a profiler trace of one chunk (TensorBoard's profile plugin or Perfetto reads it) and puts its summary
-in the row (``trace_summary``: each timeline's event count, busy seconds and span, its costliest event names): where a
+counts them, test episodes included), the bare loop's simulated steps/s (``jit(vmap(scan(policy + env.step)))``, the
+same P agents and episode length, no early exit), the chunk's device memory by XLA's analysis and, with ``--trace
+DIR``, a profiler trace of one chunk (TensorBoard or Perfetto read it) summarised in ``trace_summary``: where a
 generation's time goes. Rows: ``results/throughput-entries-<device>.json``, one per task, options and ``XLA_FLAGS``.
 
-    python -m benchmarks.throughput --tasks hopper,ant
     python -m benchmarks.throughput --tasks ant -- --pop 1026 --split 1,1024,1 --search pair_top=0
     python -m benchmarks.throughput --tasks hopper --repeats 2 --trace runs/trace-hopper
 """

@@ -1,17 +1,14 @@
-"""UR3 results from a training run: every seed's returned policy on fresh episodes, on the variant
-it trained on and on the other one (kinematic grasp <-> contact), side by side.
+"""UR3 results from a training run: every seed's returned policy on fresh episodes, on the variant it trained on and
+on the other one (kinematic grasp <-> contact), side by side.
 
-Per seed: 100 episodes (``--episodes``) on the start states of the run's final evaluation
-(``train.eval_keys``, never used in training), mean action, with the observation statistics the
-policy was archived with. Reported: cubes placed (mean, and the share of episodes with 0, 1, 2, 3),
-drops, grasps, the closest the gripper came to its target, return, per seed and mean +- std over
-seeds; the run's env steps and wall time.
+Per seed: 100 episodes (``--episodes``) on the start states of the run's final evaluation (``train.eval_keys``, never
+used in training), mean action, the observation statistics the policy was archived with. Reported: cubes placed
+(mean, and the share of episodes with 0, 1, 2, 3), drops, grasps, the closest the gripper came to its target, return,
+per seed and mean +- std over seeds; the run's env steps and wall time. ``--table`` prints a table of results files
+(the trained-on variant's reward and boxes, how far each run got, both variants' cubes placed), and writes it into
+docs/ur3.md between ``<!-- ur3-study -->`` markers.
 
     python -m benchmarks.ur3 --run runs/ur3/ur3_pick_place_kinematic-2026...   # -> results/ur3-<device>.json
-
-A table of results files (the trained-on variant's reward and boxes, how far each run got, both
-variants' cubes placed), printed and written into docs/ur3.md between ``<!-- ur3-study -->`` markers:
-
     python -m benchmarks.ur3 --table benchmarks/results/ur3-cpu.json ... --readme docs/ur3.md
 """
 
@@ -58,28 +55,23 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
         got = jax.jit(jax.vmap(seed_episodes))(thetas, keys, stats)
         ret, cubes, drops, grasps, closest = (np.asarray(x, float) for x in got)
         per_seed_cubes = cubes.mean(1)
-        out[name] = {
-            "cubes_placed": {"per_seed_mean": per_seed_cubes.tolist(), "mean": float(per_seed_cubes.mean()),
-                             "std": float(per_seed_cubes.std())},
+        out[name] = {"cubes_placed": {"per_seed_mean": per_seed_cubes.tolist(), "mean": float(per_seed_cubes.mean()),
+                                      "std": float(per_seed_cubes.std())},
             "share_of_episodes": {str(n): float((cubes == n).mean()) for n in range(4)},
             "drops_per_episode": float(drops.mean()), "grasps_per_episode": float(grasps.mean()),
             "share_of_episodes_with_a_grasp": float((grasps > 0).mean()),
             # How far it gets: the gripper's closest to its current target (the first cube, nothing grasped), m.
             "closest_distance_m": {"per_seed_mean": closest.mean(1).tolist(), "mean": float(closest.mean())},
             "return": {"per_seed_mean": ret.mean(1).tolist(), "mean": float(ret.mean(1).mean()),
-                       "std": float(ret.mean(1).std())},
-            "episodes_per_seed": episodes,
-        }
+                       "std": float(ret.mean(1).std())}, "episodes_per_seed": episodes}
     summary = json.loads((run_dir / "summary.json").read_text()) if (run_dir / "summary.json").is_file() else {}
-    return {
-        "run": str(run_dir.relative_to(ROOT)) if run_dir.is_relative_to(ROOT) else str(run_dir),
-        "trained_on": settings.env, "budget": settings.max_steps,
-        "settings": {**{k: config["settings"].get(k) for k in ("pop", "split", "seeds", "preset", "test_overlap")},
-                     "env_options": config["settings"].get("env_options", {})},
-        "env_steps": [int(x) for x in np.asarray(carry.isl.env_steps)],
-        **{k: summary.get(k) for k in ("stopped", "run_seconds", "device")},
-        "keys": train.eval_keys_note(settings.seed), "fresh_evaluation": out,
-    }
+    return {"run": str(run_dir.relative_to(ROOT)) if run_dir.is_relative_to(ROOT) else str(run_dir),
+            "trained_on": settings.env, "budget": settings.max_steps,
+            "settings": {**{k: config["settings"].get(k) for k in ("pop", "split", "seeds", "preset", "test_overlap")},
+                         "env_options": config["settings"].get("env_options", {})},
+            "env_steps": [int(x) for x in np.asarray(carry.isl.env_steps)],
+            **{k: summary.get(k) for k in ("stopped", "run_seconds", "device")},
+            "keys": train.eval_keys_note(settings.seed), "fresh_evaluation": out}
 
 
 def table(paths: list[Path]) -> str:

@@ -248,3 +248,30 @@ def test_throughput_times_an_entrys_generation_beside_the_bare_loop(tmp_path):
     assert row["generation_s"] * row["generations_per_s"] == pytest.approx(1.0)
     assert row["real_steps_per_s"] > 0 and row["bare_sim_steps_per_s"] > 0 and row["compile_cold_s"] > 0
     assert throughput.main(["--tasks", "nope"]) == 2
+
+
+def test_the_race_table_gives_each_runs_time_to_a_return_and_its_return_by_a_wall_time(tmp_path, capsys):
+    from benchmarks import race
+
+    def row(algo, pop, seed, curve, options=()):
+        return {"task": "ant", "algorithm": algo, "population": pop, "seed": seed, "options": list(options),
+                "curve": curve}
+
+    rows = [row("ISL", 1026, 1000, [[50, 0, 500.0], [200, 1, 2100.0], [290, 2, 3100.0], [310, 3, 3500.0]], ["--x"]),
+            row("ISL", 1026, 1001, [[60, 0, 900.0], [250, 1, 2500.0], [305, 2, 3300.0]], ["--x"]),
+            row("PPO", 4096, 1000, [[100, 0, 2000.0], [200, 1, 2900.0]])]
+    lines = race.table(rows, "ant").splitlines()
+    assert lines[0] == "| ant | P | options | seeds | time to 2,000 | time to 3,000 | return at 300 s |"
+    # ISL: 2,000 at 200 and 250 s, 3,000 at 290 and 305; at 300 s the last points by then, 3,100 and 2,500
+    assert lines[2] == "| ISL | 1,026 | --x | 2 | 225 s | 298 s | 2,800 ± 424 |"
+    assert lines[3] == "| PPO | 4,096 | — | 1 | 100 s | 0 of 1 seeds | 2,900 |"
+    results, readme = tmp_path / "race-x.json", tmp_path / "README.md"
+    results.write_text(json.dumps({"rows": rows}))
+    readme.write_text("a\n<!-- race -->\nold\n<!-- /race -->\nb\n")
+    assert race.main(["--table", str(results), "--summary", str(readme)]) == 0
+    assert lines[2] in capsys.readouterr().out and (tmp_path / "race-x.png").stat().st_size > 0
+    assert readme.read_text() == "a\n<!-- race -->\n" + "\n".join(lines) + "\n<!-- /race -->\nb\n"
+    capsys.readouterr()
+    assert race.main(["--table", str(tmp_path / "none.json")]) == 2 and race.main(["--table", str(results), "--summary",
+                                                                                str(results)]) == 2  # no markers
+    assert [line.split(":")[0] for line in capsys.readouterr().err.strip().splitlines()] == ["race", "race"]
