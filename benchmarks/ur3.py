@@ -55,8 +55,9 @@ def evaluate_run(run_dir: Path, episodes: int, env_names=VARIANTS) -> dict:
         got = jax.jit(jax.vmap(seed_episodes))(thetas, keys, stats)
         ret, cubes, drops, grasps, closest = (np.asarray(x, float) for x in got)
         per_seed_cubes = cubes.mean(1)
-        out[name] = {"cubes_placed": {"per_seed_mean": per_seed_cubes.tolist(), "mean": float(per_seed_cubes.mean()),
-                                      "std": float(per_seed_cubes.std())},
+        out[name] = {
+            "cubes_placed": {"per_seed_mean": per_seed_cubes.tolist(), "mean": float(per_seed_cubes.mean()),
+                             "std": float(per_seed_cubes.std())},
             "share_of_episodes": {str(n): float((cubes == n).mean()) for n in range(4)},
             "drops_per_episode": float(drops.mean()), "grasps_per_episode": float(grasps.mean()),
             "share_of_episodes_with_a_grasp": float((grasps > 0).mean()),
